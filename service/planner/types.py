@@ -1,0 +1,375 @@
+"""Boundary types of the planner: inputs, parameters and results.
+
+Every type is a frozen dataclass validated on construction; a bad value raises
+:class:`PlannerInputError` naming the offending field and how to fix it.
+
+Frames and units (stated once, used everywhere):
+
+* Pixel coordinates are ``(u, v)`` = (column, row), in pixels, origin at the
+  top-left pixel centre. Names ending in ``_px`` are pixels.
+* The camera optical frame is x right, y down, z forward (ROS REP-103).
+  Names ending in ``_m`` are metres.
+* Quaternions are ``(x, y, z, w)``.
+* Image angles (``angle_rad``) are measured from the image +u axis towards
+  +v (clockwise on screen), the direction of the gripper's *opening*.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+__all__ = [
+    "PlannerError",
+    "PlannerInputError",
+    "CameraIntrinsics",
+    "RGBDFrame",
+    "GripperSpec",
+    "PlannerParams",
+    "GraspRectangle",
+    "RuleFailure",
+    "Candidate",
+    "Grasp",
+    "PlanResult",
+]
+
+
+class PlannerError(Exception):
+    """Base of every error the planner raises on purpose."""
+
+
+class PlannerInputError(PlannerError, ValueError):
+    """An input is unusable. ``field`` names it; the message says the fix."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+        self.message = message
+
+
+def _finite_positive(name: str, value: float) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise PlannerInputError(name, f"must be a number, got {type(value).__name__}")
+    if not math.isfinite(value) or value <= 0:
+        raise PlannerInputError(name, f"must be finite and > 0, got {value!r}")
+
+
+def _finite(name: str, value: float) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise PlannerInputError(name, f"must be a number, got {type(value).__name__}")
+    if not math.isfinite(value):
+        raise PlannerInputError(name, f"must be finite, got {value!r}")
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics of the colour/depth camera (depth is registered to colour).
+
+    ``fx, fy`` focal lengths in pixels, ``cx, cy`` principal point in pixels,
+    ``width, height`` the image size in pixels. There is no default: a planner
+    fed wrong intrinsics gives wrong metric widths, so the caller must say.
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def __post_init__(self) -> None:
+        _finite_positive("intrinsics.fx", self.fx)
+        _finite_positive("intrinsics.fy", self.fy)
+        _finite("intrinsics.cx", self.cx)
+        _finite("intrinsics.cy", self.cy)
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v <= 0 or v > 16384:
+                raise PlannerInputError(f"intrinsics.{name}", f"must be an integer in 1..16384, got {v!r}")
+        if not (-self.width <= self.cx <= 2 * self.width):
+            raise PlannerInputError("intrinsics.cx", f"{self.cx} is far outside the image width {self.width}; pass cx in pixels")
+        if not (-self.height <= self.cy <= 2 * self.height):
+            raise PlannerInputError("intrinsics.cy", f"{self.cy} is far outside the image height {self.height}; pass cy in pixels")
+        if self.fx > 100 * max(self.width, self.height) or self.fy > 100 * max(self.width, self.height):
+            raise PlannerInputError("intrinsics.fx", f"focal length {self.fx}/{self.fy} px is absurd for a {self.width}x{self.height} image; pass it in pixels")
+
+    def as_matrix(self) -> np.ndarray:
+        """The 3×3 camera matrix K."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True, eq=False)
+class RGBDFrame:
+    """One registered RGB-D frame.
+
+    ``rgb``: H×W×3 uint8, RGB order. ``depth_m``: H×W float32, z-depth in metres
+    along the optical axis; invalid pixels are 0 or NaN.
+    """
+
+    rgb: np.ndarray
+    depth_m: np.ndarray
+
+    def __post_init__(self) -> None:
+        rgb, depth = self.rgb, self.depth_m
+        if not isinstance(rgb, np.ndarray):
+            raise PlannerInputError("rgb", f"must be a numpy array, got {type(rgb).__name__}")
+        if not isinstance(depth, np.ndarray):
+            raise PlannerInputError("depth_m", f"must be a numpy array, got {type(depth).__name__}")
+        if rgb.ndim != 3 or rgb.shape[2] != 3:
+            raise PlannerInputError("rgb", f"must be H×W×3, got shape {rgb.shape}")
+        if rgb.dtype != np.uint8:
+            raise PlannerInputError("rgb", f"must be uint8, got {rgb.dtype}; scale to 0..255 and cast")
+        if depth.ndim != 2:
+            raise PlannerInputError("depth_m", f"must be H×W, got shape {depth.shape}")
+        if depth.dtype not in (np.float32, np.float64):
+            raise PlannerInputError("depth_m", f"must be float32 metres, got {depth.dtype}; convert millimetres with depth * 0.001")
+        if depth.shape != rgb.shape[:2]:
+            raise PlannerInputError("depth_m", f"shape {depth.shape} differs from rgb {rgb.shape[:2]}; register depth to colour first")
+        if rgb.shape[0] < 8 or rgb.shape[1] < 8:
+            raise PlannerInputError("rgb", f"image {rgb.shape[1]}×{rgb.shape[0]} is too small (min 8×8)")
+        if depth.dtype != np.float32:
+            object.__setattr__(self, "depth_m", depth.astype(np.float32))
+
+    @property
+    def height(self) -> int:
+        return int(self.rgb.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.rgb.shape[1])
+
+    def valid_depth(self) -> np.ndarray:
+        """Boolean mask of pixels with usable depth (finite and > 0)."""
+        d = self.depth_m
+        return np.isfinite(d) & (d > 0)
+
+    def check_matches(self, intrinsics: CameraIntrinsics, name: str = "frame") -> None:
+        if (intrinsics.width, intrinsics.height) != (self.width, self.height):
+            raise PlannerInputError(
+                "intrinsics",
+                f"intrinsics are for {intrinsics.width}×{intrinsics.height} but {name} is {self.width}×{self.height}",
+            )
+
+
+@dataclass(frozen=True)
+class GripperSpec:
+    """A parallel gripper.
+
+    ``max_opening_m``: the largest distance between the plates.
+    ``plate_width_m``: the plate's extent along the closing line seen from
+    above (its thickness in the image), used for the collision rule.
+    ``plate_length_m``: the plate's extent across the closing line.
+    Defaults: the Rethink electric gripper of a Baxter with its wide fingers.
+    """
+
+    max_opening_m: float = 0.085
+    plate_width_m: float = 0.012
+    plate_length_m: float = 0.02
+
+    def __post_init__(self) -> None:
+        _finite_positive("gripper.max_opening_m", self.max_opening_m)
+        _finite_positive("gripper.plate_width_m", self.plate_width_m)
+        _finite_positive("gripper.plate_length_m", self.plate_length_m)
+        if self.max_opening_m > 2.0:
+            raise PlannerInputError("gripper.max_opening_m", f"{self.max_opening_m} m is not a gripper; pass metres")
+
+
+EMVariant = Literal["fuzzy", "standard"]
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Parameters of the method, with the paper's defaults.
+
+    * ``weight_color`` / ``weight_depth``: ω of Eq. 3 (0.6 each colour channel, 0.4 depth).
+    * ``seg_threshold``: s of Eq. 3 on the weighted distance (colour in [0, 1],
+      depth difference in units of ``depth_scale_m``, clipped to 1).
+    * ``width_factor``: f of Eq. 21 (2.5). ``height_ratio``: Eq. 22 (0.5).
+    * ``n_pairs``: N of Eq. 24 (100). ``quality_threshold``: s of Eq. 25 (0.7).
+    * ``fuzziness``: m of fuzzy EM (> 1). ``k_max``: the largest K tried.
+    * ``em_variant``: ``"fuzzy"`` (the paper's, for K ≥ 2) or ``"standard"``.
+    * ``n_points``: points sampled from the object's pixels for the fit.
+    * ``seed``: every random draw is seeded from it; equal inputs, equal output.
+    """
+
+    weight_color: float = 0.6
+    weight_depth: float = 0.4
+    seg_threshold: float = 0.12
+    depth_scale_m: float = 0.02
+    width_factor: float = 2.5
+    height_ratio: float = 0.5
+    n_pairs: int = 100
+    quality_threshold: float = 0.7
+    fuzziness: float = 1.5
+    k_max: int = 6
+    em_variant: EMVariant = "fuzzy"
+    n_points: int = 400
+    em_max_iters: int = 200
+    em_tol: float = 1e-4
+    min_object_px: int = 80
+    max_objects: int = 8
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("weight_color", "weight_depth"):
+            v = getattr(self, name)
+            _finite(f"params.{name}", v)
+            if v < 0:
+                raise PlannerInputError(f"params.{name}", f"must be ≥ 0, got {v}")
+        if self.weight_color == 0 and self.weight_depth == 0:
+            raise PlannerInputError("params.weight_color", "colour and depth weights cannot both be 0")
+        for name in ("seg_threshold", "depth_scale_m", "width_factor", "height_ratio"):
+            _finite_positive(f"params.{name}", getattr(self, name))
+        _finite("params.quality_threshold", self.quality_threshold)
+        if not (-1.0 <= self.quality_threshold <= 1.0):
+            raise PlannerInputError("params.quality_threshold", f"S(R) lies in [-1, 1]; got {self.quality_threshold}")
+        _finite("params.fuzziness", self.fuzziness)
+        if self.fuzziness <= 1.0 or self.fuzziness > 10.0:
+            raise PlannerInputError("params.fuzziness", f"m must be in (1, 10], got {self.fuzziness}")
+        if self.em_variant not in ("fuzzy", "standard"):
+            raise PlannerInputError("params.em_variant", f"must be 'fuzzy' or 'standard', got {self.em_variant!r}")
+        _finite_positive("params.em_tol", self.em_tol)
+        for name, lo, hi in (
+            ("n_pairs", 1, 100_000),
+            ("k_max", 1, 32),
+            ("n_points", 10, 1_000_000),
+            ("em_max_iters", 1, 100_000),
+            ("min_object_px", 1, 10_000_000),
+            ("max_objects", 1, 256),
+            ("seed", 0, 2**63 - 1),
+        ):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or not (lo <= v <= hi):
+                raise PlannerInputError(f"params.{name}", f"must be an integer in {lo}..{hi}, got {v!r}")
+
+
+@dataclass(frozen=True)
+class GraspRectangle:
+    """A grasping rectangle in the image (Eq. 21–22).
+
+    ``center_px`` (u, v); ``angle_rad`` the direction of the opening (the
+    rectangle's *width*), from +u towards +v, normalised to [-π/2, π/2);
+    ``width_px`` along the opening, ``height_px`` along the plates.
+    """
+
+    center_px: tuple[float, float]
+    angle_rad: float
+    width_px: float
+    height_px: float
+
+    def __post_init__(self) -> None:
+        _finite("rect.center_px[0]", self.center_px[0])
+        _finite("rect.center_px[1]", self.center_px[1])
+        _finite("rect.angle_rad", self.angle_rad)
+        _finite_positive("rect.width_px", self.width_px)
+        _finite_positive("rect.height_px", self.height_px)
+        a = (self.angle_rad + math.pi / 2) % math.pi - math.pi / 2
+        object.__setattr__(self, "angle_rad", float(a))
+        object.__setattr__(self, "center_px", (float(self.center_px[0]), float(self.center_px[1])))
+
+    @property
+    def opening_dir(self) -> np.ndarray:
+        """Unit vector (du, dv) along the opening (width)."""
+        return np.array([math.cos(self.angle_rad), math.sin(self.angle_rad)])
+
+    @property
+    def plate_dir(self) -> np.ndarray:
+        """Unit vector (du, dv) along the plates (height)."""
+        return np.array([-math.sin(self.angle_rad), math.cos(self.angle_rad)])
+
+    def corners_px(self) -> np.ndarray:
+        """4×2 corners (u, v) in the Cornell order: p0→p1 along the opening, p1→p2 along the plates."""
+        c = np.asarray(self.center_px)
+        a = self.opening_dir * self.width_px / 2
+        b = self.plate_dir * self.height_px / 2
+        return np.array([c - a - b, c + a - b, c + a + b, c - a + b])
+
+
+RuleName = Literal["width", "collision", "quality", "depth"]
+
+
+@dataclass(frozen=True)
+class RuleFailure:
+    """One rule of Sect. 4.3 a candidate broke, and by how much.
+
+    ``rule``: ``width`` (opening wider than the gripper; value/limit in m),
+    ``collision`` (plates overlap the object; value = overlapping fraction of
+    plate area), ``quality`` (S(R) ≤ threshold), ``depth`` (no valid depth to
+    place it in 3-D).
+    """
+
+    rule: RuleName
+    value: float
+    limit: float
+    message: str
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A rectangle from one Gaussian component of one fit."""
+
+    rect: GraspRectangle
+    quality: float
+    k: int
+    component: int
+    object_id: int
+    width_m: float
+    failures: tuple[RuleFailure, ...] = ()
+
+    @property
+    def proper(self) -> bool:
+        return not self.failures
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """A 7-D parallel-gripper grasp in the camera optical frame.
+
+    ``position_m``: the point between the plates' centres (x, y, z), m.
+    ``quaternion_xyzw``: the gripper orientation. Gripper axes, as columns of
+    its rotation matrix: x = opening direction (plate to plate), y = along
+    the plates, z = approach (pointing into the object, from the surface normal).
+    ``width_m``: the opening to command (≥ the object's extent, ≤ max opening).
+    ``viable``: False when the candidate broke a rule (see ``candidate.failures``).
+    """
+
+    position_m: tuple[float, float, float]
+    quaternion_xyzw: tuple[float, float, float, float]
+    width_m: float
+    quality: float
+    object_id: int
+    viable: bool
+    candidate: Candidate
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The planner's whole answer.
+
+    ``grasps``: ranked, viable ones first by S(R) descending, then the
+    non-viable ones by S(R). ``candidates``: every candidate of every K tried,
+    of every object. ``k_chosen``: object id → K where a proper rectangle was
+    found (absent when none). ``em_iterations``: object id → {K: iterations}.
+    ``timings_ms``: stage name → milliseconds. ``message``: why the result is
+    empty or has no viable grasp ("" when all is well).
+    """
+
+    grasps: tuple[Grasp, ...]
+    candidates: tuple[Candidate, ...]
+    k_chosen: dict[int, int]
+    em_iterations: dict[int, dict[int, int]]
+    timings_ms: dict[str, float]
+    n_objects: int
+    message: str = ""
+    object_masks: tuple[np.ndarray, ...] = field(default=(), repr=False, compare=False)
+
+    @property
+    def viable(self) -> bool:
+        return any(g.viable for g in self.grasps)
+
+    @property
+    def best(self) -> Grasp | None:
+        return self.grasps[0] if self.grasps else None
