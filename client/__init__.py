@@ -1,0 +1,64 @@
+"""fuzzygrasp client SDK: plan grasps over Zenoh or HTTP from numpy RGB-D frames.
+
+Imports only the standard library and numpy; the transports import httpx /
+eclipse-zenoh lazily (``pip install fuzzygrasp[client]``). Example::
+
+    from client import GraspClient, Intrinsics
+    with GraspClient("zenoh") as gc:            # or "http://127.0.0.1:8000"
+        resp = gc.plan(rgb, depth_m, Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480))
+        best = resp.best                        # GraspInfo | None, camera optical frame
+"""
+
+from __future__ import annotations
+
+from client._client import AsyncGraspClient, GraspClient, build_request
+from client.errors import (
+    ConnectionError_,
+    GraspError,
+    InvalidRequest,
+    PlanningError,
+    SchemaError,
+    Timeout,
+    TransportError,
+)
+from client.schema import (
+    CONTENT_TYPE_BINARY,
+    CONTENT_TYPE_JSON,
+    SCHEMA_VERSION,
+    CandidateInfo,
+    ErrorInfo,
+    GraspInfo,
+    GripperSpec,
+    Image,
+    Intrinsics,
+    PlanRequest,
+    PlanResponse,
+    RectPx,
+    RuleFailureInfo,
+)
+
+__all__ = [
+    "GraspClient",
+    "AsyncGraspClient",
+    "build_request",
+    "SCHEMA_VERSION",
+    "CONTENT_TYPE_JSON",
+    "CONTENT_TYPE_BINARY",
+    "Intrinsics",
+    "Image",
+    "GripperSpec",
+    "PlanRequest",
+    "RectPx",
+    "RuleFailureInfo",
+    "GraspInfo",
+    "CandidateInfo",
+    "PlanResponse",
+    "ErrorInfo",
+    "GraspError",
+    "TransportError",
+    "ConnectionError_",
+    "Timeout",
+    "PlanningError",
+    "InvalidRequest",
+    "SchemaError",
+]

@@ -1,0 +1,268 @@
+"""GraspClient (sync) and AsyncGraspClient: plan from numpy arrays over zenoh or HTTP.
+
+Example::
+
+    import numpy as np
+    from client import GraspClient, Intrinsics
+
+    with GraspClient("zenoh") as gc:                       # or "http://127.0.0.1:8000"
+        resp = gc.plan(rgb, depth_m, Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480), deadline_s=2.0)
+        if resp.best is not None and resp.best.viable:
+            print(resp.best.position_m, resp.best.quaternion_xyzw, resp.best.width_m)
+
+URLs: ``"zenoh"`` (peer session connecting to tcp/127.0.0.1:7447),
+``"zenoh://tcp/127.0.0.1:7447"`` (comma-separate several endpoints; add
+``?mode=client`` or ``?config=/path/zenoh.json5``), ``"http://host:port"``.
+
+Errors: bad inputs raise :class:`InvalidRequest` before anything is sent;
+the service's refusals raise :class:`PlanningError` (``.error`` is the body);
+no answer in time raises :class:`Timeout`; nothing reachable raises
+:class:`ConnectionError_`. The per-call deadline (``deadline_s``, default
+``timeout_s``) bounds everything, retries included, and travels in the
+request as ``deadline_ms`` so the service can give up too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import uuid
+from typing import Any, Callable, Mapping
+from urllib.parse import parse_qs
+
+import numpy as np
+
+from client.errors import InvalidRequest, SchemaError
+from client.schema import (
+    CONTENT_TYPE_BINARY,
+    CONTENT_TYPE_JSON,
+    GripperSpec,
+    Image,
+    Intrinsics,
+    ParamValue,
+    PlanRequest,
+    PlanResponse,
+    check_request,
+    encode_request,
+)
+
+__all__ = ["GraspClient", "AsyncGraspClient", "build_request"]
+
+DEFAULT_ZENOH_ENDPOINT = "tcp/127.0.0.1:7447"
+
+
+def _image(name: str, arr: Any, encoding: str | None, hint: str) -> Image:
+    if isinstance(arr, Image):
+        return arr
+    if not isinstance(arr, np.ndarray):
+        raise InvalidRequest(name, f"must be a numpy array, got {type(arr).__name__}; {hint}")
+    try:
+        return Image.from_array(arr, encoding, copy=False)
+    except SchemaError as e:
+        raise InvalidRequest(name, f"{e.message}; {hint}") from None
+
+
+def _depth(name: str, arr: Any) -> Image:
+    if isinstance(arr, np.ndarray) and arr.dtype.kind in "ui":
+        raise InvalidRequest(name, f"must be float metres, got {arr.dtype}; convert millimetres with depth_mm * 0.001 "
+                                   "(or send a 16UC1 Image with depth_scale_m through plan_request)")
+    return _image(name, arr, "32FC1", "pass float32 HxW metres, invalid pixels 0 or NaN")
+
+
+def build_request(
+    rgb: np.ndarray,
+    depth_m: np.ndarray,
+    intrinsics: Intrinsics,
+    *,
+    background_rgb: np.ndarray | None = None,
+    background_depth_m: np.ndarray | None = None,
+    mask: np.ndarray | None = None,
+    gripper: GripperSpec | None = None,
+    params: Mapping[str, ParamValue] | None = None,
+    deadline_s: float | None = None,
+    request_id: str | None = None,
+) -> PlanRequest:
+    """Validate numpy inputs and build a :class:`PlanRequest` (shares their memory); raises InvalidRequest."""
+    if not isinstance(intrinsics, Intrinsics):
+        raise InvalidRequest("intrinsics", f"must be a client.Intrinsics, got {type(intrinsics).__name__}")
+    rgb_img = _image("rgb", rgb, "rgb8", "pass uint8 HxWx3 in RGB order")
+    depth_img = _depth("depth_m", depth_m)
+    bg_rgb = None if background_rgb is None else _image("background_rgb", background_rgb, "rgb8", "pass uint8 HxWx3")
+    bg_depth = None if background_depth_m is None else _depth("background_depth_m", background_depth_m)
+    mask_img = None
+    if mask is not None:
+        m = mask
+        if isinstance(m, np.ndarray) and m.dtype == np.bool_:
+            m = m.view(np.uint8) * np.uint8(255)
+        mask_img = _image("mask", m, "mono8", "pass a bool or uint8 HxW mask (nonzero = object)")
+    if deadline_s is not None and (isinstance(deadline_s, bool) or not isinstance(deadline_s, (int, float))
+                                   or not deadline_s > 0 or deadline_s == float("inf")):
+        raise InvalidRequest("deadline_s", f"must be a finite number of seconds > 0, got {deadline_s!r}")
+    try:
+        req = PlanRequest(
+            request_id=request_id if request_id is not None else uuid.uuid4().hex[:16],
+            rgb=rgb_img,
+            depth=depth_img,
+            intrinsics=intrinsics,
+            background_rgb=bg_rgb,
+            background_depth=bg_depth,
+            mask=mask_img,
+            gripper=gripper,
+            params=dict(params or {}),
+            deadline_ms=None if deadline_s is None else float(deadline_s) * 1000.0,
+        )
+        check_request(req)
+    except SchemaError as e:
+        field = {"depth": "depth_m", "background_depth": "background_depth_m"}.get(e.field, e.field)
+        raise InvalidRequest(field, e.message) from None
+    return req
+
+
+def _parse_url(url: str) -> tuple[str, dict[str, Any]]:
+    if not isinstance(url, str) or not url:
+        raise InvalidRequest("url", f"must be 'zenoh', 'zenoh://<endpoint>[,<endpoint>]' or 'http://host:port', got {url!r}")
+    if url.startswith(("http://", "https://")):
+        return "http", {"base_url": url}
+    if url == "zenoh" or url.startswith("zenoh:"):
+        rest = url[len("zenoh"):].removeprefix(":").removeprefix("//")
+        rest, _, query = rest.partition("?")
+        q = {k: v[-1] for k, v in parse_qs(query).items()}
+        unknown = set(q) - {"mode", "config"}
+        if unknown:
+            raise InvalidRequest("url", f"unknown zenoh URL option(s) {sorted(unknown)}; use mode=peer|client, config=PATH")
+        endpoints = tuple(e for e in rest.split(",") if e) or (DEFAULT_ZENOH_ENDPOINT,)
+        for e in endpoints:
+            if "/" not in e:
+                raise InvalidRequest("url", f"zenoh endpoint {e!r} needs a protocol, e.g. tcp/127.0.0.1:7447")
+        return "zenoh", {"endpoints": endpoints, "mode": q.get("mode", "peer"), "config_path": q.get("config")}
+    raise InvalidRequest("url", f"unsupported URL {url!r}; use 'zenoh', 'zenoh://tcp/127.0.0.1:7447' or 'http://127.0.0.1:8000'")
+
+
+class _Base:
+    def __init__(self, url: str = "zenoh", binary: bool = True, token: str | None = None, timeout_s: float = 5.0,
+                 *, http_transport: Any = None, http_async_transport: Any = None) -> None:
+        if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) or not 0 < timeout_s < 3600:
+            raise InvalidRequest("timeout_s", f"must be seconds in (0, 3600), got {timeout_s!r}")
+        self.url = url
+        self.binary = bool(binary)
+        self.timeout_s = float(timeout_s)
+        self.content_type = CONTENT_TYPE_BINARY if self.binary else CONTENT_TYPE_JSON
+        kind, opts = _parse_url(url)
+        self.transport_name = kind
+        if kind == "http":
+            from client._http import HttpTransport  # noqa: PLC0415 - lazy: httpx only when used
+
+            self._t: Any = HttpTransport(opts["base_url"], token=token, transport=http_transport,
+                                         async_transport=http_async_transport)
+        else:
+            from client._zenoh import ZenohTransport  # noqa: PLC0415 - lazy: zenoh only when used
+
+            self._t = ZenohTransport(opts["endpoints"], mode=opts["mode"], config_path=opts["config_path"])
+
+    def replicas(self) -> list[str]:
+        """Replica ids discovered through liveliness (zenoh); [] over HTTP."""
+        return self._t.replicas()
+
+    def _rebuild(self, req: PlanRequest) -> Callable[[float], bytes]:
+        def rebuild(remaining_s: float) -> bytes:
+            return encode_request(dataclasses.replace(req, deadline_ms=max(remaining_s, 0.001) * 1000.0), self.binary)
+        return rebuild
+
+    def _prepare(self, req: PlanRequest, deadline_s: float | None, check: bool = True) -> tuple[bytes, float, PlanRequest]:
+        if not isinstance(req, PlanRequest):
+            raise InvalidRequest("request", f"must be a PlanRequest, got {type(req).__name__}")
+        if deadline_s is None:
+            deadline_s = req.deadline_ms / 1000.0 if req.deadline_ms is not None else self.timeout_s
+        if isinstance(deadline_s, bool) or not isinstance(deadline_s, (int, float)) or not 0 < deadline_s < 3600:
+            raise InvalidRequest("deadline_s", f"must be seconds in (0, 3600), got {deadline_s!r}")
+        if check:  # build_request already checked what plan() sends
+            try:
+                check_request(req)
+            except SchemaError as e:
+                raise InvalidRequest(e.field, e.message) from None
+        if req.deadline_ms is None or abs(req.deadline_ms - deadline_s * 1000.0) > 1e-6:
+            req = dataclasses.replace(req, deadline_ms=float(deadline_s) * 1000.0)
+        deadline = time.monotonic() + float(deadline_s)
+        return encode_request(req, self.binary), deadline, req
+
+    @staticmethod
+    def _check(req: PlanRequest, resp: PlanResponse) -> PlanResponse:
+        if resp.request_id and resp.request_id != req.request_id:
+            raise SchemaError("request_id", f"the answer is for {resp.request_id!r}, not {req.request_id!r}")
+        return resp
+
+
+class GraspClient(_Base):
+    """Blocking client. ``url``: ``"zenoh"``, ``"zenoh://tcp/127.0.0.1:7447"`` or ``"http://127.0.0.1:8000"``.
+
+    ``binary`` picks the binary encoding (default) over JSON; ``token`` is the
+    HTTP bearer token; ``timeout_s`` the default per-call deadline. Example::
+
+        with GraspClient("http://127.0.0.1:8000") as gc:
+            resp = gc.plan(rgb, depth_m, intr)
+    """
+
+    def plan(self, rgb: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics, *,
+             background_rgb: np.ndarray | None = None, background_depth_m: np.ndarray | None = None,
+             mask: np.ndarray | None = None, gripper: GripperSpec | None = None,
+             params: Mapping[str, ParamValue] | None = None, deadline_s: float | None = None,
+             request_id: str | None = None) -> PlanResponse:
+        """Plan grasps for one RGB-D frame (uint8 HxWx3 RGB, float32 HxW metres) and return the typed response."""
+        req = build_request(rgb, depth_m, intrinsics, background_rgb=background_rgb,
+                            background_depth_m=background_depth_m, mask=mask, gripper=gripper, params=params,
+                            deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
+                            request_id=request_id)
+        body, deadline, req = self._prepare(req, None, check=False)
+        return self._check(req, self._t.request(body, self.content_type, deadline, self._rebuild(req)))
+
+    def plan_request(self, req: PlanRequest, *, deadline_s: float | None = None) -> PlanResponse:
+        """Send a ready :class:`PlanRequest` (deadline: ``deadline_s``, else ``req.deadline_ms``, else ``timeout_s``)."""
+        body, deadline, req = self._prepare(req, deadline_s)
+        return self._check(req, self._t.request(body, self.content_type, deadline, self._rebuild(req)))
+
+    def close(self) -> None:
+        self._t.close()
+
+    def __enter__(self) -> "GraspClient":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+class AsyncGraspClient(_Base):
+    """asyncio client with the same arguments and methods as :class:`GraspClient`, awaited. Example::
+
+        async with AsyncGraspClient("zenoh") as gc:
+            resp = await gc.plan(rgb, depth_m, intr, deadline_s=1.0)
+    """
+
+    async def plan(self, rgb: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics, *,
+                   background_rgb: np.ndarray | None = None, background_depth_m: np.ndarray | None = None,
+                   mask: np.ndarray | None = None, gripper: GripperSpec | None = None,
+                   params: Mapping[str, ParamValue] | None = None, deadline_s: float | None = None,
+                   request_id: str | None = None) -> PlanResponse:
+        """Plan grasps for one RGB-D frame; see :meth:`GraspClient.plan`."""
+        req = build_request(rgb, depth_m, intrinsics, background_rgb=background_rgb,
+                            background_depth_m=background_depth_m, mask=mask, gripper=gripper, params=params,
+                            deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
+                            request_id=request_id)
+        body, deadline, req = self._prepare(req, None, check=False)
+        return self._check(req, await self._t.request_async(body, self.content_type, deadline, self._rebuild(req)))
+
+    async def plan_request(self, req: PlanRequest, *, deadline_s: float | None = None) -> PlanResponse:
+        """Send a ready :class:`PlanRequest`; see :meth:`GraspClient.plan_request`."""
+        body, deadline, req = self._prepare(req, deadline_s)
+        return self._check(req, await self._t.request_async(body, self.content_type, deadline, self._rebuild(req)))
+
+    async def aclose(self) -> None:
+        if hasattr(self._t, "aclose"):
+            await self._t.aclose()
+        else:
+            self._t.close()
+
+    async def __aenter__(self) -> "AsyncGraspClient":
+        return self
+
+    async def __aexit__(self, *exc: Any) -> None:
+        await self.aclose()

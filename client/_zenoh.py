@@ -1,0 +1,350 @@
+"""Zenoh transport: discovery by liveliness, round robin over replicas, retry within the deadline.
+
+Decisions (the contract leaves them open):
+
+* Session config is explicit: ``mode`` (``peer`` default, or ``client``),
+  ``connect/endpoints`` (default ``tcp/127.0.0.1:7447``), no listen
+  endpoints, multicast scouting off. Peer mode is the default because a peer
+  learns the other replicas' endpoints by gossip through the first one and
+  keeps reaching them when that one dies; client mode talks through one node.
+* Replicas announce ``grasp/v1/alive/<id>``; a liveliness subscriber (with
+  history) keeps the live set. Requests go round robin to
+  ``grasp/v1/replica/<id>/plan``; with no replica known, to ``grasp/v1/plan``.
+* The request travels as the query payload; its content type is the query
+  encoding and, for receivers that prefer it, also the attachment (UTF-8).
+* Retry: a replica that vanishes (the query ends with no reply), times out
+  (zenoh's ``Timeout`` error reply) or answers ``unavailable`` is benched for
+  ``bench_s`` and the request goes to another live replica, while the per-call
+  deadline allows. While other replicas remain, one attempt may use at most
+  half of the remaining time, so a hung replica leaves time for a retry.
+  Other error replies (bad input, ...) are final: they would fail anywhere.
+* With nothing answering at all, the transport keeps retrying with a short
+  backoff for ``connect_grace_s`` (session start-up, a replica restarting),
+  then raises ``ConnectionError_``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import itertools
+import json
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from client.errors import ConnectionError_, PlanningError, SchemaError, Timeout
+from client.schema import ErrorInfo, PlanResponse, decode_error, decode_response
+
+KEY_PLAN = "grasp/v1/plan"
+KEY_REPLICA_PLAN = "grasp/v1/replica/{replica_id}/plan"
+KEY_ALIVE_PREFIX = "grasp/v1/alive/"
+KEY_ALIVE = KEY_ALIVE_PREFIX + "*"
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+INSTALL_HINT = "the zenoh transport needs eclipse-zenoh: pip install fuzzygrasp[client]"
+
+
+def import_zenoh() -> Any:
+    try:
+        import zenoh  # noqa: PLC0415 - lazy on purpose: `import client` stays light
+    except ImportError as e:  # pragma: no cover - depends on the install
+        raise ImportError(INSTALL_HINT) from e
+    return zenoh
+
+
+def make_config(endpoints: tuple[str, ...] | list[str], mode: str = "peer", config_path: str | None = None) -> Any:
+    """A zenoh.Config: ``mode``, ``connect/endpoints``, no listen, multicast scouting off."""
+    zenoh = import_zenoh()
+    if mode not in ("peer", "client"):
+        raise ValueError(f"zenoh mode must be 'peer' or 'client', got {mode!r}")
+    cfg = zenoh.Config.from_file(config_path) if config_path else zenoh.Config()
+    cfg.insert_json5("mode", json.dumps(mode))
+    cfg.insert_json5("connect/endpoints", json.dumps(list(endpoints)))
+    cfg.insert_json5("listen/endpoints", json.dumps([]))
+    cfg.insert_json5("scouting/multicast/enabled", "false")
+    return cfg
+
+
+def _callback(zenoh: Any, fn: Callable[[Any], Any], drop: Callable[[], Any] | None = None) -> Any:
+    """A direct (zenoh-thread) callback; ``indirect`` is an unstable keyword, so fall back without it."""
+    try:
+        return zenoh.handlers.Callback(fn, drop, indirect=False)
+    except TypeError:  # pragma: no cover - older eclipse-zenoh 1.x
+        return zenoh.handlers.Callback(fn, drop)
+
+
+@dataclass
+class _Attempt:
+    """One query; filled from zenoh's thread by the callbacks, read by the waiting caller."""
+
+    key: str
+    timeout_s: float
+    replica_id: str = ""
+    started: float = field(default_factory=time.monotonic)
+    kind: str | None = None  # "ok" | "err" | None (no reply yet / none came)
+    payload: bytes = b""
+    encoding: str = ""
+    done: threading.Event = field(default_factory=threading.Event)
+    loop: asyncio.AbstractEventLoop | None = None
+    future: asyncio.Future[None] | None = None
+
+    def on_reply(self, reply: Any) -> None:
+        if self.kind is not None:
+            return  # first reply wins (the shared key may reach several replicas)
+        try:
+            s = reply.ok
+            if s is not None:
+                self.kind, self.payload, self.encoding = "ok", s.payload.to_bytes(), str(s.encoding)
+            else:
+                e = reply.err
+                self.kind, self.payload, self.encoding = "err", e.payload.to_bytes(), str(e.encoding)
+        except Exception as exc:  # pragma: no cover - defensive: never raise into zenoh's thread
+            self.kind, self.payload, self.encoding = "err", repr(exc).encode(), "zenoh/string"
+        self._finish()
+
+    def on_drop(self) -> None:
+        self._finish()
+
+    def _finish(self) -> None:
+        self.done.set()
+        if self.loop is not None and self.future is not None:
+            try:
+                self.loop.call_soon_threadsafe(_resolve, self.future)
+            except RuntimeError:  # loop closed
+                pass
+
+
+def _resolve(fut: asyncio.Future[None]) -> None:
+    if not fut.done():
+        fut.set_result(None)
+
+
+class _Retry(Exception):
+    """An attempt failed in a way another replica may not: try elsewhere."""
+
+    def __init__(self, error: Exception, bench: bool = True) -> None:
+        self.error = error
+        self.bench = bench
+
+
+class ZenohTransport:
+    """The zenoh side of :class:`client.GraspClient`; see the module docstring for the policy."""
+
+    def __init__(
+        self,
+        endpoints: tuple[str, ...] | list[str] = (DEFAULT_ENDPOINT,),
+        *,
+        mode: str = "peer",
+        config_path: str | None = None,
+        bench_s: float = 2.0,
+        connect_grace_s: float = 1.0,
+        discover_timeout_s: float = 0.5,
+    ) -> None:
+        zenoh = import_zenoh()
+        self._zenoh = zenoh
+        self.endpoints = tuple(endpoints)
+        self.bench_s = bench_s
+        self.connect_grace_s = connect_grace_s
+        try:
+            self._session = zenoh.open(make_config(self.endpoints, mode, config_path))
+        except Exception as e:  # zenoh.ZError: e.g. client mode and nothing listening
+            raise ConnectionError_(f"cannot open a zenoh session to {', '.join(self.endpoints)} ({mode} mode): {e}") from e
+        self._lock = threading.Lock()
+        self._live: dict[str, float] = {}  # replica id -> when its token appeared
+        self._benched: dict[str, float] = {}  # replica id -> until when to avoid it
+        self._rr = itertools.count()
+        self._closed = False
+        self._sub = self._session.liveliness().declare_subscriber(
+            KEY_ALIVE, _callback(zenoh, self._on_alive), history=True
+        )
+        # Seed the live set now (the subscriber's history arrives asynchronously): usually < 1 ms,
+        # so the first request already goes to a replica key rather than the shared one.
+        try:
+            for reply in self._session.liveliness().get(KEY_ALIVE, timeout=discover_timeout_s):
+                if reply.ok is not None:
+                    self._on_alive(reply.ok)
+        except Exception:  # discovery is an optimisation; the shared key still works
+            pass
+
+    # ------------------------------------------------------------ discovery
+    def _on_alive(self, sample: Any) -> None:
+        key = str(sample.key_expr)
+        if not key.startswith(KEY_ALIVE_PREFIX):
+            return
+        rid = key[len(KEY_ALIVE_PREFIX):]
+        with self._lock:
+            if sample.kind == self._zenoh.SampleKind.DELETE:
+                self._live.pop(rid, None)
+                self._benched.pop(rid, None)
+            else:
+                self._live[rid] = time.monotonic()
+                self._benched.pop(rid, None)
+
+    def replicas(self) -> list[str]:
+        """The replica ids whose liveliness tokens are alive now (sorted)."""
+        with self._lock:
+            return sorted(self._live)
+
+    def _pick(self, tried: set[str]) -> str | None:
+        now = time.monotonic()
+        with self._lock:
+            fresh = [r for r in sorted(self._live) if r not in tried]
+            good = [r for r in fresh if self._benched.get(r, 0.0) <= now]
+            pool = good or fresh
+            if not pool:
+                return None
+            return pool[next(self._rr) % len(pool)]
+
+    def _bench(self, rid: str | None) -> None:
+        if rid is not None:
+            with self._lock:
+                self._benched[rid] = time.monotonic() + self.bench_s
+
+    def _others_left(self, tried: set[str]) -> bool:
+        with self._lock:
+            return any(r not in tried for r in self._live)
+
+    # ------------------------------------------------------------ one attempt
+    def _start(self, key: str, body: bytes, content_type: str, timeout_s: float,
+               loop: asyncio.AbstractEventLoop | None = None) -> _Attempt:
+        if self._closed:
+            raise ConnectionError_("the zenoh session is closed")
+        rid = key.split("/")[3] if key.startswith("grasp/v1/replica/") else ""
+        att = _Attempt(key, timeout_s, rid, loop=loop, future=loop.create_future() if loop else None)
+        z = self._zenoh
+        try:
+            self._session.get(
+                key,
+                _callback(z, att.on_reply, att.on_drop),
+                payload=body,
+                encoding=z.Encoding(content_type),
+                attachment=content_type.encode(),
+                timeout=max(timeout_s, 0.001),
+            )
+        except Exception as e:  # session closed underneath us, ...
+            raise ConnectionError_(f"zenoh query on {key} failed to start: {e}") from e
+        return att
+
+    def _outcome(self, att: _Attempt) -> PlanResponse:
+        """Turn a finished attempt into a response, a final error, or a _Retry."""
+        if att.kind == "ok":
+            return decode_response(att.payload, att.encoding or None)
+        if att.kind == "err":
+            if att.payload == b"Timeout" and att.encoding.startswith("zenoh/"):  # zenoh's own query timeout
+                raise _Retry(Timeout(f"no answer from {att.key} within {att.timeout_s:.3f} s"))
+            try:
+                info = decode_error(att.payload, att.encoding or None)
+            except SchemaError:
+                info = ErrorInfo("internal", f"undecodable error reply from {att.key}: {att.payload[:200]!r}")
+            err = PlanningError(info, replica_id=att.replica_id)
+            if info.code == "unavailable":
+                raise _Retry(err)
+            raise err
+        elapsed = time.monotonic() - att.started
+        if elapsed >= 0.9 * att.timeout_s:
+            raise _Retry(Timeout(f"no answer from {att.key} within {att.timeout_s:.3f} s"))
+        raise _Retry(ConnectionError_(f"no planner answered on {att.key} (it vanished or none is reachable via "
+                                      f"{', '.join(self.endpoints)}); is grasp-service running?"))
+
+    def _plan_next(self, tried: set[str], remaining: float) -> tuple[str, str | None, float]:
+        rid = self._pick(tried)
+        key = KEY_REPLICA_PLAN.format(replica_id=rid) if rid is not None else KEY_PLAN
+        timeout = remaining
+        if rid is not None and self._others_left(tried | {rid}):
+            timeout = max(remaining / 2, min(remaining, 0.05))
+        return key, rid, timeout
+
+    # ------------------------------------------------------------ the call, sync and async
+    def request(self, body: bytes, content_type: str, deadline: float,
+                rebuild: Callable[[float], bytes] | None = None) -> PlanResponse:
+        """Send ``body`` and return the decoded response, retrying other replicas until ``deadline`` (monotonic).
+
+        ``rebuild(remaining_s)``, when given, re-encodes the request for a retry so
+        that its ``deadline_ms`` says what is left rather than the original budget.
+        """
+        tried: set[str] = set()
+        last: Exception | None = None
+        first_fail: float | None = None
+        backoff = 0.02
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise _final(last, deadline)
+            key, rid, timeout = self._plan_next(tried, remaining)
+            if last is not None and rebuild is not None:
+                body = rebuild(remaining)
+            att = self._start(key, body, content_type, timeout)
+            att.done.wait(timeout + 0.5)
+            try:
+                return self._outcome(att)
+            except _Retry as r:
+                last = r.error
+                self._after_failure(rid, tried, r)
+                if rid is None:
+                    now = time.monotonic()
+                    first_fail = first_fail or now
+                    if now - first_fail > self.connect_grace_s or isinstance(r.error, Timeout):
+                        raise r.error from None
+                    time.sleep(min(backoff, max(0.0, deadline - now)))
+                    backoff = min(backoff * 2, 0.2)
+
+    async def request_async(self, body: bytes, content_type: str, deadline: float,
+                            rebuild: Callable[[float], bytes] | None = None) -> PlanResponse:
+        """As :meth:`request`, awaiting the reply without blocking the event loop."""
+        loop = asyncio.get_running_loop()
+        tried: set[str] = set()
+        last: Exception | None = None
+        first_fail: float | None = None
+        backoff = 0.02
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise _final(last, deadline)
+            key, rid, timeout = self._plan_next(tried, remaining)
+            if last is not None and rebuild is not None:
+                body = rebuild(remaining)
+            att = self._start(key, body, content_type, timeout, loop)
+            assert att.future is not None
+            try:
+                await asyncio.wait_for(asyncio.shield(att.future), timeout + 0.5)
+            except asyncio.TimeoutError:
+                pass
+            try:
+                return self._outcome(att)
+            except _Retry as r:
+                last = r.error
+                self._after_failure(rid, tried, r)
+                if rid is None:
+                    now = time.monotonic()
+                    first_fail = first_fail or now
+                    if now - first_fail > self.connect_grace_s or isinstance(r.error, Timeout):
+                        raise r.error from None
+                    await asyncio.sleep(min(backoff, max(0.0, deadline - now)))
+                    backoff = min(backoff * 2, 0.2)
+
+    def _after_failure(self, rid: str | None, tried: set[str], r: _Retry) -> None:
+        if rid is not None:
+            tried.add(rid)
+            if r.bench:
+                self._bench(rid)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._sub.undeclare()
+        except Exception:
+            pass
+        try:
+            self._session.close()
+        except Exception:
+            pass
+
+
+def _final(last: Exception | None, deadline: float) -> Exception:
+    if isinstance(last, Timeout) or last is None:
+        return Timeout(f"no answer within the deadline{f' (last: {last})' if last else ''}")
+    if isinstance(last, ConnectionError_):
+        return last
+    return Timeout(f"deadline passed; last error: {last}")

@@ -1,0 +1,94 @@
+"""The one wire schema of the grasp service, shared by client and service.
+
+Types are frozen, validated dataclasses (see :mod:`client._types` for the
+decisions); two encodings (see :mod:`client._codec` for the byte layout):
+JSON (``application/json``, images base64 — easy with curl) and binary
+(``application/x-grasp-v1``: prefix + JSON header + raw buffers, no base64).
+Every decoding failure raises :class:`client.errors.SchemaError` naming the
+field and the fix; constructing a type with a bad value raises it too.
+
+Example::
+
+    import numpy as np
+    from client.schema import Image, Intrinsics, PlanRequest, encode_request, decode_request, CONTENT_TYPE_BINARY
+    req = PlanRequest("r1", Image.from_array(rgb), Image.from_array(depth_m.astype(np.float32)),
+                      Intrinsics(615.0, 615.0, 320.0, 240.0, 640, 480))
+    wire = encode_request(req, binary=True)
+    assert decode_request(wire, CONTENT_TYPE_BINARY) == req
+"""
+
+from __future__ import annotations
+
+from client._codec import (
+    CONTENT_TYPE_BINARY,
+    CONTENT_TYPE_JSON,
+    FORMAT_VERSION,
+    MAGIC,
+    decode_error,
+    decode_request,
+    decode_response,
+    encode_error,
+    encode_request,
+    encode_request_parts,
+    encode_response,
+    media_type,
+)
+from client._types import (
+    COMPRESSED_ENCODINGS,
+    DEPTH_ENCODINGS,
+    ENCODINGS,
+    ERROR_CODES,
+    MASK_ENCODINGS,
+    RAW_ENCODINGS,
+    RGB_ENCODINGS,
+    SCHEMA_VERSION,
+    CandidateInfo,
+    ErrorInfo,
+    GraspInfo,
+    GripperSpec,
+    Image,
+    Intrinsics,
+    ParamValue,
+    PlanRequest,
+    PlanResponse,
+    RectPx,
+    RuleFailureInfo,
+    check_request,
+)
+from client.errors import SchemaError
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "FORMAT_VERSION",
+    "MAGIC",
+    "CONTENT_TYPE_JSON",
+    "CONTENT_TYPE_BINARY",
+    "ENCODINGS",
+    "RAW_ENCODINGS",
+    "COMPRESSED_ENCODINGS",
+    "RGB_ENCODINGS",
+    "DEPTH_ENCODINGS",
+    "MASK_ENCODINGS",
+    "ERROR_CODES",
+    "Intrinsics",
+    "Image",
+    "GripperSpec",
+    "ParamValue",
+    "PlanRequest",
+    "RectPx",
+    "RuleFailureInfo",
+    "GraspInfo",
+    "CandidateInfo",
+    "PlanResponse",
+    "ErrorInfo",
+    "SchemaError",
+    "check_request",
+    "encode_request",
+    "encode_request_parts",
+    "decode_request",
+    "encode_response",
+    "decode_response",
+    "encode_error",
+    "decode_error",
+    "media_type",
+]
