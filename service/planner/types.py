@@ -34,6 +34,8 @@ __all__ = [
     "Candidate",
     "Grasp",
     "PlanResult",
+    "FitTrace",
+    "ObjectTrace",
 ]
 
 
@@ -193,6 +195,9 @@ class PlannerParams:
     * ``em_variant``: ``"fuzzy"`` (the paper's, for K ≥ 2) or ``"standard"``.
     * ``n_points``: points sampled from the object's pixels for the fit.
     * ``seed``: every random draw is seeded from it; equal inputs, equal output.
+    * ``score_all_candidates``: compute S(R) also for rectangles that already
+      broke the width or collision rule (default False: their ``quality`` is
+      NaN and only the rules they broke are listed; it saves time).
     """
 
     weight_color: float = 0.6
@@ -212,6 +217,7 @@ class PlannerParams:
     min_object_px: int = 80
     max_objects: int = 8
     seed: int = 0
+    score_all_candidates: bool = False
 
     def __post_init__(self) -> None:
         for name in ("weight_color", "weight_depth"):
@@ -232,6 +238,8 @@ class PlannerParams:
         if self.em_variant not in ("fuzzy", "standard"):
             raise PlannerInputError("params.em_variant", f"must be 'fuzzy' or 'standard', got {self.em_variant!r}")
         _finite_positive("params.em_tol", self.em_tol)
+        if not isinstance(self.score_all_candidates, bool):
+            raise PlannerInputError("params.score_all_candidates", f"must be True or False, got {self.score_all_candidates!r}")
         for name, lo, hi in (
             ("n_pairs", 1, 100_000),
             ("k_max", 1, 32),
@@ -345,6 +353,35 @@ class Grasp:
     candidate: Candidate
 
 
+@dataclass(frozen=True, eq=False)
+class FitTrace:
+    """One mixture fit of one object at one K (for the overlay and diagnostics).
+
+    ``weights`` (K,), ``means_px`` (K, 2) as (u, v), ``covariances_px2``
+    (K, 2, 2); ``variant`` ``"closed_form"`` | ``"standard"`` | ``"fuzzy"``;
+    ``iterations`` EM iterations (0 for the closed form); ``converged``.
+    """
+
+    k: int
+    weights: np.ndarray
+    means_px: np.ndarray
+    covariances_px2: np.ndarray
+    variant: str
+    iterations: int
+    converged: bool
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectTrace:
+    """What the planner did for one object: its sampled points (n, 2) (u, v) and every fit tried."""
+
+    object_id: int
+    points_px: np.ndarray
+    fits: tuple[FitTrace, ...]
+    k_chosen: int | None
+    touches_border: bool = False
+
+
 @dataclass(frozen=True)
 class PlanResult:
     """The planner's whole answer.
@@ -355,6 +392,9 @@ class PlanResult:
     found (absent when none). ``em_iterations``: object id → {K: iterations}.
     ``timings_ms``: stage name → milliseconds. ``message``: why the result is
     empty or has no viable grasp ("" when all is well).
+    ``objects``: per object, the sampled points and every fit tried (the
+    overlay draws them). ``segmentation_method``: ``"background"`` |
+    ``"plane"`` | ``"mask"`` (from segmentation).
     """
 
     grasps: tuple[Grasp, ...]
@@ -365,6 +405,8 @@ class PlanResult:
     n_objects: int
     message: str = ""
     object_masks: tuple[np.ndarray, ...] = field(default=(), repr=False, compare=False)
+    objects: tuple[ObjectTrace, ...] = field(default=(), repr=False, compare=False)
+    segmentation_method: str = ""
 
     @property
     def viable(self) -> bool:

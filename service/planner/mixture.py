@@ -1,0 +1,338 @@
+"""Gaussian mixtures of an object's 2-D shape (paper Eq. 5-20).
+
+Points
+    :func:`sample_points` draws ``n`` pixels of the object mask uniformly *with
+    replacement* (``n = params.n_points``, 400 by default; all pixels when the
+    object has fewer) and adds uniform sub-pixel jitter in [-0.5, 0.5) px, so
+    the data are continuous and a covariance can never collapse onto one row.
+    Coordinates are ``(u, v)`` in pixels.
+
+Fits
+    * K = 1: closed form (Eq. 19-20), no iteration.
+    * K >= 2: standard EM (Eq. 9-12) or fuzzy EM (Eq. 13-18), both in the log
+      domain: ``log(w_i p_i(x_t))`` is computed directly and normalised with a
+      log-sum-exp, so nothing underflows.
+
+Decisions where the paper is silent (ALGORITHM.md "Open"):
+    * Fuzziness ``m`` = ``params.fuzziness`` = 1.5. The fuzzy membership is
+      Eq. 14 rewritten as a softmax of ``log(w_i p_i) / (m - 1)`` (equal to
+      Eq. 15, checked in the tests); the updates weigh points by ``u_it^m``.
+      As m -> 1 the membership becomes the hard (k-means-like) assignment; at
+      m = 2 it is the standard EM posterior squared-and-renormalised.
+    * Initialisation: seeded k-means++ (D^2 sampling) picks K centres from the
+      points, refined by at most 3 Lloyd (k-means) steps; the hard
+      assignment to the nearest centre gives the initial weights, means and
+      covariances (as scikit-learn's default ``init_params="kmeans"``). The
+      same init is used by both variants.
+    * Convergence: stop when the change of the mean log-likelihood per point
+      (of the plain mixture density, computed in every E-step anyway) is below
+      ``tol`` -- the same test as scikit-learn's ``GaussianMixture(tol=...)``,
+      so iteration counts compare like for like -- or after ``max_iters``.
+    * Regularisation: ``reg_px2`` (default 0.25 px^2) is added to the
+      diagonal of every covariance after each M-step.
+    * Speed: the points are centred and scaled once; the E-step is one
+      ``(K, 6) @ (6, n)`` product of quadratic-form coefficients with the
+      feature rows ``[1, x, y, x^2, xy, y^2]`` and the M-step is one
+      ``(K, n) @ (n, 6)`` product giving every sufficient statistic. 2x2
+      inverses and determinants are closed form.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .types import PlannerInputError
+
+__all__ = [
+    "Mixture",
+    "sample_points",
+    "sample_points_flat",
+    "fit_single",
+    "fit_em",
+    "fit_fuzzy_em",
+    "fit_mixture",
+    "prepare",
+    "log_weighted_densities",
+    "fuzzy_memberships",
+    "mean_log_likelihood",
+    "DEFAULT_REG_PX2",
+]
+
+DEFAULT_REG_PX2 = 0.25
+_LLOYD_ITERS = 3
+_LOG_2PI = math.log(2.0 * math.pi)
+
+
+@dataclass(frozen=True, eq=False)
+class Mixture:
+    """A fitted 2-D Gaussian mixture in pixel coordinates.
+
+    ``weights`` (K,), ``means_px`` (K, 2) as (u, v), ``covariances_px2``
+    (K, 2, 2). ``iterations``: EM iterations (0 for the closed form).
+    ``log_likelihood``: mean log-likelihood per point at the end.
+    ``variant``: ``"closed_form"``, ``"standard"`` or ``"fuzzy"``.
+    """
+
+    weights: np.ndarray
+    means_px: np.ndarray
+    covariances_px2: np.ndarray
+    iterations: int
+    converged: bool
+    log_likelihood: float
+    variant: str
+
+    @property
+    def k(self) -> int:
+        return int(self.weights.shape[0])
+
+
+def sample_points(mask: np.ndarray, n_points: int, rng: np.random.Generator) -> np.ndarray:
+    """``n_points`` jittered (u, v) samples of the True pixels of ``mask`` (see module doc)."""
+    if not isinstance(mask, np.ndarray) or mask.ndim != 2:
+        raise PlannerInputError("mask", "must be a 2-D boolean array")
+    return sample_points_flat(np.flatnonzero(mask), mask.shape[1], n_points, rng)
+
+
+def sample_points_flat(flat: np.ndarray, width: int, n_points: int, rng: np.random.Generator) -> np.ndarray:
+    """As :func:`sample_points`, from the flat (row-major) indices of the object's pixels in an image ``width`` wide."""
+    if flat.size == 0:
+        raise PlannerInputError("mask", "the object has no pixels")
+    if flat.size > n_points:
+        flat = flat[rng.integers(0, flat.size, n_points)]
+    v, u = np.divmod(flat, width)
+    pts = np.empty((flat.size, 2))
+    pts[:, 0] = u
+    pts[:, 1] = v
+    pts += rng.random(pts.shape) - 0.5
+    return pts
+
+
+def _check_points(points: np.ndarray, k: int) -> None:
+    if not isinstance(points, np.ndarray) or points.ndim != 2 or points.shape[1] != 2:
+        raise PlannerInputError("points", f"must be an n×2 array of (u, v), got {getattr(points, 'shape', None)}")
+    if points.shape[0] < max(2, k):
+        raise PlannerInputError("points", f"need at least {max(2, k)} points for K={k}, got {points.shape[0]}")
+    if not np.all(np.isfinite(points)):
+        raise PlannerInputError("points", "contain NaN or inf")
+
+
+def fit_single(points: np.ndarray, reg_px2: float = DEFAULT_REG_PX2) -> Mixture:
+    """K = 1 in closed form (Eq. 19-20): mean and (biased, 1/n) covariance, plus ``reg_px2`` on the diagonal."""
+    _check_points(points, 1)
+    mu = points.mean(axis=0)
+    d = points - mu
+    s = (d.T @ d) / points.shape[0]
+    cov = s + reg_px2 * np.eye(2)
+    a, b, c = cov[0, 0], cov[0, 1], cov[1, 1]
+    det = a * c - b * b
+    tr = (c * s[0, 0] - 2 * b * s[0, 1] + a * s[1, 1]) / det  # trace(cov^-1 s)
+    ll = -_LOG_2PI - 0.5 * math.log(det) - 0.5 * tr
+    return Mixture(np.ones(1), mu[None].copy(), cov[None], 0, True, float(ll), "closed_form")
+
+
+def mean_log_likelihood(points: np.ndarray, mixture: Mixture) -> float:
+    """Mean of ``log p(x_t | Theta)`` (Eq. 5, 8) by the textbook formula."""
+    lw = log_weighted_densities(points, mixture.weights, mixture.means_px, mixture.covariances_px2)
+    mx = lw.max(axis=0)
+    return float(np.mean(mx + np.log(np.exp(lw - mx).sum(axis=0))))
+
+
+def log_weighted_densities(points: np.ndarray, weights: np.ndarray, means: np.ndarray, covs: np.ndarray) -> np.ndarray:
+    """``log(w_i p_i(x_t))`` (Eq. 6), shape (K, n), by the textbook formula (used for checks and the overlay)."""
+    out = np.empty((weights.shape[0], points.shape[0]))
+    for i in range(weights.shape[0]):
+        d = points - means[i]
+        inv = np.linalg.inv(covs[i])
+        maha = np.einsum("ni,ij,nj->n", d, inv, d)
+        out[i] = math.log(weights[i]) - 0.5 * maha - 0.5 * math.log(np.linalg.det(covs[i])) - _LOG_2PI
+    return out
+
+
+def fuzzy_memberships(log_wp: np.ndarray, m: float) -> np.ndarray:
+    """Eq. 15 in the log domain: ``u_it = softmax_i(log(w_i p_i) / (m - 1))``; shape (K, n)."""
+    a = log_wp / (m - 1.0)
+    a = a - a.max(axis=0)
+    e = np.exp(a)
+    return e / e.sum(axis=0)
+
+
+def _kmeanspp_init(feats: "_Features", k: int, rng: np.random.Generator) -> np.ndarray:
+    """Seeded k-means++ centres refined by Lloyd steps -> one-hot assignment (K, n).
+
+    Squared distances to all centres are one product ``(K, 6) @ (6, n)`` of
+    rows ``[|c|^2, -2cx, -2cy, 1, 0, 1]`` with the feature rows.
+    """
+    z, f = feats.z, feats.f
+    n = z.shape[0]
+    centres = np.empty((k, 2))
+    centres[0] = z[rng.integers(n)]
+    d2 = f[3] + f[5] - 2.0 * (centres[0, 0] * f[1] + centres[0, 1] * f[2]) + centres[0] @ centres[0]
+    draws = rng.random(k)
+    for j in range(1, k):
+        cs = np.cumsum(np.maximum(d2, 0.0))
+        idx = min(int(np.searchsorted(cs, draws[j] * cs[-1])), n - 1)
+        centres[j] = z[idx]
+        d2 = np.minimum(d2, f[3] + f[5] - 2.0 * (centres[j, 0] * f[1] + centres[j, 1] * f[2]) + centres[j] @ centres[j])
+    ks = np.arange(k)[:, None]
+    q = np.zeros((k, 6))
+    q[:, 3] = 1.0
+    q[:, 5] = 1.0
+    lab = None
+    for _ in range(_LLOYD_ITERS + 1):
+        q[:, 0] = (centres * centres).sum(axis=1)
+        q[:, 1:3] = -2.0 * centres
+        new = (q @ f).argmin(axis=0)
+        if lab is not None and np.array_equal(new, lab):
+            break
+        lab = new
+        r = (lab == ks).astype(np.float64)
+        st = r @ feats.ft[:, :3]
+        cnt = st[:, 0]
+        nz = cnt > 0
+        centres[nz] = st[nz, 1:3] / cnt[nz, None]
+    return (lab == ks).astype(np.float64)
+
+
+def prepare(points: np.ndarray):
+    """Check the points once and precompute their features, to pass as ``features=`` to fits of several K."""
+    _check_points(points, 1)
+    return _Features(points)
+
+
+class _Features:
+    """Centred/scaled points and their quadratic feature rows (6, n)."""
+
+    def __init__(self, points: np.ndarray):
+        self.centre = points.mean(axis=0)
+        z = points - self.centre
+        self.scale = float(np.sqrt((z * z).sum() / z.shape[0] / 2.0)) or 1.0
+        z = z / self.scale
+        self.z = z
+        x, y = z[:, 0], z[:, 1]
+        f = np.empty((6, z.shape[0]))
+        f[0] = 1.0
+        f[1] = x
+        f[2] = y
+        f[3] = x * x
+        f[4] = x * y
+        f[5] = y * y
+        self.f = f
+        self.ft = np.ascontiguousarray(f.T)
+
+
+def _mstep(stats: np.ndarray, reg: float):
+    """Sufficient statistics (K, 6) -> per-component (w, mx, my, a, b, c) and the E-step rows (K, 6).
+
+    Pure-Python floats: for K <= ~8 this is several times faster than numpy on
+    (K,)-sized arrays. ``a, b, c`` are the covariance entries (xx, xy, yy),
+    regularised; the rows ``q_i`` satisfy ``q_i . [1,x,y,x^2,xy,y^2] =
+    log(w_i p_i(x))``.
+    """
+    rows = stats.tolist()
+    total = 0.0
+    for r in rows:
+        total += max(r[0], 1e-12)
+    comps = []
+    q = []
+    log = math.log
+    for r in rows:
+        nk = max(r[0], 1e-12)
+        mx = r[1] / nk
+        my = r[2] / nk
+        a = max(r[3] / nk - mx * mx, 0.0) + reg
+        b = r[4] / nk - mx * my
+        c = max(r[5] / nk - my * my, 0.0) + reg
+        w = nk / total
+        det = max(a * c - b * b, 1e-300)
+        p00 = c / det
+        p01 = -b / det
+        p11 = a / det
+        g0 = p00 * mx + p01 * my
+        g1 = p01 * mx + p11 * my
+        comps.append((w, mx, my, a, b, c))
+        q.append((log(w) - _LOG_2PI - 0.5 * log(det) - 0.5 * (g0 * mx + g1 * my), g0, g1, -0.5 * p00, -p01, -0.5 * p11))
+    return comps, np.array(q)
+
+
+def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, features=None) -> Mixture:
+    if features is None:
+        _check_points(points, k)
+        feats = _Features(points)
+    else:  # precomputed by prepare(), which checked the points
+        feats = features
+        if points.shape[0] < max(2, k):
+            _check_points(points, k)
+    reg = reg_px2 / (feats.scale * feats.scale)
+    r = _kmeanspp_init(feats, k, rng)
+    comps, q = _mstep(r @ feats.ft, reg)
+    f = feats.f
+    prev = -np.inf
+    inv_m1 = 0.0 if fuzzy_m is None else 1.0 / (fuzzy_m - 1.0)
+    inv_n = 1.0 / points.shape[0]
+    converged = False
+    it = 0
+    ll = -np.inf
+    while it < max_iters:
+        lw = q @ f  # (K, n) = log(w_i p_i(x_t))
+        mx = lw.max(axis=0)
+        lw -= mx
+        e = np.exp(lw)
+        s = e.sum(axis=0)
+        ll = float((np.log(s) + mx).sum()) * inv_n
+        if abs(ll - prev) < tol:
+            converged = True
+            break
+        prev = ll
+        if fuzzy_m is None:
+            wts = e / s  # posterior p(i | x_t), Eq. 9
+        else:
+            # Eq. 15 in the log domain: log u = a - log(sum_j exp a_j), a = (log w_i p_i - max) / (m - 1)
+            if inv_m1 == 2.0:  # m = 1.5: exp(2 t) = e * e
+                ea = e * e
+                lw *= 2.0
+            else:
+                lw *= inv_m1
+                ea = np.exp(lw)
+            lw -= np.log(ea.sum(axis=0))
+            lw *= fuzzy_m
+            wts = np.exp(lw)  # Eq. 16-18 weights u_it^m
+        comps, q = _mstep(wts @ feats.ft, reg)
+        it += 1
+    w, mxs, mys, a, b, c = (np.array(col) for col in zip(*comps))
+    s = feats.scale
+    means = np.stack([mxs * s + feats.centre[0], mys * s + feats.centre[1]], axis=1)
+    covs = np.empty((k, 2, 2))
+    covs[:, 0, 0] = a * s * s
+    covs[:, 0, 1] = covs[:, 1, 0] = b * s * s
+    covs[:, 1, 1] = c * s * s
+    ll_px = ll - 2.0 * math.log(s)  # density in px units
+    return Mixture(w.copy(), means, covs, it, converged, ll_px, "standard" if fuzzy_m is None else "fuzzy")
+
+
+def fit_em(points: np.ndarray, k: int, rng: np.random.Generator, tol: float = 1e-4, max_iters: int = 200,
+           reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+    """Standard EM (Eq. 9-12), log domain, k-means++ init (see module doc)."""
+    return _run_em(points, k, rng, tol, max_iters, reg_px2, None, features)
+
+
+def fit_fuzzy_em(points: np.ndarray, k: int, rng: np.random.Generator, m: float = 1.5, tol: float = 1e-4,
+                 max_iters: int = 200, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+    """Fuzzy EM (Eq. 13-18) with fuzziness ``m`` > 1, log domain, same init and stop test as :func:`fit_em`."""
+    if not m > 1.0:
+        raise PlannerInputError("params.fuzziness", f"m must be > 1, got {m}")
+    return _run_em(points, k, rng, tol, max_iters, reg_px2, float(m), features)
+
+
+def fit_mixture(points: np.ndarray, k: int, rng: np.random.Generator, variant: str = "fuzzy", m: float = 1.5,
+                tol: float = 1e-4, max_iters: int = 200, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+    """The paper's choice: K = 1 closed form; K >= 2 fuzzy (or standard) EM. ``features``: from :func:`prepare`."""
+    if k == 1:
+        return fit_single(points, reg_px2)
+    if variant == "fuzzy":
+        return fit_fuzzy_em(points, k, rng, m, tol, max_iters, reg_px2, features)
+    if variant == "standard":
+        return fit_em(points, k, rng, tol, max_iters, reg_px2, features)
+    raise PlannerInputError("params.em_variant", f"must be 'fuzzy' or 'standard', got {variant!r}")

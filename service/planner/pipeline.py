@@ -1,0 +1,215 @@
+"""The whole planner: segmentation, then per object the adaptive K loop of Sect. 4.3.
+
+For K = 1, 2, ..., ``params.k_max``: fit (K = 1 closed form; K >= 2 fuzzy or
+standard EM per ``params.em_variant``), one rectangle per component
+(Eq. 21-22), the rules (width <= max opening, plates free of every object,
+S(R) > ``params.quality_threshold``); stop at the first K with a proper
+rectangle. Every candidate of every K tried is returned with its failures.
+
+Decisions where the paper is silent:
+    * Largest K: ``params.k_max`` (6). When no K gives a proper rectangle the
+      result still lists every candidate as a non-viable grasp, ranked by
+      S(R), and ``message`` says why.
+    * Randomness: one ``np.random.default_rng([params.seed, object_id])`` per
+      object drives point sampling, EM initialisation and the S(R) draws, so
+      equal inputs give equal outputs.
+    * S(R) is computed only for rectangles that passed the width and
+      collision rules, unless ``params.score_all_candidates``; the others get
+      ``quality = NaN`` and list the rules they broke.
+    * Collision is tested against the union of all objects' masks (a plate on
+      a neighbour collides too); contacts use the object's own mask.
+    * An object touching the image border is planned, and ``message`` warns
+      that its shape is incomplete.
+    * ``grasps``: for an object with a proper K, every candidate of that K
+      (viable and not); for an object without, every candidate of every K
+      (all non-viable), so a client always gets the best failed attempts.
+      Ranked viable first, each group by S(R) descending. Candidates without
+      depth cannot be placed in 3-D and appear only in ``candidates``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from . import mixture as _mx
+from . import pose as _pose
+from . import quality as _q
+from . import rectangles as _rect
+from .objectview import ObjectView
+from .types import (Candidate, CameraIntrinsics, FitTrace, Grasp, GripperSpec, ObjectTrace, PlannerError,
+                    PlannerInputError, PlannerParams, PlanResult, RGBDFrame, RuleFailure)
+
+__all__ = ["plan"]
+
+
+class _MaskSegmentation:
+    """Private stand-in used only while service/planner/segment.py does not exist (mask input only)."""
+
+    def __init__(self, labels, masks, method, support_plane=None, message=""):
+        self.labels, self.object_masks, self.method = labels, masks, method
+        self.support_plane, self.message = support_plane, message
+
+
+def _fallback_segment(frame: RGBDFrame, params: PlannerParams, mask) -> _MaskSegmentation:
+    import cv2
+
+    if not isinstance(mask, np.ndarray) or mask.ndim != 2 or mask.shape != (frame.height, frame.width):
+        raise PlannerInputError("mask", f"must be a {frame.height}×{frame.width} bool/uint8 array, got {getattr(mask, 'shape', type(mask).__name__)}")
+    if mask.dtype not in (np.bool_, np.uint8):
+        raise PlannerInputError("mask", f"must be bool or uint8, got {mask.dtype}")
+    n, lab, stats, _ = cv2.connectedComponentsWithStats((mask > 0).astype(np.uint8), connectivity=8)
+    ids = [i for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= params.min_object_px]
+    ids.sort(key=lambda i: -stats[i, cv2.CC_STAT_AREA])
+    ids = ids[: params.max_objects]
+    labels = np.zeros(mask.shape, np.int32)
+    masks = []
+    for j, i in enumerate(ids, start=1):
+        m = lab == i
+        labels[m] = j
+        masks.append(m)
+    msg = "" if masks else f"the mask has no component of at least {params.min_object_px} px"
+    return _MaskSegmentation(labels, tuple(masks), "mask", None, msg)
+
+
+def _segment(frame, intrinsics, params, background, mask):
+    try:
+        from . import segment as seg_mod
+    except ModuleNotFoundError as e:  # only while the module is not written yet
+        if e.name != __package__ + ".segment":
+            raise
+        seg_mod = None
+    if seg_mod is not None:
+        return seg_mod.segment(frame, intrinsics, params, background=background, mask=mask)
+    if mask is None:
+        raise PlannerError("segmentation: service/planner/segment.py is not available yet; pass mask=")
+    return _fallback_segment(frame, params, mask)
+
+
+def _validate(frame, intrinsics, gripper, params, background) -> None:
+    for name, obj, typ in (("frame", frame, RGBDFrame), ("intrinsics", intrinsics, CameraIntrinsics),
+                           ("gripper", gripper, GripperSpec), ("params", params, PlannerParams)):
+        if not isinstance(obj, typ):
+            raise PlannerInputError(name, f"must be a {typ.__name__}, got {type(obj).__name__}")
+    frame.check_matches(intrinsics)
+    if background is not None:
+        if not isinstance(background, RGBDFrame):
+            raise PlannerInputError("background", f"must be an RGBDFrame, got {type(background).__name__}")
+        if background.rgb.shape != frame.rgb.shape:
+            raise PlannerInputError("background", f"is {background.width}×{background.height} but the frame is {frame.width}×{frame.height}")
+    d = frame.depth_m
+    coarse = d[::8, ::8]
+    if not np.any(coarse > 0):  # NaN compares False
+        if not np.any(d > 0):
+            raise PlannerInputError("depth_m", "has no valid pixel (all 0, negative or NaN); check the depth file and --depth-scale")
+
+
+def _touches_border(m: np.ndarray) -> bool:
+    return bool(m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any())
+
+
+def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = GripperSpec(),
+         params: PlannerParams = PlannerParams(), background: RGBDFrame | None = None,
+         mask: np.ndarray | None = None) -> PlanResult:
+    """Plan grasps for every object in ``frame`` (see the module doc and PLANNER_CONTRACT.md)."""
+    t_start = time.perf_counter()
+    _validate(frame, intrinsics, gripper, params, background)
+    seg = _segment(frame, intrinsics, params, background, mask)
+    t_seg = time.perf_counter()
+    tm = {"fit": 0.0, "rectangles": 0.0, "quality": 0.0, "pose": 0.0}
+    masks = tuple(seg.object_masks)
+    collide_mask = masks[0] if len(masks) == 1 else (seg.labels > 0 if masks else None)
+    plane = getattr(seg, "support_plane", None)
+    up = None
+    if plane is not None:
+        up = np.asarray(plane[:3], float)
+        up = up / np.linalg.norm(up)
+    depth = frame.depth_m
+    candidates: list[Candidate] = []
+    k_chosen: dict[int, int] = {}
+    em_iters: dict[int, dict[int, int]] = {}
+    traces: list[ObjectTrace] = []
+    ref_depths: dict[int, float] = {}
+    notes: list[str] = []
+    views: list[ObjectView] = []
+    for obj_id, m in enumerate(masks, start=1):
+        t0 = time.perf_counter()
+        rng = np.random.default_rng([params.seed, obj_id])
+        view = ObjectView(m, depth, collide_mask)
+        views.append(view)
+        pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
+        feats = _mx.prepare(pts)
+        tm["fit"] += time.perf_counter() - t0
+        border = _touches_border(m)
+        if border:
+            notes.append(f"object {obj_id} touches the image border; its shape is incomplete")
+        fits: list[FitTrace] = []
+        em_iters[obj_id] = {}
+        chosen = None
+        for k in range(1, params.k_max + 1):
+            if pts.shape[0] < 3 * k:
+                notes.append(f"object {obj_id}: too few points ({pts.shape[0]}) for K={k}")
+                break
+            t0 = time.perf_counter()
+            mix = _mx.fit_mixture(pts, k, rng, params.em_variant, params.fuzziness, params.em_tol, params.em_max_iters,
+                                  features=feats)
+            t1 = time.perf_counter()
+            tm["fit"] += t1 - t0
+            em_iters[obj_id][k] = mix.iterations
+            fits.append(FitTrace(k, mix.weights, mix.means_px, mix.covariances_px2, mix.variant, mix.iterations, mix.converged))
+            any_proper = False
+            for i in range(k):
+                t0 = time.perf_counter()
+                rect = _rect.rectangle_from_gaussian(mix.means_px[i], mix.covariances_px2[i], params)
+                d_at = _rect.object_depth_at(rect, view)
+                width_m, _, fails = _rect.check_geometry(rect, d_at, view, intrinsics, gripper)
+                t1 = time.perf_counter()
+                tm["rectangles"] += t1 - t0
+                if d_at is None:
+                    s = 0.0
+                elif fails and not params.score_all_candidates:
+                    s = float("nan")  # already improper: S(R) is not needed (params.score_all_candidates)
+                else:
+                    s = _q.quality(rect, view, intrinsics, rng, params.n_pairs, d_at, up)
+                if not s > params.quality_threshold and not (s != s):
+                    fails.append(RuleFailure("quality", s, params.quality_threshold,
+                                             f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}"))
+                tm["quality"] += time.perf_counter() - t1
+                c = Candidate(rect, s, k, i, obj_id, width_m, tuple(fails))
+                if d_at is not None:
+                    ref_depths[id(c)] = d_at
+                candidates.append(c)
+                any_proper |= c.proper
+            if any_proper:
+                chosen = k
+                k_chosen[obj_id] = k
+                break
+        traces.append(ObjectTrace(obj_id, pts, tuple(fits), chosen, border))
+        if chosen is None:
+            notes.append(f"object {obj_id}: no proper rectangle for K = 1..{max(em_iters[obj_id], default=0)}")
+    t0 = time.perf_counter()
+    grasps = []
+    for c in candidates:
+        d_at = ref_depths.get(id(c))
+        if d_at is None:
+            continue  # no depth: it cannot be placed in 3-D (its failure says so)
+        if c.object_id in k_chosen and c.k != k_chosen[c.object_id]:
+            continue  # a proper K was found: only its candidates become grasps
+        pos, quat, width_m, _ = _pose.grasp_pose(c.rect, d_at, views[c.object_id - 1], intrinsics, gripper, plane)
+        grasps.append(Grasp(pos, quat, width_m, c.quality, c.object_id, c.proper, c))
+    grasps.sort(key=lambda g: (not g.viable, -g.quality if g.quality == g.quality else math.inf))
+    tm["pose"] += time.perf_counter() - t0
+    t_end = time.perf_counter()
+    timings = {"segment": (t_seg - t_start) * 1e3}
+    timings.update({k: v * 1e3 for k, v in tm.items()})
+    timings["total"] = (t_end - t_start) * 1e3
+    if not masks:
+        message = seg.message or "no object found in the frame"
+    elif not any(g.viable for g in grasps):
+        message = "no viable grasp: " + "; ".join(notes)
+    else:
+        message = "; ".join(notes)
+    return PlanResult(tuple(grasps), tuple(candidates), k_chosen, em_iters, timings, len(masks), message,
+                      masks, tuple(traces), seg.method)

@@ -1,0 +1,176 @@
+"""Eq. 1 back-projection and rectangle -> 7-D gripper configuration.
+
+Frame: the camera optical frame (x right, y down, z forward), metres.
+Quaternion order (x, y, z, w). Gripper axes (columns of its rotation):
+x = opening direction (plate to plate, along the rectangle's width),
+y = along the plates, z = approach, pointing into the object.
+
+Decisions where the paper is silent:
+    * Approach: minus the top-surface normal, the normal of a plane fitted
+      (least squares) to the object's 3-D points on an 11x11 grid over the rectangle
+      whose depth is within ``SURFACE_TOLERANCE_M`` of the rectangle's object
+      depth; when fewer than 6 such points exist or they are collinear, the
+      support-plane normal, else the optical axis (top-down).
+    * Position: on the ray through the rectangle's centre pixel (so it
+      projects exactly onto the centre), at *mid-height*: halfway between the
+      top surface (the object's depth at the rectangle) and the support below
+      it -- the support plane when segmentation gives one, else the median
+      depth of the pixels of no object on a grid over the rectangle doubled. Plates closing at
+      mid-height hold an object better than at its top edge. When no support
+      is found (or it is not at least 2 mm below the top), the position is at
+      the top surface.
+    * Opening to command: the rectangle's width in metres, capped at the
+      gripper's maximum opening.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .objectview import ObjectView
+from .rectangles import fast_median, metric_width, rect_grid
+from .types import CameraIntrinsics, GraspRectangle, GripperSpec
+
+__all__ = ["SURFACE_TOLERANCE_M", "back_project", "project", "surface_normal", "support_depth",
+           "rotation_to_quaternion", "quaternion_to_rotation", "grasp_pose"]
+
+SURFACE_TOLERANCE_M = 0.01
+
+
+def back_project(u, v, d, intr: CameraIntrinsics) -> np.ndarray:
+    """Eq. 1: pixel (u, v) at z-depth d -> (x, y, z) in the camera optical frame; broadcasts, last axis 3."""
+    u, v, d = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(d, float))
+    return np.stack([d * (u - intr.cx) / intr.fx, d * (v - intr.cy) / intr.fy, d], axis=-1)
+
+
+def project(p, intr: CameraIntrinsics) -> np.ndarray:
+    """Inverse of Eq. 1: (x, y, z) -> (u, v)."""
+    p = np.asarray(p, float)
+    return np.stack([intr.fx * p[..., 0] / p[..., 2] + intr.cx, intr.fy * p[..., 1] / p[..., 2] + intr.cy], axis=-1)
+
+
+def _grid_samples(rect, view: ObjectView, scale, n):
+    u, v = rect_grid(rect.center_px, rect.opening_dir, rect.plate_dir,
+                     (-scale * rect.width_px / 2, scale * rect.width_px / 2),
+                     (-scale * rect.height_px / 2, scale * rect.height_px / 2), n, n)
+    fi = view.flat_index(u, v)
+    iv, iu = np.divmod(fi, view.w)
+    return iu, iv, view.depth_flat[fi], view.mask_flat[fi]
+
+
+def surface_normal(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics,
+                   ref_depth_m: float) -> np.ndarray | None:
+    """Unit normal (towards the camera) of the object's top under the rectangle, or None.
+
+    Least-squares plane ``z = a x + b y + c`` through the back-projected
+    samples (the top of an object seen by the camera faces it, so z is a
+    function of x, y there); normal ``(a, b, -1)`` normalised.
+    """
+    iu, iv, d, m = _grid_samples(rect, view, 1.0, 11)
+    sel = m & (np.abs(d - ref_depth_m) <= SURFACE_TOLERANCE_M)
+    if np.count_nonzero(sel) < 6:
+        return None
+    z = d[sel].astype(np.float64)
+    x = z * (iu[sel] - intr.cx) / intr.fx
+    y = z * (iv[sel] - intr.cy) / intr.fy
+    x = x - x.mean()
+    y = y - y.mean()
+    z = z - z.mean()
+    sxx, sxy, syy = x @ x, x @ y, y @ y
+    det = sxx * syy - sxy * sxy
+    if det <= 1e-14 * max(sxx * syy, 1e-30):  # collinear samples: the plane is undetermined
+        return None
+    sxz, syz = x @ z, y @ z
+    a = (syy * sxz - sxy * syz) / det
+    b = (sxx * syz - sxy * sxz) / det
+    n = np.array([a, b, -1.0])
+    return n / math.sqrt(a * a + b * b + 1.0)
+
+
+def support_depth(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics,
+                  support_plane=None) -> float | None:
+    """z-depth of the support under the rectangle's centre ray (plane if given, else surrounding pixels)."""
+    u, v = rect.center_px
+    if support_plane is not None:
+        a, b, c, dd = support_plane
+        rx, ry = (u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy
+        den = a * rx + b * ry + c
+        if abs(den) > 1e-9:
+            t = -dd / den
+            if t > 0:
+                return float(t)
+    iu, iv, d, m = _grid_samples(rect, view, 2.0, 13)
+    d = d[~m & ~view.collide_flat[iv * view.w + iu]]
+    d = d[d > 0]
+    if not d.size:
+        return None
+    return fast_median(d)
+
+
+def rotation_to_quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Rotation matrix -> unit quaternion (x, y, z, w) with w >= 0."""
+    m = np.asarray(R, float)
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
+    q = np.array([x, y, z, w])
+    q /= np.linalg.norm(q)
+    if q[3] < 0:
+        q = -q
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+
+def quaternion_to_rotation(q) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) -> 3x3 rotation matrix."""
+    x, y, z, w = (float(c) for c in q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def grasp_pose(rect: GraspRectangle, ref_depth_m: float, view: ObjectView, intr: CameraIntrinsics,
+               gripper: GripperSpec, support_plane=None):
+    """Rectangle -> (position_m, quaternion_xyzw, width_m, rotation 3x3) per the module doc."""
+    n = surface_normal(rect, view, intr, ref_depth_m)
+    if n is None and support_plane is not None:
+        n = np.asarray(support_plane[:3], float)
+        n = n / np.linalg.norm(n)
+        if n[2] > 0:
+            n = -n
+    if n is None:
+        n = np.array([0.0, 0.0, -1.0])
+    zx, zy, zz = (-float(c) for c in n)
+    u, v = rect.center_px
+    o = rect.opening_dir
+    # 3-D direction of the opening at the object's depth (Eq. 1, difference of two points), made perpendicular to z
+    ax, ay = float(o[0]) / intr.fx, float(o[1]) / intr.fy
+    dot = ax * zx + ay * zy
+    xx, xy, xz = ax - dot * zx, ay - dot * zy, -dot * zz
+    nx = math.sqrt(xx * xx + xy * xy + xz * xz)
+    if nx < 1e-12:  # opening direction along the approach: pick any perpendicular
+        xx, xy, xz = zz, 0.0, -zx  # a vector perpendicular to z
+        nx = math.sqrt(xx * xx + xy * xy + xz * xz)
+    xx, xy, xz = xx / nx, xy / nx, xz / nx
+    # y = z x x
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
+    R = np.array([[xx, yx, zx], [xy, yy, zy], [xz, yz, zz]])
+    z_top = ref_depth_m
+    z_sup = support_depth(rect, view, intr, support_plane)
+    z_grasp = z_top + 0.5 * (z_sup - z_top) if (z_sup is not None and z_sup - z_top >= 0.002) else z_top
+    pos = (z_grasp * (u - intr.cx) / intr.fx, z_grasp * (v - intr.cy) / intr.fy, z_grasp)
+    width_m = min(metric_width(rect, ref_depth_m, intr), gripper.max_opening_m)
+    return (float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), float(width_m), R

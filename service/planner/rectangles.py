@@ -1,0 +1,155 @@
+"""Gaussian component -> grasping rectangle (Eq. 21-22) and the geometric rules of Sect. 4.3.
+
+Rectangle
+    centre = mu_i; the opening (the rectangle's *width*) is along the
+    eigenvector of the smallest eigenvalue lambda_min of Sigma_i;
+    ``width_px = f * 2 * sqrt(lambda_min)`` (f = ``params.width_factor``),
+    ``height_px = width_px * params.height_ratio`` (Eq. 22).
+
+Decisions where the paper is silent:
+    * The object's depth at a rectangle is the median of the valid depths of
+      the *object* pixels on a 9x9 grid over the rectangle (falling back to a
+      3x-denser grid, then to no depth -> a ``depth`` rule failure).
+    * Width in metres: ``width_px * depth * |(cos a / fx, sin a / fy)|`` (the
+      pixel footprint along the opening direction at that depth).
+    * Plate footprints: each plate is a rectangle *outside* its short side
+      (its inner face on the short side, since ``width`` is the opening
+      between the plates' inner faces), ``plate_width_m`` thick along the
+      opening and ``max(height_px, plate_length_m)`` long along the plates,
+      converted to pixels at the object's depth. The collision value is the
+      larger of the two plates' fractions of footprint samples (1-px grid)
+      that fall on any object's mask; a sample beyond the image reads the
+      border pixel (an object cut by the border is assumed to continue
+      beyond it). A plate collides when
+      that fraction exceeds ``COLLISION_TOLERANCE`` (0.05: the mask's outline
+      is noisy by about a pixel).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .objectview import ObjectView, unit_grid
+from .types import CameraIntrinsics, GraspRectangle, GripperSpec, PlannerParams, RuleFailure
+
+__all__ = [
+    "COLLISION_TOLERANCE",
+    "rectangle_from_gaussian",
+    "eig2",
+    "rect_grid",
+    "ObjectView",
+    "object_depth_at",
+    "px_per_m",
+    "metric_width",
+    "plate_footprints",
+    "plate_overlap",
+    "check_geometry",
+]
+
+COLLISION_TOLERANCE = 0.05
+
+
+def eig2(cov: np.ndarray) -> tuple[float, float, float]:
+    """Closed-form eigen-decomposition of a symmetric 2x2: (lambda_max, lambda_min, angle of the major axis)."""
+    a, b, c = float(cov[0, 0]), float(cov[0, 1]), float(cov[1, 1])
+    h = 0.5 * (a + c)
+    r = math.hypot(0.5 * (a - c), b)
+    return h + r, max(h - r, 0.0), 0.5 * math.atan2(2.0 * b, a - c)
+
+
+def rectangle_from_gaussian(mean_px, cov_px2: np.ndarray, params: PlannerParams) -> GraspRectangle:
+    """Eq. 21-22: the rectangle of one Gaussian component."""
+    _, lmin, major = eig2(cov_px2)
+    width = params.width_factor * 2.0 * math.sqrt(max(lmin, 1e-6))
+    return GraspRectangle((float(mean_px[0]), float(mean_px[1])), major + math.pi / 2, width, width * params.height_ratio)
+
+
+def rect_grid(center, opening_dir, plate_dir, s_range, t_range, ns: int, nt: int) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v) of an ns x nt grid: s along the opening in s_range, t along the plates in t_range (pixels)."""
+    gs, gt = unit_grid(ns, nt)
+    s = (s_range[0] + s_range[1]) * 0.5 + gs * (s_range[1] - s_range[0])
+    t = (t_range[0] + t_range[1]) * 0.5 + gt * (t_range[1] - t_range[0])
+    return center[0] + s * opening_dir[0] + t * plate_dir[0], center[1] + s * opening_dir[1] + t * plate_dir[1]
+
+
+def object_depth_at(rect: GraspRectangle, view: ObjectView) -> float | None:
+    """Median valid depth (m) of the object pixels under the rectangle, or None."""
+    for n in (9, 27):
+        u, v = rect_grid(rect.center_px, rect.opening_dir, rect.plate_dir,
+                         (-rect.width_px / 2, rect.width_px / 2), (-rect.height_px / 2, rect.height_px / 2), n, n)
+        fi = view.flat_index(u, v)
+        d = view.depth_flat[fi[view.mask_flat[fi]]]
+        d = d[d > 0]  # NaN compares False
+        if d.size:
+            return fast_median(d)
+    return None
+
+
+def fast_median(x: np.ndarray) -> float:
+    """Median of a small 1-D array (np.median has ~15 us of overhead)."""
+    x = np.sort(x)
+    n = x.size
+    return float(x[n // 2]) if n % 2 else 0.5 * (float(x[n // 2 - 1]) + float(x[n // 2]))
+
+
+def px_per_m(angle_rad: float, depth_m: float, intr: CameraIntrinsics) -> float:
+    """Pixels per metre along image direction ``angle_rad`` for a fronto-parallel surface at ``depth_m``."""
+    return 1.0 / (depth_m * math.hypot(math.cos(angle_rad) / intr.fx, math.sin(angle_rad) / intr.fy))
+
+
+def metric_width(rect: GraspRectangle, depth_m: float, intr: CameraIntrinsics) -> float:
+    """The rectangle's opening in metres at ``depth_m``."""
+    return rect.width_px / px_per_m(rect.angle_rad, depth_m, intr)
+
+
+def plate_footprints(rect: GraspRectangle, thickness_px: float, length_px: float) -> list[np.ndarray]:
+    """The two plates' footprints as 4x2 corner arrays (u, v), outside the short sides."""
+    c = np.asarray(rect.center_px)
+    o, p = rect.opening_dir, rect.plate_dir
+    out = []
+    for sgn in (-1.0, 1.0):
+        s0, s1 = sgn * rect.width_px / 2, sgn * (rect.width_px / 2 + thickness_px)
+        out.append(np.array([c + s0 * o - length_px / 2 * p, c + s1 * o - length_px / 2 * p,
+                             c + s1 * o + length_px / 2 * p, c + s0 * o + length_px / 2 * p]))
+    return out
+
+
+def plate_overlap(rect: GraspRectangle, view: ObjectView, thickness_px: float, length_px: float) -> float:
+    """Largest fraction of one plate's footprint on any object (beyond the image: the border pixel)."""
+    ns = max(2, int(math.ceil(thickness_px)) + 1)
+    nt = max(2, int(math.ceil(length_px)) + 1)
+    worst = 0.0
+    for sgn in (-1.0, 1.0):
+        s0, s1 = sgn * rect.width_px / 2, sgn * (rect.width_px / 2 + thickness_px)
+        u, v = rect_grid(rect.center_px, rect.opening_dir, rect.plate_dir, (s0, s1), (-length_px / 2, length_px / 2), ns, nt)
+        fi = view.flat_index(u, v)
+        worst = max(worst, float(np.count_nonzero(view.collide_flat[fi])) / u.size)
+    return worst
+
+
+def check_geometry(rect: GraspRectangle, depth_at: float | None, view: ObjectView, intr: CameraIntrinsics,
+                   gripper: GripperSpec) -> tuple[float, float, list[RuleFailure]]:
+    """Rules 1-2 of Sect. 4.3 (width, plate collision) and the depth precondition.
+
+    Returns (width_m, collision_fraction, failures). ``width_m`` is NaN when
+    there is no depth.
+    """
+    failures: list[RuleFailure] = []
+    if depth_at is None:
+        failures.append(RuleFailure("depth", 0.0, 0.0, "no valid depth on the object under the rectangle"))
+        return float("nan"), float("nan"), failures
+    width_m = metric_width(rect, depth_at, intr)
+    if width_m > gripper.max_opening_m:
+        failures.append(RuleFailure("width", width_m, gripper.max_opening_m,
+                                    f"opening {width_m * 1000:.1f} mm exceeds the gripper's {gripper.max_opening_m * 1000:.1f} mm"))
+    ppm_open = px_per_m(rect.angle_rad, depth_at, intr)
+    ppm_plate = px_per_m(rect.angle_rad + math.pi / 2, depth_at, intr)
+    thickness = gripper.plate_width_m * ppm_open
+    length = max(rect.height_px, gripper.plate_length_m * ppm_plate)
+    frac = plate_overlap(rect, view, thickness, length)
+    if frac > COLLISION_TOLERANCE:
+        failures.append(RuleFailure("collision", frac, COLLISION_TOLERANCE,
+                                    f"{frac * 100:.0f}% of a plate's footprint lies on the object"))
+    return width_m, frac, failures

@@ -1,0 +1,564 @@
+"""Segmentation of the objects to grasp (Eq. 2-3 and what the paper leaves open).
+
+Three ways in, one result type (:class:`Segmentation`):
+
+``background`` given -- Eq. 3, RGB + depth background subtraction
+    ``P_O = {(u,v) : ||w o (I(u,v) - B(u,v))||_2 > s}`` with ``I = [R, G, B, D]``.
+    Decisions where the paper is silent:
+
+    * colour is scaled to [0, 1] (``/255``) and each of R, G, B is weighed by
+      ``params.weight_color`` (0.6 *per channel*); depth by ``params.weight_depth``.
+    * the depth channel is ``clip((D_B - D) / params.depth_scale_m, 0, 1)``:
+      only a pixel *closer* to the camera than the empty table counts. An object
+      put on the table is always closer; a pixel that got farther (something
+      removed, a mixed pixel at an edge) is not an object, and clipping at 1
+      keeps a tall object from outweighing colour.
+    * a pixel whose depth is invalid (0 or NaN) in either frame gets a depth
+      term of 0 there: it can still be an object by colour alone.
+    * the test runs on a 2x2-decimated grid (the top-left pixel of every block)
+      for frames larger than 320x240, and the labels are scaled back with
+      nearest-neighbour: edges are exact to 1 px. All of it is a uint8 chain
+      (absdiff, squared-term LUTs in fixed point where s^2 = 100, saturating
+      sums, a 3x3 opening and closing, 16-bit connected components); the
+      background's decimated copy and valid-depth mask are cached per
+      background object. Measured on one core of a shared 2-vCPU Xeon VM:
+      0.87-0.99 ms (min / p10) for 640x480 under load, of which decimation
+      0.09, Eq. 3 0.35, components 0.10, labels and masks 0.2.
+    * clean-up: 3x3 opening (speckle) then 3x3 closing (pinholes), on the grid; components
+      of fewer than ``params.min_object_px`` pixels are dropped; at most
+      ``params.max_objects`` are kept, largest first.
+
+``mask`` given -- its connected components (8-connected), same size filter.
+
+neither -- a single frame of a robot that never saw the empty table (and the
+    Cornell / Jacquard frames): see :func:`segment_plane`.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .types import CameraIntrinsics, PlannerInputError, PlannerParams, RGBDFrame
+
+__all__ = ["Segmentation", "segment", "components"]
+
+_KERNEL3 = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
+_ONES13 = np.ones((1, 3), np.float32)
+_Q = 100  # fixed-point unit: a pixel is object when the scaled squared distance exceeds _Q
+
+
+@dataclass(frozen=True, eq=False)
+class Segmentation:
+    """The objects found in one frame.
+
+    ``labels``: H x W int32, 0 = background, 1..n object ids, largest first.
+    ``object_masks``: one bool H x W mask per id, in id order.
+    ``method``: ``"background"``, ``"plane"`` or ``"mask"``.
+    ``support_plane``: (a, b, c, d) in the camera frame, ``a x + b y + c z + d = 0``,
+    unit normal pointing toward the camera (so ``d > 0``); ``None`` unless fitted.
+    ``message``: why there are no objects, when there are none.
+    """
+
+    labels: np.ndarray
+    object_masks: tuple[np.ndarray, ...]
+    method: str
+    support_plane: tuple[float, float, float, float] | None = None
+    message: str = ""
+
+    @property
+    def n_objects(self) -> int:
+        return len(self.object_masks)
+
+
+def components(
+    binary: np.ndarray,
+    min_px: int,
+    max_objects: int,
+    method: str,
+    support_plane: tuple[float, float, float, float] | None = None,
+    empty_message: str = "no object pixels",
+    keep=None,
+) -> Segmentation:
+    """Label the 8-connected components of a uint8 0/255 (or bool) mask.
+
+    Components smaller than ``min_px`` are dropped, at most ``max_objects`` are
+    kept, largest first. ``keep(i, stats_row, labels)`` may veto a component.
+    """
+    if binary.dtype == bool:
+        binary = binary.view(np.uint8)
+    n, lab, stats = _cc(binary)
+    return _from_stats(n, lab, stats, 1, min_px, max_objects, method, support_plane, empty_message, keep,
+                       binary.shape)
+
+
+def _cc(m: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """8-connected components with stats; 16-bit labels (~3x faster than 32-bit with stats
+    in OpenCV 5), 32-bit when there are more than 65535 components (OpenCV raises then)."""
+    try:
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8, ltype=cv2.CV_16U)
+    except cv2.error:
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8, ltype=cv2.CV_32S)
+    return n, lab, stats
+
+
+def _from_stats(n, lab, stats, scale, min_px, max_objects, method, plane, empty_message, keep, full_shape):
+    h, w = full_shape
+    areas = stats[1:, cv2.CC_STAT_AREA].astype(np.int64) * (scale * scale)
+    order = [i + 1 for i in np.argsort(-areas, kind="stable") if areas[i] >= min_px]
+    if keep is not None:
+        order = [i for i in order if keep(i, stats[i], lab)]
+    n_small = int(np.count_nonzero((areas > 0) & (areas < min_px)))
+    order = order[:max_objects]
+    if not order:
+        msg = empty_message
+        if n_small:
+            msg += f"; {n_small} component(s) smaller than min_object_px={min_px} were dropped"
+        return Segmentation(np.zeros((h, w), np.int32), (), method, plane, msg)
+    if n <= 256:  # the common case: 8-bit labels, an 8-bit table lookup, 8-bit compares
+        lab8 = lab.astype(np.uint8)
+        if order == list(range(1, n)):
+            remap = lab8  # already in area order, nothing dropped
+        else:
+            lut = np.zeros(256, np.uint8)
+            lut[np.asarray(order)] = np.arange(1, len(order) + 1)
+            remap = cv2.LUT(lab8, lut)
+    else:
+        lut = np.zeros(n, lab.dtype)
+        lut[np.asarray(order)] = np.arange(1, len(order) + 1)
+        remap = np.take(lut, lab)
+    if scale != 1:
+        lh, lw = remap.shape
+        remap = cv2.resize(remap, (lw * scale, lh * scale), interpolation=cv2.INTER_NEAREST)[:h, :w]
+        if remap.shape != (h, w):  # a grid sampled at block centres can be one block short
+            remap = np.pad(remap, ((0, h - remap.shape[0]), (0, w - remap.shape[1])), mode="edge")
+    labels = remap.astype(np.int32)
+    masks = tuple(remap == k for k in range(1, len(order) + 1))
+    return Segmentation(labels, masks, method, plane, "")
+
+
+def _check_mask(mask: np.ndarray, frame: RGBDFrame) -> np.ndarray:
+    if not isinstance(mask, np.ndarray):
+        raise PlannerInputError("mask", f"must be a numpy array, got {type(mask).__name__}")
+    if mask.shape != (frame.height, frame.width):
+        raise PlannerInputError("mask", f"shape {mask.shape} differs from the frame {(frame.height, frame.width)}; pass an H×W mask")
+    if mask.dtype == bool:
+        return mask.view(np.uint8)
+    if mask.dtype != np.uint8:
+        raise PlannerInputError("mask", f"must be bool or uint8 (0 = background), got {mask.dtype}")
+    return mask
+
+
+def _check_background(bg: RGBDFrame, frame: RGBDFrame) -> None:
+    if not isinstance(bg, RGBDFrame):
+        raise PlannerInputError("background", f"must be an RGBDFrame, got {type(bg).__name__}")
+    if (bg.height, bg.width) != (frame.height, frame.width):
+        raise PlannerInputError(
+            "background",
+            f"size {bg.width}×{bg.height} differs from the frame {frame.width}×{frame.height}; "
+            "take the background with the same camera and resolution",
+        )
+
+
+_LUT_CACHE: dict[tuple[float, float, float], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _luts(params: PlannerParams) -> tuple[np.ndarray, np.ndarray]:
+    """uint8 -> uint8 squared-term tables, in units where the threshold s^2 is _Q.
+
+    Colour LUT: ``(w_c * x/255)^2 / s^2 * _Q`` per channel; the three channel
+    terms are summed with saturation (a value >= 255 is object anyway). Depth LUT
+    on ``q = clip(dz/scale, 0, 1) * 255``: ``(w_d * q/255)^2 / s^2 * _Q``.
+    """
+    key = (params.weight_color, params.weight_depth, params.seg_threshold)
+    if key not in _LUT_CACHE:
+        x = np.arange(256, dtype=np.float64) / 255.0
+        s2 = params.seg_threshold ** 2
+        lc = np.clip(np.round((params.weight_color * x) ** 2 / s2 * _Q), 0, 255).astype(np.uint8)
+        ld = np.clip(np.round((params.weight_depth * x) ** 2 / s2 * _Q), 0, 255).astype(np.uint8)
+        _LUT_CACHE[key] = (lc, ld)
+    return _LUT_CACHE[key]
+
+
+def _decimate(fr: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest-neighbour decimation (cv2.resize is ~5x faster than a strided copy)."""
+    if step == 1:
+        return np.ascontiguousarray(fr.rgb), np.ascontiguousarray(fr.depth_m)
+    size = ((fr.width + step - 1) // step, (fr.height + step - 1) // step)
+    return (cv2.resize(np.ascontiguousarray(fr.rgb), size, interpolation=cv2.INTER_NEAREST),
+            cv2.resize(np.ascontiguousarray(fr.depth_m), size, interpolation=cv2.INTER_NEAREST))
+
+
+# A robot plans many frames against one background: its decimated copy is kept per
+# RGBDFrame object (weakly, dropped with the frame). The frame is treated as immutable.
+_BG_CACHE: "weakref.WeakKeyDictionary[RGBDFrame, tuple]" = weakref.WeakKeyDictionary()
+
+
+def _decimate_background(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rgb, depth, valid-depth 0/255) of the background on the decimated grid, cached per frame object."""
+    hit = _BG_CACHE.get(bg)
+    if hit is not None and hit[0] == step:
+        return hit[1], hit[2], hit[3]
+    rgb, d = _decimate(bg, step)
+    valid = cv2.compare(d, 0.0, cv2.CMP_GT)  # NaN compares false
+    try:
+        _BG_CACHE[bg] = (step, rgb, d, valid)
+    except TypeError:  # not weak-referenceable: just do not cache
+        pass
+    return rgb, d, valid
+
+
+def _background_mask(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams, step: int) -> np.ndarray:
+    """Eq. 3 on the decimated grid; returns a uint8 0/255 mask (after clean-up)."""
+    rgb, d = _decimate(frame, step)
+    brgb, bd, bvalid = _decimate_background(bg, step)
+    lc, ld = _luts(params)
+    diff = cv2.LUT(cv2.absdiff(rgb, brgb), lc)
+    r, g, b = diff[:, :, 0], diff[:, :, 1], diff[:, :, 2]
+    total = cv2.add(cv2.add(r, g), b)  # saturating uint8 sum
+    if params.weight_depth > 0:
+        d = np.ascontiguousarray(d)
+        bd = np.ascontiguousarray(bd)
+        dz = cv2.subtract(bd, d)  # > 0: closer than the empty table
+        dz = cv2.threshold(dz, 0.0, 0.0, cv2.THRESH_TOZERO)[1]
+        q = cv2.convertScaleAbs(dz, alpha=255.0 / params.depth_scale_m)  # saturates at 255 = clip to 1
+        valid = cv2.bitwise_and(cv2.compare(d, 0.0, cv2.CMP_GT), bvalid)
+        dterm = cv2.bitwise_and(cv2.LUT(q, ld), valid)  # NaN / 0 in either frame -> 0
+        total = cv2.add(total, dterm)
+    m = cv2.compare(total, _Q, cv2.CMP_GT)
+    m = cv2.morphologyEx(m, cv2.MORPH_OPEN, _KERNEL3)
+    return cv2.morphologyEx(m, cv2.MORPH_CLOSE, _KERNEL3)
+
+
+def segment(
+    frame: RGBDFrame,
+    intrinsics: CameraIntrinsics,
+    params: PlannerParams,
+    background: RGBDFrame | None = None,
+    mask: np.ndarray | None = None,
+) -> Segmentation:
+    """Find the objects of ``frame`` (see the module docstring for the three ways).
+
+    A given ``mask`` wins over a ``background``. An empty result is not an
+    error: it has no objects and says why in ``message``.
+    """
+    if not isinstance(frame, RGBDFrame):
+        raise PlannerInputError("frame", f"must be an RGBDFrame, got {type(frame).__name__}")
+    frame.check_matches(intrinsics)
+    if mask is not None:
+        m = _check_mask(mask, frame)
+        return components(m, params.min_object_px, params.max_objects, "mask",
+                          empty_message="the mask has no object pixels")
+    if background is not None:
+        _check_background(background, frame)
+        step = 2 if frame.width > 320 and frame.height > 240 else 1
+        m = _background_mask(frame, background, params, step)
+        n, lab, stats = _cc(m)
+        return _from_stats(n, lab, stats, step, params.min_object_px, params.max_objects, "background", None,
+                           "nothing differs from the background frame (Eq. 3 found no object pixels)", None,
+                           (frame.height, frame.width))
+    return segment_plane(frame, intrinsics, params)
+
+
+# --- no background: the support plane -------------------------------------------------
+#
+# Decisions (the paper always had a background frame; this is ours):
+#
+# * The support is the dominant plane near the image centre: RANSAC (128 hypotheses) on ~2500
+#   depth pixels on a regular grid, back-projected with the intrinsics (Eq. 1);
+#   an inlier counts more the nearer it is to the image centre (a robot looks at
+#   its workspace; a floor or wall seen beyond the table lies towards the border).
+#   Planes seen at more than ~70 degrees from the optical axis are refused (walls).
+#   The winner is refitted by least squares on its inliers.
+# * Heights above the plane for every pixel come from the plane in closed form:
+#   h = z (A u + B v + C) + d, with the unit normal toward the camera (h > 0 = up),
+#   minus a degree-4 polynomial in (u, v) fitted robustly to the support's
+#   residuals (real depth maps bow: see fit_support_plane).
+# * The table region is the convex hull of the plane-inlier component holding most
+#   centre-weighted inliers: an object's footprint is a hole or a bay in it, the
+#   hull fills both. Nothing outside it (floor, wall, clutter) is an object. A
+#   component is refused when more than 15 % of it lies within 2 % of the image
+#   size of the hull's edge, or when less than 30 % of a ring around it (2 % of
+#   the image wide) is table: the table's own edge, a wall foot, the floor seen past a
+#   corner. An object on a table is surrounded by table.
+# * Object pixels in the region: height > max(6 mm, 4 sigma); or height >
+#   max(2 mm, 1.5 sigma) and a colour unlike the table's (median colour of the
+#   inliers, distance > max(0.12, 4 robust spreads) in RGB/255); or invalid depth
+#   and such a colour; or a *strong* colour cue -- darker than 45 % of the table's
+#   brightness, or another hue (chromaticity distance > max(0.05, 5 spreads)) --
+#   at any height not below the table. Mild colour change (shadow, stain) alone
+#   never makes an object: it only lowers the height bar.
+# * Clean-up: opening then closing with a kernel of ~3 full-res px at 640 wide (a 3x3 cross on the grid);
+#   components < params.min_object_px dropped; a component is refused when it lies
+#   on the image border along more than half its longest side (a cut-off thing we
+#   cannot see whole), or when its size in metres is implausible for a graspable
+#   object (sqrt(area) outside 8 mm .. 0.8 m). At most params.max_objects, largest first.
+
+_PLANE_SAMPLES = 2500
+_RANSAC_ITERS = 128
+_MIN_NORMAL_Z = 0.34  # |cos| of the plane normal to the optical axis (~70 degrees)
+
+
+def _plane_heights(z: np.ndarray, intr: CameraIntrinsics, plane: np.ndarray) -> np.ndarray:
+    a, b, c, d = (float(x) for x in plane)
+    h, w = z.shape
+    ru = (a / intr.fx) * (np.arange(w, dtype=np.float32) - np.float32(intr.cx))
+    rv = (b / intr.fy) * (np.arange(h, dtype=np.float32) - np.float32(intr.cy)) + np.float32(c)
+    ray = ru[None, :].astype(np.float32) + rv[:, None].astype(np.float32)
+    out = z * ray
+    out += np.float32(d)
+    return out
+
+
+def _fit_plane_lsq(p: np.ndarray) -> np.ndarray:
+    c = p.mean(axis=0)
+    _, _, vt = np.linalg.svd(p - c, full_matrices=False)
+    n = vt[2]
+    d = -float(n @ c)
+    if d < 0:
+        n, d = -n, -d
+    return np.array([n[0], n[1], n[2], d])
+
+
+_SURF_DEG = 4  # degree of the support surface's height correction polynomial in (u, v)
+
+
+def _poly_terms(deg: int = _SURF_DEG) -> list[tuple[int, int]]:
+    return [(i, j) for i in range(deg + 1) for j in range(deg + 1 - i)]
+
+
+def _poly_basis(u: np.ndarray, v: np.ndarray, w: int, h: int) -> np.ndarray:
+    x = (u - w / 2) / w
+    y = (v - h / 2) / h
+    return np.stack([x ** i * y ** j for i, j in _poly_terms()], axis=-1)
+
+
+def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, seed: int = 0):
+    """RANSAC plane + smooth height correction of the support surface.
+
+    Returns ``(plane (4,), coef, sigma_m, grid)`` or ``None``. ``plane`` is the
+    least-squares plane of the RANSAC inliers; ``coef`` a degree-4 polynomial in
+    normalised (u, v) of the residual height, fitted by iteratively re-weighted
+    least squares with a band shrinking to 3 robust sigmas: real depth maps are
+    not flat (the Cornell board bows by 1-4 cm; Kinect v1 depth has a like radial
+    distortion) and a flat plane would stand half the table above itself.
+    """
+    h, w = z.shape
+    step = max(1, int(round(np.sqrt(h * w / _PLANE_SAMPLES))))
+    vs = np.arange(step // 2, h, step)
+    us = np.arange(step // 2, w, step)
+    zz = z[np.ix_(vs, us)]
+    ok = valid[np.ix_(vs, us)]
+    if np.count_nonzero(ok) < 50:
+        return None
+    uu, vv = np.meshgrid(us.astype(np.float64), vs.astype(np.float64))
+    zs = zz[ok].astype(np.float64)
+    uo, vo = uu[ok], vv[ok]
+    pts = np.stack([zs * (uo - intr.cx) / intr.fx, zs * (vo - intr.cy) / intr.fy, zs], axis=1)
+    wgt = np.exp(-0.5 * (((uo - w / 2) / (0.3 * w)) ** 2 + ((vo - h / 2) / (0.3 * h)) ** 2))
+    zmed = float(np.median(zs))
+    tol = 0.004 + 0.008 * zmed
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(pts), size=(_RANSAC_ITERS, 3))
+    p0, p1, p2 = pts[idx[:, 0]], pts[idx[:, 1]], pts[idx[:, 2]]
+    nrm = np.cross(p1 - p0, p2 - p0)
+    ln = np.linalg.norm(nrm, axis=1)
+    good = ln > 1e-9
+    nrm[good] /= ln[good, None]
+    dd = -np.einsum("ij,ij->i", nrm, p0)
+    good &= np.abs(nrm[:, 2]) >= _MIN_NORMAL_Z
+    if not good.any():
+        return None
+    nrm, dd = nrm[good], dd[good]
+    p32 = pts.astype(np.float32)
+    n32 = nrm.astype(np.float32)
+    # N x hypotheses residuals, without BLAS (its threads cost more than they give on this size)
+    res = p32[:, 0:1] * n32[None, :, 0]
+    res += p32[:, 1:2] * n32[None, :, 1]
+    res += p32[:, 2:3] * n32[None, :, 2]
+    res += dd[None, :].astype(np.float32)
+    np.abs(res, out=res)
+    score = np.einsum("n,ni->i", wgt.astype(np.float32), (res < np.float32(tol)).astype(np.float32))
+    best = int(np.argmax(score))
+    inl = res[:, best] < tol
+    if np.count_nonzero(inl) < 20:
+        return None
+    plane = _fit_plane_lsq(pts[inl])
+    if abs(plane[2]) < _MIN_NORMAL_Z:
+        return None
+    basis = _poly_basis(uo, vo, w, h)
+    r = pts @ plane[:3] + plane[3]
+    inl = np.abs(r) < 2 * tol
+    coef = np.zeros(basis.shape[1])
+    sigma = tol / 3
+    ridge = 1e-6 * np.eye(basis.shape[1])
+    for _ in range(6):
+        if np.count_nonzero(inl) < 3 * basis.shape[1]:
+            break
+        bw = basis[inl] * wgt[inl, None]
+        coef = np.linalg.solve(bw.T @ basis[inl] + ridge, bw.T @ r[inl])
+        r2 = r - basis @ coef
+        sigma = max(1.4826 * float(np.median(np.abs(r2[inl]))), 0.0003)
+        inl = np.abs(r2) < max(3 * sigma, 0.0015)
+    return plane, coef, sigma, (vs, us, ok, inl)
+
+
+def _support_heights(z: np.ndarray, intr: CameraIntrinsics, plane: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """Height of every pixel above the fitted support surface, metres (float32)."""
+    h, w = z.shape
+    out = _plane_heights(z, intr, plane)
+    x = ((np.arange(w, dtype=np.float64) - w / 2) / w)
+    y = ((np.arange(h, dtype=np.float64) - h / 2) / h)
+    terms = _poly_terms()
+    for i in range(_SURF_DEG + 1):
+        col = sum(c * y ** j for (ii, j), c in zip(terms, coef) if ii == i)  # (H,)
+        out -= (x ** i).astype(np.float32)[None, :] * np.asarray(col, np.float32)[:, None]
+    return out
+
+
+def _odd(k: float) -> int:
+    k = max(3, int(round(k)))
+    return k if k % 2 else k + 1
+
+
+_PLANE_WORK_PX = 640  # the no-background way runs on a grid decimated to about this many px across
+
+
+def segment_plane(frame: RGBDFrame, intr: CameraIntrinsics, params: PlannerParams) -> Segmentation:
+    """Objects standing on the dominant support plane of a single RGB-D frame.
+
+    Runs on a decimated copy (step = round(max(W, H) / 640): 1 for 640x480, 2 for
+    1024x1024; each step x step block sampled at its centre pixel) with the
+    intrinsics scaled to match; the labels come back at full size by
+    nearest-neighbour (edges exact to ``step // 2`` px, no systematic shift).
+    Measured (one core, shared VM under load): ~26 ms for 640x480 at full
+    resolution, ~10 ms at step 2 (``_PLANE_WORK_PX = 400``); step 1 is kept for
+    VGA because 2-3 px thin parts (glasses' temples, pens) survive the clean-up. Sizes in pixels
+    (``params.min_object_px``) stay in full-resolution pixels.
+    """
+    step = max(1, int(round(max(frame.width, frame.height) / _PLANE_WORK_PX)))
+    off = step // 2  # sample each block at its centre: no systematic shift of the upsampled labels
+    rgb = np.ascontiguousarray(frame.rgb[off::step, off::step])
+    z = np.ascontiguousarray(frame.depth_m[off::step, off::step])
+    hs, ws = z.shape
+    if step > 1:
+        intr = CameraIntrinsics(fx=intr.fx / step, fy=intr.fy / step, cx=(intr.cx - off) / step,
+                                cy=(intr.cy - off) / step, width=ws, height=hs)
+    return _segment_plane(rgb, z, intr, params, step, (frame.height, frame.width))
+
+
+def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, params: PlannerParams, step: int,
+                   full_hw: tuple[int, int]) -> Segmentation:
+    h, w = z.shape
+    valid = np.isfinite(z) & (z > 0)
+    empty = np.zeros(full_hw, np.int32)
+    zc = np.where(valid, z, np.float32(0)).astype(np.float32, copy=False)
+    fit = fit_support_plane(zc, valid, intr, params.seed)
+    if fit is None:
+        return Segmentation(empty, (), "plane", None,
+                            "no support plane found: too little valid depth, or no plane facing the camera")
+    plane, coef, sigma, (vs, us, ok, inl_grid) = fit
+    hgt = _support_heights(zc, intr, plane, coef)
+    band = max(3 * sigma, 0.0015)
+    k = _odd(3 * full_hw[1] / 640 / step)  # 3 full-res px at 640 wide, >= 3 grid px
+    # a 3x3 cross on a decimated grid (a square would erase 2-3 px thin parts), squares otherwise
+    kern = cv2.getStructuringElement(cv2.MORPH_CROSS if step > 1 and k == 3 else cv2.MORPH_RECT, (k, k))
+    on_plane = (valid & (np.abs(hgt) < band)).view(np.uint8) * np.uint8(255)
+    on_plane = cv2.morphologyEx(on_plane, cv2.MORPH_OPEN, kern)
+    n, lab, stats = _cc(on_plane)
+    if n < 2:
+        return Segmentation(empty, (), "plane", tuple(map(float, plane)), "the support plane has no extent")
+    # the table: the plane component holding most centre-weighted grid inliers
+    gl = lab[np.ix_(vs, us)]
+    uu, vv = np.meshgrid(us, vs)
+    cw = np.exp(-0.5 * (((uu - w / 2) / (0.3 * w)) ** 2 + ((vv - h / 2) / (0.3 * h)) ** 2))
+    votes = np.bincount(gl.ravel(), weights=cw.ravel(), minlength=n)
+    votes[0] = 0
+    table = int(np.argmax(votes))
+    tmask = (lab == table).view(np.uint8) * np.uint8(255)
+    cnts, _ = cv2.findContours(tmask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    region = np.zeros((h, w), np.uint8)
+    cv2.fillConvexPoly(region, cv2.convexHull(np.concatenate(cnts)), 255)
+    # table colour from the inliers
+    sel = tmask[np.ix_(vs, us)] > 0
+    samp = rgb[np.ix_(vs, us)][sel].astype(np.float32) / 255.0
+    if len(samp) < 10:
+        samp = rgb[np.ix_(vs, us)].reshape(-1, 3).astype(np.float32) / 255.0
+    col = np.median(samp, axis=0)
+    spread = float(np.median(np.linalg.norm(samp - col, axis=1))) * 1.4826
+    ct = max(0.12, 4 * spread)
+    # per-pixel colour tests in 0..255 units with cv2.transform for the channel sums
+    # (numpy's reductions over a last axis of 3 are ~10x slower)
+    rgbf = rgb.astype(np.float32)
+    dcol = rgbf - (col * 255).astype(np.float32)
+    cdist2 = cv2.transform(dcol * dcol, _ONES13)
+    odd_colour = cdist2 > np.float32((ct * 255) ** 2)
+    # strong colour cue, robust to shading: much darker than the table, or another hue
+    ib = float(col.sum())
+    chroma_b = col / max(ib, 1e-6)
+    cs = samp / np.maximum(samp.sum(axis=1, keepdims=True), 1e-6)
+    cspread = float(np.median(np.linalg.norm(cs - chroma_b, axis=1))) * 1.4826
+    cht = max(0.05, 5 * cspread)
+    inten = cv2.transform(rgbf, _ONES13)  # r + g + b
+    # ||rgb / I - chroma_b||^2 > cht^2  <=>  ||rgb - chroma_b I||^2 > cht^2 I^2
+    e = cv2.transform(rgbf, (np.eye(3) - chroma_b[:, None] * np.ones((1, 3))).astype(np.float32))
+    chd2 = cv2.transform(e * e, _ONES13)
+    strong = (inten < np.float32(0.45 * ib * 255)) | ((chd2 > np.float32(cht * cht) * inten * inten)
+                                                      & (inten > np.float32(0.06 * 255)))
+    hi = max(0.006, 4 * sigma)
+    lo = max(0.002, 1.5 * sigma)
+    floor_ok = ~valid | (hgt > np.float32(-3 * sigma - 0.002))  # not a hole / the floor beyond
+    obj = (valid & (hgt > hi)) | (odd_colour & ((valid & (hgt > lo)) | ~valid)) | (strong & floor_ok)
+    m = cv2.bitwise_and(obj.view(np.uint8) * np.uint8(255), region)
+    m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kern)
+    m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, kern)
+    ke = _odd(0.02 * max(w, h))
+    inner = cv2.erode(region, cv2.getStructuringElement(cv2.MORPH_RECT, (ke, ke)),
+                      borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    ring_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (ke, ke))
+    zmed = float(np.median(z[np.ix_(vs, us)][ok]))
+    f = 0.5 * (intr.fx + intr.fy)
+
+    refused: dict[str, int] = {}
+
+    def refuse(why: str) -> bool:
+        refused[why] = refused.get(why, 0) + 1
+        return False
+
+    def keep(i, st, lab_):
+        x0, y0, bw, bh, area = (int(v) for v in st)
+        comp = lab_[y0:y0 + bh, x0:x0 + bw] == i
+        border = 0
+        if y0 == 0:
+            border += int(np.count_nonzero(comp[0]))
+        if y0 + bh == h:
+            border += int(np.count_nonzero(comp[-1]))
+        if x0 == 0:
+            border += int(np.count_nonzero(comp[:, 0]))
+        if x0 + bw == w:
+            border += int(np.count_nonzero(comp[:, -1]))
+        if border > 0.5 * max(bw, bh):
+            return refuse("cut by the image border")
+        if np.count_nonzero(inner[y0:y0 + bh, x0:x0 + bw][comp]) < 0.85 * area:
+            return refuse("along the table's edge")
+        ya, yb, xa, xb = max(0, y0 - ke), min(h, y0 + bh + ke), max(0, x0 - ke), min(w, x0 + bw + ke)
+        cm = (lab_[ya:yb, xa:xb] == i).view(np.uint8)
+        ring = cv2.dilate(cm, ring_k) > cm
+        n_ring = int(np.count_nonzero(ring))
+        if n_ring and np.count_nonzero(tmask[ya:yb, xa:xb][ring]) < 0.3 * n_ring:
+            return refuse("not surrounded by table")
+        size_m = np.sqrt(area) * zmed / f
+        if not 0.008 <= size_m <= 0.8:
+            return refuse("implausible size for a graspable object")
+        return True
+
+    n, lab, stats = _cc(m)
+    seg = _from_stats(n, lab, stats, step, params.min_object_px, params.max_objects, "plane",
+                      tuple(float(x) for x in plane), "nothing stands on the support plane", keep, full_hw)
+    if refused and not seg.object_masks:
+        why = ", ".join(f"{k} ({v})" for k, v in refused.items())
+        seg = Segmentation(seg.labels, (), "plane", seg.support_plane, f"{seg.message}; component(s) refused: {why}")
+    return seg

@@ -1,0 +1,100 @@
+"""Eq. 23-24, the outline-contact reading of S(R)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from service.planner import GraspRectangle
+from service.planner import quality as q
+from service.planner.objectview import ObjectView
+from service.planner.synthetic import default_intrinsics
+
+INTR = default_intrinsics()
+
+
+def _view(mask, depth=0.8):
+    return ObjectView(mask, np.full(mask.shape, depth, np.float32))
+
+
+def _box(h=480, w=640, u0=300, u1=340, v0=200, v1=280):
+    m = np.zeros((h, w), bool)
+    m[v0:v1, u0:u1] = True
+    return m
+
+
+def test_antipodal_score_eq_23():
+    p1, p2 = np.array([0.0, 0, 1]), np.array([0.05, 0, 1])
+    assert q.antipodal_score(p1, p2, np.array([-1.0, 0, 0]), np.array([1.0, 0, 0])) == pytest.approx(1.0)
+    a = math.radians(30)
+    n2 = np.array([math.cos(a), math.sin(a), 0])
+    assert q.antipodal_score(p1, p2, np.array([-1.0, 0, 0]), n2) == pytest.approx(math.cos(a))
+    assert q.antipodal_score(p1, p2, np.array([0.0, 1, 0]), np.array([1.0, 0, 0])) == pytest.approx(0.0)
+    assert q.antipodal_score(p1, p2, np.array([1.0, 0, 0]), np.array([1.0, 0, 0])) == 0.0  # normal facing away
+
+
+def test_ideal_box_scores_one_without_jitter_and_high_with_it():
+    view = _view(_box())
+    r = GraspRectangle((320, 240), 0.0, 58.0, 29.0)  # across the 40 px wide box, centred
+    s = q.quality(r, view, INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0)
+    assert s == pytest.approx(1.0, abs=1e-12)
+    s = q.quality(r, view, INTR, np.random.default_rng(0), 100, 0.8)
+    assert 0.97 < s <= 1.0
+
+
+def test_seeded_and_n_pairs():
+    view = _view(_box())
+    r = GraspRectangle((322, 243), 0.1, 58.0, 29.0)
+    a, da = q.quality(r, view, INTR, np.random.default_rng(5), 37, 0.8, detail=True)
+    b = q.quality(r, view, INTR, np.random.default_rng(5), 37, 0.8)
+    assert a == b and da.scores.shape == (37,)
+    assert da.c1.shape == (37, 2) and da.c2.shape == (37, 2) and da.ok.shape == (37,)
+    assert a == da.scores.mean()
+
+
+def test_contacts_are_on_the_outline_inside_the_rectangle():
+    view = _view(_box())
+    r = GraspRectangle((320, 240), 0.0, 58.0, 29.0)
+    c1, c2, ok = q.find_contacts(r, view, np.random.default_rng(0), 50, 0.0, 0.0)
+    assert ok.all()
+    assert np.all(c1[:, 0] == 300) and np.all(c2[:, 0] == 339)
+
+
+def test_off_object_and_landing_rectangles_score_zero():
+    view = _view(_box())
+    off = GraspRectangle((100, 100), 0.0, 58.0, 29.0)
+    assert q.quality(off, view, INTR, np.random.default_rng(0), 100, 0.8) == 0.0
+    landing = GraspRectangle((320, 240), math.pi / 2, 40.0, 20.0)  # along the 80 px box: plates start on it
+    assert q.quality(landing, view, INTR, np.random.default_rng(0), 100, 0.8) == 0.0
+    shifted = GraspRectangle((345, 240), 0.0, 58.0, 29.0)  # centre beyond the box edge: one plate finds nothing
+    assert q.quality(shifted, view, INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0) == 0.0
+
+
+def test_disk_scores_high_and_outline_normals_are_radial():
+    v, u = np.mgrid[0:480, 0:640]
+    m = (u - 320) ** 2 + (v - 240) ** 2 <= 30**2
+    view = _view(m)
+    r = GraspRectangle((320, 240), 0.7, 75.0, 37.0)
+    # a line at lateral offset t meets the circle where the normal is tilted by asin(t / R):
+    # E[cos^2] over t ~ U(-h/2, h/2) is 1 - (h/2)^2 / (3 R^2)
+    expect = 1 - (37.0 / 2) ** 2 / (3 * 30.0**2)
+    s = q.quality(r, view, INTR, np.random.default_rng(0), 400, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0)
+    assert s == pytest.approx(expect, abs=0.07)  # pixelised outline: normals err by a few degrees
+    assert q.quality(r, view, INTR, np.random.default_rng(0), 100, 0.8) > 0.7
+    ang = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    iu = np.rint(320 + 30 * np.cos(ang)).astype(np.intp)
+    iv = np.rint(240 + 30 * np.sin(ang)).astype(np.intp)
+    nu, nv, ok = view.outline_normals(iu, iv)
+    assert ok.all()
+    err = np.degrees(np.arccos(np.clip(nu * np.cos(ang) + nv * np.sin(ang), -1, 1)))
+    assert err.max() < 10.0 and err.mean() < 5.0
+
+
+def test_invalid_contact_depth_falls_back_to_the_rectangle_depth():
+    m = _box()
+    d = np.full(m.shape, 0.8, np.float32)
+    d[:, 300:302] = 0.0  # IR shadow on the left edge
+    d[:, 338:340] = np.nan
+    r = GraspRectangle((320, 240), 0.0, 58.0, 29.0)
+    s = q.quality(r, ObjectView(m, d), INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0)
+    assert s == pytest.approx(1.0)
