@@ -1,0 +1,103 @@
+# The Zenoh router: one pod (Recreate: two routers with the same clients would split the mesh),
+# reachable in-cluster as zenoh-router:7447 (TLS). Robots outside the cluster reach it through a
+# LoadBalancer / NodePort Service on the same selector, or an ingress that passes TCP through.
+apiVersion: apps/v1
+kind: Deployment
+metadata:
+  name: zenoh-router
+  namespace: fuzzygrasp
+  labels:
+    app.kubernetes.io/name: zenoh-router
+    app.kubernetes.io/part-of: fuzzygrasp
+spec:
+  replicas: 1
+  strategy:
+    type: Recreate
+  selector:
+    matchLabels:
+      app.kubernetes.io/name: zenoh-router
+  template:
+    metadata:
+      labels:
+        app.kubernetes.io/name: zenoh-router
+        app.kubernetes.io/part-of: fuzzygrasp
+    spec:
+      automountServiceAccountToken: false
+      securityContext:
+        runAsNonRoot: true
+        runAsUser: 10001
+        runAsGroup: 10001
+        fsGroup: 10001
+        seccompProfile:
+          type: RuntimeDefault
+      containers:
+        - name: router
+          image: fuzzygrasp/zenoh-router:0.1.0
+          imagePullPolicy: IfNotPresent
+          args: ["--config", "/etc/zenoh/router.json5"]
+          ports:
+            - name: zenoh
+              containerPort: 7447
+              protocol: TCP
+          readinessProbe:
+            tcpSocket:
+              port: zenoh
+            periodSeconds: 5
+          livenessProbe:
+            tcpSocket:
+              port: zenoh
+            initialDelaySeconds: 5
+            periodSeconds: 10
+          resources:
+            requests:
+              cpu: 250m
+              memory: 128Mi
+            limits:
+              cpu: "2"
+              memory: 512Mi
+          securityContext:
+            allowPrivilegeEscalation: false
+            readOnlyRootFilesystem: true
+            capabilities:
+              drop: ["ALL"]
+          volumeMounts:
+            - name: config
+              mountPath: /etc/zenoh/router.json5
+              subPath: router.json5
+              readOnly: true
+            - name: certs
+              mountPath: /etc/zenoh/certs
+              readOnly: true
+      volumes:
+        - name: config
+          configMap:
+            name: grasp-zenoh-config
+        - name: certs
+          secret:
+            secretName: grasp-zenoh-certs
+            defaultMode: 0440
+            items:
+              - key: ca.pem
+                path: ca.pem
+              - key: router.pem
+                path: router.pem
+              - key: router.key
+                path: router.key
+---
+apiVersion: v1
+kind: Service
+metadata:
+  name: zenoh-router
+  namespace: fuzzygrasp
+  labels:
+    app.kubernetes.io/name: zenoh-router
+    app.kubernetes.io/part-of: fuzzygrasp
+spec:
+  type: ClusterIP
+  selector:
+    app.kubernetes.io/name: zenoh-router
+  ports:
+    - name: zenoh
+      port: 7447
+      targetPort: zenoh
+      protocol: TCP
