@@ -458,13 +458,15 @@ class GraspInfo:
 
     ``position_m`` (x, y, z) m; ``quaternion_xyzw`` unit; gripper axes: x =
     opening, y = along the plates, z = approach. ``width_m``: opening to
-    command. ``quality``: S(R). ``viable``: passed every rule.
+    command. ``quality``: S(R), or ``None`` (JSON null) when it was not
+    scored because the candidate already broke the width or collision rule.
+    ``viable``: passed every rule.
     """
 
     position_m: tuple[float, float, float]
     quaternion_xyzw: tuple[float, float, float, float]
     width_m: float
-    quality: float
+    quality: float | None
     object_id: int
     viable: bool
     rect: RectPx
@@ -479,7 +481,7 @@ class GraspInfo:
             raise SchemaError("grasp.quaternion_xyzw", f"must be a unit quaternion (x, y, z, w), norm is {math.hypot(*q):.4f}")
         _set(self, "quaternion_xyzw", q)
         _set(self, "width_m", _nonneg("grasp.width_m", self.width_m))
-        _set(self, "quality", _num("grasp.quality", self.quality))
+        _set(self, "quality", _opt_num("grasp.quality", self.quality))
         _set(self, "object_id", _int("grasp.object_id", self.object_id, 0, 2**31))
         _set(self, "viable", _bool("grasp.viable", self.viable))
         if not isinstance(self.rect, RectPx):
@@ -491,10 +493,13 @@ class GraspInfo:
 
 @dataclass(frozen=True)
 class CandidateInfo:
-    """One rectangle of one Gaussian component of one fit, with the rules it broke (none = proper)."""
+    """One rectangle of one Gaussian component of one fit, with the rules it broke (none = proper).
+
+    ``quality`` is ``None`` when S(R) was not scored (an earlier rule already failed).
+    """
 
     rect: RectPx
-    quality: float
+    quality: float | None
     k: int
     component: int
     object_id: int
@@ -504,7 +509,7 @@ class CandidateInfo:
     def __post_init__(self) -> None:
         if not isinstance(self.rect, RectPx):
             raise SchemaError("candidate.rect", f"must be a RectPx, got {type(self.rect).__name__}")
-        _set(self, "quality", _num("candidate.quality", self.quality))
+        _set(self, "quality", _opt_num("candidate.quality", self.quality))
         _set(self, "k", _int("candidate.k", self.k, 1, 1024))
         _set(self, "component", _int("candidate.component", self.component, 0, 1024))
         _set(self, "object_id", _int("candidate.object_id", self.object_id, 0, 2**31))

@@ -37,7 +37,7 @@ neither -- a single frame of a robot that never saw the empty table (and the
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -68,6 +68,11 @@ class Segmentation:
     method: str
     support_plane: tuple[float, float, float, float] | None = None
     message: str = ""
+    height_m: np.ndarray | None = field(default=None, repr=False)
+
+    # ``height_m`` (additive to the contract): H x W float32 height of every pixel above the
+    # fitted support surface, metres, NaN where depth is invalid; only for ``method == "plane"``.
+    # It lets the pipeline take an object's *top* (what a top-down gripper's fingers reach).
 
     @property
     def n_objects(self) -> int:
@@ -561,4 +566,9 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
     if refused and not seg.object_masks:
         why = ", ".join(f"{k} ({v})" for k, v in refused.items())
         seg = Segmentation(seg.labels, (), "plane", seg.support_plane, f"{seg.message}; component(s) refused: {why}")
-    return seg
+    hfull = np.where(valid, hgt, np.float32(np.nan)).astype(np.float32, copy=False)
+    if step > 1:
+        hfull = cv2.resize(hfull, (w * step, h * step), interpolation=cv2.INTER_NEAREST)[:full_hw[0], :full_hw[1]]
+        if hfull.shape != full_hw:
+            hfull = np.pad(hfull, ((0, full_hw[0] - hfull.shape[0]), (0, full_hw[1] - hfull.shape[1])), mode="edge")
+    return Segmentation(seg.labels, seg.object_masks, "plane", seg.support_plane, seg.message, hfull)

@@ -305,3 +305,19 @@ def test_mask_with_more_than_65535_components():
     fr = RGBDFrame(np.zeros((h, w, 3), np.uint8), np.ones((h, w), np.float32))
     seg = segment(fr, intr, PlannerParams(min_object_px=50), mask=m)
     assert seg.n_objects == 1 and seg.object_masks[0].sum() >= 100 * 100
+
+
+def test_plane_heights_output():
+    fr, truth = render([BOX, DISC], noise_m=0.0005, seed=7)
+    d = fr.depth_m.copy()
+    d[10:20, 10:20] = np.nan
+    seg = segment(RGBDFrame(fr.rgb, d), INTR, PlannerParams())
+    hm = seg.height_m
+    assert hm is not None and hm.shape == (H, W) and hm.dtype == np.float32
+    assert np.isnan(hm[15, 15])
+    assert abs(np.nanmedian(hm[truth[0]]) - BOX["height_m"]) < 0.004
+    assert abs(np.nanmedian(hm[truth[1]]) - DISC["height_m"]) < 0.004
+    table = ~(truth[0] | truth[1])
+    assert abs(np.nanmedian(hm[table])) < 0.002
+    bg, _ = render()
+    assert segment(fr, INTR, PlannerParams(), background=bg).height_m is None
