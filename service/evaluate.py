@@ -27,6 +27,10 @@ all frames, never read per frame from the labels:
 * Jacquard renders ShapeNet objects rescaled to its simulated gripper, so metric
   sizes follow the guessed focal length: its widest labelled opening is 207 px
   at ~1.5 m, 0.26 m at f = 1200 px, so the opening defaults to 0.27 m there.
+* Finger depth (how far the plates reach below an object's top, ``--finger-depth``):
+  the Baxter's 4 cm on Cornell; on Jacquard the gripper is scaled with its
+  opening (0.27 / 0.085), 0.127 m -- the guessed focal length scales every
+  metric size there alike.
 * Plate length 40 mm for both (``--plate-length``): the annotators' jaw size
   (median 25 px = 4.3 cm on Cornell at f = 585, 37.5 px = 4.7 cm on Jacquard
   at f = 1200). It sets the plates' footprint for the collision rule.
@@ -52,6 +56,8 @@ __all__ = ["evaluate", "score_sample", "main"]
 
 DEFAULT_MAX_OPENING_M = {"cornell": 0.085, "jacquard": 0.27}
 DEFAULT_PLATE_LENGTH_M = 0.04
+# finger depth: Baxter's 4 cm on Cornell; on Jacquard the whole gripper is scaled like its opening (0.27 / 0.085)
+DEFAULT_FINGER_DEPTH_M = {"cornell": 0.04, "jacquard": round(0.04 * 0.27 / 0.085, 3)}
 
 
 def score_sample(sample: Sample, gripper: GripperSpec, params: PlannerParams, use_true_mask: bool = False):
@@ -156,6 +162,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="gripper max opening, m (default: 0.085 Cornell, 0.27 Jacquard)")
     p.add_argument("--plate-length", type=float, default=DEFAULT_PLATE_LENGTH_M,
                    help="gripper plate length, m (default 0.04: the datasets' annotated jaw size)")
+    p.add_argument("--finger-depth", type=float, default=None,
+                   help="gripper finger depth below the object's top, m (default: 0.04 Cornell, 0.127 Jacquard)")
     p.add_argument("--diagnostic-true-mask", action="store_true",
                    help="Jacquard only: plan with the dataset's mask (a diagnostic, not the headline)")
     p.add_argument("--limit", type=int, default=None, help="only the first N frames")
@@ -170,7 +178,8 @@ def main(argv=None) -> int:
         return 2
     cv2.setNumThreads(1)
     opening = a.max_opening if a.max_opening is not None else DEFAULT_MAX_OPENING_M[a.dataset]
-    gripper = GripperSpec(max_opening_m=opening, plate_length_m=a.plate_length)
+    finger = a.finger_depth if a.finger_depth is not None else DEFAULT_FINGER_DEPTH_M[a.dataset]
+    gripper = GripperSpec(max_opening_m=opening, plate_length_m=a.plate_length, finger_depth_m=finger)
     params = PlannerParams(seed=a.seed)
     if a.dataset == "cornell":
         if a.diagnostic_true_mask:
@@ -185,6 +194,7 @@ def main(argv=None) -> int:
         extra = {"depth": a.depth, "focal_px": a.focal}
     extra["max_opening_m"] = opening
     extra["plate_length_m"] = a.plate_length
+    extra["finger_depth_m"] = finger
     if a.limit is not None:
         samples = (s for i, s in enumerate(samples) if i < a.limit)
     try:

@@ -119,18 +119,27 @@ def _check_points(points: np.ndarray, k: int) -> None:
         raise PlannerInputError("points", "contain NaN or inf")
 
 
-def fit_single(points: np.ndarray, reg_px2: float = DEFAULT_REG_PX2) -> Mixture:
-    """K = 1 in closed form (Eq. 19-20): mean and (biased, 1/n) covariance, plus ``reg_px2`` on the diagonal."""
-    _check_points(points, 1)
-    mu = points.mean(axis=0)
-    d = points - mu
-    s = (d.T @ d) / points.shape[0]
-    cov = s + reg_px2 * np.eye(2)
-    a, b, c = cov[0, 0], cov[0, 1], cov[1, 1]
+def fit_single(points: np.ndarray, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+    """K = 1 in closed form (Eq. 19-20): mean and (biased, 1/n) covariance, plus ``reg_px2`` on the diagonal.
+
+    ``features`` (from :func:`prepare`): reuse its centred, scaled second moments instead of recomputing them.
+    """
+    if features is None:
+        _check_points(points, 1)
+        mu = points.mean(axis=0)
+        d = points - mu
+        s = (d.T @ d) / points.shape[0]
+        sxx, sxy, syy = float(s[0, 0]), float(s[0, 1]), float(s[1, 1])
+    else:
+        mu = features.centre
+        m3, m4, m5 = (np.add.reduce(features.f[3:6], 1) * (features.scale * features.scale / features.f.shape[1])).tolist()
+        sxx, sxy, syy = m3, m4, m5
+    a, b, c = sxx + reg_px2, sxy, syy + reg_px2
     det = a * c - b * b
-    tr = (c * s[0, 0] - 2 * b * s[0, 1] + a * s[1, 1]) / det  # trace(cov^-1 s)
+    tr = (c * sxx - 2 * b * sxy + a * syy) / det  # trace(cov^-1 s)
     ll = -_LOG_2PI - 0.5 * math.log(det) - 0.5 * tr
-    return Mixture(np.ones(1), mu[None].copy(), cov[None], 0, True, float(ll), "closed_form")
+    return Mixture(np.ones(1), np.array([[float(mu[0]), float(mu[1])]]), np.array([[[a, b], [b, c]]]), 0, True,
+                   float(ll), "closed_form")
 
 
 def mean_log_likelihood(points: np.ndarray, mixture: Mixture) -> float:
@@ -163,37 +172,48 @@ def _kmeanspp_init(feats: "_Features", k: int, rng: np.random.Generator) -> np.n
     """Seeded k-means++ centres refined by Lloyd steps -> one-hot assignment (K, n).
 
     Squared distances to all centres are one product ``(K, 6) @ (6, n)`` of
-    rows ``[|c|^2, -2cx, -2cy, 1, 0, 1]`` with the feature rows.
+    rows ``[|c|^2, -2cx, -2cy, 1, 0, 1]`` with the feature rows. The nearest
+    centre is taken as ``d == min(d)`` (a (K, n) comparison, several times
+    cheaper than ``argmin`` over axis 0); an exact tie -- measure zero for
+    jittered points -- would count a point in both clusters.
     """
     z, f = feats.z, feats.f
     n = z.shape[0]
     centres = np.empty((k, 2))
     centres[0] = z[rng.integers(n)]
-    d2 = f[3] + f[5] - 2.0 * (centres[0, 0] * f[1] + centres[0, 1] * f[2]) + centres[0] @ centres[0]
     draws = rng.random(k)
-    for j in range(1, k):
-        cs = np.cumsum(np.maximum(d2, 0.0))
-        idx = min(int(np.searchsorted(cs, draws[j] * cs[-1])), n - 1)
-        centres[j] = z[idx]
-        d2 = np.minimum(d2, f[3] + f[5] - 2.0 * (centres[j, 0] * f[1] + centres[j, 1] * f[2]) + centres[j] @ centres[j])
-    ks = np.arange(k)[:, None]
     q = np.zeros((k, 6))
     q[:, 3] = 1.0
     q[:, 5] = 1.0
-    lab = None
+    q[0, 0] = centres[0] @ centres[0]
+    q[0, 1:3] = -2.0 * centres[0]
+    d2 = q[0] @ f
+    for j in range(1, k):
+        np.maximum(d2, 0.0, out=d2)
+        cs = np.cumsum(d2)
+        idx = min(int(np.searchsorted(cs, draws[j] * cs[-1])), n - 1)
+        centres[j] = z[idx]
+        q[j, 0] = centres[j] @ centres[j]
+        q[j, 1:3] = -2.0 * centres[j]
+        if j + 1 < k:
+            np.minimum(d2, q[j] @ f, out=d2)
+    ft3 = feats.ft3
+    prev = None
     for _ in range(_LLOYD_ITERS + 1):
-        q[:, 0] = (centres * centres).sum(axis=1)
-        q[:, 1:3] = -2.0 * centres
-        new = (q @ f).argmin(axis=0)
-        if lab is not None and np.array_equal(new, lab):
+        d = np.dot(q, f)
+        r = (d <= np.minimum.reduce(d, 0)).astype(np.float64)
+        st = np.dot(r, ft3).tolist()
+        if st == prev:  # same assignment as the previous pass (same sums): converged
             break
-        lab = new
-        r = (lab == ks).astype(np.float64)
-        st = r @ feats.ft[:, :3]
-        cnt = st[:, 0]
-        nz = cnt > 0
-        centres[nz] = st[nz, 1:3] / cnt[nz, None]
-    return (lab == ks).astype(np.float64)
+        prev = st
+        for j in range(k):
+            cnt = st[j][0]
+            if cnt > 0:
+                cx, cy = st[j][1] / cnt, st[j][2] / cnt
+                q[j, 0] = cx * cx + cy * cy
+                q[j, 1] = -2.0 * cx
+                q[j, 2] = -2.0 * cy
+    return r
 
 
 def prepare(points: np.ndarray):
@@ -221,6 +241,7 @@ class _Features:
         f[5] = y * y
         self.f = f
         self.ft = np.ascontiguousarray(f.T)
+        self.ft3 = np.ascontiguousarray(self.ft[:, :3])
 
 
 def _mstep(stats: np.ndarray, reg: float):
@@ -231,30 +252,44 @@ def _mstep(stats: np.ndarray, reg: float):
     regularised; the rows ``q_i`` satisfy ``q_i . [1,x,y,x^2,xy,y^2] =
     log(w_i p_i(x))``.
     """
-    rows = stats.tolist()
+    comps = _components(stats.tolist(), reg)
+    return comps, _qrows(comps)
+
+
+def _components(rows: list, reg: float) -> list:
+    """(w, mx, my, a, b, c) per component from the rows of the sufficient statistics."""
     total = 0.0
     for r in rows:
-        total += max(r[0], 1e-12)
+        total += r[0] if r[0] > 1e-12 else 1e-12
     comps = []
-    q = []
-    log = math.log
     for r in rows:
-        nk = max(r[0], 1e-12)
-        mx = r[1] / nk
-        my = r[2] / nk
-        a = max(r[3] / nk - mx * mx, 0.0) + reg
-        b = r[4] / nk - mx * my
-        c = max(r[5] / nk - my * my, 0.0) + reg
-        w = nk / total
-        det = max(a * c - b * b, 1e-300)
-        p00 = c / det
-        p01 = -b / det
-        p11 = a / det
+        nk = r[0] if r[0] > 1e-12 else 1e-12
+        inv = 1.0 / nk
+        mx = r[1] * inv
+        my = r[2] * inv
+        a = r[3] * inv - mx * mx
+        b = r[4] * inv - mx * my
+        c = r[5] * inv - my * my
+        comps.append((nk / total, mx, my, (a if a > 0.0 else 0.0) + reg, b, (c if c > 0.0 else 0.0) + reg))
+    return comps
+
+
+def _qrows(comps: list) -> np.ndarray:
+    """E-step rows q_i (K, 6) with ``q_i . [1,x,y,x^2,xy,y^2] = log(w_i p_i(x))``, closed-form 2x2 inverse."""
+    log = math.log
+    q = []
+    for w, mx, my, a, b, c in comps:
+        det = a * c - b * b
+        if det < 1e-300:
+            det = 1e-300
+        inv = 1.0 / det
+        p00 = c * inv
+        p01 = -b * inv
+        p11 = a * inv
         g0 = p00 * mx + p01 * my
         g1 = p01 * mx + p11 * my
-        comps.append((w, mx, my, a, b, c))
         q.append((log(w) - _LOG_2PI - 0.5 * log(det) - 0.5 * (g0 * mx + g1 * my), g0, g1, -0.5 * p00, -p01, -0.5 * p11))
-    return comps, np.array(q)
+    return np.array(q)
 
 
 def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, features=None) -> Mixture:
@@ -267,7 +302,9 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
             _check_points(points, k)
     reg = reg_px2 / (feats.scale * feats.scale)
     r = _kmeanspp_init(feats, k, rng)
-    comps, q = _mstep(r @ feats.ft, reg)
+    ft = feats.ft
+    rows = np.dot(r, ft).tolist()
+    q = _qrows(_components(rows, reg))
     f = feats.f
     prev = -np.inf
     inv_m1 = 0.0 if fuzzy_m is None else 1.0 / (fuzzy_m - 1.0)
@@ -275,41 +312,49 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
     converged = False
     it = 0
     ll = -np.inf
+    fast15 = fuzzy_m == 1.5
+    inplace = fuzzy_m is None or fast15  # the general fuzzy path needs lw after the exp
+    dot, exp, log, add, amax = np.dot, np.exp, np.log, np.add.reduce, np.maximum.reduce
     while it < max_iters:
-        lw = q @ f  # (K, n) = log(w_i p_i(x_t))
-        mx = lw.max(axis=0)
+        lw = dot(q, f)  # (K, n) = log(w_i p_i(x_t))
+        mx = amax(lw, 0)
         lw -= mx
-        e = np.exp(lw)
-        s = e.sum(axis=0)
-        ll = float((np.log(s) + mx).sum()) * inv_n
+        e = exp(lw, out=lw) if inplace else exp(lw)  # in (0, 1], the largest of each column is 1
+        s = add(e, 0)  # >= 1
+        ll = (add(log(s)) + add(mx)) * inv_n
         if abs(ll - prev) < tol:
             converged = True
             break
         prev = ll
         if fuzzy_m is None:
-            wts = e / s  # posterior p(i | x_t), Eq. 9
+            e *= 1.0 / s  # posterior p(i | x_t), Eq. 9
+            wts = e
+        elif fast15:
+            # m = 1.5: u = e^2 / sum_j e_j^2 (Eq. 15), u^m = e^3 / (sum_j e_j^2)^1.5 -- no log/exp needed,
+            # and no underflow trouble: each column's largest e is 1, so the sum is >= 1
+            wts = e * e
+            s2 = add(wts, 0)
+            wts *= e
+            wts *= s2 ** -1.5
         else:
             # Eq. 15 in the log domain: log u = a - log(sum_j exp a_j), a = (log w_i p_i - max) / (m - 1)
-            if inv_m1 == 2.0:  # m = 1.5: exp(2 t) = e * e
-                ea = e * e
-                lw *= 2.0
-            else:
-                lw *= inv_m1
-                ea = np.exp(lw)
-            lw -= np.log(ea.sum(axis=0))
-            lw *= fuzzy_m
-            wts = np.exp(lw)  # Eq. 16-18 weights u_it^m
-        comps, q = _mstep(wts @ feats.ft, reg)
+            la = lw * inv_m1
+            la -= np.log(np.exp(la).sum(axis=0))
+            la *= fuzzy_m
+            wts = np.exp(la, out=la)  # Eq. 16-18 weights u_it^m
+        rows = dot(wts, ft).tolist()
+        q = _qrows(_components(rows, reg))
         it += 1
-    w, mxs, mys, a, b, c = (np.array(col) for col in zip(*comps))
+    ll = float(ll)
+    comps = _components(rows, reg)
     s = feats.scale
-    means = np.stack([mxs * s + feats.centre[0], mys * s + feats.centre[1]], axis=1)
-    covs = np.empty((k, 2, 2))
-    covs[:, 0, 0] = a * s * s
-    covs[:, 0, 1] = covs[:, 1, 0] = b * s * s
-    covs[:, 1, 1] = c * s * s
+    s2 = s * s
+    c0, c1 = float(feats.centre[0]), float(feats.centre[1])
+    w = np.array([cp[0] for cp in comps])
+    means = np.array([(cp[1] * s + c0, cp[2] * s + c1) for cp in comps])
+    covs = np.array([((cp[3] * s2, cp[4] * s2), (cp[4] * s2, cp[5] * s2)) for cp in comps])
     ll_px = ll - 2.0 * math.log(s)  # density in px units
-    return Mixture(w.copy(), means, covs, it, converged, ll_px, "standard" if fuzzy_m is None else "fuzzy")
+    return Mixture(w, means, covs, it, converged, ll_px, "standard" if fuzzy_m is None else "fuzzy")
 
 
 def fit_em(points: np.ndarray, k: int, rng: np.random.Generator, tol: float = 1e-4, max_iters: int = 200,
@@ -330,7 +375,7 @@ def fit_mixture(points: np.ndarray, k: int, rng: np.random.Generator, variant: s
                 tol: float = 1e-4, max_iters: int = 200, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
     """The paper's choice: K = 1 closed form; K >= 2 fuzzy (or standard) EM. ``features``: from :func:`prepare`."""
     if k == 1:
-        return fit_single(points, reg_px2)
+        return fit_single(points, reg_px2, features)
     if variant == "fuzzy":
         return fit_fuzzy_em(points, k, rng, m, tol, max_iters, reg_px2, features)
     if variant == "standard":

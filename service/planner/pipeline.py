@@ -74,6 +74,12 @@ def _fallback_segment(frame: RGBDFrame, params: PlannerParams, mask) -> _MaskSeg
     return _MaskSegmentation(labels, tuple(masks), "mask", None, msg)
 
 
+def _seg_mod():
+    from . import segment
+
+    return segment
+
+
 def _segment(frame, intrinsics, params, background, mask):
     try:
         from . import segment as seg_mod
@@ -127,6 +133,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         up = np.asarray(plane[:3], float)
         up = up / np.linalg.norm(up)
     depth = frame.depth_m
+    hgt = getattr(seg, "height_m", None)  # heights above the support (plane mode): grip only the reachable top
     candidates: list[Candidate] = []
     k_chosen: dict[int, int] = {}
     em_iters: dict[int, dict[int, int]] = {}
@@ -137,7 +144,9 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
     for obj_id, m in enumerate(masks, start=1):
         t0 = time.perf_counter()
         rng = np.random.default_rng([params.seed, obj_id])
-        view = ObjectView(m, depth, collide_mask)
+        top = _seg_mod().reachable_top(m, hgt, gripper.finger_depth_m, params.min_object_px, collide_mask) \
+            if hgt is not None else None
+        view = ObjectView(m, depth, collide_mask) if top is None else ObjectView(top[0], depth, top[1])
         views.append(view)
         pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
         feats = _mx.prepare(pts)
@@ -159,29 +168,37 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
             tm["fit"] += t1 - t0
             em_iters[obj_id][k] = mix.iterations
             fits.append(FitTrace(k, mix.weights, mix.means_px, mix.covariances_px2, mix.variant, mix.iterations, mix.converged))
-            any_proper = False
+            t0 = time.perf_counter()
+            rects, d_ats, widths, fails_k = [], [], [], []
             for i in range(k):
-                t0 = time.perf_counter()
                 rect = _rect.rectangle_from_gaussian(mix.means_px[i], mix.covariances_px2[i], params)
                 d_at = _rect.object_depth_at(rect, view)
+                if d_at is not None:
+                    rect = _rect.fit_plates(rect, d_at, intrinsics, gripper)
                 width_m, _, fails = _rect.check_geometry(rect, d_at, view, intrinsics, gripper)
-                t1 = time.perf_counter()
-                tm["rectangles"] += t1 - t0
-                if d_at is None:
-                    s = 0.0
-                elif fails and not params.score_all_candidates:
-                    s = float("nan")  # already improper: S(R) is not needed (params.score_all_candidates)
-                else:
-                    s = _q.quality(rect, view, intrinsics, rng, params.n_pairs, d_at, up)
+                rects.append(rect)
+                d_ats.append(d_at)
+                widths.append(width_m)
+                fails_k.append(fails)
+            t1 = time.perf_counter()
+            tm["rectangles"] += t1 - t0
+            # S(R) only where it can matter (params.score_all_candidates); one batched call per K, same draws
+            need = [i for i in range(k) if d_ats[i] is not None and (not fails_k[i] or params.score_all_candidates)]
+            scores = dict(zip(need, _q.quality_batch([rects[i] for i in need], view, intrinsics, rng, params.n_pairs,
+                                                     [d_ats[i] for i in need], up))) if need else {}
+            any_proper = False
+            for i in range(k):
+                fails = fails_k[i]
+                s = 0.0 if d_ats[i] is None else scores.get(i, float("nan"))
                 if not s > params.quality_threshold and not (s != s):
                     fails.append(RuleFailure("quality", s, params.quality_threshold,
                                              f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}"))
-                tm["quality"] += time.perf_counter() - t1
-                c = Candidate(rect, s, k, i, obj_id, width_m, tuple(fails))
-                if d_at is not None:
-                    ref_depths[id(c)] = d_at
+                c = Candidate(rects[i], s, k, i, obj_id, widths[i], tuple(fails))
+                if d_ats[i] is not None:
+                    ref_depths[id(c)] = d_ats[i]
                 candidates.append(c)
                 any_proper |= c.proper
+            tm["quality"] += time.perf_counter() - t1
             if any_proper:
                 chosen = k
                 k_chosen[obj_id] = k

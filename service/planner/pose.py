@@ -52,12 +52,14 @@ def project(p, intr: CameraIntrinsics) -> np.ndarray:
 
 
 def _grid_samples(rect, view: ObjectView, scale, n):
-    u, v = rect_grid(rect.center_px, rect.opening_dir, rect.plate_dir,
-                     (-scale * rect.width_px / 2, scale * rect.width_px / 2),
-                     (-scale * rect.height_px / 2, scale * rect.height_px / 2), n, n)
-    fi = view.flat_index(u, v)
-    iv, iu = np.divmod(fi, view.w)
-    return iu, iv, view.depth_flat[fi], view.mask_flat[fi]
+    """(iu, iv, depth, object?) on an n x n grid over the rectangle scaled by ``scale``; pixels clipped into the image."""
+    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
+    pm = view.grid_map(rect.center_px, c, s, (-scale * rect.width_px / 2, scale * rect.width_px / 2),
+                       (-scale * rect.height_px / 2, scale * rect.height_px / 2), n, n)
+    d = view.lookup(view.depth_c, pm)
+    m = view.lookup(view.mask_u8, pm).view(np.bool_)
+    uv = np.clip(pm.reshape(-1, 2), 0.0, view.wh_max).astype(np.intp)
+    return uv[:, 0], uv[:, 1], d, m
 
 
 def surface_normal(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics,
@@ -101,8 +103,13 @@ def support_depth(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics
             t = -dd / den
             if t > 0:
                 return float(t)
-    iu, iv, d, m = _grid_samples(rect, view, 2.0, 13)
-    d = d[~m & ~view.collide_flat[iv * view.w + iu]]
+    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
+    pm = view.grid_map(rect.center_px, c, s, (-rect.width_px, rect.width_px), (-rect.height_px, rect.height_px), 13, 13)
+    d = view.lookup(view.depth_c, pm)
+    free = view.lookup(view.collide_u8, pm) == 0
+    if view.collide is not view.mask:  # the pipeline's collide mask contains the object; another caller's may not
+        free &= view.lookup(view.mask_u8, pm) == 0
+    d = d[free]
     d = d[d > 0]
     if not d.size:
         return None

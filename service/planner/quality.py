@@ -57,7 +57,7 @@ from .objectview import NORMAL_RADIUS_PX, ObjectView
 from .types import CameraIntrinsics, GraspRectangle
 
 __all__ = ["ANGLE_JITTER_RAD", "SHIFT_FRACTION", "NORMAL_RADIUS_PX", "DEPTH_TOLERANCE_M",
-           "antipodal_score", "find_contacts", "quality", "QualityDetail"]
+           "antipodal_score", "find_contacts", "find_contacts_batch", "quality", "quality_batch", "QualityDetail"]
 
 ANGLE_JITTER_RAD = math.radians(5.0)
 SHIFT_FRACTION = 0.05
@@ -78,11 +78,25 @@ _STEPS: dict[int, np.ndarray] = {}
 
 
 def _steps(n: int) -> np.ndarray:
-    """1 .. 0 in ``n`` equal steps (cached)."""
+    """1 .. 0 in ``n`` equal steps, float32 (cached)."""
     a = _STEPS.get(n)
     if a is None:
-        a = _STEPS[n] = np.linspace(1.0, 0.0, n)
+        a = _STEPS[n] = np.linspace(1.0, 0.0, n).astype(np.float32)
     return a
+
+
+def _steps_matrix(widths: list[float]) -> np.ndarray:
+    """Per rectangle, the samples from its short side to its centre line (1 .. 0 times w/2, float32).
+
+    Rows shorter than the longest are padded with 0 (the centre line again),
+    so a padded sample reads the same pixel as the row's last real sample and
+    the first hit of every row is unchanged.
+    """
+    nsteps = [max(2, min(int(math.ceil(w / 2.0)), MAX_STEPS) + 1) for w in widths]
+    out = np.zeros((len(widths), max(nsteps)), np.float32)
+    for i, (w, ns) in enumerate(zip(widths, nsteps)):
+        np.multiply(_steps(ns), np.float32(w / 2), out=out[i, :ns])
+    return out
 
 
 def find_contacts(rect: GraspRectangle, view: ObjectView, rng: np.random.Generator, n_pairs: int,
@@ -93,33 +107,51 @@ def find_contacts(rect: GraspRectangle, view: ObjectView, rng: np.random.Generat
     S3-side contacts and a flag per line (both contacts found before the
     centre line, neither plate's first sample already on the object).
     """
-    w, h = rect.width_px, rect.height_px
-    n = n_pairs
-    jit = rng.random((3, n))
-    a = rect.angle_rad + (2.0 * jit[0] - 1.0) * angle_jitter_rad
-    t = (jit[1] - 0.5) * h
-    sh = (2.0 * jit[2] - 1.0) * (shift_fraction * w)
-    (ou, ov), (pu, pv) = rect.opening_dir, rect.plate_dir
-    cu = rect.center_px[0] + t * pu + sh * ou
-    cv = rect.center_px[1] + t * pv + sh * ov
-    nstep = max(2, min(int(math.ceil(w / 2.0)), MAX_STEPS) + 1)
-    s = _steps(nstep) * (w / 2)  # from the short side inward to the centre line
-    ca, sa = np.cos(a), np.sin(a)
-    # rows 0..n-1: the S1 plate (moving +opening); rows n..2n-1: the S3 plate
-    su = np.concatenate([-ca, ca])
-    sv = np.concatenate([-sa, sa])
-    u = np.concatenate([cu, cu])[:, None] + su[:, None] * s[None, :]
-    v = np.concatenate([cv, cv])[:, None] + sv[:, None] * s[None, :]
-    fi = view.flat_index(u, v)
-    m = view.mask_flat[fi]
+    c1, c2, ok = find_contacts_batch([rect], view, rng, n_pairs, angle_jitter_rad, shift_fraction)
+    return c1[0], c2[0], ok[0]
+
+
+def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pairs: int,
+                        angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION):
+    """:func:`find_contacts` for several rectangles of one object at once: (c1, c2, ok) of shapes (R, n, 2), (R, n).
+
+    The random draws are those of calling :func:`find_contacts` on each
+    rectangle in turn (one ``rng.random((3, n))`` per rectangle, in order).
+    The samples of every line are looked up with one nearest-pixel
+    ``cv2.remap`` (float32 coordinates rounded half to even, clipped into the
+    image: a point beyond the image reads the border pixel).
+    """
+    import cv2
+
+    nr, n = len(rects), n_pairs
+    jit = rng.random((nr, 3, n))
+    ang = np.array([r.angle_rad for r in rects])[:, None]
+    wid = [r.width_px for r in rects]
+    hei = np.array([r.height_px for r in rects])[:, None]
+    # complex image coordinates z = u + i v: opening direction e^{i angle}, plate direction i e^{i angle}
+    cen = np.array([complex(*r.center_px) for r in rects])[:, None]
+    jit[:, 0] *= 2.0 * angle_jitter_rad
+    jit[:, 0] += ang - angle_jitter_rad  # jittered line angle
+    dirs = np.exp(1j * jit[:, 0])  # (R, n) unit direction of each line
+    off = (2.0 * shift_fraction) * np.array(wid)[:, None] * (jit[:, 2] - 0.5) + 1j * ((jit[:, 1] - 0.5) * hei)
+    z0 = cen + np.exp(1j * ang) * off  # (R, n) line centres: shift along the opening, offset along the plates
+    steps = _steps_matrix(wid)  # (R, L), from the short side (w/2) to the centre line (0)
+    L = steps.shape[1]
+    sd = dirs.astype(np.complex64)[:, :, None] * steps[:, None, :]  # (R, n, L)
+    z0 = z0.astype(np.complex64)[:, :, None]
+    pts = np.empty((nr, 2, n, L), np.complex64)
+    np.subtract(z0, sd, out=pts[:, 0])  # the S1 plate: from -w/2 towards the centre (moving +opening)
+    np.add(z0, sd, out=pts[:, 1])  # the S3 plate: from +w/2 towards the centre
+    uv = pts.view(np.float32).reshape(nr * 2 * n, L, 2)  # interleaved (u, v): a CV_32FC2 map
+    m = cv2.remap(view.mask_u8, uv, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE).view(np.bool_)
     first = m.argmax(axis=1)
-    rows = np.arange(2 * n)
+    rows = np.arange(m.shape[0])
     hit = m[rows, first] & (first > 0)
-    f = fi[rows, first]
-    cv_i, cu_i = np.divmod(f, view.w)
-    c1 = np.stack([cu_i[:n], cv_i[:n]], axis=1)
-    c2 = np.stack([cu_i[n:], cv_i[n:]], axis=1)
-    return c1, c2, hit[:n] & hit[n:]
+    c = np.rint(uv[rows, first])  # the pixel remap read: rounded half to even, clipped into the image
+    np.clip(c, 0.0, view.wh_max, out=c)
+    c = c.astype(np.intp).reshape(nr, 2, n, 2)
+    hit = hit.reshape(nr, 2, n)
+    return c[:, 0], c[:, 1], hit[:, 0] & hit[:, 1]
 
 
 class QualityDetail:
@@ -136,43 +168,69 @@ def quality(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics, rng:
             angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION,
             detail: bool = False):
     """S(R) of Eq. 24 in the outline-contact reading (module doc). Returns S, or (S, QualityDetail)."""
-    c1, c2, ok = find_contacts(rect, view, rng, n_pairs, angle_jitter_rad, shift_fraction)
-    scores = np.zeros(n_pairs)
-    idx = np.flatnonzero(ok)
+    out = quality_batch([rect], view, intr, rng, n_pairs, [ref_depth_m], up, angle_jitter_rad, shift_fraction, detail)
+    if detail:
+        S, det = out
+        return S[0], QualityDetail(det.c1[0], det.c2[0], det.ok[0], det.scores[0])
+    return out[0]
+
+
+def quality_batch(rects, view: ObjectView, intr: CameraIntrinsics, rng: np.random.Generator, n_pairs: int,
+                  ref_depths_m, up: np.ndarray | None = None, angle_jitter_rad: float = ANGLE_JITTER_RAD,
+                  shift_fraction: float = SHIFT_FRACTION, detail: bool = False):
+    """S(R) of several rectangles of one object: a list of floats (and a batched QualityDetail when ``detail``).
+
+    Equal to calling :func:`quality` on each rectangle in turn with the same
+    ``rng`` (same draws, same order); vectorised over all pairs at once.
+    """
+    nr, n = len(rects), n_pairs
+    c1, c2, ok = find_contacts_batch(rects, view, rng, n, angle_jitter_rad, shift_fraction)
+    scores = np.zeros((nr, n))
+    idx = np.flatnonzero(ok)  # into the flattened (R, n)
     k = idx.size
     if k:
-        iu = np.concatenate([c1[idx, 0], c2[idx, 0]])
-        iv = np.concatenate([c1[idx, 1], c2[idx, 1]])
-        nu, nv, nok = view.outline_normals(iu, iv)
-        d = view.depth_flat[iv * view.w + iu].astype(np.float64)
-        bad = ~(np.abs(d - ref_depth_m) <= DEPTH_TOLERANCE_M)  # NaN -> bad
-        d[bad] = ref_depth_m
-        px = d * (iu - intr.cx) * (1.0 / intr.fx)
-        py = d * (iv - intr.cy) * (1.0 / intr.fy)
-        # outline normal lifted to 3-D (Eq. 1 at equal depth), then made perpendicular to `up`
-        nx = nu * (1.0 / intr.fx)
-        ny = nv * (1.0 / intr.fy)
-        if up is not None:
+        cc = np.concatenate([c1.reshape(-1, 2)[idx], c2.reshape(-1, 2)[idx]])  # (2k, 2) integer (u, v): S1 then S3
+        iu, iv = cc[:, 0], cc[:, 1]
+        ref = np.asarray(ref_depths_m, np.float64)[idx // n]
+        ref = np.concatenate([ref, ref])
+        d = view.depth_flat[iv * view.w + iu]
+        d = np.where(np.abs(d - ref) <= DEPTH_TOLERANCE_M, d, ref)  # NaN / edge pixels -> the rectangle's depth
+        # outline normal (unnormalised: minus the window's offset sum) lifted to 3-D (Eq. 1 at equal depth)
+        gx, gy = view.outline_gradient(iu, iv)  # contacts are object pixels
+        nx = np.multiply(gx, -1.0 / intr.fx, dtype=np.float64)
+        ny = np.multiply(gy, -1.0 / intr.fy, dtype=np.float64)
+        # contacts in 3-D (Eq. 1); dd = p2 - p1
+        px = d * ((iu - intr.cx) * (1.0 / intr.fx))
+        py = d * ((iv - intr.cy) * (1.0 / intr.fy))
+        dx = px[k:] - px[:k]
+        dy = py[k:] - py[:k]
+        c1n = nx[:k] * dx + ny[:k] * dy
+        c2n = nx[k:] * dx + ny[k:] * dy
+        nd2 = dx * dx + dy * dy
+        if up is not None:  # normals made perpendicular to the approach axis `up`
             ux, uy, uz = (float(c) for c in up)
             dot = nx * ux + ny * uy
-            nx = nx - dot * ux
-            ny = ny - dot * uy
-            nz = -dot * uz
+            nx -= dot * ux
+            ny -= dot * uy
+            nz = dot * -uz
+            dz = d[k:] - d[:k]
+            c1n = nx[:k] * dx + ny[:k] * dy + nz[:k] * dz
+            c2n = nx[k:] * dx + ny[k:] * dy + nz[k:] * dz
+            nd2 += dz * dz
+            nn = nx * nx + ny * ny + nz * nz
         else:
-            nz = np.zeros_like(nx)
-        nn = np.sqrt(nx * nx + ny * ny + nz * nz)
-        nok &= nn > 1e-12
-        inv = 1.0 / np.where(nok, nn, 1.0)
-        nx, ny, nz = nx * inv, ny * inv, nz * inv
-        # Eq. 23 with d = p2 - p1: cos a1 cos a2 = (-n1.d)(n2.d) / |d|^2
-        dx, dy, dz = px[k:] - px[:k], py[k:] - py[:k], d[k:] - d[:k]
-        cos1 = -(nx[:k] * dx + ny[:k] * dy + nz[:k] * dz)
-        cos2 = nx[k:] * dx + ny[k:] * dy + nz[k:] * dz
-        nd2 = dx * dx + dy * dy + dz * dz
-        good = nok[:k] & nok[k:] & (nd2 > 0)
-        sc = np.maximum(cos1, 0.0) * np.maximum(cos2, 0.0) / np.where(good, nd2, 1.0)
-        scores[idx] = np.where(good, sc, 0.0)
-    S = float(scores.mean())
+            nn = nx * nx + ny * ny
+            dz = d[k:] - d[:k]
+            nd2 += dz * dz
+        # Eq. 23: cos a1 cos a2 = max(0, -n1.dd) max(0, n2.dd) / (|n1| |n2| |dd|^2); 0 where a normal or dd vanishes
+        den = nn[:k] * nn[k:]
+        np.sqrt(den, out=den)
+        den *= nd2
+        num = np.minimum(c1n, 0.0)
+        num *= np.maximum(c2n, 0.0)
+        np.negative(num, out=num)
+        scores.reshape(-1)[idx] = np.divide(num, den, out=np.zeros(k), where=den > 1e-300)
+    S = scores.mean(axis=1).tolist()
     if detail:
         return S, QualityDetail(c1, c2, ok, scores)
     return S

@@ -46,6 +46,7 @@ __all__ = [
     "plate_footprints",
     "plate_overlap",
     "check_geometry",
+    "fit_plates",
 ]
 
 COLLISION_TOLERANCE = 0.05
@@ -76,11 +77,11 @@ def rect_grid(center, opening_dir, plate_dir, s_range, t_range, ns: int, nt: int
 
 def object_depth_at(rect: GraspRectangle, view: ObjectView) -> float | None:
     """Median valid depth (m) of the object pixels under the rectangle, or None."""
+    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
     for n in (9, 27):
-        u, v = rect_grid(rect.center_px, rect.opening_dir, rect.plate_dir,
-                         (-rect.width_px / 2, rect.width_px / 2), (-rect.height_px / 2, rect.height_px / 2), n, n)
-        fi = view.flat_index(u, v)
-        d = view.depth_flat[fi[view.mask_flat[fi]]]
+        pm = view.grid_map(rect.center_px, c, s, (-rect.width_px / 2, rect.width_px / 2),
+                           (-rect.height_px / 2, rect.height_px / 2), n, n)
+        d = view.lookup(view.depth_c, pm)[view.lookup(view.mask_u8, pm).view(np.bool_)]
         d = d[d > 0]  # NaN compares False
         if d.size:
             return fast_median(d)
@@ -120,13 +121,28 @@ def plate_overlap(rect: GraspRectangle, view: ObjectView, thickness_px: float, l
     """Largest fraction of one plate's footprint on any object (beyond the image: the border pixel)."""
     ns = max(2, int(math.ceil(thickness_px)) + 1)
     nt = max(2, int(math.ceil(length_px)) + 1)
-    worst = 0.0
-    for sgn in (-1.0, 1.0):
-        s0, s1 = sgn * rect.width_px / 2, sgn * (rect.width_px / 2 + thickness_px)
-        u, v = rect_grid(rect.center_px, rect.opening_dir, rect.plate_dir, (s0, s1), (-length_px / 2, length_px / 2), ns, nt)
-        fi = view.flat_index(u, v)
-        worst = max(worst, float(np.count_nonzero(view.collide_flat[fi])) / u.size)
-    return worst
+    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
+    hw = rect.width_px / 2
+    pm = np.concatenate([view.grid_map(rect.center_px, c, s, (sgn * hw, sgn * (hw + thickness_px)),
+                                       (-length_px / 2, length_px / 2), ns, nt) for sgn in (-1.0, 1.0)])
+    hits = view.lookup(view.collide_u8, pm).reshape(2, -1)
+    return float(np.count_nonzero(hits, axis=1).max()) / (ns * nt)
+
+
+def fit_plates(rect: GraspRectangle, depth_m: float, intr: CameraIntrinsics, gripper: GripperSpec) -> GraspRectangle:
+    """The rectangle as the gripper occupies it: its height (along the plates) at least the plate length.
+
+    Decision (the paper is silent): Eq. 22's ``height = width / 2`` stands for
+    the plates' extent, but a real plate is ``gripper.plate_length_m`` long
+    whatever the object: a 1 cm pen is gripped over the whole plate, not over
+    5 mm of it. So ``height_px = max(Eq. 22, plate_length_m at depth_m)``. S(R)
+    then samples contacts over the length the plates really touch; the
+    collision rule already used this length.
+    """
+    h = gripper.plate_length_m * px_per_m(rect.angle_rad + math.pi / 2, depth_m, intr)
+    if not h > rect.height_px:
+        return rect
+    return GraspRectangle(rect.center_px, rect.angle_rad, rect.width_px, h)
 
 
 def check_geometry(rect: GraspRectangle, depth_at: float | None, view: ObjectView, intr: CameraIntrinsics,

@@ -44,7 +44,7 @@ import numpy as np
 
 from .types import CameraIntrinsics, PlannerInputError, PlannerParams, RGBDFrame
 
-__all__ = ["Segmentation", "segment", "components"]
+__all__ = ["Segmentation", "segment", "components", "reachable_top"]
 
 _KERNEL3 = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 _ONES13 = np.ones((1, 3), np.float32)
@@ -572,3 +572,44 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
         if hfull.shape != full_hw:
             hfull = np.pad(hfull, ((0, full_hw[0] - hfull.shape[0]), (0, full_hw[1] - hfull.shape[1])), mode="edge")
     return Segmentation(seg.labels, seg.object_masks, "plane", seg.support_plane, seg.message, hfull)
+
+
+
+# --- what a top-down gripper reaches ---------------------------------------------------
+
+
+def reachable_top(mask: np.ndarray, height_m: np.ndarray | None, finger_depth_m: float, min_px: int,
+                  collide: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """The part of an object a gripper coming down on it can reach, and what its plates can hit.
+
+    Returns ``(band, collide_band)`` (H x W bool each) or ``None`` (use the whole mask).
+
+    Decision (beyond the paper, whose objects were flat): the plates come down
+    along the support's normal and reach ``finger_depth_m`` below the object's
+    top, so only that band can be gripped, and only things higher than the
+    finger tips can hit a plate. The object's top is the 95th percentile of its
+    pixels' heights above the support (robust to a few flying pixels); the band
+    is its pixels higher than ``top - finger_depth_m``, plus its pixels of
+    invalid depth (unknown: kept, as segmentation kept them). An upright box
+    seen obliquely shows its side: the band is its top face and the side's top
+    strip, not the whole side. ``collide_band``: the band plus the pixels of
+    ``collide`` (all objects) outside ``mask`` that are not below the band's
+    floor -- a neighbour lower than the finger tips is passed over. ``None``
+    when there are no heights, when the band is the whole object (a flat one)
+    or has fewer than ``min_px`` pixels.
+    """
+    if height_m is None:
+        return None
+    hv = height_m[mask]
+    ok = np.isfinite(hv)
+    if np.count_nonzero(ok) < 10:
+        return None
+    floor = np.float32(np.percentile(hv[ok], 95) - finger_depth_m)
+    if not np.any(hv[ok] <= floor):
+        return None
+    band = mask & ~(height_m <= floor)  # NaN compares False: invalid depth stays
+    if np.count_nonzero(band) < min_px:
+        return None
+    if collide is None or collide is mask:
+        return band, band
+    return band, (collide & ~mask & ~(height_m <= floor)) | band

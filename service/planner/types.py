@@ -164,17 +164,25 @@ class GripperSpec:
     ``plate_width_m``: the plate's extent along the closing line seen from
     above (its thickness in the image), used for the collision rule.
     ``plate_length_m``: the plate's extent across the closing line.
-    Defaults: the Rethink electric gripper of a Baxter with its wide fingers.
+    ``finger_depth_m``: how far the fingers reach down past the object's top
+    when the gripper comes down along the support's normal (finger length
+    below the palm). Only the part of an object within this depth of its top
+    can be gripped or hit by a plate; used when segmentation gives heights
+    above the support (``Segmentation.height_m``, the no-background way).
+    Defaults: the Rethink electric gripper of a Baxter with its wide fingers
+    (finger depth: its standard fingers' ~4 cm reach below the palm).
     """
 
     max_opening_m: float = 0.085
     plate_width_m: float = 0.012
     plate_length_m: float = 0.02
+    finger_depth_m: float = 0.04
 
     def __post_init__(self) -> None:
         _finite_positive("gripper.max_opening_m", self.max_opening_m)
         _finite_positive("gripper.plate_width_m", self.plate_width_m)
         _finite_positive("gripper.plate_length_m", self.plate_length_m)
+        _finite_positive("gripper.finger_depth_m", self.finger_depth_m)
         if self.max_opening_m > 2.0:
             raise PlannerInputError("gripper.max_opening_m", f"{self.max_opening_m} m is not a gripper; pass metres")
 

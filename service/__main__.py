@@ -1,0 +1,29 @@
+"""``grasp-service`` / ``python -m service``: HTTP and Zenoh in one process.
+
+Defaults: HTTP on 127.0.0.1:8000, Zenoh peer listening on tcp/127.0.0.1:7447,
+2 planner workers. Flags override ``GRASP_*`` env vars (``--help``).
+Prints ``ready replica_id=... http=... zenoh_listen=...`` on stdout once
+serving; logs are JSON lines on stderr. SIGTERM/SIGINT shut down gracefully.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Sequence
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from .settings import SettingsError, load_settings
+
+    try:
+        settings = load_settings(sys.argv[1:] if argv is None else argv)
+    except SettingsError as exc:
+        print(f"grasp-service: {exc}", file=sys.stderr)
+        return 2
+    from .runtime import run_service
+
+    return run_service(settings)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,471 @@
+"""Planner worker processes, fed through a shared-memory slot per worker.
+
+Decided here (measured, see the README's benchmark section):
+
+* The transports (uvicorn's event loop, Zenoh's callback threads) live in the
+  main process and do only I/O. Everything CPU-bound -- decoding the wire
+  bytes, base64, PNG/TIFF, conversion, planning, encoding the response --
+  runs in ``workers`` separate processes, so both cores plan in parallel and
+  the GIL of the main process never holds up another request.
+* Each worker owns one :class:`multiprocessing.shared_memory.SharedMemory`
+  slot. The dispatcher copies the *encoded request bytes* into the slot of an
+  idle worker (one ``memcpy``, ~0.1 ms for a 2 MB binary 640×480 frame) and
+  sends a tiny control message over a pipe; the worker decodes straight from
+  the slot (zero-copy ``np.frombuffer`` views for raw encodings). Pickling the
+  frames through a ``ProcessPoolExecutor`` instead cost ~1 ms per request plus
+  a second copy on the far side. Requests bigger than the slot (rare, up to
+  ``max_body_bytes``) travel inline over the pipe instead -- slower, not lost.
+* One job per worker at a time, a central FIFO queue in the dispatcher: a
+  slow request never sits in front of a quick one on a busy worker while the
+  other worker idles. The queue is bounded (``max_queue``); beyond it requests
+  are refused with ``unavailable`` instead of piling up past their deadlines.
+* A worker that dies (segfault in a native library, OOM kill) fails only its
+  in-flight job with ``internal`` and is restarted; the service keeps serving.
+* A watchdog kills a worker whose job runs past ``job_timeout_s`` (the
+  service's ``request_timeout_s``): parameters such as ``n_points``/``k_max``/
+  ``em_max_iters`` can ask for minutes of EM (measured: 35 s for one 640×480
+  request), so without it a few requests could occupy every worker. The job
+  fails with ``deadline_exceeded``, the worker is restarted (~1-2 s).
+* Shutdown: :meth:`WorkerPool.close` refuses new jobs (``unavailable``), lets
+  queued and in-flight ones finish within the grace period, then stops the
+  workers and unlinks the shared memory.
+
+The per-replica alternative (each worker process owning its own Zenoh
+session and queryable) was rejected: it saves the one memcpy, but Zenoh
+routes a ``grasp/v1/plan`` query to one best-matching queryable, so load
+would not spread over the workers of one replica, HTTP would still need this
+pool, and liveliness/shutdown would be per worker instead of per replica.
+"""
+
+from __future__ import annotations
+
+import importlib
+import itertools
+import logging
+import multiprocessing as mp
+import os
+import threading
+import time
+from collections import deque
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from multiprocessing.shared_memory import SharedMemory
+from typing import Any, Callable
+
+from .log import log_event
+
+__all__ = ["WorkerReply", "WorkerPool", "PoolUnavailable", "JobTimeout", "DEFAULT_HANDLER"]
+
+log = logging.getLogger("service.workers")
+
+DEFAULT_HANDLER = "service.handler:handle"
+DEFAULT_SLOT_BYTES = 8 * 1024 * 1024  # a 1280×720 rgb8+32FC1 request is ~6.5 MB
+
+
+@dataclass(frozen=True)
+class WorkerReply:
+    """What a worker returns for one request (already encoded for the wire).
+
+    ``ok``: body is an encoded PlanResponse (else an encoded ErrorInfo, JSON).
+    ``code``: "ok" or the ErrorInfo code. ``timings_ms``: stage -> ms
+    (decode, the planner's stages, encode, queue).
+    """
+
+    ok: bool
+    body: bytes
+    content_type: str
+    code: str
+    request_id: str = ""
+    message: str = ""
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    worker: int = -1
+
+
+class JobTimeout(Exception):
+    """A job ran past ``job_timeout_s``; its worker was killed and is being restarted."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__(f"planning took longer than the service's limit of {seconds:g} s; the planner was stopped")
+        self.seconds = seconds
+
+
+class PoolUnavailable(Exception):
+    """The pool refuses the job (shutting down, or queue full). ``reason`` says which."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+@dataclass
+class _Job:
+    job_id: int
+    payload: bytes | bytearray | memoryview
+    content_type: str
+    want_binary: bool | None
+    submitted: float
+    future: Future
+    dispatched: float = 0.0
+
+
+def _resolve(spec: str) -> Callable[..., WorkerReply]:
+    mod, _, name = spec.partition(":")
+    return getattr(importlib.import_module(mod), name)
+
+
+def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str, context: dict[str, Any]) -> None:
+    """Body of one worker process: warm up, then serve jobs until told to stop."""
+    import signal
+
+    # The parent handles SIGINT/SIGTERM and stops us in order; a Ctrl-C sent to
+    # the process group must not kill a worker in the middle of a request.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # The resource tracker is shared with the parent (spawn hands it down), so
+    # attaching here adds nothing to unlink: the parent owns and unlinks the slot.
+    shm = SharedMemory(name=shm_name, create=False)
+    handler = _resolve(handler_spec)
+    warm = getattr(importlib.import_module(handler_spec.partition(":")[0]), "warm_up", None)
+    if warm is not None:
+        warm(context)
+    conn.send(("ready", index, os.getpid()))
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            break
+        if msg[0] == "stop":
+            break
+        _, job_id, nbytes, inline, content_type, want_binary, queued_ms = msg
+        view = shm.buf[:nbytes] if inline is None else memoryview(inline)
+        try:
+            reply = handler(view, content_type, want_binary, context, queued_ms)
+        finally:
+            view.release()
+        conn.send(("done", job_id, reply))
+    try:
+        shm.close()
+    except BufferError:
+        pass
+
+
+class _Worker:
+    def __init__(self, pool: "WorkerPool", index: int) -> None:
+        self.pool = pool
+        self.index = index
+        self.shm = SharedMemory(create=True, size=pool.slot_bytes)
+        self.conn: Connection | None = None
+        self.proc: mp.process.BaseProcess | None = None
+        self.job: _Job | None = None
+        self.ready = threading.Event()
+        self.reader: threading.Thread | None = None
+        self.pid = 0
+        self.failed = False
+        self.deaths: list[float] = []
+        self.watchdog_kill = False
+
+    def start(self) -> None:
+        parent, child = self.pool._ctx.Pipe(duplex=True)
+        self.conn = parent
+        self.ready.clear()
+        self.failed = False
+        self.proc = self.pool._ctx.Process(
+            target=_worker_main,
+            args=(self.index, self.shm.name, child, self.pool.handler_spec, self.pool.context),
+            name=f"grasp-worker-{self.index}",
+            daemon=True,
+        )
+        self.proc.start()
+        child.close()
+        self.reader = threading.Thread(target=self._read_loop, name=f"grasp-worker-{self.index}-reader", daemon=True)
+        self.reader.start()
+
+    def _read_loop(self) -> None:
+        conn = self.conn
+        assert conn is not None
+        while True:
+            try:
+                msg = conn.recv()
+            except (EOFError, OSError):
+                self.pool._worker_died(self)
+                return
+            kind = msg[0]
+            if kind == "ready":
+                self.pid = msg[2]
+                self.ready.set()
+                self.pool._worker_idle(self)
+            elif kind == "done":
+                self.pool._job_done(self, msg[1], msg[2])
+
+    def send_job(self, job: _Job) -> None:
+        n = len(job.payload)
+        job.dispatched = time.perf_counter()
+        queued_ms = (job.dispatched - job.submitted) * 1e3
+        if n <= self.pool.slot_bytes:
+            self.shm.buf[:n] = job.payload
+            inline = None
+        else:
+            inline = bytes(job.payload)
+        assert self.conn is not None
+        self.conn.send(("job", job.job_id, n, inline, job.content_type, job.want_binary, queued_ms))
+
+    def stop(self, timeout: float) -> None:
+        try:
+            if self.conn is not None:
+                self.conn.send(("stop",))
+        except (OSError, BrokenPipeError):
+            pass
+        if self.proc is not None:
+            self.proc.join(timeout)
+            if self.proc.is_alive():
+                self.proc.terminate()
+                self.proc.join(2.0)
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join(2.0)
+        if self.conn is not None:
+            self.conn.close()
+        if self.reader is not None:
+            self.reader.join(2.0)
+
+    def release(self) -> None:
+        try:
+            self.shm.close()
+        finally:
+            try:
+                self.shm.unlink()
+            except FileNotFoundError:
+                pass
+
+
+class WorkerPool:
+    """N planner processes behind a bounded FIFO queue.
+
+    :meth:`submit` returns a :class:`concurrent.futures.Future` of
+    :class:`WorkerReply`; it never raises except :class:`PoolUnavailable`.
+    Futures complete on a reader thread: Zenoh replies straight from there,
+    asyncio wraps them with ``asyncio.wrap_future``.
+    """
+
+    def __init__(
+        self,
+        workers: int = 2,
+        *,
+        handler: str = DEFAULT_HANDLER,
+        context: dict[str, Any] | None = None,
+        slot_bytes: int = DEFAULT_SLOT_BYTES,
+        max_queue: int = 64,
+        job_timeout_s: float = 30.0,
+        start_method: str = "spawn",
+    ) -> None:
+        self.n = workers
+        self.handler_spec = handler
+        self.context = dict(context or {})
+        self.slot_bytes = slot_bytes
+        self.max_queue = max_queue
+        self._ctx = mp.get_context(start_method)
+        self._lock = threading.Lock()
+        self._idle: deque[_Worker] = deque()
+        self._pending: deque[_Job] = deque()
+        self._ids = itertools.count(1)
+        self._closing = False
+        self._closed = False
+        self._drained = threading.Condition(self._lock)
+        self._workers = [_Worker(self, i) for i in range(workers)]
+        self.restarts = 0
+        self.timeouts = 0
+        self.job_timeout_s = job_timeout_s
+        self.on_reply: Callable[[WorkerReply], None] | None = None
+        self._watchdog = threading.Thread(target=self._watch, name="grasp-worker-watchdog", daemon=True)
+
+    # ----------------------------------------------------------------- life
+    def start(self, timeout: float = 120.0) -> None:
+        """Start the workers and wait until each has imported and warmed the planner."""
+        for w in self._workers:
+            w.start()
+        self._watchdog.start()
+        deadline = time.monotonic() + timeout
+        for w in self._workers:
+            while not w.ready.wait(0.05):
+                if w.failed:
+                    raise RuntimeError(f"planner worker {w.index} exited during start-up (exit code {w.proc.exitcode if w.proc else None}); see its stderr")
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"planner worker {w.index} did not start within {timeout} s")
+
+    @property
+    def ready(self) -> bool:
+        return not self._closing and all(w.ready.is_set() for w in self._workers)
+
+    @property
+    def closing(self) -> bool:
+        return self._closing
+
+    def in_flight(self) -> int:
+        with self._lock:
+            return len(self._pending) + sum(1 for w in self._workers if w.job is not None)
+
+    def worker_pids(self) -> list[int]:
+        return [w.pid for w in self._workers]
+
+    def begin_shutdown(self) -> None:
+        """Refuse new jobs from now on; queued and running ones still finish."""
+        with self._lock:
+            self._closing = True
+
+    def close(self, grace_s: float = 20.0) -> None:
+        """Refuse new jobs, let the queued/in-flight ones finish (≤ ``grace_s``), stop the workers."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closing = True
+            end = time.monotonic() + grace_s
+            while self._pending or any(w.job is not None for w in self._workers):
+                left = end - time.monotonic()
+                if left <= 0:
+                    break
+                self._drained.wait(min(left, 0.1))
+            self._closed = True
+            leftovers = list(self._pending)
+            self._pending.clear()
+        for job in leftovers:
+            job.future.set_exception(PoolUnavailable("service shut down before this request was planned"))
+        for w in self._workers:
+            w.stop(timeout=5.0)
+        with self._lock:
+            stuck = [w.job for w in self._workers if w.job is not None]
+            for w in self._workers:
+                w.job = None
+        for job in stuck:
+            if job is not None and not job.future.done():
+                job.future.set_exception(PoolUnavailable("service shut down while planning this request"))
+        for w in self._workers:
+            w.release()
+
+    def _watch(self) -> None:
+        """Kill a worker whose job runs past ``job_timeout_s`` (a request can ask for minutes of EM)."""
+        while not self._closed:
+            time.sleep(0.2)
+            now = time.perf_counter()
+            with self._lock:
+                late = [(w, w.job) for w in self._workers
+                        if w.job is not None and w.job.dispatched and now - w.job.dispatched > self.job_timeout_s]
+            for w, job in late:
+                if job.future.done():
+                    continue
+                self.timeouts += 1
+                log_event(log, logging.WARNING, "planning ran past the limit; restarting the worker",
+                          worker=w.index, limit_s=self.job_timeout_s)
+                w.watchdog_kill = True
+                try:
+                    job.future.set_exception(JobTimeout(self.job_timeout_s))
+                except Exception:  # it completed in the meantime
+                    pass
+                if w.proc is not None and w.proc.is_alive():
+                    w.proc.kill()
+
+    # --------------------------------------------------------------- submit
+    def submit(self, payload: bytes | bytearray | memoryview, content_type: str, want_binary: bool | None = None) -> Future:
+        """Queue one encoded request; the future yields a :class:`WorkerReply`."""
+        fut: Future = Future()
+        job = _Job(next(self._ids), payload, content_type, want_binary, time.perf_counter(), fut)
+        with self._lock:
+            if self._closing:
+                raise PoolUnavailable("service is shutting down; retry on another replica")
+            if len(self._pending) >= self.max_queue:
+                raise PoolUnavailable(f"service is overloaded ({len(self._pending)} requests queued); retry later or on another replica")
+            worker = self._idle.popleft() if self._idle else None
+            if worker is None:
+                self._pending.append(job)
+                return fut
+            worker.job = job
+        self._dispatch(worker, job)
+        return fut
+
+    def _dispatch(self, worker: _Worker, job: _Job) -> None:
+        try:
+            worker.send_job(job)
+        except Exception as exc:  # pipe broken: the reader thread will restart the worker
+            log_event(log, logging.WARNING, "worker pipe broken on dispatch", worker=worker.index, error=repr(exc))
+
+    # ------------------------------------------------------------ callbacks
+    def _next_for(self, worker: _Worker) -> _Job | None:
+        """Under the lock: give ``worker`` the next queued job, or mark it idle."""
+        if self._pending and not self._closed:
+            job = self._pending.popleft()
+            worker.job = job
+            return job
+        worker.job = None
+        if worker not in self._idle:
+            self._idle.append(worker)
+        self._drained.notify_all()
+        return None
+
+    def _worker_idle(self, worker: _Worker) -> None:
+        with self._lock:
+            job = self._next_for(worker)
+        if job is not None:
+            self._dispatch(worker, job)
+
+    def _job_done(self, worker: _Worker, job_id: int, reply: WorkerReply) -> None:
+        with self._lock:
+            job = worker.job
+        # Complete the future *before* the worker counts as idle, so that when
+        # close() sees no busy worker every reply has been handed to its
+        # transport (Zenoh replies are sent inside this call).
+        if job is not None and job.job_id == job_id and not job.future.done():
+            reply = WorkerReply(**{**reply.__dict__, "worker": worker.index})
+            if self.on_reply is not None:
+                try:
+                    self.on_reply(reply)
+                except Exception:
+                    log.exception("on_reply hook failed")
+            try:
+                job.future.set_result(reply)
+            except Exception:  # a done-callback failing must not kill the reader thread
+                log.exception("completing a request failed")
+        with self._lock:
+            # A worker the watchdog is killing gets no new job (it would die with it).
+            nxt = None if worker.watchdog_kill else self._next_for(worker)
+        if nxt is not None:
+            self._dispatch(worker, nxt)
+
+    def _worker_died(self, worker: _Worker) -> None:
+        was_ready = worker.ready.is_set()
+        worker.ready.clear()
+        if was_ready and not self._closed:
+            self.restarts += 1
+        with self._lock:
+            job = worker.job
+            worker.job = None
+            if worker in self._idle:
+                self._idle.remove(worker)
+            closed = self._closed
+            self._drained.notify_all()
+        if job is not None and not job.future.done():
+            job.future.set_exception(RuntimeError(f"planner worker {worker.index} died while planning this request"))
+        if closed:
+            return
+        if worker.proc is not None:
+            worker.proc.join(1.0)
+        code = worker.proc.exitcode if worker.proc is not None else None
+        if not was_ready:
+            # Died before it was ever ready: a broken install, not a bad request.
+            # Restarting would crash-loop; start() reports it instead.
+            worker.failed = True
+            log_event(log, logging.ERROR, "planner worker failed to start", worker=worker.index, exitcode=code)
+            return
+        now = time.monotonic()
+        if worker.watchdog_kill:  # killed on purpose: not a crash, always restart
+            worker.watchdog_kill = False
+        else:
+            worker.deaths = [t for t in worker.deaths if now - t < 60.0] + [now]
+        if len(worker.deaths) > 5:
+            worker.failed = True
+            log_event(log, logging.ERROR, "planner worker keeps dying; not restarting", worker=worker.index, exitcode=code)
+            return
+        log_event(log, logging.WARNING if code == -9 else logging.ERROR, "planner worker died; restarting", worker=worker.index, exitcode=code)
+        try:
+            worker.start()
+        except Exception:
+            log.exception("could not restart planner worker %d", worker.index)

@@ -1,0 +1,123 @@
+"""WorkerPool with real planner processes: results, spreading, overload, shutdown, a killed worker."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+
+import pytest
+
+from client.schema import CONTENT_TYPE_BINARY, Image, PlanRequest, decode_response, encode_request
+from client.synthetic import synthetic_scene
+from service.workers import PoolUnavailable, WorkerPool
+from tests.service.e2e_helpers import golden_bytes
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
+
+
+def _slow_body(i: int = 0) -> bytes:
+    s = synthetic_scene(640, 480, box_angle_rad=0.1 * i)
+    return encode_request(PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics), True)
+
+
+@pytest.fixture(scope="module")
+def pool():
+    p = WorkerPool(2, context={"replica_id": "pool-test", "log_level": "warning"})
+    p.start()
+    yield p
+    p.close(5)
+
+
+def test_results_and_both_workers_used(pool):
+    r = pool.submit(golden_bytes("bin"), CONTENT_TYPE_BINARY).result(30)
+    assert r.ok and r.request_id == "golden-64x48" and decode_response(r.body, r.content_type).replica_id == "pool-test"
+    body = _slow_body()
+    futs = [pool.submit(body, CONTENT_TYPE_BINARY) for _ in range(6)]
+    replies = [f.result(60) for f in futs]
+    assert all(x.ok for x in replies)
+    assert {x.worker for x in replies} == {0, 1}
+    assert all(x.timings_ms["queue"] >= 0 and x.timings_ms["plan"] > 0 for x in replies)
+
+
+def test_response_encoding_follows_request_or_override(pool):
+    r = pool.submit(golden_bytes("json"), "application/json").result(30)
+    assert r.content_type == "application/json"
+    r = pool.submit(golden_bytes("json"), "application/json", True).result(30)
+    assert r.content_type == CONTENT_TYPE_BINARY and decode_response(r.body, CONTENT_TYPE_BINARY).grasps
+
+
+def test_payload_bigger_than_slot_goes_inline():
+    p = WorkerPool(1, slot_bytes=16 * 1024, context={"log_level": "warning"})
+    p.start()
+    try:
+        data = golden_bytes("bin")
+        assert len(data) > 16 * 1024
+        r = p.submit(data, CONTENT_TYPE_BINARY).result(30)
+        assert r.ok and decode_response(r.body, r.content_type).grasps
+    finally:
+        p.close(5)
+
+
+def test_overload_and_shutdown_refuse_explicitly():
+    p = WorkerPool(1, max_queue=1, context={"log_level": "warning"})
+    p.start()
+    body = _slow_body()
+    first = p.submit(body, CONTENT_TYPE_BINARY)
+    second = p.submit(body, CONTENT_TYPE_BINARY)
+    with pytest.raises(PoolUnavailable) as ei:
+        p.submit(body, CONTENT_TYPE_BINARY)
+    assert "overloaded" in ei.value.reason
+    p.begin_shutdown()
+    with pytest.raises(PoolUnavailable) as ei:
+        p.submit(body, CONTENT_TYPE_BINARY)
+    assert "shutting down" in ei.value.reason
+    p.close(30)  # in-flight and queued work still finishes
+    assert first.result(1).ok and second.result(1).ok
+    assert not p.ready
+
+
+def test_killed_worker_fails_its_request_and_is_restarted():
+    p = WorkerPool(1, context={"log_level": "warning"})
+    p.start()
+    try:
+        pid = p.worker_pids()[0]
+        fut = p.submit(_slow_body(), CONTENT_TYPE_BINARY)
+        time.sleep(0.01)
+        os.kill(pid, signal.SIGKILL)
+        with pytest.raises(RuntimeError, match="died"):
+            fut.result(30)
+        end = time.monotonic() + 60
+        while not p.ready and time.monotonic() < end:
+            time.sleep(0.05)
+        assert p.ready and p.restarts == 1 and p.worker_pids()[0] != pid
+        assert p.submit(golden_bytes("bin"), CONTENT_TYPE_BINARY).result(30).ok
+    finally:
+        p.close(5)
+
+
+def _expensive_body() -> bytes:
+    # Legal parameters that ask for tens of seconds of EM (measured ~35 s in-process).
+    s = synthetic_scene(640, 480)
+    req = PlanRequest("expensive", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
+                      background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(s.background_depth_m),
+                      params={"k_max": 32, "em_max_iters": 100000, "em_tol": 1e-12, "n_points": 1000000, "quality_threshold": 1.0})
+    return encode_request(req, True)
+
+
+def test_watchdog_stops_a_runaway_plan_and_the_pool_recovers():
+    from service.workers import JobTimeout
+
+    p = WorkerPool(1, job_timeout_s=1.0, context={"log_level": "error"})
+    p.start()
+    try:
+        t = time.monotonic()
+        fut = p.submit(_expensive_body(), CONTENT_TYPE_BINARY)
+        queued = p.submit(golden_bytes("bin"), CONTENT_TYPE_BINARY)  # waits behind the runaway one
+        with pytest.raises(JobTimeout):
+            fut.result(20)
+        assert time.monotonic() - t < 5
+        assert queued.result(60).ok  # served by the restarted worker
+        assert p.timeouts == 1 and p.restarts == 1
+    finally:
+        p.close(5)
