@@ -1,0 +1,185 @@
+"""RGB-D rendering of the fixed Kinect-like camera, its intrinsics and a Kinect v1 depth model.
+
+Conventions (decided here, tested in tests/simulator/test_camera.py):
+
+* **Pixel centres**: pixel (u, v) with integer u (column) and v (row, top row 0) is the centre of
+  that pixel. MuJoCo's projection puts the optical axis through the image centre, which in that
+  convention is ``cx = (W - 1) / 2``, ``cy = (H - 1) / 2``. ``fx = fy = (H / 2) / tan(fovy / 2)``.
+* **Depth**: z-depth in metres along the optical axis (MuJoCo's depth buffer linearised by
+  ``mujoco.Renderer``); ``0.0`` marks a missing pixel (the Kinect's "no reading").
+* **Optical frame**: x right, y down, z forward. ``T_base_camera`` (4x4) maps points in the optical
+  frame to the base (= world) frame.
+* **Kinect v1 depth model** (switchable off): z-dependent Gaussian noise
+  ``sigma_z = 0.0012 + 0.0019 (z - 0.4)^2`` (Nguyen, Izadi & Lovell 2012, axial noise), then
+  quantisation in disparity — the Kinect measures disparity in 1/8 pixel steps with a 7.5 cm
+  baseline and ~580 px focal length, so depth steps grow as ``z^2 / (f b) / 8`` (2.9 mm at 1 m) —
+  then missing pixels: at depth discontinuities (> 1.5 cm within a 3x3 window) each pixel is
+  dropped with probability 0.6, plus 0.1 % random dropouts. Every draw comes from the
+  ``np.random.Generator`` passed in (seeded by the trial).
+* RGB gets a small Gaussian sensor noise (sigma 1.5 grey levels) with the same generator when the
+  noise model is on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from simulator.world import CAMERA_NAME, World, setup_gl
+
+WIDTH = 640
+HEIGHT = 480
+
+#: Rotation from MuJoCo's camera frame (x right, y up, looking along -z) to the optical frame.
+_R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class PinholeIntrinsics:
+    """Intrinsics of a rendered camera, pixel-centre convention of this module's docstring."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def __post_init__(self) -> None:
+        for name in ("fx", "fy"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name}: must be a positive finite focal length in pixels, got {v}")
+        if self.width <= 0 or self.height <= 0:
+            raise ValueError(f"width/height: must be positive, got {self.width}x{self.height}")
+
+    @property
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
+
+
+@dataclass(frozen=True)
+class KinectNoise:
+    """Parameters of the Kinect v1 depth model (see module docstring)."""
+
+    enabled: bool = True
+    sigma_a_m: float = 0.0012
+    sigma_b: float = 0.0019
+    focal_px: float = 580.0
+    baseline_m: float = 0.075
+    disparity_step_px: float = 0.125
+    edge_jump_m: float = 0.015
+    edge_drop_prob: float = 0.6
+    random_drop_prob: float = 0.001
+    rgb_sigma: float = 1.5
+
+    def __post_init__(self) -> None:
+        for name in ("sigma_a_m", "sigma_b", "edge_jump_m", "rgb_sigma"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)}")
+        for name in ("edge_drop_prob", "random_drop_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name}: must be a probability in [0, 1], got {getattr(self, name)}")
+
+
+NO_NOISE = KinectNoise(enabled=False)
+
+
+def intrinsics_from_model(model: mujoco.MjModel, camera: str = CAMERA_NAME,
+                          width: int = WIDTH, height: int = HEIGHT) -> PinholeIntrinsics:
+    """fx = fy = (H/2)/tan(fovy/2), cx = (W-1)/2, cy = (H-1)/2 (pixel centres at integers)."""
+    fovy = np.deg2rad(float(model.cam_fovy[model.camera(camera).id]))
+    f = (height / 2.0) / np.tan(fovy / 2.0)
+    return PinholeIntrinsics(fx=f, fy=f, cx=(width - 1) / 2.0, cy=(height - 1) / 2.0, width=width, height=height)
+
+
+def T_base_camera(model: mujoco.MjModel, data: mujoco.MjData, camera: str = CAMERA_NAME) -> np.ndarray:
+    """4x4 pose of the camera's optical frame in the base (= world) frame, from the model."""
+    cid = model.camera(camera).id
+    T = np.eye(4)
+    T[:3, :3] = data.cam_xmat[cid].reshape(3, 3) @ _R_MJCAM_OPTICAL
+    T[:3, 3] = data.cam_xpos[cid]
+    return T
+
+
+def apply_kinect_noise(depth_m: np.ndarray, rng: np.random.Generator, noise: KinectNoise) -> np.ndarray:
+    """The Kinect v1 model of the module docstring; returns float32, 0 = missing."""
+    z = depth_m.astype(np.float64)
+    valid = z > 0
+    if not noise.enabled:
+        return depth_m.astype(np.float32)
+    sigma = noise.sigma_a_m + noise.sigma_b * np.square(np.maximum(z - 0.4, 0.0))
+    zn = z + rng.standard_normal(z.shape) * sigma
+    fb = noise.focal_px * noise.baseline_m
+    disparity = fb / np.maximum(zn, 1e-3)
+    disparity = np.round(disparity / noise.disparity_step_px) * noise.disparity_step_px
+    zq = fb / np.maximum(disparity, 1e-6)
+    # Depth discontinuities: max - min in a 3x3 window.
+    import cv2
+
+    kernel = np.ones((3, 3), np.uint8)
+    z32 = z.astype(np.float32)
+    jump = cv2.dilate(z32, kernel) - cv2.erode(z32, kernel)
+    edge = jump > noise.edge_jump_m
+    drop = (edge & (rng.random(z.shape) < noise.edge_drop_prob)) | (rng.random(z.shape) < noise.random_drop_prob)
+    out = np.where(valid & ~drop, zq, 0.0)
+    return out.astype(np.float32)
+
+
+class RGBDCamera:
+    """Offscreen renderer of the fixed camera. One per World; call ``close()`` when done."""
+
+    def __init__(self, world: World, camera: str = CAMERA_NAME, width: int = WIDTH, height: int = HEIGHT) -> None:
+        setup_gl()
+        self.world = world
+        self.camera = camera
+        self.width = width
+        self.height = height
+        self._renderer = mujoco.Renderer(world.model, height=height, width=width)
+        self.intrinsics = intrinsics_from_model(world.model, camera, width, height)
+
+    def T_base_camera(self) -> np.ndarray:
+        return T_base_camera(self.world.model, self.world.data, self.camera)
+
+    def render(self, rng: np.random.Generator | None = None,
+               noise: KinectNoise = NO_NOISE) -> tuple[np.ndarray, np.ndarray]:
+        """(rgb uint8 HxWx3, depth_m float32 HxW) of the current state."""
+        r = self._renderer
+        r.disable_depth_rendering()
+        r.update_scene(self.world.data, camera=self.camera)
+        rgb = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(self.world.data, camera=self.camera)
+        depth = r.render().astype(np.float32)
+        r.disable_depth_rendering()
+        depth[~np.isfinite(depth)] = 0.0
+        if noise.enabled:
+            if rng is None:
+                raise ValueError("rng: the Kinect noise model needs a seeded np.random.Generator (or noise=NO_NOISE)")
+            depth = apply_kinect_noise(depth, rng, noise)
+            if noise.rgb_sigma > 0:
+                rgb = np.clip(rgb + rng.normal(0.0, noise.rgb_sigma, rgb.shape), 0, 255).astype(np.uint8)
+        return rgb, depth
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def __enter__(self) -> "RGBDCamera":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def backproject(u: np.ndarray, v: np.ndarray, depth_m: np.ndarray, K: PinholeIntrinsics) -> np.ndarray:
+    """Eq. 1: pixels (u, v) with z-depth to Nx3 points in the optical frame."""
+    u = np.asarray(u, float)
+    v = np.asarray(v, float)
+    d = np.asarray(depth_m, float)
+    return np.stack([d * (u - K.cx) / K.fx, d * (v - K.cy) / K.fy, d], axis=-1)
+
+
+def transform(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    return pts @ T[:3, :3].T + T[:3, 3]

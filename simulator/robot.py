@@ -1,0 +1,291 @@
+"""Baxter's left arm: inverse kinematics, joint position servos and the gripper.
+
+IK is damped least squares on MuJoCo's site Jacobian of the gripper's ``grip_site`` (the point
+midway between the finger pads' bases, on the approach axis), over the 7 left-arm joints, on a
+scratch ``MjData`` so the simulation is never disturbed. Decisions:
+
+* Success = position error <= ``IK_POS_TOL_M`` (0.5 mm, well inside the 2 mm requirement) and
+  orientation error <= ``IK_ROT_TOL_RAD`` (0.5 deg), within joint limits (q is clamped every step).
+* Several seeds are tried (the current pose, a "ready" pose over the table, then seeded random
+  poses); the solution nearest the current pose wins. A target that no seed reaches returns an
+  :class:`IKResult` with ``ok=False`` and the residuals; :func:`solve_or_raise` raises
+  :class:`IKError` instead.
+* Top-down grasps: the approach axis (gripper z) points down, the closing direction is a
+  horizontal unit vector; the gripper is symmetric, so both signs of the closing direction are
+  tried (:func:`solve_topdown`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from simulator.world import (
+    EEF_SITE,
+    FINGER_CLOSED_Q,
+    FINGER_OPEN_Q,
+    GRIPPER_PREFIX,
+    LEFT_ARM_JOINTS,
+    ROBOT_PREFIX,
+    World,
+)
+
+IK_POS_TOL_M = 5e-4
+IK_ROT_TOL_RAD = np.deg2rad(0.5)
+#: A solution whose left arm comes nearer than this to the rest of the robot is rejected.
+SELF_CLEARANCE_M = 0.005
+#: A joint configuration of the left arm with the gripper over the table (IK seed).
+LEFT_READY = (0.05, -0.55, -1.3, 1.6, 0.6, 1.25, -0.3)
+
+
+class IKError(RuntimeError):
+    """No joint configuration reaches the target pose (see ``.result``)."""
+
+    def __init__(self, result: "IKResult") -> None:
+        self.result = result
+        super().__init__(result.message)
+
+
+@dataclass(frozen=True)
+class IKResult:
+    ok: bool
+    q: np.ndarray  # 7 left-arm joint angles (rad), best found even when not ok
+    pos_err_m: float
+    rot_err_rad: float
+    iterations: int
+    message: str
+
+
+def rotation_topdown(closing_dir_base: np.ndarray) -> np.ndarray:
+    """Rotation (columns = grip-site axes in the base frame) of a top-down gripper.
+
+    The grip site's z axis is the approach (down); its x axis is the closing direction
+    (the Rethink gripper's fingers slide along -x of ``grip_site``)."""
+    c = np.asarray(closing_dir_base, float).copy()
+    c[2] = 0.0
+    n = np.linalg.norm(c)
+    if n < 1e-9:
+        raise ValueError("closing_dir_base: must have a horizontal component for a top-down grasp")
+    c /= n
+    z = np.array([0.0, 0.0, -1.0])
+    y = np.cross(z, c)
+    return np.column_stack([c, y, z])
+
+
+def _rot_error(R: np.ndarray, R_target: np.ndarray) -> np.ndarray:
+    """Axis-angle vector (base frame) rotating R onto R_target."""
+    q = np.zeros(4)
+    q_t = np.zeros(4)
+    mujoco.mju_mat2Quat(q, R.reshape(-1))
+    mujoco.mju_mat2Quat(q_t, R_target.reshape(-1))
+    err = np.zeros(3)
+    mujoco.mju_subQuat(err, q_t, q)  # in the frame of q: rotate into the base frame
+    return R @ err
+
+
+class Arm:
+    """Left arm + gripper of a :class:`World`: IK, servo motions and gripper commands."""
+
+    def __init__(self, world: World, seed: int = 0) -> None:
+        self.world = world
+        m = world.model
+        self._scratch = mujoco.MjData(m)
+        self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in LEFT_ARM_JOINTS])
+        self.dadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in LEFT_ARM_JOINTS])
+        self.act = np.array([m.actuator("pos_" + n).id for n in LEFT_ARM_JOINTS])
+        self.lo = np.array([m.jnt_range[m.joint(n).id][0] for n in LEFT_ARM_JOINTS])
+        self.hi = np.array([m.jnt_range[m.joint(n).id][1] for n in LEFT_ARM_JOINTS])
+        self.site = m.site(EEF_SITE).id
+        self.grip_act = (m.actuator(GRIPPER_PREFIX + "gripper_l_finger_joint").id,
+                         m.actuator(GRIPPER_PREFIX + "gripper_r_finger_joint").id)
+        self.finger_qadr = (m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "l_finger_joint").id],
+                            m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "r_finger_joint").id])
+        self._rng = np.random.default_rng(seed)
+        self.q_rest = np.array(LEFT_READY)
+        names = [m.body(b).name for b in range(m.nbody)]
+        self._left_body = np.array([n.startswith(ROBOT_PREFIX + "left_") or n.startswith(GRIPPER_PREFIX) for n in names])
+        self._robot_body = np.array([n.startswith(ROBOT_PREFIX) for n in names])
+
+    def self_collision(self, q: np.ndarray) -> str | None:
+        """Name of a left-arm / rest-of-robot geom pair nearer than SELF_CLEARANCE_M at q, or None."""
+        m, d = self.world.model, self._scratch
+        d.qpos[:] = self.world.data.qpos
+        d.qpos[self.qadr] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+            if c.dist < SELF_CLEARANCE_M and self._robot_body[b1] and self._robot_body[b2] and (self._left_body[b1] != self._left_body[b2]):
+                return f"{m.geom(c.geom1).name} / {m.geom(c.geom2).name}"
+        return None
+
+    # ---------------------------------------------------------------- kinematics
+    @property
+    def q(self) -> np.ndarray:
+        return self.world.data.qpos[self.qadr].copy()
+
+    def fk(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(position, rotation matrix) of the grip site for left-arm joints q."""
+        d = self._scratch
+        d.qpos[:] = self.world.data.qpos
+        d.qpos[self.qadr] = q
+        mujoco.mj_kinematics(self.world.model, d)
+        return d.site_xpos[self.site].copy(), d.site_xmat[self.site].reshape(3, 3).copy()
+
+    def eef_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.world.data
+        return d.site_xpos[self.site].copy(), d.site_xmat[self.site].reshape(3, 3).copy()
+
+    def _solve_from(self, q0: np.ndarray, p_t: np.ndarray, R_t: np.ndarray, iters: int) -> IKResult:
+        m, d = self.world.model, self._scratch
+        d.qpos[:] = self.world.data.qpos
+        q = np.clip(q0.astype(float), self.lo, self.hi)
+        jacp = np.zeros((3, m.nv))
+        jacr = np.zeros((3, m.nv))
+        pe = re = np.inf
+        collided = ""
+        for it in range(1, iters + 1):
+            d.qpos[self.qadr] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            p = d.site_xpos[self.site]
+            R = d.site_xmat[self.site].reshape(3, 3)
+            e_p = p_t - p
+            e_r = _rot_error(R, R_t)
+            pe, re = float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r))
+            if pe <= IK_POS_TOL_M and re <= IK_ROT_TOL_RAD:
+                hit = self.self_collision(q)
+                if not hit:
+                    return IKResult(True, q.copy(), pe, re, it, "ok")
+                collided = hit  # keep going: the null-space pull may leave the collision
+            mujoco.mj_jacSite(m, d, jacp, jacr, self.site)
+            J = np.vstack([jacp[:, self.dadr], jacr[:, self.dadr]])
+            e = np.concatenate([e_p, 0.5 * e_r])
+            lam = 0.02 if pe > 0.01 else 0.005
+            J_pinv = J.T @ np.linalg.inv(J @ J.T + lam * lam * np.eye(6))
+            dq = J_pinv @ e
+            # Null-space pull toward the ready posture (elbow up and out, clear of the torso).
+            dq += (np.eye(7) - J_pinv @ J) @ (0.1 * (self.q_rest - q))
+            norm = np.linalg.norm(dq)
+            if norm > 0.3:
+                dq *= 0.3 / norm
+            q = np.clip(q + dq, self.lo, self.hi)
+        if collided and pe <= IK_POS_TOL_M and re <= IK_ROT_TOL_RAD:
+            return IKResult(False, q.copy(), pe, re, iters, f"only self-colliding solutions ({collided})")
+        return IKResult(False, q.copy(), pe, re, iters,
+                        f"IK did not converge: position error {pe * 1000:.1f} mm, rotation error {np.rad2deg(re):.1f} deg")
+
+    def solve(self, p_target: np.ndarray, R_target: np.ndarray, q_seed: np.ndarray | None = None,
+              n_random: int = 6, iters: int = 150) -> IKResult:
+        """IK for the grip site; tries seeds until one converges (nearest to q_seed wins)."""
+        p_target = np.asarray(p_target, float)
+        if p_target.shape != (3,) or not np.all(np.isfinite(p_target)):
+            raise ValueError("p_target: must be a finite 3-vector (m, base frame)")
+        q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
+        seeds = [q_ref, np.array(LEFT_READY)]
+        seeds += [self._rng.uniform(self.lo * 0.8, self.hi * 0.8) for _ in range(n_random)]
+        best_fail: IKResult | None = None
+        oks: list[IKResult] = []
+        for s in seeds:
+            r = self._solve_from(s, p_target, R_target, iters)
+            if r.ok:
+                oks.append(r)
+                if len(oks) >= 2 or s is seeds[0]:
+                    break
+            elif best_fail is None or r.pos_err_m < best_fail.pos_err_m:
+                best_fail = r
+        if oks:
+            return min(oks, key=lambda r: float(np.linalg.norm(r.q - q_ref)))
+        assert best_fail is not None
+        return IKResult(False, best_fail.q, best_fail.pos_err_m, best_fail.rot_err_rad, best_fail.iterations,
+                        f"unreachable: target {np.round(p_target, 3).tolist()} m — best of {len(seeds)} seeds left "
+                        f"{best_fail.pos_err_m * 1000:.1f} mm / {np.rad2deg(best_fail.rot_err_rad):.1f} deg ({best_fail.message})")
+
+    def solve_topdown(self, p_target: np.ndarray, closing_dir_base: np.ndarray,
+                      q_seed: np.ndarray | None = None) -> IKResult:
+        """Top-down IK; tries both signs of the (symmetric) closing direction."""
+        c = np.asarray(closing_dir_base, float)
+        q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
+        results = [self.solve(p_target, rotation_topdown(s * c), q_seed=q_ref) for s in (1.0, -1.0)]
+        oks = [r for r in results if r.ok]
+        if oks:
+            return min(oks, key=lambda r: float(np.linalg.norm(r.q - q_ref)))
+        return min(results, key=lambda r: r.pos_err_m)
+
+    def solve_or_raise(self, p_target: np.ndarray, R_target: np.ndarray) -> np.ndarray:
+        r = self.solve(p_target, R_target)
+        if not r.ok:
+            raise IKError(r)
+        return r.q
+
+    # ---------------------------------------------------------------- motion
+    def move_joints(self, q_target: np.ndarray, duration_s: float,
+                    monitor: Callable[[], bool | None] | None = None, settle_s: float = 0.15) -> bool:
+        """Servo the arm along a minimum-jerk joint path to q_target, stepping physics.
+
+        ``monitor`` runs after every step; if it returns True the motion stops where the arm is
+        (a guarded move) and this returns False."""
+        m, d = self.world.model, self.world.data
+        q0 = d.ctrl[self.act].copy()
+        q_target = np.clip(np.asarray(q_target, float), self.lo, self.hi)
+        n = max(1, int(round(duration_s / m.opt.timestep)))
+        for i in range(1, n + 1):
+            s = i / n
+            s = 10 * s**3 - 15 * s**4 + 6 * s**5
+            d.ctrl[self.act] = q0 + s * (q_target - q0)
+            mujoco.mj_step(m, d)
+            if monitor is not None and monitor():
+                d.ctrl[self.act] = d.qpos[self.qadr]
+                return False
+        self.wait(settle_s, monitor)
+        return True
+
+    def wait(self, seconds: float, monitor: Callable[[], bool | None] | None = None) -> None:
+        m, d = self.world.model, self.world.data
+        for _ in range(int(round(seconds / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+            if monitor is not None:
+                monitor()
+
+    def move_cartesian(self, waypoints: list[np.ndarray], R_target: np.ndarray, duration_s: float,
+                       monitor: Callable[[], bool | None] | None = None) -> IKResult:
+        """Straight-ish line: IK at each waypoint (warm-started), servo through them.
+
+        A monitor returning True stops the motion (guarded move); the result is still ok, with
+        ``message="stopped"``."""
+        q = self.world.data.ctrl[self.act].copy()
+        qs = []
+        for p in waypoints:
+            r = self.solve(p, R_target, q_seed=q, n_random=2)
+            if not r.ok:
+                return r
+            q = r.q
+            qs.append(q)
+        for q in qs:
+            if not self.move_joints(q, duration_s / len(qs), monitor, settle_s=0.0):
+                return IKResult(True, self.q, 0.0, 0.0, 0, "stopped")
+        self.wait(0.15, monitor)
+        return IKResult(True, q, 0.0, 0.0, 0, "ok")
+
+    # ---------------------------------------------------------------- gripper
+    def set_gripper(self, opening: float) -> None:
+        """opening in [0, 1]: 0 = fully closed command, 1 = fully open."""
+        opening = float(np.clip(opening, 0.0, 1.0))
+        q = FINGER_CLOSED_Q + opening * (FINGER_OPEN_Q - FINGER_CLOSED_Q)
+        d = self.world.data
+        d.ctrl[self.grip_act[0]] = q
+        d.ctrl[self.grip_act[1]] = -q
+
+    def open_gripper(self) -> None:
+        self.set_gripper(1.0)
+
+    def close_gripper(self) -> None:
+        self.set_gripper(0.0)
+
+    def finger_q(self) -> tuple[float, float]:
+        d = self.world.data
+        return float(d.qpos[self.finger_qadr[0]]), float(d.qpos[self.finger_qadr[1]])

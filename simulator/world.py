@@ -1,0 +1,228 @@
+"""The simulated world: robosuite's Baxter + Rethink electric gripper + table + Kinect-like camera.
+
+Composed with ``mujoco.MjSpec`` from the files shipped in robosuite's wheel (robosuite is *not*
+imported: its import pulls opencv-python, which clashes with opencv-python-headless; the files
+are located with ``importlib.util.find_spec``). Decisions where the paper/robosuite are silent:
+
+* The world frame of the composed model **is the Baxter base frame** (robosuite's ``base`` body,
+  moved to the origin): x forward, y left, z up. ``T_base_camera`` is therefore the camera pose in
+  the world frame.
+* robosuite drives Baxter with torque motors; they are replaced by joint **position servos**
+  (kp 1500 N m/rad, joint damping) on both arms, with gravity compensation on every robot body
+  (Baxter's controller compensates gravity too). The right arm is parked down and to the right
+  (RIGHT_TUCK) and never moves.
+* The Rethink gripper's finger geoms ship with zero friction in robosuite (its grippers rely on
+  other tricks); here the finger pads and bodies get rubber-pad friction 1.2, the tips 1.0, all
+  with condim 4 (torsional friction). The fingers are mounted 4 mm further inward (an inner
+  slot), giving a plate gap of 6.1-70.8 mm (``MIN_OPENING_M``..``MAX_OPENING_M``). robosuite's
+  finger actuators carry each other's ranges (capping the opening at 52 mm); each gets its own
+  joint's range. The finger force is limited to 20 N (robosuite's value).
+* The camera is fixed in the world (on Baxter's head, whose pan joint robosuite leaves out).
+* Shadows are off and the offscreen buffer is 640x480 (rendering speed on CPU).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+ASSETS_DIR = Path(__file__).resolve().parent / "assets"
+SCENE_XML = ASSETS_DIR / "scene.xml"
+
+#: Table top height in the base frame (matches assets/table.xml).
+TABLE_TOP_Z = -0.18
+#: Table extent (x_min, x_max, y_min, y_max) in the base frame.
+TABLE_EXTENT = (0.40, 1.10, -0.45, 0.55)
+#: Where objects are placed (x_min, x_max, y_min, y_max): the left arm's comfortable
+#: top-down workspace, inside the camera's view.
+PLACEMENT_REGION = (0.58, 0.76, 0.10, 0.32)
+
+ROBOT_PREFIX = "baxter_"
+LEFT_ARM_JOINTS = tuple(f"{ROBOT_PREFIX}left_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2"))
+RIGHT_ARM_JOINTS = tuple(f"{ROBOT_PREFIX}right_{j}" for j in ("s0", "s1", "e0", "e1", "w0", "w1", "w2"))
+GRIPPER_PREFIX = ROBOT_PREFIX + "gripper0_"
+FINGER_JOINTS = (GRIPPER_PREFIX + "l_finger_joint", GRIPPER_PREFIX + "r_finger_joint")
+EEF_SITE = GRIPPER_PREFIX + "grip_site"
+CAMERA_NAME = "kinect"
+
+#: Right arm parked down and to the right, clear of the table and the camera (s0..w2).
+#: (Baxter's own "tucked" pose intersects robosuite's collision primitives.)
+RIGHT_TUCK = (-0.8, 0.6, 0.0, 0.5, 0.0, 0.6, 0.0)
+#: Left arm pose out of the camera's view (raised to the left), used for background / capture.
+LEFT_HOME = (0.9, -0.9, -0.4, 1.6, 0.3, 0.9, 0.0)
+
+#: Finger slot offset (m) toward the gripper centre, per finger (see module docstring).
+FINGER_SLOT_SHIFT_M = 0.004
+#: Half gap between the pads at finger joint 0, from the Rethink gripper geometry.
+_PAD_HALF_GAP_AT_ZERO = 0.01855 - FINGER_SLOT_SHIFT_M
+FINGER_OPEN_Q = 0.020833
+FINGER_CLOSED_Q = -0.0115
+#: Largest / smallest distance between the pads (m).
+MAX_OPENING_M = 2 * (_PAD_HALF_GAP_AT_ZERO + FINGER_OPEN_Q)
+MIN_OPENING_M = 2 * (_PAD_HALF_GAP_AT_ZERO + FINGER_CLOSED_Q)
+#: Pad extent along the closing line (thickness of the finger tip) and across it.
+PLATE_WIDTH_M = 0.008
+PLATE_LENGTH_M = 0.010
+#: Lowest finger-tip point below the grip site (m), from the gripper geometry.
+FINGERTIP_BELOW_EEF_M = 0.0139
+
+ARM_KP = 1500.0
+ARM_DAMPING = 40.0
+PAD_FRICTION = (1.2, 0.02, 0.0001)
+#: The finger tips (the boxes under the pads; rubber-tipped, as Rethink sells them) grip a bit less.
+TIP_FRICTION = (1.0, 0.01, 0.0001)
+
+
+class WorldError(RuntimeError):
+    """The robot files cannot be found or the world does not compile."""
+
+
+def robosuite_assets_dir() -> Path:
+    """robosuite's ``models/assets`` folder, found without importing robosuite."""
+    spec = importlib.util.find_spec("robosuite")
+    if spec is None or not spec.submodule_search_locations:
+        raise WorldError(
+            "robosuite is not installed: install it without its dependencies "
+            "(pip install --no-deps robosuite==1.5.2) — only its MJCF files and meshes are used"
+        )
+    path = Path(list(spec.submodule_search_locations)[0]) / "models" / "assets"
+    if not (path / "robots" / "baxter" / "robot.xml").is_file():
+        raise WorldError(f"robosuite at {path} has no robots/baxter/robot.xml")
+    return path
+
+
+def _baxter_spec() -> mujoco.MjSpec:
+    robot = mujoco.MjSpec.from_file(str(robosuite_assets_dir() / "robots" / "baxter" / "robot.xml"))
+    base = robot.body("base")
+    base.pos = [0.0, 0.0, 0.0]
+    for act in list(robot.actuators):
+        robot.delete(act)
+    for body in robot.bodies:
+        body.gravcomp = 1.0
+    for name in LEFT_ARM_JOINTS + RIGHT_ARM_JOINTS:
+        joint = robot.joint(name[len(ROBOT_PREFIX):])
+        joint.damping = [ARM_DAMPING, 0.0, 0.0]
+        joint.armature = 0.05
+    return robot
+
+
+def _gripper_spec() -> mujoco.MjSpec:
+    grip = mujoco.MjSpec.from_file(str(robosuite_assets_dir() / "grippers" / "rethink_gripper.xml"))
+    for sensor in list(grip.sensors):
+        grip.delete(sensor)
+    # robosuite gives each finger actuator the *other* finger's range (l: -0.0208..0.0115 while
+    # l_finger_joint spans -0.0115..0.0208), which caps the opening at 52 mm; use the joint's.
+    for act in grip.actuators:
+        act.ctrlrange = list(grip.joint(act.target).range)
+    for body in grip.bodies:
+        body.gravcomp = 1.0
+    grip.body("l_finger").pos = [0.0, 0.01 - FINGER_SLOT_SHIFT_M, 0.0444]
+    grip.body("r_finger").pos = [0.0, -0.01 + FINGER_SLOT_SHIFT_M, 0.0444]
+    for geom in grip.geoms:
+        if geom.name and ("finger" in geom.name) and geom.contype == 0 and geom.conaffinity == 1:
+            geom.friction = list(TIP_FRICTION if "fingertip" in geom.name else PAD_FRICTION)
+            geom.condim = 4
+            geom.priority = 1
+    return grip
+
+
+def build_spec(scene_xml: Path | str = SCENE_XML) -> mujoco.MjSpec:
+    """The full scene spec (no object yet): scene file + Baxter + gripper on the left hand."""
+    scene = mujoco.MjSpec.from_file(str(scene_xml))
+    robot = _baxter_spec()
+    grip = _gripper_spec()
+    hand_frame = robot.body("left_hand").add_frame()
+    robot.attach(grip, prefix="gripper0_", frame=hand_frame)
+    mount = scene.frame("robot_mount")
+    scene.attach(robot, prefix=ROBOT_PREFIX, frame=mount)
+    # Left arm + right arm position servos (the right arm just holds its tucked pose).
+    for name in LEFT_ARM_JOINTS + RIGHT_ARM_JOINTS:
+        joint = scene.joint(name)
+        act = scene.add_actuator()
+        act.name = "pos_" + name
+        act.target = name
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.set_to_position(kp=ARM_KP)
+        act.ctrlrange = list(joint.range)
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-150.0, 150.0]
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    key = scene.add_key()
+    key.name = "home"
+    return scene
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """A compiled world: model, data and the ids the rest of the simulator uses."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    object_body: str | None = None
+    ids: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def left_qpos_adr(self) -> np.ndarray:
+        return np.array([self.model.jnt_qposadr[self.model.joint(n).id] for n in LEFT_ARM_JOINTS])
+
+    @property
+    def left_dof_adr(self) -> np.ndarray:
+        return np.array([self.model.jnt_dofadr[self.model.joint(n).id] for n in LEFT_ARM_JOINTS])
+
+    def actuator_id(self, name: str) -> int:
+        return int(self.model.actuator(name).id)
+
+    def reset_home(self) -> None:
+        """Both arms at their rest poses, gripper open, controls matching, object untouched."""
+        m, d = self.model, self.data
+        for name, q in zip(LEFT_ARM_JOINTS + RIGHT_ARM_JOINTS, LEFT_HOME + RIGHT_TUCK):
+            d.qpos[m.jnt_qposadr[m.joint(name).id]] = q
+            d.ctrl[m.actuator("pos_" + name).id] = q
+        d.qpos[m.jnt_qposadr[m.joint(FINGER_JOINTS[0]).id]] = FINGER_OPEN_Q
+        d.qpos[m.jnt_qposadr[m.joint(FINGER_JOINTS[1]).id]] = -FINGER_OPEN_Q
+        d.ctrl[m.actuator(GRIPPER_PREFIX + "gripper_l_finger_joint").id] = FINGER_OPEN_Q
+        d.ctrl[m.actuator(GRIPPER_PREFIX + "gripper_r_finger_joint").id] = -FINGER_OPEN_Q
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+
+    def warnings(self) -> dict[str, int]:
+        """Non-zero MuJoCo warning counters (empty dict = clean)."""
+        out = {}
+        for i, w in enumerate(self.data.warning):
+            if w.number:
+                out[mujoco.mjtWarning(i).name] = int(w.number)
+        return out
+
+
+def compile_world(spec: mujoco.MjSpec, object_body: str | None = None) -> World:
+    try:
+        model = spec.compile()
+    except Exception as exc:  # mujoco raises ValueError with the compiler message
+        raise WorldError(f"the world does not compile: {exc}") from exc
+    data = mujoco.MjData(model)
+    world = World(model=model, data=data, object_body=object_body)
+    world.reset_home()
+    return world
+
+
+def make_world(object_path: Path | str | None = None, pose: tuple[float, float, float] | None = None) -> World:
+    """Compose the world, optionally with one object file (see simulator/objects.py) placed at
+    ``pose`` = (x, y, yaw_rad) on the table."""
+    spec = build_spec()
+    name = None
+    if object_path is not None:
+        from simulator.objects import add_object
+
+        name = add_object(spec, object_path, pose or (0.68, 0.17, 0.0))
+    return compile_world(spec, object_body=name)
+
+
+def setup_gl() -> None:
+    """Kept for callers: the backend is chosen when the simulator package is imported."""
+    from simulator import _pick_gl
+
+    _pick_gl()

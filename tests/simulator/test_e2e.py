@@ -1,0 +1,78 @@
+"""End to end: a real service subprocess, the real client, one full trial over Zenoh and one over HTTP."""
+
+import json
+
+import numpy as np
+import pytest
+
+from simulator.objects import BUILTIN_DIR
+from simulator.service_proc import ServiceStartError, service_available, start_service
+from simulator.trial import TrialConfig, TrialRunner
+from simulator.world import make_world
+
+pytestmark = pytest.mark.slow
+
+if not service_available():  # pragma: no cover - only while the service package is missing
+    pytest.skip("the service package (python -m service) is not installed yet; end-to-end trials skipped",
+                allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def service():
+    try:
+        svc = start_service(timeout_s=90)
+    except ServiceStartError as exc:
+        pytest.fail(f"python -m service did not start: {exc}")
+    yield svc
+    rc = svc.stop()
+    assert rc == 0, "the service should shut down cleanly on SIGTERM"
+
+
+@pytest.fixture(scope="module")
+def mouse_runner():
+    r = TrialRunner(make_world(BUILTIN_DIR / "mouse.xml"), "mouse")
+    yield r
+    r.close()
+
+
+@pytest.mark.parametrize("transport", ["zenoh", "http"])
+def test_full_trial_against_real_service(service, mouse_runner, transport):
+    from client import GraspClient
+
+    url = service.zenoh_url if transport == "zenoh" else service.http_url
+    with GraspClient(url, timeout_s=20) as client:
+        rec = mouse_runner.run(client, np.random.default_rng([7, 0]), TrialConfig())
+    assert rec.reason != "service_error", rec.message
+    assert rec.plan_ms is not None and rec.plan_ms > 0
+    assert rec.k == 1  # the paper's Table 1: the mouse is planned at K = 1
+    assert rec.standard_plan_ms is not None
+    assert rec.candidate is not None and rec.candidate.source == "service"
+    assert rec.success, f"{rec.reason}: {rec.message}"
+    assert rec.wall_s < 20
+
+
+def test_trials_cli_over_zenoh_writes_json_and_report(service, tmp_path, box_xml):
+    import shutil
+
+    from simulator.__main__ import main
+
+    objs = tmp_path / "objs"
+    objs.mkdir()
+    shutil.copy(box_xml, objs / "box.xml")
+    out = tmp_path / "out.json"
+    rep = tmp_path / "report"
+    rc = main(["trials", "--objects", str(objs), "--trials", "2", "--seed", "1", "--transport", "zenoh",
+               "--service", service.zenoh_url, "--calib-error", "0.005,2.0", "--json", str(out), "--report", str(rep),
+               "--planner", "fuzzy,random", "--quiet"])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    assert set(data) >= {"overall_success", "per_object", "config"}
+    po = data["per_object"]["box"]
+    assert po["trials"] == 2 and set(po) >= {"trials", "successes", "failures", "plan_ms_p50", "K"}
+    assert po["successes"] + sum(po["failures"].values()) == 2
+    assert data["config"]["trial"]["calib_t_m"] == 0.005 and data["config"]["transport"] == "zenoh"
+    assert "random" in data["baselines"]
+    md = (rep / "report.md").read_text()
+    assert "| box |" in md and "Table 1" in md and "Table 2" in md
+    assert (rep / "success.png").stat().st_size > 1000
+    assert len(list((rep / "overlays").glob("*.png"))) == 4
