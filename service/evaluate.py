@@ -164,6 +164,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="gripper plate length, m (default 0.04: the datasets' annotated jaw size)")
     p.add_argument("--finger-depth", type=float, default=None,
                    help="gripper finger depth below the object's top, m (default: 0.04 Cornell, 0.127 Jacquard)")
+    p.add_argument("--clearance", type=float, default=0.0,
+                   help="gripper clearance each side of the object, m (default 0: Eq. 21's width)")
     p.add_argument("--diagnostic-true-mask", action="store_true",
                    help="Jacquard only: plan with the dataset's mask (a diagnostic, not the headline)")
     p.add_argument("--limit", type=int, default=None, help="only the first N frames")
@@ -179,7 +181,12 @@ def main(argv=None) -> int:
     cv2.setNumThreads(1)
     opening = a.max_opening if a.max_opening is not None else DEFAULT_MAX_OPENING_M[a.dataset]
     finger = a.finger_depth if a.finger_depth is not None else DEFAULT_FINGER_DEPTH_M[a.dataset]
-    gripper = GripperSpec(max_opening_m=opening, plate_length_m=a.plate_length, finger_depth_m=finger)
+    try:
+        gripper = GripperSpec(max_opening_m=opening, plate_length_m=a.plate_length, finger_depth_m=finger,
+                              clearance_m=a.clearance)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     params = PlannerParams(seed=a.seed)
     if a.dataset == "cornell":
         if a.diagnostic_true_mask:
@@ -195,6 +202,7 @@ def main(argv=None) -> int:
     extra["max_opening_m"] = opening
     extra["plate_length_m"] = a.plate_length
     extra["finger_depth_m"] = finger
+    extra["clearance_m"] = a.clearance
     if a.limit is not None:
         samples = (s for i, s in enumerate(samples) if i < a.limit)
     try:

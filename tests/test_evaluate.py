@@ -197,6 +197,25 @@ def test_cli_on_tiny_cornell(tmp_path, capsys):
     assert rep["correct"] == 1  # a plain box: the top grasp closes across its short side
     assert (tmp_path / "ov" / "pcd0001.png").exists()
     assert "image-wise accuracy" in capsys.readouterr().out
+    assert rep["finger_depth_m"] == ev.DEFAULT_FINGER_DEPTH_M["cornell"] == 0.04
+    assert rep["per_frame"][0]["rect"]["height_px"] >= 0.04 * fx / 0.8 - 1e-6  # plates 4 cm long at the box's depth
+
+
+def test_cli_gripper_options_reach_the_report(tmp_path):
+    _write_cornell(tmp_path)
+    out = tmp_path / "r.json"
+    assert ev.main(["cornell", str(tmp_path), "--json", str(out), "--fx", "50", "--cx", "32", "--cy", "24",
+                    "--finger-depth", "0.07", "--plate-length", "0.03"]) == 0
+    rep = json.loads(out.read_text())
+    assert rep["finger_depth_m"] == 0.07 and rep["plate_length_m"] == 0.03
+    assert ev.DEFAULT_FINGER_DEPTH_M["jacquard"] == pytest.approx(0.04 * 0.27 / 0.085, abs=1e-3)
+    assert rep["clearance_m"] == 0.0
+
+
+def test_cli_rejects_a_bad_gripper(tmp_path, capsys):
+    _write_cornell(tmp_path)
+    rc = ev.main(["cornell", str(tmp_path), "--json", str(tmp_path / "r.json"), "--clearance", "-0.01"])
+    assert rc == 2 and "gripper.clearance_m" in capsys.readouterr().err
 
 
 def test_cli_rejects_true_mask_on_cornell(tmp_path):
@@ -209,8 +228,11 @@ def test_cli_rejects_true_mask_on_cornell(tmp_path):
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"real data folder {DATA} is absent (only on the dev machine)")
 
 # Floors: a few points under the figures measured when this was written (see the report / README).
-CORNELL_FLOOR = 0.48  # measured 54-62 % (the planner core was changing while measured)
-JACQUARD_FLOOR = 0.60  # measured 78-83 % perfect, 70-78 % stereo (+-2 frames run to run as the core changed)
+# Measured with plates >= their length, the reachable top band and Jacquard's scaled finger depth:
+# Cornell 86 % (seed 0; 82-86 % over seeds 0-4), Jacquard 87.0 % perfect / 82.6 % stereo (seed 0;
+# 74-91 % / 83-91 % over seeds 0-4: 23 frames of 5 objects, one frame is 4.3 points).
+CORNELL_FLOOR = 0.80
+JACQUARD_FLOOR = 0.73
 
 
 @pytest.mark.data

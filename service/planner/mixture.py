@@ -34,7 +34,12 @@ Decisions where the paper is silent (ALGORITHM.md "Open"):
       ``(K, 6) @ (6, n)`` product of quadratic-form coefficients with the
       feature rows ``[1, x, y, x^2, xy, y^2]`` and the M-step is one
       ``(K, n) @ (n, 6)`` product giving every sufficient statistic. 2x2
-      inverses and determinants are closed form.
+      inverses and determinants are closed form, in Python floats (K is
+      small). For the default m = 1.5 the fuzzy weights need no log/exp:
+      with ``e = exp(log(w_i p_i) - max_j)`` (each column's largest is 1),
+      ``u = e^2 / sum e^2`` and ``u^m = e^3 / (sum e^2)^1.5`` -- the same
+      numbers as the log-domain softmax to rounding (other m: log domain).
+      K = 1 inside the planner reuses the prepared features' moments.
 """
 
 from __future__ import annotations
@@ -179,24 +184,19 @@ def _kmeanspp_init(feats: "_Features", k: int, rng: np.random.Generator) -> np.n
     """
     z, f = feats.z, feats.f
     n = z.shape[0]
-    centres = np.empty((k, 2))
-    centres[0] = z[rng.integers(n)]
+    c0 = z[rng.integers(n)].tolist()
     draws = rng.random(k)
-    q = np.zeros((k, 6))
-    q[:, 3] = 1.0
-    q[:, 5] = 1.0
-    q[0, 0] = centres[0] @ centres[0]
-    q[0, 1:3] = -2.0 * centres[0]
-    d2 = q[0] @ f
+    # E-step-like rows [|c|^2, -2cx, -2cy, 1, 0, 1] of the centres, as Python lists (K is small)
+    q = [[c0[0] * c0[0] + c0[1] * c0[1], -2.0 * c0[0], -2.0 * c0[1], 1.0, 0.0, 1.0]]
+    d2 = np.dot(q[0], f)
     for j in range(1, k):
         np.maximum(d2, 0.0, out=d2)
         cs = np.cumsum(d2)
         idx = min(int(np.searchsorted(cs, draws[j] * cs[-1])), n - 1)
-        centres[j] = z[idx]
-        q[j, 0] = centres[j] @ centres[j]
-        q[j, 1:3] = -2.0 * centres[j]
+        cj = z[idx].tolist()
+        q.append([cj[0] * cj[0] + cj[1] * cj[1], -2.0 * cj[0], -2.0 * cj[1], 1.0, 0.0, 1.0])
         if j + 1 < k:
-            np.minimum(d2, q[j] @ f, out=d2)
+            np.minimum(d2, np.dot(q[j], f), out=d2)
     ft3 = feats.ft3
     prev = None
     for _ in range(_LLOYD_ITERS + 1):
@@ -210,9 +210,7 @@ def _kmeanspp_init(feats: "_Features", k: int, rng: np.random.Generator) -> np.n
             cnt = st[j][0]
             if cnt > 0:
                 cx, cy = st[j][1] / cnt, st[j][2] / cnt
-                q[j, 0] = cx * cx + cy * cy
-                q[j, 1] = -2.0 * cx
-                q[j, 2] = -2.0 * cy
+                q[j] = [cx * cx + cy * cy, -2.0 * cx, -2.0 * cy, 1.0, 0.0, 1.0]
     return r
 
 
@@ -226,38 +224,30 @@ class _Features:
     """Centred/scaled points and their quadratic feature rows (6, n)."""
 
     def __init__(self, points: np.ndarray):
-        self.centre = points.mean(axis=0)
+        n = points.shape[0]
+        self.centre = np.add.reduce(points, axis=0) / n  # = points.mean(axis=0)
         z = points - self.centre
-        self.scale = float(np.sqrt((z * z).sum() / z.shape[0] / 2.0)) or 1.0
-        z = z / self.scale
+        self.scale = float(np.sqrt(np.add.reduce(z * z, axis=None) / n / 2.0)) or 1.0
+        z /= self.scale
         self.z = z
-        x, y = z[:, 0], z[:, 1]
-        f = np.empty((6, z.shape[0]))
+        f = np.empty((6, n))
         f[0] = 1.0
-        f[1] = x
-        f[2] = y
-        f[3] = x * x
-        f[4] = x * y
-        f[5] = y * y
+        f[1:3] = z.T
+        np.multiply(f[1], f[1], out=f[3])
+        np.multiply(f[1], f[2], out=f[4])
+        np.multiply(f[2], f[2], out=f[5])
         self.f = f
         self.ft = np.ascontiguousarray(f.T)
         self.ft3 = np.ascontiguousarray(self.ft[:, :3])
 
 
-def _mstep(stats: np.ndarray, reg: float):
-    """Sufficient statistics (K, 6) -> per-component (w, mx, my, a, b, c) and the E-step rows (K, 6).
+def _components(rows: list, reg: float) -> list:
+    """(w, mx, my, a, b, c) per component from the rows (K x 6, Python floats) of the sufficient statistics.
 
     Pure-Python floats: for K <= ~8 this is several times faster than numpy on
     (K,)-sized arrays. ``a, b, c`` are the covariance entries (xx, xy, yy),
-    regularised; the rows ``q_i`` satisfy ``q_i . [1,x,y,x^2,xy,y^2] =
-    log(w_i p_i(x))``.
+    regularised.
     """
-    comps = _components(stats.tolist(), reg)
-    return comps, _qrows(comps)
-
-
-def _components(rows: list, reg: float) -> list:
-    """(w, mx, my, a, b, c) per component from the rows of the sufficient statistics."""
     total = 0.0
     for r in rows:
         total += r[0] if r[0] > 1e-12 else 1e-12
@@ -289,6 +279,36 @@ def _qrows(comps: list) -> np.ndarray:
         g0 = p00 * mx + p01 * my
         g1 = p01 * mx + p11 * my
         q.append((log(w) - _LOG_2PI - 0.5 * log(det) - 0.5 * (g0 * mx + g1 * my), g0, g1, -0.5 * p00, -p01, -0.5 * p11))
+    return np.array(q)
+
+
+def _qrows_from_stats(rows: list, reg: float) -> np.ndarray:
+    """``_qrows(_components(rows, reg))`` in one loop (the EM inner step; the same arithmetic)."""
+    log = math.log
+    total = 0.0
+    for r in rows:
+        total += r[0] if r[0] > 1e-12 else 1e-12
+    q = []
+    for r in rows:
+        nk = r[0] if r[0] > 1e-12 else 1e-12
+        inv = 1.0 / nk
+        mx = r[1] * inv
+        my = r[2] * inv
+        a = r[3] * inv - mx * mx
+        b = r[4] * inv - mx * my
+        c = r[5] * inv - my * my
+        a = (a if a > 0.0 else 0.0) + reg
+        c = (c if c > 0.0 else 0.0) + reg
+        det = a * c - b * b
+        if det < 1e-300:
+            det = 1e-300
+        inv = 1.0 / det
+        p00 = c * inv
+        p01 = -b * inv
+        p11 = a * inv
+        g0 = p00 * mx + p01 * my
+        g1 = p01 * mx + p11 * my
+        q.append((log(nk / total) - _LOG_2PI - 0.5 * log(det) - 0.5 * (g0 * mx + g1 * my), g0, g1, -0.5 * p00, -p01, -0.5 * p11))
     return np.array(q)
 
 
@@ -343,7 +363,7 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
             la *= fuzzy_m
             wts = np.exp(la, out=la)  # Eq. 16-18 weights u_it^m
         rows = dot(wts, ft).tolist()
-        q = _qrows(_components(rows, reg))
+        q = _qrows_from_stats(rows, reg)
         it += 1
     ll = float(ll)
     comps = _components(rows, reg)

@@ -1,11 +1,13 @@
 """Per-object precomputation shared by rectangles, quality and pose (speed only, no method decisions).
 
-``ObjectView`` holds one object's full-frame mask, the mask the plates must
-avoid (the union of all objects), the depth image, the object's pixel
-coordinates, and the outward outline normals of its mask on a small crop
-(computed once per object with a separable 7x7 filter, so S(R) needs only
-look-ups at its contacts). All look-ups clip coordinates into the image: a
-point beyond the image reads the border pixel, i.e. an object cut by the
+``ObjectView`` holds one object's full-frame mask (also as a uint8 view for
+``cv2.remap``), the mask the plates must avoid (the union of all objects),
+the depth image, the object's pixel coordinates, and the outward outline
+normals of its mask on a small crop (computed once per object with a
+separable 7x7 filter, so S(R) needs only look-ups at its contacts). Grids
+over a rectangle (:meth:`ObjectView.grid_index`) are one (n, 2) x (2, 2)
+product. All look-ups clip coordinates into the image: a point beyond the
+image reads the border pixel, i.e. an object cut by the
 border is assumed to continue beyond it (conservative for the plates).
 """
 
@@ -20,6 +22,10 @@ _KX = np.arange(-NORMAL_RADIUS_PX, NORMAL_RADIUS_PX + 1, dtype=np.float32)
 _KONE = np.ones(2 * NORMAL_RADIUS_PX + 1, np.float32)
 _GRIDS: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 _GRIDS2: dict[tuple[int, int], np.ndarray] = {}
+_PLATE_GRIDS: dict[tuple[int, int], np.ndarray] = {}
+_WDY, _WDX = (a.reshape(-1) for a in np.mgrid[-NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1, -NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1])
+_DIRECT_MAX = 256  # up to this many pixels, windows are summed directly (one rectangle's contacts)
+_WXY = np.stack([_WDX, _WDY], axis=1).astype(np.float64)  # window offsets (dx, dy) as the weights of gx, gy
 
 
 def unit_grid(ns: int, nt: int) -> tuple[np.ndarray, np.ndarray]:
@@ -52,14 +58,14 @@ class ObjectView:
         self.collide = mask if collide_mask is None else collide_mask
         self.h, self.w = mask.shape
         self.wh_max = np.array([self.w - 1, self.h - 1], np.float32)
+        self._wh_max64 = np.array([self.w - 1.0, self.h - 1.0])
+        self._flat_w = np.array([1.0, float(self.w)])
         self.flat = np.flatnonzero(mask)
         self.mask_flat = mask.reshape(-1)
         self.depth_flat = depth_m.reshape(-1)
         self.collide_flat = self.collide.reshape(-1)
         self._grad = None
         self._mask_u8 = None
-        self._collide_u8 = None
-        self._depth_c = None
 
     @property
     def mask_u8(self) -> np.ndarray:
@@ -87,37 +93,15 @@ class ObjectView:
         iv += iu
         return iv
 
-    @property
-    def collide_u8(self) -> np.ndarray:
-        """The mask the plates must avoid, as a contiguous uint8 0/1 image."""
-        if self.collide is self.mask:
-            return self.mask_u8
-        if self._collide_u8 is None:
-            c = self.collide
-            if c.dtype == np.bool_ and c.flags.c_contiguous:
-                self._collide_u8 = c.view(np.uint8)
-            else:
-                self._collide_u8 = np.ascontiguousarray(c != 0, dtype=np.uint8)
-        return self._collide_u8
-
-    @property
-    def depth_c(self) -> np.ndarray:
-        """The depth image, contiguous float32/float64 (for ``cv2.remap``)."""
-        if self._depth_c is None:
-            d = self.depth
-            if d.dtype not in (np.float32, np.float64):
-                d = d.astype(np.float32)
-            self._depth_c = np.ascontiguousarray(d)
-        return self._depth_c
-
-    def grid_map(self, center, c: float, s: float, s_range, t_range, ns: int, nt: int) -> np.ndarray:
-        """Nearest pixels of an ns x nt grid as a (ns * nt, 1, 2) float32 map of integer (u, v), *not* clipped.
+    def grid_index(self, center, c: float, s: float, s_range, t_range, ns: int, nt: int) -> np.ndarray:
+        """Flat (row-major) indices of the nearest pixels of an ns x nt grid, clipped into the image.
 
         s runs along the direction (c, s) over ``s_range``, t along (-s, c)
         over ``t_range`` (pixels), as :func:`rect_grid` of ``rectangles``;
-        the pixel is ``floor(x + 0.5)``, and :meth:`lookup` clips it into the
-        image (a point beyond the image reads the border pixel) -- exactly the
-        pixels :meth:`flat_index` picks.
+        the pixel is ``floor(x + 0.5)`` clipped into the image (a point
+        beyond the image reads the border pixel) -- the pixels
+        :meth:`flat_index` picks, with one (n, 2) x (2, 2) product instead of
+        per-coordinate arithmetic.
         """
         s0, s1 = s_range
         t0, t1 = t_range
@@ -127,14 +111,31 @@ class ObjectView:
         uv = np.dot(unit_grid2(ns, nt), m)
         uv += (center[0] + ms * c - mt * s + 0.5, center[1] + ms * s + mt * c + 0.5)
         np.floor(uv, out=uv)
-        return uv.astype(np.float32).reshape(-1, 1, 2)
+        np.maximum(uv, 0.0, out=uv)
+        np.minimum(uv, self._wh_max64, out=uv)
+        return np.dot(uv, self._flat_w).astype(np.intp)
 
-    @staticmethod
-    def lookup(img: np.ndarray, pmap: np.ndarray) -> np.ndarray:
-        """``img`` at the integer pixels of ``pmap`` (from :meth:`grid_map`), clipped into the image; flat."""
-        import cv2
+    def plates_index(self, center, c: float, s: float, half_width: float, thickness: float, length: float,
+                     ns: int, nt: int) -> np.ndarray:
+        """:meth:`grid_index` of both plates' footprints at once, shape (2, ns * nt): the -opening plate, then +.
 
-        return cv2.remap(img, pmap, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE).reshape(-1)
+        Plate ``sgn``: s over ``sgn * (half_width .. half_width + thickness)``,
+        t over ``-length/2 .. length/2`` -- the grids ``plate_overlap`` samples.
+        """
+        key = (ns, nt)
+        g = _PLATE_GRIDS.get(key)
+        if g is None:
+            gs, gt = unit_grid(ns, nt)
+            one = np.ones_like(gs)
+            g = _PLATE_GRIDS[key] = np.concatenate([np.stack([-gs, gt, -one], axis=1), np.stack([gs, gt, one], axis=1)])
+        mid = half_width + 0.5 * thickness
+        m = np.array([[thickness * c, thickness * s], [-length * s, length * c], [mid * c, mid * s]])
+        uv = np.dot(g, m)
+        uv += (center[0] + 0.5, center[1] + 0.5)
+        np.floor(uv, out=uv)
+        np.maximum(uv, 0.0, out=uv)
+        np.minimum(uv, self._wh_max64, out=uv)
+        return np.dot(uv, self._flat_w).astype(np.intp).reshape(2, -1)
 
     def outline_normals(self, iu: np.ndarray, iv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Outward outline normal (nu, nv) at integer pixels, and a validity flag.
@@ -155,15 +156,32 @@ class ObjectView:
         return a * inv, b * inv, ok
 
     def outline_gradient(self, iu: np.ndarray, iv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Window offset sums (gx, gy), float32, at *object* pixels (inside the crop, so not clipped).
+        """Window offset sums (gx, gy), float64, at integer pixels: the field :meth:`outline_normals` uses.
 
-        Minus this is the outward outline normal, unnormalised; zero where it is undefined.
+        Minus this is the outward outline normal, unnormalised; zero where it
+        is undefined. Computed directly from the (2r+1)^2 windows of the
+        requested pixels (a window beyond the image reads the border pixel,
+        as the filter's replicated border does) when there are few of them,
+        so S(R) of one rectangle need not filter the whole object crop; from
+        the filtered crop otherwise. The same integers either way.
         """
-        if self._grad is None:
-            self._build_grad()
-        x0, y0, gx, gy = self._grad
-        cf = (iv - y0) * gx.shape[1] + (iu - x0)
-        return gx.reshape(-1)[cf], gy.reshape(-1)[cf]
+        if self._grad is not None or iu.size > _DIRECT_MAX:  # many pixels: filter the crop once, then look up
+            if self._grad is None:
+                self._build_grad()
+            x0, y0, gx, gy = self._grad
+            cu = np.minimum(np.maximum(iu - x0, 0), gx.shape[1] - 1)
+            cv = np.minimum(np.maximum(iv - y0, 0), gx.shape[0] - 1)
+            cf = cv * gx.shape[1] + cu
+            return gx.reshape(-1)[cf].astype(np.float64), gy.reshape(-1)[cf].astype(np.float64)
+        r = NORMAL_RADIUS_PX
+        if int(iu.min()) < r or int(iv.min()) < r or int(iu.max()) > self.w - 1 - r or int(iv.max()) > self.h - 1 - r:
+            u = np.minimum(np.maximum(iu[:, None] + _WDX, 0), self.w - 1)
+            v = np.minimum(np.maximum(iv[:, None] + _WDY, 0), self.h - 1)
+            idx = v * self.w + u
+        else:
+            idx = (iv * self.w + iu)[:, None] + (_WDY * self.w + _WDX)
+        g = np.dot(self.mask_u8.reshape(-1)[idx].astype(np.float64), _WXY)
+        return g[:, 0], g[:, 1]
 
     def _build_grad(self) -> None:
         import cv2

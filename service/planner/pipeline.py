@@ -15,9 +15,22 @@ Decisions where the paper is silent:
       equal inputs give equal outputs.
     * S(R) is computed only for rectangles that passed the width and
       collision rules, unless ``params.score_all_candidates``; the others get
-      ``quality = NaN`` and list the rules they broke.
+      ``quality = NaN`` and list the rules they broke. The rectangles of one
+      K are scored in one batched call, with the same random draws as one
+      call per rectangle in component order.
     * Collision is tested against the union of all objects' masks (a plate on
       a neighbour collides too); contacts use the object's own mask.
+    * Reachable top: when segmentation gives heights above the support
+      (plane mode), each object is planned on the band its fingers reach,
+      ``gripper.finger_depth_m`` below its top (``segment.reachable_top``):
+      sampling, depth, contacts and collision use the band, and only parts
+      of neighbours above the finger tips collide. A flat object is its own
+      band; with a background frame or a mask there are no heights and the
+      whole mask is used (the paper's behaviour).
+    * Each rectangle is shaped to the gripper before the rules
+      (``rectangles.fit_gripper``): at least the plate length along the
+      plates; with ``gripper.clearance_m`` > 0 an opening of at least the
+      object's extent plus the clearance each side.
     * An object touching the image border is planned, and ``message`` warns
       that its shape is incomplete.
     * ``grasps``: for an object with a proper K, every candidate of that K
@@ -174,7 +187,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
                 rect = _rect.rectangle_from_gaussian(mix.means_px[i], mix.covariances_px2[i], params)
                 d_at = _rect.object_depth_at(rect, view)
                 if d_at is not None:
-                    rect = _rect.fit_plates(rect, d_at, intrinsics, gripper)
+                    rect = _rect.fit_gripper(rect, d_at, view, intrinsics, gripper)
                 width_m, _, fails = _rect.check_geometry(rect, d_at, view, intrinsics, gripper)
                 rects.append(rect)
                 d_ats.append(d_at)
@@ -216,6 +229,10 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
             continue  # a proper K was found: only its candidates become grasps
         pos, quat, width_m, _ = _pose.grasp_pose(c.rect, d_at, views[c.object_id - 1], intrinsics, gripper, plane)
         grasps.append(Grasp(pos, quat, width_m, c.quality, c.object_id, c.proper, c))
+    # No proper K: the non-viable keep S(R) order, unscored ones (NaN: a geometric rule failed) last in the
+    # order the loop tried them (K = 1 first: the rectangle across the whole object). Ranking those by how
+    # much they miss (relative width excess, collision fraction) was measured worse on Cornell (72.8 % vs
+    # 84.4 %, 5 seeds): it prefers small end-pieces of a too-wide object.
     grasps.sort(key=lambda g: (not g.viable, -g.quality if g.quality == g.quality else math.inf))
     tm["pose"] += time.perf_counter() - t0
     t_end = time.perf_counter()

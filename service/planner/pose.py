@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from .objectview import ObjectView
-from .rectangles import fast_median, metric_width, rect_grid
+from .rectangles import fast_median, metric_width
 from .types import CameraIntrinsics, GraspRectangle, GripperSpec
 
 __all__ = ["SURFACE_TOLERANCE_M", "back_project", "project", "surface_normal", "support_depth",
@@ -51,17 +51,6 @@ def project(p, intr: CameraIntrinsics) -> np.ndarray:
     return np.stack([intr.fx * p[..., 0] / p[..., 2] + intr.cx, intr.fy * p[..., 1] / p[..., 2] + intr.cy], axis=-1)
 
 
-def _grid_samples(rect, view: ObjectView, scale, n):
-    """(iu, iv, depth, object?) on an n x n grid over the rectangle scaled by ``scale``; pixels clipped into the image."""
-    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
-    pm = view.grid_map(rect.center_px, c, s, (-scale * rect.width_px / 2, scale * rect.width_px / 2),
-                       (-scale * rect.height_px / 2, scale * rect.height_px / 2), n, n)
-    d = view.lookup(view.depth_c, pm)
-    m = view.lookup(view.mask_u8, pm).view(np.bool_)
-    uv = np.clip(pm.reshape(-1, 2), 0.0, view.wh_max).astype(np.intp)
-    return uv[:, 0], uv[:, 1], d, m
-
-
 def surface_normal(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics,
                    ref_depth_m: float) -> np.ndarray | None:
     """Unit normal (towards the camera) of the object's top under the rectangle, or None.
@@ -70,25 +59,29 @@ def surface_normal(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsic
     samples (the top of an object seen by the camera faces it, so z is a
     function of x, y there); normal ``(a, b, -1)`` normalised.
     """
-    iu, iv, d, m = _grid_samples(rect, view, 1.0, 11)
-    sel = m & (np.abs(d - ref_depth_m) <= SURFACE_TOLERANCE_M)
-    if np.count_nonzero(sel) < 6:
+    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
+    fi = view.grid_index(rect.center_px, c, s, (-rect.width_px / 2, rect.width_px / 2),
+                         (-rect.height_px / 2, rect.height_px / 2), 11, 11)
+    d = view.depth_flat[fi]
+    sel = view.mask_flat[fi] & (np.abs(d - ref_depth_m) <= SURFACE_TOLERANCE_M)
+    n = int(np.count_nonzero(sel))
+    if n < 6:
         return None
-    z = d[sel].astype(np.float64)
-    x = z * (iu[sel] - intr.cx) / intr.fx
-    y = z * (iv[sel] - intr.cy) / intr.fy
-    x = x - x.mean()
-    y = y - y.mean()
-    z = z - z.mean()
-    sxx, sxy, syy = x @ x, x @ y, y @ y
+    iv, iu = np.divmod(fi[sel], view.w)
+    p = np.empty((3, n))  # rows x, y, z (Eq. 1), then centred
+    p[2] = d[sel]
+    np.multiply(iu - intr.cx, 1.0 / intr.fx, out=p[0])
+    np.multiply(iv - intr.cy, 1.0 / intr.fy, out=p[1])
+    p[:2] *= p[2]
+    p -= np.add.reduce(p, 1)[:, None] * (1.0 / n)
+    (sxx, sxy, sxz), (_, syy, syz), _ = np.dot(p, p.T).tolist()
     det = sxx * syy - sxy * sxy
     if det <= 1e-14 * max(sxx * syy, 1e-30):  # collinear samples: the plane is undetermined
         return None
-    sxz, syz = x @ z, y @ z
     a = (syy * sxz - sxy * syz) / det
     b = (sxx * syz - sxy * sxz) / det
-    n = np.array([a, b, -1.0])
-    return n / math.sqrt(a * a + b * b + 1.0)
+    k = 1.0 / math.sqrt(a * a + b * b + 1.0)
+    return np.array([a * k, b * k, -k])
 
 
 def support_depth(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics,
@@ -104,39 +97,37 @@ def support_depth(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics
             if t > 0:
                 return float(t)
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
-    pm = view.grid_map(rect.center_px, c, s, (-rect.width_px, rect.width_px), (-rect.height_px, rect.height_px), 13, 13)
-    d = view.lookup(view.depth_c, pm)
-    free = view.lookup(view.collide_u8, pm) == 0
+    fi = view.grid_index(rect.center_px, c, s, (-rect.width_px, rect.width_px), (-rect.height_px, rect.height_px), 13, 13)
+    free = ~view.collide_flat[fi]
     if view.collide is not view.mask:  # the pipeline's collide mask contains the object; another caller's may not
-        free &= view.lookup(view.mask_u8, pm) == 0
-    d = d[free]
+        free &= ~view.mask_flat[fi]
+    d = view.depth_flat[fi[free]]
     d = d[d > 0]
     if not d.size:
         return None
     return fast_median(d)
 
 
-def rotation_to_quaternion(R: np.ndarray) -> tuple[float, float, float, float]:
-    """Rotation matrix -> unit quaternion (x, y, z, w) with w >= 0."""
-    m = np.asarray(R, float)
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
+def rotation_to_quaternion(R) -> tuple[float, float, float, float]:
+    """Rotation matrix -> unit quaternion (x, y, z, w) with w >= 0 (Python floats: a 3x3 needs no numpy)."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(R, float).tolist()
+    tr = m00 + m11 + m22
     if tr > 0:
         s = math.sqrt(tr + 1.0) * 2
-        w, x, y, z = 0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        w, x, y, z = (m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        w, x, y, z = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s
+        w, x, y, z = 0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s
+    elif m00 > m11 and m00 > m22:
+        s = math.sqrt(1.0 + m00 - m11 - m22) * 2
+        w, x, y, z = (m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s
+    elif m11 > m22:
+        s = math.sqrt(1.0 + m11 - m00 - m22) * 2
+        w, x, y, z = (m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s
     else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        w, x, y, z = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s
-    q = np.array([x, y, z, w])
-    q /= np.linalg.norm(q)
-    if q[3] < 0:
-        q = -q
-    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+        s = math.sqrt(1.0 + m22 - m00 - m11) * 2
+        w, x, y, z = (m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s
+    nq = math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0:
+        nq = -nq
+    return (x / nq, y / nq, z / nq, w / nq)
 
 
 def quaternion_to_rotation(q) -> np.ndarray:

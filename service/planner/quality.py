@@ -37,6 +37,13 @@ A pair scores 0 when a plate finds no object pixel before the centre line
     undefined. So S(R) of an ideal antipodal pair is 1 and an off-centre
     rectangle scores low.
 
+Speed (no method decision): the rectangles of one K that need S(R) are
+    scored in one vectorised call (:func:`quality_batch`) with the random
+    draws of scoring them one by one; every line's samples are read with one
+    nearest-pixel ``cv2.remap`` of the mask (float32 coordinates rounded half
+    to even, clipped into the image); Eq. 23 is evaluated with unnormalised
+    normals divided by their norms (equal to normalising them first).
+
 Normals are cheap: the outline-normal field of an object is one separable
     7x7 filter over its bounding box (computed once per object, tens of
     microseconds), then two look-ups per contact. Open3D's full-frame
@@ -144,11 +151,11 @@ def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pai
     np.add(z0, sd, out=pts[:, 1])  # the S3 plate: from +w/2 towards the centre
     uv = pts.view(np.float32).reshape(nr * 2 * n, L, 2)  # interleaved (u, v): a CV_32FC2 map
     m = cv2.remap(view.mask_u8, uv, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE).view(np.bool_)
-    first = m.argmax(axis=1)
-    rows = np.arange(m.shape[0])
-    hit = m[rows, first] & (first > 0)
-    c = np.rint(uv[rows, first])  # the pixel remap read: rounded half to even, clipped into the image
-    np.clip(c, 0.0, view.wh_max, out=c)
+    first = m.argmax(axis=1)  # the first object sample, or 0 when there is none
+    hit = first > 0  # found, and not already on the object at the plate's first sample
+    c = np.rint(uv[np.arange(m.shape[0]), first])  # the pixel remap read: rounded half to even, clipped into the image
+    np.maximum(c, 0.0, out=c)
+    np.minimum(c, view.wh_max, out=c)
     c = c.astype(np.intp).reshape(nr, 2, n, 2)
     hit = hit.reshape(nr, 2, n)
     return c[:, 0], c[:, 1], hit[:, 0] & hit[:, 1]
@@ -196,9 +203,9 @@ def quality_batch(rects, view: ObjectView, intr: CameraIntrinsics, rng: np.rando
         d = view.depth_flat[iv * view.w + iu]
         d = np.where(np.abs(d - ref) <= DEPTH_TOLERANCE_M, d, ref)  # NaN / edge pixels -> the rectangle's depth
         # outline normal (unnormalised: minus the window's offset sum) lifted to 3-D (Eq. 1 at equal depth)
-        gx, gy = view.outline_gradient(iu, iv)  # contacts are object pixels
-        nx = np.multiply(gx, -1.0 / intr.fx, dtype=np.float64)
-        ny = np.multiply(gy, -1.0 / intr.fy, dtype=np.float64)
+        gx, gy = view.outline_gradient(iu, iv)
+        nx = gx * (-1.0 / intr.fx)
+        ny = gy * (-1.0 / intr.fy)
         # contacts in 3-D (Eq. 1); dd = p2 - p1
         px = d * ((iu - intr.cx) * (1.0 / intr.fx))
         py = d * ((iv - intr.cy) * (1.0 / intr.fy))

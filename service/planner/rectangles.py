@@ -46,7 +46,8 @@ __all__ = [
     "plate_footprints",
     "plate_overlap",
     "check_geometry",
-    "fit_plates",
+    "fit_gripper",
+    "object_extent_px",
 ]
 
 COLLISION_TOLERANCE = 0.05
@@ -79,9 +80,9 @@ def object_depth_at(rect: GraspRectangle, view: ObjectView) -> float | None:
     """Median valid depth (m) of the object pixels under the rectangle, or None."""
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
     for n in (9, 27):
-        pm = view.grid_map(rect.center_px, c, s, (-rect.width_px / 2, rect.width_px / 2),
-                           (-rect.height_px / 2, rect.height_px / 2), n, n)
-        d = view.lookup(view.depth_c, pm)[view.lookup(view.mask_u8, pm).view(np.bool_)]
+        fi = view.grid_index(rect.center_px, c, s, (-rect.width_px / 2, rect.width_px / 2),
+                             (-rect.height_px / 2, rect.height_px / 2), n, n)
+        d = view.depth_flat[fi[view.mask_flat[fi]]]
         d = d[d > 0]  # NaN compares False
         if d.size:
             return fast_median(d)
@@ -123,26 +124,70 @@ def plate_overlap(rect: GraspRectangle, view: ObjectView, thickness_px: float, l
     nt = max(2, int(math.ceil(length_px)) + 1)
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
     hw = rect.width_px / 2
-    pm = np.concatenate([view.grid_map(rect.center_px, c, s, (sgn * hw, sgn * (hw + thickness_px)),
-                                       (-length_px / 2, length_px / 2), ns, nt) for sgn in (-1.0, 1.0)])
-    hits = view.lookup(view.collide_u8, pm).reshape(2, -1)
-    return float(np.count_nonzero(hits, axis=1).max()) / (ns * nt)
+    fi = view.plates_index(rect.center_px, c, s, hw, thickness_px, length_px, ns, nt)
+    return int(np.count_nonzero(view.collide_flat[fi], axis=1).max()) / (ns * nt)
 
 
-def fit_plates(rect: GraspRectangle, depth_m: float, intr: CameraIntrinsics, gripper: GripperSpec) -> GraspRectangle:
-    """The rectangle as the gripper occupies it: its height (along the plates) at least the plate length.
+def object_extent_px(rect: GraspRectangle, view: ObjectView, length_px: float, reach_px: float) -> float | None:
+    """Extent (px) along the opening of the object part between the plates, or None when there is none.
 
-    Decision (the paper is silent): Eq. 22's ``height = width / 2`` stands for
-    the plates' extent, but a real plate is ``gripper.plate_length_m`` long
-    whatever the object: a 1 cm pen is gripped over the whole plate, not over
-    5 mm of it. So ``height_px = max(Eq. 22, plate_length_m at depth_m)``. S(R)
-    then samples contacts over the length the plates really touch; the
-    collision rule already used this length.
+    The plates sweep a band ``length_px`` long (along the plates) through the
+    rectangle's centre; on 5 lines across that band, 1 px samples out to
+    ``reach_px`` either side of the centre find the object's pixels, and the
+    extent is the run of object samples (any line; gaps up to 2 px bridged)
+    holding, or nearest to, the centre.
     """
-    h = gripper.plate_length_m * px_per_m(rect.angle_rad + math.pi / 2, depth_m, intr)
-    if not h > rect.height_px:
+    n = int(math.ceil(reach_px))
+    ns = 2 * n + 1
+    u, v = rect_grid(rect.center_px, rect.opening_dir, rect.plate_dir, (-n, n), (-length_px / 2, length_px / 2), ns, 5)
+    inside = (u > -0.5) & (u < view.w - 0.5) & (v > -0.5) & (v < view.h - 0.5)
+    on = (view.mask_flat[view.flat_index(u, v)] & inside).reshape(ns, 5).any(axis=1)
+    idx = np.flatnonzero(on)
+    if not idx.size:
+        return None
+    j = int(idx[np.argmin(np.abs(idx - n))])
+    gaps = np.flatnonzero(np.diff(idx) > 3)  # a break: more than 2 empty samples
+    starts = np.concatenate([[0], gaps + 1])
+    ends = np.concatenate([gaps, [idx.size - 1]])
+    r = int(np.searchsorted(idx[ends], j))
+    return float(idx[ends[r]] - idx[starts[r]] + 1)
+
+
+def fit_gripper(rect: GraspRectangle, depth_m: float, view: ObjectView, intr: CameraIntrinsics,
+                gripper: GripperSpec) -> GraspRectangle:
+    """The rectangle as the gripper occupies it (plates' length; opening with clearance).
+
+    Decisions (the paper is silent):
+        * Height: Eq. 22's ``height = width / 2`` stands for the plates, but a
+          real plate is ``gripper.plate_length_m`` long whatever the object (a
+          1 cm pen is gripped over the whole plate, not over 5 mm of it):
+          ``height_px = max(Eq. 22, plate_length_m at depth_m)``. S(R) then
+          samples contacts over the length the plates really touch; the
+          collision rule already used this length.
+        * Width, when ``gripper.clearance_m > 0``: the plates must come down
+          clear of the object, ``clearance_m`` on each side of the object's
+          extent between them (:func:`object_extent_px`). The opening is
+          Eq. 21's width, raised to that need and capped at the gripper's
+          maximum opening; when the need itself exceeds the maximum, the
+          width is the need and the width rule fails (the object is too wide
+          for this gripper there). Eq. 21's 5 sigma is a stand-in for the
+          object's extent plus a margin (1.44x the width of a uniform bar);
+          the measured extent is the physical quantity.
+    """
+    ppm_p = px_per_m(rect.angle_rad + math.pi / 2, depth_m, intr)
+    h = max(rect.height_px, gripper.plate_length_m * ppm_p)
+    w = rect.width_px
+    if gripper.clearance_m > 0:
+        ppm_o = px_per_m(rect.angle_rad, depth_m, intr)
+        max_px = gripper.max_opening_m * ppm_o
+        clear_px = gripper.clearance_m * ppm_o
+        ext = object_extent_px(rect, view, h, max(w, max_px) / 2 + clear_px + 2)
+        if ext is not None:
+            need = ext + 2 * clear_px
+            w = min(max(w, need), max_px) if need <= max_px else max(w, need)
+    if w == rect.width_px and h == rect.height_px:
         return rect
-    return GraspRectangle(rect.center_px, rect.angle_rad, rect.width_px, h)
+    return GraspRectangle(rect.center_px, rect.angle_rad, w, h)
 
 
 def check_geometry(rect: GraspRectangle, depth_at: float | None, view: ObjectView, intr: CameraIntrinsics,

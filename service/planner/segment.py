@@ -439,8 +439,10 @@ def segment_plane(frame: RGBDFrame, intr: CameraIntrinsics, params: PlannerParam
     1024x1024; each step x step block sampled at its centre pixel) with the
     intrinsics scaled to match; the labels come back at full size by
     nearest-neighbour (edges exact to ``step // 2`` px, no systematic shift).
-    Measured (one core, shared VM under load): ~26 ms for 640x480 at full
-    resolution, ~10 ms at step 2 (``_PLANE_WORK_PX = 400``); step 1 is kept for
+    Measured (one core, shared VM under load): ~13 ms for 640x480 at full
+    resolution (was ~26 ms before the per-pixel colour distances moved from
+    numpy broadcasting to cv2.subtract / cv2.multiply with identical output),
+    ~10 ms at step 2 (``_PLANE_WORK_PX = 400``, before that change); step 1 is kept for
     VGA because 2-3 px thin parts (glasses' temples, pens) survive the clean-up. Sizes in pixels
     (``params.min_object_px``) stay in full-resolution pixels.
     """
@@ -498,8 +500,9 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
     # per-pixel colour tests in 0..255 units with cv2.transform for the channel sums
     # (numpy's reductions over a last axis of 3 are ~10x slower)
     rgbf = rgb.astype(np.float32)
-    dcol = rgbf - (col * 255).astype(np.float32)
-    cdist2 = cv2.transform(dcol * dcol, _ONES13)
+    c255 = (col * 255).astype(np.float32)
+    dcol = cv2.subtract(rgbf, (float(c255[0]), float(c255[1]), float(c255[2]), 0.0))  # per-channel scalar: ~10x numpy
+    cdist2 = cv2.transform(cv2.multiply(dcol, dcol), _ONES13)
     odd_colour = cdist2 > np.float32((ct * 255) ** 2)
     # strong colour cue, robust to shading: much darker than the table, or another hue
     ib = float(col.sum())
@@ -510,7 +513,7 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
     inten = cv2.transform(rgbf, _ONES13)  # r + g + b
     # ||rgb / I - chroma_b||^2 > cht^2  <=>  ||rgb - chroma_b I||^2 > cht^2 I^2
     e = cv2.transform(rgbf, (np.eye(3) - chroma_b[:, None] * np.ones((1, 3))).astype(np.float32))
-    chd2 = cv2.transform(e * e, _ONES13)
+    chd2 = cv2.transform(cv2.multiply(e, e), _ONES13)
     strong = (inten < np.float32(0.45 * ib * 255)) | ((chd2 > np.float32(cht * cht) * inten * inten)
                                                       & (inten > np.float32(0.06 * 255)))
     hi = max(0.006, 4 * sigma)
@@ -566,7 +569,8 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
     if refused and not seg.object_masks:
         why = ", ".join(f"{k} ({v})" for k, v in refused.items())
         seg = Segmentation(seg.labels, (), "plane", seg.support_plane, f"{seg.message}; component(s) refused: {why}")
-    hfull = np.where(valid, hgt, np.float32(np.nan)).astype(np.float32, copy=False)
+    hfull = hgt.astype(np.float32, copy=False)  # hgt is not used below: NaN where depth is invalid, in place
+    hfull[~valid] = np.float32(np.nan)
     if step > 1:
         hfull = cv2.resize(hfull, (w * step, h * step), interpolation=cv2.INTER_NEAREST)[:full_hw[0], :full_hw[1]]
         if hfull.shape != full_hw:

@@ -171,18 +171,28 @@ class GripperSpec:
     above the support (``Segmentation.height_m``, the no-background way).
     Defaults: the Rethink electric gripper of a Baxter with its wide fingers
     (finger depth: its standard fingers' ~4 cm reach below the palm).
+    ``clearance_m``: free space wanted between each plate and the object as
+    the gripper comes down (positioning and calibration error): the opening
+    is at least the object's extent between the plates plus twice this, and
+    an object for which that exceeds ``max_opening_m`` is too wide. Default 0
+    (off: Eq. 21's width and rule). Measured with 1 cm: Cornell +3 points,
+    Jacquard -7 to -11 (5 seeds), so it stays an option for a real robot.
     """
 
     max_opening_m: float = 0.085
     plate_width_m: float = 0.012
     plate_length_m: float = 0.02
     finger_depth_m: float = 0.04
+    clearance_m: float = 0.0
 
     def __post_init__(self) -> None:
         _finite_positive("gripper.max_opening_m", self.max_opening_m)
         _finite_positive("gripper.plate_width_m", self.plate_width_m)
         _finite_positive("gripper.plate_length_m", self.plate_length_m)
         _finite_positive("gripper.finger_depth_m", self.finger_depth_m)
+        _finite("gripper.clearance_m", self.clearance_m)
+        if not 0.0 <= self.clearance_m <= 0.5 * self.max_opening_m:
+            raise PlannerInputError("gripper.clearance_m", f"must be in 0 .. max_opening_m / 2 (metres), got {self.clearance_m}")
         if self.max_opening_m > 2.0:
             raise PlannerInputError("gripper.max_opening_m", f"{self.max_opening_m} m is not a gripper; pass metres")
 

@@ -196,3 +196,23 @@ def test_at_least_5x_faster_than_sklearn():
         theirs = best(lambda: sk.GaussianMixture(2, tol=1e-4, reg_covar=mx.DEFAULT_REG_PX2, init_params="k-means++",
                                                  random_state=0, max_iter=200).fit(x), 8)
     assert theirs / ours >= 5.0, f"sklearn {theirs * 1e3:.2f} ms vs ours {ours * 1e3:.2f} ms"
+
+
+def test_closed_form_k1_from_prepared_features_equals_plain():
+    x = _blobs(8) * 3.0 + 100.0
+    a = mx.fit_single(x)
+    b = mx.fit_mixture(x, 1, np.random.default_rng(0), features=mx.prepare(x))
+    np.testing.assert_allclose(b.means_px, a.means_px, rtol=1e-12)
+    np.testing.assert_allclose(b.covariances_px2, a.covariances_px2, rtol=1e-10)
+    assert b.log_likelihood == pytest.approx(a.log_likelihood, rel=1e-10) and b.variant == "closed_form"
+
+
+def test_fuzzy_m15_closed_form_weights_equal_the_log_domain_path():
+    """m = 1.5 uses u^m = e^3 / (sum e^2)^1.5 without log/exp; any other m goes through the log domain."""
+    x = _blobs(9, sep=25.0)
+    a = mx.fit_fuzzy_em(x, 3, np.random.default_rng(4), m=1.5, tol=1e-10, max_iters=40)
+    b = mx.fit_fuzzy_em(x, 3, np.random.default_rng(4), m=1.5 + 1e-12, tol=1e-10, max_iters=40)
+    assert a.iterations == b.iterations
+    np.testing.assert_allclose(a.means_px, b.means_px, atol=1e-6)
+    np.testing.assert_allclose(a.covariances_px2, b.covariances_px2, atol=1e-5)
+    np.testing.assert_allclose(a.weights, b.weights, atol=1e-9)

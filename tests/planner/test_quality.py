@@ -98,3 +98,40 @@ def test_invalid_contact_depth_falls_back_to_the_rectangle_depth():
     r = GraspRectangle((320, 240), 0.0, 58.0, 29.0)
     s = q.quality(r, ObjectView(m, d), INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0)
     assert s == pytest.approx(1.0)
+
+
+def test_batched_s_r_equals_one_call_per_rectangle():
+    """The pipeline scores the rectangles of one K in one call: same draws, same S(R) as calling them in turn."""
+    yy, xx = np.mgrid[0:480, 0:640]
+    ring = ((xx - 320) ** 2 + (yy - 240) ** 2 <= 60**2) & ((xx - 320) ** 2 + (yy - 240) ** 2 >= 38**2)
+    view = _view(ring)
+    rects = [GraspRectangle((320 + 49 * math.cos(a), 240 + 49 * math.sin(a)), a, 34.0 + 3 * i, 17.0)
+             for i, a in enumerate((0.1, 2.2, 4.3))]
+    refs = [0.8, 0.8, 0.8]
+    rng = np.random.default_rng(11)
+    one = [q.quality(r, view, INTR, rng, 100, d) for r, d in zip(rects, refs)]
+    batched = q.quality_batch(rects, view, INTR, np.random.default_rng(11), 100, refs)
+    np.testing.assert_allclose(batched, one, rtol=0, atol=1e-12)
+    assert min(one) > 0.7  # arcs of a ring, grasped across: proper
+    # and the generator ends in the same state (the next draw, e.g. of the next K, is unchanged)
+    r1, r2 = np.random.default_rng(11), np.random.default_rng(11)
+    for r, d in zip(rects, refs):
+        q.quality(r, view, INTR, r1, 100, d)
+    q.quality_batch(rects, view, INTR, r2, 100, refs)
+    assert r1.random() == r2.random()
+
+
+@pytest.mark.parametrize("centre", [(320, 240), (2, 240), (637, 478)])
+def test_outline_gradient_direct_windows_equal_the_filtered_field(centre):
+    m = _box(u0=max(centre[0] - 20, 0), u1=centre[0] + 20, v0=max(centre[1] - 30, 0), v1=centre[1] + 30)
+    rng = np.random.default_rng(3)
+    for n in (50, 600):  # few pixels: windows summed directly; many: the filtered crop
+        view = _view(m)
+        flat = view.flat[rng.integers(0, view.flat.size, n)]
+        iv, iu = np.divmod(flat, 640)
+        gx, gy = view.outline_gradient(iu, iv)
+        nu, nv, ok = view.outline_normals(iu, iv)  # the filtered field, normalised
+        norm = np.hypot(gx, gy)
+        assert np.array_equal(norm > 0, ok)
+        np.testing.assert_allclose(-gx[ok] / norm[ok], nu[ok], atol=1e-12)
+        np.testing.assert_allclose(-gy[ok] / norm[ok], nv[ok], atol=1e-12)

@@ -86,3 +86,18 @@ def test_plates_beyond_the_image_read_the_border():
     view = ObjectView(m, np.full((100, 100), 0.8, np.float32))
     r = GraspRectangle((5, 50), 0.0, 12.0, 10.0)  # left plate beyond the image, on the object's continuation
     assert rc.plate_overlap(r, view, 6.0, 10.0) > 0.9
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.3, -1.2, math.pi / 2])
+def test_grid_index_picks_the_pixels_of_rect_grid(angle):
+    m, view = _bar_view()
+    r = GraspRectangle((636.2, 3.7), angle, 23.0, 11.5)  # near a corner: clipping into the image matters
+    c, s = math.cos(r.angle_rad), math.sin(r.angle_rad)  # the rectangle normalises its angle
+    for s_rng, t_rng, ns, nt in (((-11.5, 11.5), (-5.75, 5.75), 9, 9), ((11.5, 18.0), (-14.0, 14.0), 8, 29)):
+        u, v = rc.rect_grid(r.center_px, r.opening_dir, r.plate_dir, s_rng, t_rng, ns, nt)
+        assert np.array_equal(view.grid_index(r.center_px, c, s, s_rng, t_rng, ns, nt), view.flat_index(u, v))
+    # both plates at once = one grid per plate
+    both = view.plates_index(r.center_px, c, s, 11.5, 6.5, 28.0, 8, 29)
+    for row, sgn in zip(both, (-1.0, 1.0)):
+        one = view.grid_index(r.center_px, c, s, (sgn * 11.5, sgn * 18.0), (-14.0, 14.0), 8, 29)
+        assert sorted(row.tolist()) == sorted(one.tolist())
