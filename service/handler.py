@@ -38,10 +38,11 @@ from client.schema import (
 from .convert import ServiceError, error_from_exception, request_to_planner, result_to_response
 from .workers import WorkerReply
 
-__all__ = ["handle", "warm_up", "plan_bytes"]
+__all__ = ["handle", "warm_up", "plan_bytes", "release"]
 
 log = logging.getLogger("service.handler")
 _plan = None
+_held: list[Any] = []  # the last request's objects, until :func:`release`
 
 
 def _planner():
@@ -76,8 +77,18 @@ def _error(info: ErrorInfo, request_id: str, timings: dict[str, float]) -> Worke
     )
 
 
-def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, context: dict[str, Any], queued_ms: float = 0.0) -> WorkerReply:
-    """Decode, validate, convert, plan, encode. Never raises."""
+def release() -> None:
+    """Free what the last :func:`handle` call kept (its planner arrays, its views into the slot)."""
+    _held.clear()
+
+
+def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, context: dict[str, Any],
+               queued_ms: float = 0.0, *, hold: bool = False) -> WorkerReply:
+    """Decode, validate, convert, plan, encode. Never raises.
+
+    ``hold``: keep the request's objects alive until :func:`release` (the
+    worker sends the reply first; freeing a large plan's arrays took ~1 ms).
+    """
     timings: dict[str, float] = {"queue": queued_ms}
     request_id = ""
     try:
@@ -105,6 +116,8 @@ def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, co
         resp = result_to_response(request_id, result, replica_id=context.get("replica_id", ""), extra_timings_ms=timings)
         body = encode_response(resp, binary=binary_out)
         timings["encode"] = (time.perf_counter() - t2) * 1e3
+        if hold:
+            _held.append((inputs, result, req))  # freed by release(), after the reply is on its way
         del inputs, result, req
         return WorkerReply(
             ok=True,
@@ -121,6 +134,6 @@ def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, co
 
 
 def handle(view: memoryview, content_type: str, want_binary: bool | None, context: dict[str, Any], queued_ms: float) -> WorkerReply:
-    """The worker entry point (see :mod:`service.workers`)."""
-    return plan_bytes(view, content_type, want_binary, context, queued_ms)
+    """The worker entry point (see :mod:`service.workers`); the worker calls :func:`release` after replying."""
+    return plan_bytes(view, content_type, want_binary, context, queued_ms, hold=True)
 

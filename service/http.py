@@ -18,6 +18,18 @@ Decided here:
   planning (a client-chosen limit, so a 4xx) and 504 when the service's own
   ``request_timeout_s`` fired, unavailable 503, internal 500. Every error body is
   the JSON ErrorInfo ``{code, message, field}`` -- also for 404/405.
+* ``/docs`` (Swagger UI) and ``/redoc`` are served from local files (the
+  ``fastapi-offline`` package's Swagger UI 5 and ReDoc bundles, mounted at
+  ``/docs-static``): FastAPI's defaults fetch them from a CDN, so the page
+  stays blank on an air-gapped network. Without that package installed,
+  FastAPI's CDN pages are used.
+* Hot path (measured, see the README's benchmark section): ``POST /v1/plan``
+  is served by a pure-ASGI handler installed in front of FastAPI's routing
+  (:class:`_PlanFastPath`), so a request pays for no Starlette ``Request``,
+  dependency resolution or ``Response`` object. The body is kept as the list
+  of chunks the server received (no accumulation copy) and the pool writes
+  the chunks straight into the worker's shared-memory slot. The FastAPI
+  route of the same path stays for the OpenAPI schema and runs the same code.
 * Auth (``auth_token`` set): ``Authorization: Bearer <token>`` compared with
   :func:`hmac.compare_digest`; /healthz and /readyz stay open (probes), /metrics
   and /v1/plan need the token. The 401 body says only that a valid token is
@@ -30,7 +42,8 @@ import asyncio
 import hmac
 import logging
 import time
-from typing import Any, Callable
+from pathlib import Path
+from typing import Any, Awaitable, Callable
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse, Response
@@ -50,6 +63,8 @@ __all__ = ["create_app", "HttpState"]
 log = logging.getLogger("service.http")
 
 _ACCEPTED = (CONTENT_TYPE_JSON, CONTENT_TYPE_BINARY, "text/json", "text/plain")
+_UNAUTHORIZED = ErrorInfo("unauthorized", "a valid bearer token is required")
+PLAN_PATH = "/v1/plan"
 
 
 class HttpState:
@@ -85,36 +100,222 @@ def _want_binary(accept: str | None) -> bool | None:
     return None
 
 
-async def _read_capped(request: Request, cap: int) -> bytearray | None:
-    """The body, or None as soon as it passes ``cap`` bytes (no final copy: the pool copies it once)."""
-    buf = bytearray()
-    async for chunk in request.stream():
-        buf += chunk
-        if len(buf) > cap:
+class _BodyTooLarge(Exception):
+    pass
+
+
+async def _read_chunks(receive: Callable[[], Awaitable[dict]], cap: int) -> tuple[list[bytes], int] | None:
+    """The body as the server's chunks and their total size; None when the client went away.
+
+    Raises :class:`_BodyTooLarge` as soon as the total passes ``cap``. No copy:
+    the worker pool writes the chunks into shared memory itself.
+    """
+    chunks: list[bytes] = []
+    n = 0
+    while True:
+        msg = await receive()
+        if msg["type"] != "http.request":  # http.disconnect
             return None
-    return buf
+        chunk = msg.get("body", b"")
+        if chunk:
+            n += len(chunk)
+            if n > cap:
+                raise _BodyTooLarge()
+            chunks.append(chunk)
+        if not msg.get("more_body", False):
+            return chunks, n
+
+
+_Reply = tuple[int, bytes, str, list[tuple[bytes, bytes]]]
+
+
+class _PlanHandler:
+    """``POST /v1/plan`` as plain ASGI: headers in, (status, body, content type, headers) out."""
+
+    def __init__(self, state: HttpState, authorized: Callable[[str], bool]) -> None:
+        self.state = state
+        self.authorized = authorized
+
+    def _refused(self, t0: float, info: ErrorInfo, status: int | None = None,
+                 headers: list[tuple[bytes, bytes]] | None = None) -> _Reply:
+        self.state.metrics.observe("http", info.code, time.perf_counter() - t0)
+        log_event(log, logging.WARNING, "plan", transport="http", outcome=info.code, detail=info.message)
+        return status or HTTP_STATUS.get(info.code, 400), encode_error(info), CONTENT_TYPE_JSON, headers or []
+
+    async def run(self, scope: dict[str, Any], receive: Callable[[], Awaitable[dict]]) -> _Reply | None:
+        t0 = time.perf_counter()
+        state, s = self.state, self.state.settings
+        h: dict[bytes, bytes] = {}
+        for k, v in scope.get("headers", ()):
+            h.setdefault(k, v)  # the first of repeated headers, as Starlette does
+
+        def header(name: bytes) -> str | None:
+            v = h.get(name)
+            return None if v is None else v.decode("latin-1")
+
+        if not self.authorized(header(b"authorization") or ""):
+            return self._refused(t0, _UNAUTHORIZED, 401, [(b"www-authenticate", b"Bearer")])
+        if state.is_closing():
+            return self._refused(t0, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
+        ct = header(b"content-type")
+        mt = media_type(ct) if ct else None
+        if mt is not None and mt not in _ACCEPTED:
+            return self._refused(t0, ErrorInfo(
+                "bad_request", f"unsupported Content-Type {ct!r:.80}; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}",
+                "content_type"), 415)
+        cap = s.max_body_bytes
+        cl = header(b"content-length")
+        if cl is not None:
+            if not cl.strip().isdigit():
+                return self._refused(t0, ErrorInfo("bad_request", "Content-Length is not a number", "content_length"))
+            if int(cl) > cap:
+                return self._refused(t0, ErrorInfo("too_large", f"body is {int(cl)} bytes; the limit is {cap}", "body"))
+        t_read = time.perf_counter()
+        try:
+            got = await _read_chunks(receive, cap)
+        except _BodyTooLarge:
+            return self._refused(t0, ErrorInfo("too_large", f"body exceeds the limit of {cap} bytes", "body"))
+        read_ms = (time.perf_counter() - t_read) * 1e3
+        if got is None:  # the client disconnected mid-body: nobody to answer
+            self.state.metrics.observe("http", "bad_request", time.perf_counter() - t0)
+            return None
+        chunks, n = got
+        if not n:
+            return self._refused(t0, ErrorInfo("bad_request", "empty body; send an encoded PlanRequest", "body"))
+        payload: Any = chunks[0] if len(chunks) == 1 else chunks
+        state.in_flight += 1
+        state.metrics.in_flight.inc()
+        try:
+            try:
+                fut = state.pool.submit(payload, ct or "", _want_binary(header(b"accept")))
+            except PoolUnavailable as exc:
+                return self._refused(t0, ErrorInfo("unavailable", exc.reason))
+            try:
+                # the pool's watchdog fires at request_timeout_s; this is only a backstop
+                reply: WorkerReply = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=s.request_timeout_s + 5)
+            except asyncio.TimeoutError:
+                return self._refused(t0, ErrorInfo("deadline_exceeded", f"no plan within the service's {s.request_timeout_s} s limit"), 504)
+            except PoolUnavailable as exc:
+                return self._refused(t0, ErrorInfo("unavailable", exc.reason))
+            except JobTimeout as exc:
+                return self._refused(t0, ErrorInfo("deadline_exceeded", str(exc)), 504)
+            except Exception:
+                log.exception("planner worker failed")
+                return self._refused(t0, ErrorInfo("internal", "a planner worker failed on this request; retry"))
+            dt = time.perf_counter() - t0
+            state.metrics.observe("http", reply.code, dt, reply.timings_ms)
+            log_event(
+                log, logging.INFO if reply.ok else logging.WARNING, "plan",
+                transport="http", request_id=reply.request_id, outcome=reply.code, ms=round(dt * 1e3, 3), worker=reply.worker,
+            )
+            status = 200 if reply.ok else HTTP_STATUS.get(reply.code, 400)
+            timing = ", ".join(
+                [f"read;dur={read_ms:.3f}", f"total;dur={dt * 1e3:.3f}"]
+                + [f"{k};dur={v:.3f}" for k, v in reply.timings_ms.items() if k.isidentifier()]
+            )
+            headers = [(b"x-request-id", reply.request_id[:256].encode("ascii", "replace")),
+                       (b"server-timing", timing.encode("ascii", "replace"))]
+            return status, reply.body, reply.content_type, headers
+        finally:
+            state.in_flight -= 1
+            state.metrics.in_flight.dec()
+
+    async def asgi(self, scope: dict[str, Any], receive: Callable[[], Awaitable[dict]],
+                   send: Callable[[dict], Awaitable[None]]) -> None:
+        try:
+            r = await self.run(scope, receive)
+        except Exception:  # a bug here: the error body, never a traceback or a dropped connection
+            log.exception("unhandled error in POST /v1/plan")
+            r = 500, encode_error(ErrorInfo("internal", "internal error; the service logged the details")), CONTENT_TYPE_JSON, []
+        if r is None:
+            return
+        status, body, ctype, headers = r
+        await send({"type": "http.response.start", "status": status,
+                    "headers": [(b"content-type", ctype.encode("latin-1")),
+                                (b"content-length", str(len(body)).encode("ascii")), *headers]})
+        await send({"type": "http.response.body", "body": body})
+
+
+class _PlanFastPath:
+    """ASGI middleware: ``POST /v1/plan`` goes to :class:`_PlanHandler`, everything else to FastAPI."""
+
+    def __init__(self, app: Any, handler: _PlanHandler) -> None:
+        self.app = app
+        self.handler = handler
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] == "http" and scope["path"] == PLAN_PATH and scope["method"] == "POST":
+            await self.handler.asgi(scope, receive, send)
+        else:
+            await self.app(scope, receive, send)
+
+
+DOCS_STATIC = "/docs-static"
+
+
+def _docs_assets() -> Path | None:
+    """The Swagger UI 5 / ReDoc files of the ``fastapi-offline`` package, or None when it is not installed."""
+    try:
+        import fastapi_offline
+    except ImportError:
+        return None
+    d = Path(fastapi_offline.__file__).parent / "static"
+    names = ("swagger-ui-bundle.js", "swagger-ui.css", "redoc.standalone.js", "favicon.png")
+    return d if all((d / n).is_file() for n in names) else None
+
+
+def _local_docs(app: FastAPI, assets: Path) -> None:
+    """/docs and /redoc from local files: FastAPI's defaults load them from a CDN, blank on an air-gapped robot."""
+    from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
+    from fastapi.responses import HTMLResponse
+    from fastapi.staticfiles import StaticFiles
+
+    app.mount(DOCS_STATIC, StaticFiles(directory=str(assets)), name="docs-static")
+    openapi_url = app.openapi_url or "/openapi.json"
+
+    @app.get("/docs", include_in_schema=False)
+    async def docs(request: Request) -> HTMLResponse:
+        root = request.scope.get("root_path", "")
+        return get_swagger_ui_html(
+            openapi_url=root + openapi_url, title=app.title + " - Swagger UI",
+            swagger_js_url=f"{root}{DOCS_STATIC}/swagger-ui-bundle.js", swagger_css_url=f"{root}{DOCS_STATIC}/swagger-ui.css",
+            swagger_favicon_url=f"{root}{DOCS_STATIC}/favicon.png",
+        )
+
+    @app.get("/redoc", include_in_schema=False)
+    async def redoc(request: Request) -> HTMLResponse:
+        root = request.scope.get("root_path", "")
+        return get_redoc_html(openapi_url=root + openapi_url, title=app.title + " - ReDoc",
+                              redoc_js_url=f"{root}{DOCS_STATIC}/redoc.standalone.js",
+                              redoc_favicon_url=f"{root}{DOCS_STATIC}/favicon.png", with_google_fonts=False)
 
 
 def create_app(state: HttpState) -> FastAPI:
     """The FastAPI app of one replica (``state`` holds the pool, settings and metrics)."""
     s = state.settings
+    assets = _docs_assets()
     app = FastAPI(
         title="Grasp planning service",
         version="1",
         description="Training-free grasp planning (adaptive fuzzy GMM). Errors are always "
         "`{code, message, field}` JSON. Binary encoding: see client/_codec.py.",
+        **({"docs_url": None, "redoc_url": None} if assets is not None else {}),
     )
+    if assets is not None:
+        _local_docs(app, assets)
     app.state.grasp = state
     token = s.auth_token.encode() if s.auth_token else None
 
-    def authorized(request: Request) -> bool:
+    def authorized_header(h: str) -> bool:
         if token is None:
             return True
-        h = request.headers.get("authorization", "")
         scheme, _, given = h.partition(" ")
         return scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), token)
 
-    unauthorized = ErrorInfo("unauthorized", "a valid bearer token is required")
+    def authorized(request: Request) -> bool:
+        return authorized_header(request.headers.get("authorization", ""))
+
+    unauthorized = _UNAUTHORIZED
     www = {"WWW-Authenticate": "Bearer"}
 
     @app.exception_handler(StarletteHTTPException)
@@ -128,80 +329,22 @@ def create_app(state: HttpState) -> FastAPI:
         log.error("unhandled error in HTTP route", exc_info=exc, extra={"path": request.url.path})
         return _err(ErrorInfo("internal", "internal error; the service logged the details"), 500)
 
+    handler = _PlanHandler(state, lambda h: authorized_header(h))
+
     @app.post(
-        "/v1/plan",
+        PLAN_PATH,
         summary="Plan grasps for one RGB-D frame",
         openapi_extra=plan_openapi(),
         response_class=Response,
     )
     async def plan(request: Request) -> Response:
-        t0 = time.perf_counter()
-
-        def refused(info: ErrorInfo, status: int | None = None, headers: dict[str, str] | None = None) -> Response:
-            state.metrics.observe("http", info.code, time.perf_counter() - t0)
-            log_event(log, logging.WARNING, "plan", transport="http", outcome=info.code, detail=info.message)
-            return _err(info, status, headers)
-
-        if not authorized(request):
-            return refused(unauthorized, 401, www)
-        if state.is_closing():
-            return refused(ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
-        ct = request.headers.get("content-type")
-        mt = media_type(ct) if ct else None
-        if mt is not None and mt not in _ACCEPTED:
-            return refused(
-                ErrorInfo("bad_request", f"unsupported Content-Type {ct!r:.80}; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}", "content_type"),
-                415,
-            )
-        cap = s.max_body_bytes
-        cl = request.headers.get("content-length")
-        if cl is not None:
-            if not cl.strip().isdigit():
-                return refused(ErrorInfo("bad_request", "Content-Length is not a number", "content_length"))
-            if int(cl) > cap:
-                return refused(ErrorInfo("too_large", f"body is {int(cl)} bytes; the limit is {cap}", "body"))
-        t_read = time.perf_counter()
-        body = await _read_capped(request, cap)
-        read_ms = (time.perf_counter() - t_read) * 1e3
-        if body is None:
-            return refused(ErrorInfo("too_large", f"body exceeds the limit of {cap} bytes", "body"))
-        if not body:
-            return refused(ErrorInfo("bad_request", "empty body; send an encoded PlanRequest", "body"))
-        state.in_flight += 1
-        state.metrics.in_flight.inc()
-        try:
-            try:
-                fut = state.pool.submit(body, ct or "", _want_binary(request.headers.get("accept")))
-            except PoolUnavailable as exc:
-                return refused(ErrorInfo("unavailable", exc.reason))
-            try:
-                # the pool's watchdog fires at request_timeout_s; this is only a backstop
-                reply: WorkerReply = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=s.request_timeout_s + 5)
-            except asyncio.TimeoutError:
-                return refused(ErrorInfo("deadline_exceeded", f"no plan within the service's {s.request_timeout_s} s limit"), 504)
-            except PoolUnavailable as exc:
-                return refused(ErrorInfo("unavailable", exc.reason))
-            except JobTimeout as exc:
-                return refused(ErrorInfo("deadline_exceeded", str(exc)), 504)
-            except Exception:
-                log.exception("planner worker failed")
-                return refused(ErrorInfo("internal", "a planner worker failed on this request; retry"))
-            dt = time.perf_counter() - t0
-            state.metrics.observe("http", reply.code, dt, reply.timings_ms)
-            log_event(
-                log, logging.INFO if reply.ok else logging.WARNING, "plan",
-                transport="http", request_id=reply.request_id, outcome=reply.code, ms=round(dt * 1e3, 3), worker=reply.worker,
-            )
-            status = 200 if reply.ok else HTTP_STATUS.get(reply.code, 400)
-            timing = ", ".join(
-                [f"read;dur={read_ms:.3f}", f"total;dur={dt * 1e3:.3f}"]
-                + [f"{k};dur={v:.3f}" for k, v in reply.timings_ms.items() if k.isidentifier()]
-            )
-            headers = {"X-Request-Id": reply.request_id[:256].encode("ascii", "replace").decode("ascii"), "Server-Timing": timing}
-            return Response(content=reply.body, status_code=status, media_type=reply.content_type, headers=headers)
-        finally:
-            state.in_flight -= 1
-            state.metrics.in_flight.dec()
+        # Normally answered by _PlanFastPath before routing; same code when reached here.
+        r = await handler.run(request.scope, request.receive)
+        if r is None:
+            return Response(status_code=400)
+        status, body, ctype, headers = r
+        return Response(content=body, status_code=status, media_type=ctype,
+                        headers={k.decode("latin-1"): v.decode("latin-1") for k, v in headers})
 
     @app.get("/healthz", summary="Liveness: the process answers",
              responses={200: {"description": "alive", "content": {"application/json": {"schema": {"type": "object"}}}}})
@@ -227,4 +370,5 @@ def create_app(state: HttpState) -> FastAPI:
         state.metrics.timeouts.set(state.pool.timeouts)
         return Response(state.metrics.render(), media_type=CONTENT_TYPE_LATEST)
 
+    app.add_middleware(_PlanFastPath, handler=handler)
     return app

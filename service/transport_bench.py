@@ -10,7 +10,11 @@ Starts real replicas (subprocesses, loopback, free ports) and measures, for a
   that same request (paired, then the median);
 * ``throughput``: requests/s with 1 and 2 workers under 4 concurrent Zenoh
   clients, on the heavier no-background frame (plane fit) so that planning,
-  not the load generator, is what is measured.
+  not the load generator, is what is measured; with ``worker_ms_p50`` (the
+  workers' decode+plan+encode per request: it grows when other jobs take a
+  core) and ``main_cpu_ms_per_req`` (CPU of the service's I/O process per
+  request, from /proc: it must stay small next to the plan for 2 workers to
+  scale).
 
 Bounded: fixed request counts, timeouts on everything. Prints JSON.
 Note the machine is shared; re-run for figures to quote.
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import threading
 import time
@@ -124,7 +129,26 @@ def measure_latency(n: int = 60, background: bool = True) -> dict[str, Any]:
     return out
 
 
+def _cpu_s(pid: int) -> float:
+    """utime + stime of one process (all its threads), seconds; 0 when unreadable."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def measure_throughput(workers: int, requests: int = 80, clients: int = 4, background: bool = False) -> dict[str, Any]:
+    """Requests/s under ``clients`` concurrent Zenoh clients, plus where the CPU went.
+
+    ``main_cpu_ms_per_req``: CPU of the service's I/O process (Zenoh threads,
+    dispatcher, reply path) per request -- it must stay far below the plan
+    time or it, not the planners, caps the throughput. ``worker_busy``: the
+    fraction of the wall time the workers spent in decode+plan+encode.
+    """
+    from .launch import _children
+
     body = encode_request(_request(background), True)
     with ServiceProcess(workers=workers, http=False) as svc:
         sessions = [_zenoh_session(svc.zenoh_endpoint) for _ in range(clients)]
@@ -135,6 +159,7 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
             left = [requests]
             lock = threading.Lock()
             errors = [0]
+            work: list[float] = []
 
             def run(s) -> None:
                 while True:
@@ -143,10 +168,16 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
                             return
                         left[0] -= 1
                     try:
-                        _zenoh_call(s, "grasp/v1/plan", body, CONTENT_TYPE_BINARY)
+                        b, ct = _zenoh_call(s, "grasp/v1/plan", body, CONTENT_TYPE_BINARY)
+                        tm = decode_response(b, ct).timings_ms
+                        with lock:
+                            work.append(tm.get("decode", 0.0) + tm.get("plan", 0.0) + tm.get("encode", 0.0))
                     except Exception:
                         errors[0] += 1
 
+            pid = svc.proc.pid
+            kids = _children(pid)
+            c_main, c_kids = _cpu_s(pid), sum(_cpu_s(k) for k in kids)
             t = time.perf_counter()
             th = [threading.Thread(target=run, args=(s,)) for s in sessions]
             for x in th:
@@ -154,11 +185,15 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
             for x in th:
                 x.join(300)
             dt = time.perf_counter() - t
+            main_cpu = _cpu_s(pid) - c_main
+            kids_cpu = sum(_cpu_s(k) for k in kids) - c_kids
         finally:
             for s in sessions:
                 s.close()
     return {"workers": workers, "requests": requests, "clients": clients, "seconds": dt, "throughput_rps": requests / dt,
-            "errors": errors[0], "frame": "640x480 " + ("with" if background else "no") + " background"}
+            "errors": errors[0], "frame": "640x480 " + ("with" if background else "no") + " background",
+            "worker_ms_p50": _pct(work, 50), "worker_busy": sum(work) / 1e3 / dt / workers,
+            "main_cpu_ms_per_req": main_cpu * 1e3 / requests, "workers_cpu_ms_per_req": kids_cpu * 1e3 / requests}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -170,13 +205,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-background", action="store_true", help="latency: colour + depth only (2.1 MB)")
     ap.add_argument("--json", help="write the results here too")
     a = ap.parse_args(argv)
-    res: dict[str, Any] = {}
+    res: dict[str, Any] = {"loadavg_before": list(os.getloadavg())}
     if not a.skip_latency:
         res["latency"] = measure_latency(a.n, background=not a.no_background)
     if not a.skip_throughput:
         one = measure_throughput(1, a.throughput_requests)
         two = measure_throughput(2, a.throughput_requests)
         res["throughput"] = {"one": one, "two": two, "speedup": two["throughput_rps"] / one["throughput_rps"]}
+    res["loadavg_after"] = list(os.getloadavg())  # other jobs on the 2 cores: scaling needs a quiet machine
     text = json.dumps(res, indent=2)
     print(text)
     if a.json:

@@ -30,6 +30,18 @@ Decided here (measured, see the README's benchmark section):
   queued and in-flight ones finish within the grace period, then stops the
   workers and unlinks the shared memory.
 
+* glibc's allocator is told to keep freed memory (:func:`tune_malloc`, in
+  the workers and in the I/O process): by default every array above 128 KB
+  is a fresh ``mmap`` and every free a ``munmap``, so each request paid
+  ~130k page faults and ~1.2 ms just freeing the planner's arrays of a
+  640×480 no-background frame (measured; with the tuning: ~14k faults per
+  warm-up, ~0.02 ms to free, the same peak RSS). In the I/O process it keeps
+  the multi-MB buffers of received requests warm. Reusing memory, not
+  holding more: the peak is the largest request's working set.
+* A worker sends its reply *before* the request's memory is released (the
+  views into the slot, the planner's arrays), so that freeing never delays
+  an answer.
+
 The per-replica alternative (each worker process owning its own Zenoh
 session and queryable) was rejected: it saves the one memcpy, but Zenoh
 routes a ``grasp/v1/plan`` query to one best-matching queryable, so load
@@ -98,15 +110,50 @@ class PoolUnavailable(Exception):
         self.reason = reason
 
 
+Payload = bytes | bytearray | memoryview | list[bytes]
+
+
+def _flat(p: bytes | bytearray | memoryview) -> bytes | bytearray | memoryview:
+    """A 1-D byte view (so that len() counts bytes)."""
+    if isinstance(p, memoryview) and (p.format != "B" or p.ndim != 1):
+        return p.cast("B")
+    return p
+
+
 @dataclass
 class _Job:
     job_id: int
-    payload: bytes | bytearray | memoryview
+    payload: bytes | bytearray | memoryview | list[bytes | bytearray | memoryview]
+    nbytes: int
     content_type: str
     want_binary: bool | None
     submitted: float
     future: Future
     dispatched: float = 0.0
+
+
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc mallopt parameters
+MMAP_THRESHOLD_BYTES = 32 * 1024 * 1024  # glibc's ceiling for this setting on 64-bit
+TRIM_THRESHOLD_BYTES = 256 * 1024 * 1024
+
+
+def tune_malloc() -> bool:
+    """Make glibc reuse freed blocks up to 32 MiB instead of unmapping them (True if applied).
+
+    A no-op (False) off glibc. Process-wide: call it only in service processes.
+    """
+    import ctypes
+    import ctypes.util
+    import platform
+
+    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        ok = libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) == 1
+        return libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES) == 1 and ok
+    except (OSError, AttributeError):
+        return False
 
 
 def _resolve(spec: str) -> Callable[..., WorkerReply]:
@@ -122,11 +169,14 @@ def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str,
     # the process group must not kill a worker in the middle of a request.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    tune_malloc()
     # The resource tracker is shared with the parent (spawn hands it down), so
     # attaching here adds nothing to unlink: the parent owns and unlinks the slot.
     shm = SharedMemory(name=shm_name, create=False)
     handler = _resolve(handler_spec)
-    warm = getattr(importlib.import_module(handler_spec.partition(":")[0]), "warm_up", None)
+    module = importlib.import_module(handler_spec.partition(":")[0])
+    warm = getattr(module, "warm_up", None)
+    release = getattr(module, "release", None)  # frees the last request's memory, after its reply is sent
     if warm is not None:
         warm(context)
     conn.send(("ready", index, os.getpid()))
@@ -141,9 +191,11 @@ def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str,
         view = shm.buf[:nbytes] if inline is None else memoryview(inline)
         try:
             reply = handler(view, content_type, want_binary, context, queued_ms)
+            conn.send(("done", job_id, reply))
         finally:
+            if release is not None:
+                release()
             view.release()
-        conn.send(("done", job_id, reply))
     try:
         shm.close()
     except BufferError:
@@ -199,14 +251,22 @@ class _Worker:
                 self.pool._job_done(self, msg[1], msg[2])
 
     def send_job(self, job: _Job) -> None:
-        n = len(job.payload)
+        n = job.nbytes
         job.dispatched = time.perf_counter()
         queued_ms = (job.dispatched - job.submitted) * 1e3
         if n <= self.pool.slot_bytes:
-            self.shm.buf[:n] = job.payload
+            buf = self.shm.buf
+            if isinstance(job.payload, list):  # scatter: the HTTP body as received, chunk by chunk
+                pos = 0
+                for part in job.payload:
+                    m = len(part)
+                    buf[pos:pos + m] = part
+                    pos += m
+            else:
+                buf[:n] = job.payload
             inline = None
         else:
-            inline = bytes(job.payload)
+            inline = b"".join(job.payload) if isinstance(job.payload, list) else bytes(job.payload)
         assert self.conn is not None
         self.conn.send(("job", job.job_id, n, inline, job.content_type, job.want_binary, queued_ms))
 
@@ -282,6 +342,7 @@ class WorkerPool:
     # ----------------------------------------------------------------- life
     def start(self, timeout: float = 120.0) -> None:
         """Start the workers and wait until each has imported and warmed the planner."""
+        tune_malloc()  # this (I/O) process too: multi-MB request buffers every request
         for w in self._workers:
             w.start()
         self._watchdog.start()
@@ -365,10 +426,21 @@ class WorkerPool:
                     w.proc.kill()
 
     # --------------------------------------------------------------- submit
-    def submit(self, payload: bytes | bytearray | memoryview, content_type: str, want_binary: bool | None = None) -> Future:
-        """Queue one encoded request; the future yields a :class:`WorkerReply`."""
+    def submit(self, payload: Payload, content_type: str, want_binary: bool | None = None) -> Future:
+        """Queue one encoded request; the future yields a :class:`WorkerReply`.
+
+        ``payload``: one bytes-like, or a list of them whose concatenation is
+        the request (written into the worker's slot one after the other, so
+        the caller never joins them).
+        """
         fut: Future = Future()
-        job = _Job(next(self._ids), payload, content_type, want_binary, time.perf_counter(), fut)
+        if isinstance(payload, (list, tuple)):
+            payload = [_flat(p) for p in payload]
+            n = sum(len(p) for p in payload)
+        else:
+            payload = _flat(payload)
+            n = len(payload)
+        job = _Job(next(self._ids), payload, n, content_type, want_binary, time.perf_counter(), fut)
         with self._lock:
             if self._closing:
                 raise PoolUnavailable("service is shutting down; retry on another replica")

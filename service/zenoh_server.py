@@ -12,6 +12,13 @@ string; neither -> the binary magic is sniffed). Replies: ``reply`` with the
 encoded PlanResponse (encoding = its content type) or ``reply_err`` with the
 encoded ErrorInfo (JSON, encoding ``application/json``).
 
+Copies, decided here (eclipse-zenoh 1.10): ``ZBytes`` has no buffer
+protocol, so ``payload.to_bytes()`` (one copy) is the only way to the bytes,
+and the pool copies them once more into the worker's shared-memory slot.
+Zenoh's own shared memory (``zenoh.shm``) would carry a loopback payload
+without the TCP copies, but every class of it is marked unstable in this
+release (and ``ZShm`` again only offers ``bytes()``), so it is not used.
+
 The Zenoh callback only copies the payload and hands it to the worker pool;
 the reply is sent from the pool's completion (a reader thread), so a slow
 plan never blocks the delivery of other queries. Configuration: the mode and
@@ -81,6 +88,18 @@ def _content_type(query: zenoh.Query) -> str | None:
         if s:
             return s
     return None
+
+
+def _direct(fn: Callable[[zenoh.Query], None]) -> Any:
+    """Run ``fn`` on zenoh's own thread (no hand-off to a Python thread); fall back where unsupported.
+
+    ``indirect=False`` is marked unstable in eclipse-zenoh 1.x; without it a
+    plain function gets a Python thread fed through a channel.
+    """
+    try:
+        return zenoh.handlers.Callback(fn, None, indirect=False)
+    except (TypeError, AttributeError):  # pragma: no cover - older/newer eclipse-zenoh
+        return fn
 
 
 class ZenohServer:

@@ -181,6 +181,20 @@ def test_oversized_bodies(svc, http, zs):
     _good_zenoh(zs)
 
 
+def test_chunked_upload_is_planned_like_a_sized_one(http, in_process):
+    """A body without Content-Length reaches the worker as its chunks (scattered into shared memory)."""
+    body = golden_bytes("bin")
+
+    def chunks():
+        for i in range(0, len(body), 7919):  # odd-sized chunks, unaligned with the 64-byte buffer offsets
+            yield body[i:i + 7919]
+
+    r = http.post("/v1/plan", content=chunks(), headers={"content-type": CONTENT_TYPE_BINARY})
+    assert r.status_code == 200, r.text
+    assert grasp_key(decode_response(r.content, r.headers["content-type"])) == grasp_key(in_process)
+    assert "read;dur=" in r.headers["server-timing"] and r.headers["x-request-id"] == "golden-64x48"
+
+
 def test_unknown_routes_use_the_error_body(http):
     r = http.get("/v1/nope")
     assert r.status_code == 404 and decode_error(r.content).code == "bad_request"
@@ -213,6 +227,17 @@ def test_openapi_describes_both_content_types(http):
     assert http.get("/docs").status_code == 200
 
 
+def test_docs_pages_load_nothing_from_the_network(http):
+    pytest.importorskip("fastapi_offline", reason="fastapi-offline (local Swagger UI files) is not installed")
+    for page, asset in (("/docs", "/docs-static/swagger-ui-bundle.js"), ("/redoc", "/docs-static/redoc.standalone.js")):
+        html = http.get(page)
+        assert html.status_code == 200 and asset in html.text, page
+        assert "https://" not in html.text.replace("https://github.com", ""), f"{page} still loads from a CDN"
+        js = http.get(asset)
+        assert js.status_code == 200 and len(js.content) > 100_000, asset
+    assert http.get("/docs-static/swagger-ui.css").status_code == 200
+
+
 def test_auth_token():
     with ServiceProcess(workers=1, zenoh=False, env={"GRASP_AUTH_TOKEN": "s3cret-token"}) as s:
         with httpx.Client(base_url=s.http_url, timeout=30) as c:
@@ -234,7 +259,9 @@ def test_slow_query_does_not_block_a_fast_one(zs):
 
     s = synthetic_scene(640, 480)
     slow = encode_request(PlanRequest("slow", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                                      params={"n_points": 4000, "k_max": 8}), True)
+                                      # quality_threshold 1.0: no fit is good enough, so every K up to
+                                      # k_max is tried (~130 ms here, vs ~7 ms for the golden frame)
+                                      params={"n_points": 4000, "k_max": 12, "quality_threshold": 1.0}), True)
     done: list[str] = []
 
     def ask(name: str, body: bytes) -> None:

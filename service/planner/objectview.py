@@ -52,7 +52,9 @@ def unit_grid2(ns: int, nt: int) -> np.ndarray:
 class ObjectView:
     """One object of one frame, ready for fast look-ups (see module doc)."""
 
-    def __init__(self, mask: np.ndarray, depth_m: np.ndarray, collide_mask: np.ndarray | None = None):
+    def __init__(self, mask: np.ndarray, depth_m: np.ndarray, collide_mask: np.ndarray | None = None,
+                 flat: np.ndarray | None = None):
+        """``flat``: the mask's sorted row-major pixel indices when the caller has them (else computed)."""
         self.mask = mask
         self.depth = depth_m
         self.collide = mask if collide_mask is None else collide_mask
@@ -60,7 +62,7 @@ class ObjectView:
         self.wh_max = np.array([self.w - 1, self.h - 1], np.float32)
         self._wh_max64 = np.array([self.w - 1.0, self.h - 1.0])
         self._flat_w = np.array([1.0, float(self.w)])
-        self.flat = np.flatnonzero(mask)
+        self.flat = np.flatnonzero(mask) if flat is None else flat
         self.mask_flat = mask.reshape(-1)
         self.depth_flat = depth_m.reshape(-1)
         self.collide_flat = self.collide.reshape(-1)

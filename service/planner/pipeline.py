@@ -25,7 +25,16 @@ Decisions where the paper is silent:
       ``gripper.finger_depth_m`` below its top (``segment.reachable_top``):
       sampling, depth, contacts and collision use the band, and only parts
       of neighbours above the finger tips collide. A flat object is its own
-      band; with a background frame or a mask there are no heights and the
+      band. With a background frame the heights come from the empty table
+      (``segment.SupportModel``): first over the object's own pixels only, and
+      when their spread exceeds the finger depth (the object may be taller
+      than the fingers reach), the band as in plane mode (from the object's
+      pixels alone when it is the only object, else from the whole frame's
+      heights, once per plan). The spread is screened on every 8th object
+      pixel (``_HEIGHT_SCREEN_STEP``; ~25 us instead of ~0.1 ms on the
+      benchmark's hot path): a taller-than-the-reach object shows its lower
+      part in hundreds of pixels, and a band that misses only a few stray
+      low pixels is the mask itself. With a mask there are no heights and the
       whole mask is used (the paper's behaviour).
     * Each rectangle is shaped to the gripper before the rules
       (``rectangles.fit_gripper``): at least the plate length along the
@@ -56,6 +65,8 @@ from .types import (Candidate, CameraIntrinsics, FitTrace, Grasp, GripperSpec, O
                     PlannerInputError, PlannerParams, PlanResult, RGBDFrame, RuleFailure)
 
 __all__ = ["plan"]
+
+_HEIGHT_SCREEN_STEP = 8
 
 
 class _MaskSegmentation:
@@ -147,6 +158,8 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         up = up / np.linalg.norm(up)
     depth = frame.depth_m
     hgt = getattr(seg, "height_m", None)  # heights above the support (plane mode): grip only the reachable top
+    sup = getattr(seg, "support", None)  # background mode: heights on demand (module doc)
+    sup_h = None
     candidates: list[Candidate] = []
     k_chosen: dict[int, int] = {}
     em_iters: dict[int, dict[int, int]] = {}
@@ -160,6 +173,21 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         top = _seg_mod().reachable_top(m, hgt, gripper.finger_depth_m, params.min_object_px, collide_mask) \
             if hgt is not None else None
         view = ObjectView(m, depth, collide_mask) if top is None else ObjectView(top[0], depth, top[1])
+        if hgt is None and sup is not None:
+            hs = sup.heights(depth, view.flat[::_HEIGHT_SCREEN_STEP])  # screening: every 8th pixel (module doc)
+            if hs.size and float(np.fmax.reduce(hs)) - float(np.fmin.reduce(hs)) > gripper.finger_depth_m:
+                if collide_mask is m:  # one object: its own pixels suffice
+                    top = _seg_mod().reachable_top_pixels(m.shape, view.flat, sup.heights(depth, view.flat),
+                                                          gripper.finger_depth_m, params.min_object_px)
+                    if top is not None:
+                        view = ObjectView(top[0], depth, None, flat=top[1])
+                else:  # neighbours' heights matter too: the whole frame, once per plan
+                    if sup_h is None:
+                        sup_h = sup.heights(depth)
+                    top = _seg_mod().reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px,
+                                                   collide_mask)
+                    if top is not None:
+                        view = ObjectView(top[0], depth, top[1])
         views.append(view)
         pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
         feats = _mx.prepare(pts)

@@ -18,7 +18,11 @@ Decisions where the paper is silent:
       depth of the pixels of no object on a grid over the rectangle doubled. Plates closing at
       mid-height hold an object better than at its top edge. When no support
       is found (or it is not at least 2 mm below the top), the position is at
-      the top surface.
+      the top surface. For a tall object the position is moreover no deeper
+      than ``gripper.finger_depth_m`` below the top, measured along the
+      approach axis: the fingers reach only that far past the top when the
+      gripper comes down (the same reach as ``segment.reachable_top``), so
+      mid-height of a 20 cm box is out of their reach.
     * Opening to command: the rectangle's width in metres, capped at the
       gripper's maximum opening.
 """
@@ -169,6 +173,10 @@ def grasp_pose(rect: GraspRectangle, ref_depth_m: float, view: ObjectView, intr:
     z_top = ref_depth_m
     z_sup = support_depth(rect, view, intr, support_plane)
     z_grasp = z_top + 0.5 * (z_sup - z_top) if (z_sup is not None and z_sup - z_top >= 0.002) else z_top
+    # the fingers' reach: moving along the centre ray from z_top to z, the approach-axis depth grows by
+    # (z - z_top) * (ray . approach), ray = ((u - cx)/fx, (v - cy)/fy, 1)
+    ra = ((u - intr.cx) / intr.fx) * zx + ((v - intr.cy) / intr.fy) * zy + zz
+    z_grasp = min(z_grasp, z_top + gripper.finger_depth_m / (ra if ra > 0.05 else 1.0))
     pos = (z_grasp * (u - intr.cx) / intr.fx, z_grasp * (v - intr.cy) / intr.fy, z_grasp)
     width_m = min(metric_width(rect, ref_depth_m, intr), gripper.max_opening_m)
     return (float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), float(width_m), R

@@ -13,14 +13,29 @@ Reading chosen (ALGORITHM.md "Observed"): *contacts on the outline*.
     curved part (an arc of the tape ring) sits off the part's midline, so one
     outline falls in S2 although the grasp is good. Each contact's
     normal is the outward normal of the mask outline there (away from the
-    centroid of the object pixels in a 7x7 window, see ``objectview``),
-    lifted to 3-D by Eq. 1 at the contact's depth and made perpendicular to
-    the approach axis ``up`` (the support-plane normal, else the optical
-    axis): the sides of an object seen from above are not visible, so the
-    outline is the only evidence of their normals. p1, p2 go to 3-D by Eq. 1
-    with the organised depth at the contact pixel (replaced by the
-    rectangle's object depth where it is invalid or more than
-    ``DEPTH_TOLERANCE_M`` away -- edge pixels mix object and table).
+    centroid of the object pixels in a 7x7 window, see ``objectview``): the
+    sides of an object seen from above are not visible, so the outline is the
+    only evidence of their normals. Contacts and normals go to 3-D in one of
+    two ways:
+
+    * with a support plane (``up`` = its unit normal): the plates come down
+      along ``up`` and close parallel to the support, so both contacts lie in
+      the plane through the object's top parallel to the support -- the
+      plane normal to ``up`` through the rectangle's centre ray at the
+      rectangle's object depth. Each contact is where its pixel's ray meets
+      that plane; its normal is ``up x t``, t the outline's tangent lifted
+      into that plane (the Jacobian of the ray-plane map applied to the image
+      tangent), signed like the lifted outward outline normal. On a support
+      tilted to the camera (Cornell's board is ~52 degrees off the optical
+      axis) this keeps contacts and normals in the same plane: moving the
+      contacts to a camera-facing plane while the normals lie in the tilted
+      one made S(R) of a correct rectangle 0.38 instead of 0.99.
+    * without one: lifted by Eq. 1 at the contact's depth, normals in the
+      image plane (perpendicular to the optical axis); p1, p2 use the
+      organised depth at the contact pixel, replaced by the rectangle's
+      object depth where it is invalid or more than ``DEPTH_TOLERANCE_M``
+      away (edge pixels mix object and table).
+
     ``s = max(0, -n1.d) * max(0, n2.d)`` with d the unit vector p1 -> p2
     (Eq. 23, cosines signed so a normal facing away from its plate scores 0).
 
@@ -68,6 +83,7 @@ __all__ = ["ANGLE_JITTER_RAD", "SHIFT_FRACTION", "NORMAL_RADIUS_PX", "DEPTH_TOLE
 
 ANGLE_JITTER_RAD = math.radians(5.0)
 SHIFT_FRACTION = 0.05
+SHIFT_MIN_M = float(__import__("os").environ.get("SHIFT_MIN_M", "0.004"))
 DEPTH_TOLERANCE_M = 0.01
 MAX_STEPS = 32  # samples per half-line: 1 px steps up to a 64 px wide rectangle, coarser beyond (the 7x7 normal window spans the step)
 
@@ -119,7 +135,8 @@ def find_contacts(rect: GraspRectangle, view: ObjectView, rng: np.random.Generat
 
 
 def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pairs: int,
-                        angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION):
+                        angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION,
+                        shift_min_px=None):
     """:func:`find_contacts` for several rectangles of one object at once: (c1, c2, ok) of shapes (R, n, 2), (R, n).
 
     The random draws are those of calling :func:`find_contacts` on each
@@ -140,7 +157,10 @@ def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pai
     jit[:, 0] *= 2.0 * angle_jitter_rad
     jit[:, 0] += ang - angle_jitter_rad  # jittered line angle
     dirs = np.exp(1j * jit[:, 0])  # (R, n) unit direction of each line
-    off = (2.0 * shift_fraction) * np.array(wid)[:, None] * (jit[:, 2] - 0.5) + 1j * ((jit[:, 1] - 0.5) * hei)
+    amp = (2.0 * shift_fraction) * np.array(wid)
+    if shift_min_px is not None:
+        amp = np.maximum(amp, 2.0 * np.asarray(shift_min_px, float))
+    off = amp[:, None] * (jit[:, 2] - 0.5) + 1j * ((jit[:, 1] - 0.5) * hei)
     z0 = cen + np.exp(1j * ang) * off  # (R, n) line centres: shift along the opening, offset along the plates
     steps = _steps_matrix(wid)  # (R, L), from the short side (w/2) to the centre line (0)
     L = steps.shape[1]
@@ -191,53 +211,93 @@ def quality_batch(rects, view: ObjectView, intr: CameraIntrinsics, rng: np.rando
     ``rng`` (same draws, same order); vectorised over all pairs at once.
     """
     nr, n = len(rects), n_pairs
-    c1, c2, ok = find_contacts_batch(rects, view, rng, n, angle_jitter_rad, shift_fraction)
+    shift_min = None
+    if SHIFT_MIN_M > 0:
+        shift_min = [SHIFT_MIN_M / (d * math.hypot(math.cos(r.angle_rad) / intr.fx, math.sin(r.angle_rad) / intr.fy))
+                     for r, d in zip(rects, ref_depths_m)]
+    c1, c2, ok = find_contacts_batch(rects, view, rng, n, angle_jitter_rad, shift_fraction, shift_min)
     scores = np.zeros((nr, n))
     idx = np.flatnonzero(ok)  # into the flattened (R, n)
     k = idx.size
     if k:
         cc = np.concatenate([c1.reshape(-1, 2)[idx], c2.reshape(-1, 2)[idx]])  # (2k, 2) integer (u, v): S1 then S3
         iu, iv = cc[:, 0], cc[:, 1]
-        ref = np.asarray(ref_depths_m, np.float64)[idx // n]
-        ref = np.concatenate([ref, ref])
-        d = view.depth_flat[iv * view.w + iu]
-        d = np.where(np.abs(d - ref) <= DEPTH_TOLERANCE_M, d, ref)  # NaN / edge pixels -> the rectangle's depth
-        # outline normal (unnormalised: minus the window's offset sum) lifted to 3-D (Eq. 1 at equal depth)
-        gx, gy = view.outline_gradient(iu, iv)
-        nx = gx * (-1.0 / intr.fx)
-        ny = gy * (-1.0 / intr.fy)
-        # contacts in 3-D (Eq. 1); dd = p2 - p1
-        px = d * ((iu - intr.cx) * (1.0 / intr.fx))
-        py = d * ((iv - intr.cy) * (1.0 / intr.fy))
-        dx = px[k:] - px[:k]
-        dy = py[k:] - py[:k]
-        c1n = nx[:k] * dx + ny[:k] * dy
-        c2n = nx[k:] * dx + ny[k:] * dy
-        nd2 = dx * dx + dy * dy
-        if up is not None:  # normals made perpendicular to the approach axis `up`
-            ux, uy, uz = (float(c) for c in up)
-            dot = nx * ux + ny * uy
-            nx -= dot * ux
-            ny -= dot * uy
-            nz = dot * -uz
-            dz = d[k:] - d[:k]
-            c1n = nx[:k] * dx + ny[:k] * dy + nz[:k] * dz
-            c2n = nx[k:] * dx + ny[k:] * dy + nz[k:] * dz
-            nd2 += dz * dz
-            nn = nx * nx + ny * ny + nz * nz
+        gx, gy = view.outline_gradient(iu, iv)  # minus the outward outline normal, unnormalised
+        if up is None:
+            sc = _scores_camera(cc, gx, gy, view, intr, np.asarray(ref_depths_m, np.float64)[idx // n], k)
         else:
-            nn = nx * nx + ny * ny
-            dz = d[k:] - d[:k]
-            nd2 += dz * dz
-        # Eq. 23: cos a1 cos a2 = max(0, -n1.dd) max(0, n2.dd) / (|n1| |n2| |dd|^2); 0 where a normal or dd vanishes
-        den = nn[:k] * nn[k:]
-        np.sqrt(den, out=den)
-        den *= nd2
-        num = np.minimum(c1n, 0.0)
-        num *= np.maximum(c2n, 0.0)
-        np.negative(num, out=num)
-        scores.reshape(-1)[idx] = np.divide(num, den, out=np.zeros(k), where=den > 1e-300)
+            sc = _scores_plane(cc, gx, gy, rects, intr, np.asarray(ref_depths_m, np.float64), idx // n, k,
+                               np.asarray(up, np.float64))
+        scores.reshape(-1)[idx] = sc
     S = scores.mean(axis=1).tolist()
     if detail:
         return S, QualityDetail(c1, c2, ok, scores)
     return S
+
+
+def _eq23(c1n, c2n, nn, nd2, k):
+    """Eq. 23 from unnormalised dot products: max(0, -n1.dd) max(0, n2.dd) / (|n1| |n2| |dd|^2); 0 where undefined."""
+    den = nn[:k] * nn[k:]
+    np.sqrt(den, out=den)
+    den *= nd2
+    num = np.minimum(c1n, 0.0)
+    num *= np.maximum(c2n, 0.0)
+    np.negative(num, out=num)
+    return np.divide(num, den, out=np.zeros(k), where=den > 1e-300)
+
+
+def _scores_camera(cc, gx, gy, view: ObjectView, intr: CameraIntrinsics, ref, k):
+    """Eq. 23 with no support plane: contacts by Eq. 1 at their depth, normals in the image plane."""
+    iu, iv = cc[:, 0], cc[:, 1]
+    ref = np.concatenate([ref, ref])
+    d = view.depth_flat[iv * view.w + iu]
+    d = np.where(np.abs(d - ref) <= DEPTH_TOLERANCE_M, d, ref)  # NaN / edge pixels -> the rectangle's depth
+    nx = gx * (-1.0 / intr.fx)  # outline normal lifted to 3-D (Eq. 1 at equal depth)
+    ny = gy * (-1.0 / intr.fy)
+    px = d * ((iu - intr.cx) * (1.0 / intr.fx))
+    py = d * ((iv - intr.cy) * (1.0 / intr.fy))
+    dx = px[k:] - px[:k]
+    dy = py[k:] - py[:k]
+    dz = d[k:] - d[:k]
+    c1n = nx[:k] * dx + ny[:k] * dy
+    c2n = nx[k:] * dx + ny[k:] * dy
+    return _eq23(c1n, c2n, nx * nx + ny * ny, dx * dx + dy * dy + dz * dz, k)
+
+
+def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k, up):
+    """Eq. 23 on the plane through the object's top parallel to the support (module doc).
+
+    ``rid``: the rectangle of each of the k pairs; ``up``: the support's unit normal.
+    """
+    ux, uy, uz = (float(c) for c in up)
+    cen = np.array([r.center_px for r in rects], np.float64)
+    # the plane up . X = c through each rectangle's centre ray at its object depth
+    cst = (((cen[:, 0] - intr.cx) / intr.fx) * ux + ((cen[:, 1] - intr.cy) / intr.fy) * uy + uz) * ref_depths
+    cst = np.concatenate([cst[rid], cst[rid]])
+    rx = (cc[:, 0] - intr.cx) * (1.0 / intr.fx)
+    ry = (cc[:, 1] - intr.cy) * (1.0 / intr.fy)
+    ur = rx * ux + ry * uy + uz  # up . ray
+    okr = np.abs(ur) > 1e-9
+    t = np.divide(cst, ur, out=np.zeros_like(ur), where=okr)  # ray parameter = z of the contact
+    okr &= t > 0
+    # Jacobian of the ray-plane map: dX/du = t/fx (e_x - (ux / ur) r), dX/dv = t/fy (e_y - (uy / ur) r)
+    iur = np.divide(1.0, ur, out=np.zeros_like(ur), where=okr)
+    a, b = t * (1.0 / intr.fx), t * (1.0 / intr.fy)
+    au, bv = a * ux * iur, b * uy * iur
+    jux, juy, juz = a - au * rx, -au * ry, -au
+    jvx, jvy, jvz = -bv * rx, b - bv * ry, -bv
+    # image tangent (-gv, gu) of the outward normal g = -(gx, gy), lifted; and the lifted outward normal
+    tu, tv = gy, -gx
+    tx, ty, tz = jux * tu + jvx * tv, juy * tu + jvy * tv, juz * tu + jvz * tv
+    ox, oy, oz = -(jux * gx + jvx * gy), -(juy * gx + jvy * gy), -(juz * gx + jvz * gy)
+    nx, ny, nz = uy * tz - uz * ty, uz * tx - ux * tz, ux * ty - uy * tx  # up x t
+    sgn = np.sign(nx * ox + ny * oy + nz * oz)
+    nx *= sgn
+    ny *= sgn
+    nz *= sgn
+    nn = np.where(okr, nx * nx + ny * ny + nz * nz, 0.0)
+    px, py, pz = rx * t, ry * t, t
+    dx, dy, dz = px[k:] - px[:k], py[k:] - py[:k], pz[k:] - pz[:k]
+    c1n = nx[:k] * dx + ny[:k] * dy + nz[:k] * dz
+    c2n = nx[k:] * dx + ny[k:] * dy + nz[k:] * dz
+    return _eq23(c1n, c2n, nn, dx * dx + dy * dy + dz * dz, k)

@@ -27,6 +27,13 @@ Three ways in, one result type (:class:`Segmentation`):
     * clean-up: 3x3 opening (speckle) then 3x3 closing (pinholes), on the grid; components
       of fewer than ``params.min_object_px`` pixels are dropped; at most
       ``params.max_objects`` are kept, largest first.
+    * the support: the empty table's plane is fitted once per background frame
+      (:func:`background_support`, cached with it) and returned as
+      ``support_plane``, with a :class:`SupportModel` (``support``) that gives
+      heights above the table on demand: the pipeline asks for them only over an
+      object's own pixels, and for the whole frame only when that object is
+      taller than the fingers reach (``reachable_top``), so the flat case costs a
+      few tens of microseconds.
 
 ``mask`` given -- its connected components (8-connected), same size filter.
 
@@ -44,7 +51,7 @@ import numpy as np
 
 from .types import CameraIntrinsics, PlannerInputError, PlannerParams, RGBDFrame
 
-__all__ = ["Segmentation", "segment", "components", "reachable_top"]
+__all__ = ["Segmentation", "SupportModel", "background_support", "fit_table_plane", "segment", "components", "reachable_top", "reachable_top_pixels"]
 
 _KERNEL3 = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 _ONES13 = np.ones((1, 3), np.float32)
@@ -69,10 +76,13 @@ class Segmentation:
     support_plane: tuple[float, float, float, float] | None = None
     message: str = ""
     height_m: np.ndarray | None = field(default=None, repr=False)
+    support: "SupportModel | None" = field(default=None, repr=False)
 
     # ``height_m`` (additive to the contract): H x W float32 height of every pixel above the
     # fitted support surface, metres, NaN where depth is invalid; only for ``method == "plane"``.
     # It lets the pipeline take an object's *top* (what a top-down gripper's fingers reach).
+    # ``support`` (additive): with a background frame, the empty table's surface
+    # (:class:`SupportModel`): heights on demand, only where the pipeline needs them.
 
     @property
     def n_objects(self) -> int:
@@ -216,6 +226,132 @@ def _decimate_background(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarr
     return rgb, d, valid
 
 
+@dataclass(frozen=True, eq=False)
+class SupportModel:
+    """The empty table seen in a background frame: heights above it on demand.
+
+    Decision (beyond the paper, whose objects were flat and whose
+    segmentation gave no heights): the table is the plane fitted to the
+    background frame's depth (``plane``, unit normal n toward the camera,
+    ``n . X + d = 0``); the height of a pixel (u, v) of z-depth z above it is
+    ``h = z (n . ray) + d`` with ray = ``((u - cx)/fx, (v - cy)/fy, 1)``, in
+    closed form from two 1-D tables (``ray_u`` over u, ``ray_v`` over v; their
+    sum is n . ray). No full-frame map is kept: looking the object's pixels up
+    in two small tables stays in cache, where full-frame maps of a background
+    seen once per frame do not (measured ~0.1 ms per lookup on the benchmark).
+    A bowed table (Kinect v1 depth) is not modelled here: the heights only
+    decide what the fingers reach (``reachable_top``), to a few millimetres.
+    """
+
+    plane: tuple[float, float, float, float]
+    ray_u: np.ndarray
+    ray_v: np.ndarray
+
+    def heights(self, depth_m: np.ndarray, flat: np.ndarray | None = None) -> np.ndarray:
+        """Heights above the table (m, float32), NaN where depth is invalid: of the whole frame (H x W),
+        or of the pixels ``flat`` (row-major indices)."""
+        d = np.float32(self.plane[3])
+        if flat is None:
+            h = depth_m * (self.ray_u[None, :] + self.ray_v[:, None])
+            h += d
+            h[~(depth_m > 0)] = np.nan
+            return h
+        v, u = np.divmod(flat, depth_m.shape[1])
+        z = depth_m.reshape(-1)[flat]
+        h = self.ray_u[u]
+        h += self.ray_v[v]
+        h *= z
+        h += d
+        h[~(z > 0)] = np.nan
+        return h
+
+
+_SUPPORT_CACHE: "weakref.WeakKeyDictionary[RGBDFrame, dict]" = weakref.WeakKeyDictionary()
+
+
+def background_support(bg: RGBDFrame, intr: CameraIntrinsics) -> SupportModel | None:
+    """The table of an empty-table background frame (:class:`SupportModel`), or None when no plane fits.
+
+    The plane is :func:`fit_table_plane`'s on the background's depth. Cached per
+    background frame object (weakly, like its decimated copy) and intrinsics;
+    a service decodes a new background object per request, so the fit itself
+    must be cheap too (~0.1-0.2 ms).
+    """
+    key = (intr.fx, intr.fy, intr.cx, intr.cy)
+    try:
+        per = _SUPPORT_CACHE.setdefault(bg, {})
+    except TypeError:  # not weak-referenceable: do not cache
+        per = {}
+    if key in per:
+        return per[key]
+    plane = fit_table_plane(bg.depth_m, intr)
+    model = None
+    if plane is not None:
+        a, b, c, d = plane
+        h, w = bg.depth_m.shape
+        ru = ((np.arange(w) - intr.cx) * (a / intr.fx)).astype(np.float32)
+        rv = ((np.arange(h) - intr.cy) * (b / intr.fy) + c).astype(np.float32)
+        model = SupportModel((a, b, c, d), ru, rv)
+    per[key] = model
+    return model
+
+
+_TABLE_SAMPLES = 600
+_TABLE_ITERS = 48
+
+
+def fit_table_plane(z: np.ndarray, intr: CameraIntrinsics) -> tuple[float, float, float, float] | None:
+    """The dominant plane of an empty-table depth frame: (a, b, c, d), unit normal toward the camera, or None.
+
+    A lean :func:`fit_support_plane` for a frame that is (mostly) the table:
+    ~600 depth pixels on a regular grid, 48 RANSAC hypotheses scored by
+    centre-weighted inliers (tolerance 4 mm + 0.8 % of the depth; planes more
+    than ~70 degrees from the optical axis refused), then least squares on the
+    inliers. No bow correction: the heights it gives only decide what the
+    fingers reach. Deterministic (fixed seed).
+    """
+    h, w = z.shape
+    step = max(1, int(round(np.sqrt(h * w / _TABLE_SAMPLES))))
+    zz = np.asarray(z[step // 2::step, step // 2::step], np.float64)
+    vs = np.arange(step // 2, h, step, dtype=np.float64)
+    us = np.arange(step // 2, w, step, dtype=np.float64)
+    ok = zz > 0  # NaN compares False
+    if np.count_nonzero(ok) < 50:
+        return None
+    vi, ui = np.nonzero(ok)
+    zs = zz[vi, ui]
+    uo, vo = us[ui], vs[vi]
+    pts = np.stack([zs * (uo - intr.cx) / intr.fx, zs * (vo - intr.cy) / intr.fy, zs], axis=1)
+    wgt = np.exp(-0.5 * (((uo - w / 2) / (0.3 * w)) ** 2 + ((vo - h / 2) / (0.3 * h)) ** 2))
+    tol = 0.004 + 0.008 * float(np.median(zs))
+    idx = np.random.default_rng(0).integers(0, len(pts), size=(_TABLE_ITERS, 3))
+    p0 = pts[idx[:, 0]]
+    nrm = np.cross(pts[idx[:, 1]] - p0, pts[idx[:, 2]] - p0)
+    ln = np.linalg.norm(nrm, axis=1)
+    good = ln > 1e-9
+    nrm[good] /= ln[good, None]
+    good &= np.abs(nrm[:, 2]) >= _MIN_NORMAL_Z
+    if not good.any():
+        return None
+    nrm = nrm[good]
+    dd = -np.einsum("ij,ij->i", nrm, p0[good])
+    res = np.abs(pts @ nrm.T + dd[None, :])
+    best = int(np.argmax(wgt @ (res < tol)))
+    inl = res[:, best] < tol
+    if np.count_nonzero(inl) < 20:
+        return None
+    p = pts[inl]
+    c = p.mean(axis=0)
+    _, vec = np.linalg.eigh((p - c).T @ (p - c))
+    n = vec[:, 0]  # the smallest eigenvalue's eigenvector
+    d = -float(n @ c)
+    if d < 0:
+        n, d = -n, -d
+    if abs(n[2]) < _MIN_NORMAL_Z:
+        return None
+    return float(n[0]), float(n[1]), float(n[2]), d
+
+
 def _background_mask(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams, step: int) -> np.ndarray:
     """Eq. 3 on the decimated grid; returns a uint8 0/255 mask (after clean-up)."""
     rgb, d = _decimate(frame, step)
@@ -262,9 +398,13 @@ def segment(
         step = 2 if frame.width > 320 and frame.height > 240 else 1
         m = _background_mask(frame, background, params, step)
         n, lab, stats = _cc(m)
-        return _from_stats(n, lab, stats, step, params.min_object_px, params.max_objects, "background", None,
-                           "nothing differs from the background frame (Eq. 3 found no object pixels)", None,
-                           (frame.height, frame.width))
+        seg = _from_stats(n, lab, stats, step, params.min_object_px, params.max_objects, "background", None,
+                          "nothing differs from the background frame (Eq. 3 found no object pixels)", None,
+                          (frame.height, frame.width))
+        sup = background_support(background, intrinsics)
+        if sup is None:
+            return seg
+        return Segmentation(seg.labels, seg.object_masks, seg.method, sup.plane, seg.message, None, sup)
     return segment_plane(frame, intrinsics, params)
 
 
@@ -617,3 +757,33 @@ def reachable_top(mask: np.ndarray, height_m: np.ndarray | None, finger_depth_m:
     if collide is None or collide is mask:
         return band, band
     return band, (collide & ~mask & ~(height_m <= floor)) | band
+
+
+def reachable_top_pixels(shape: tuple[int, int], flat: np.ndarray, hv: np.ndarray, finger_depth_m: float,
+                         min_px: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`reachable_top` of one object alone (nothing else to collide with), from its pixels' heights.
+
+    ``flat``: the object's row-major pixel indices in an image of ``shape``;
+    ``hv``: their heights (NaN = invalid depth). Returns ``(band, band_flat)``
+    (H x W bool and its pixel indices) or ``None``, with the same rules as
+    :func:`reachable_top`, at the cost of the object's pixels, not the frame's.
+    """
+    ok = hv[hv == hv]
+    if ok.size < 10:
+        return None
+    if float(np.fmax.reduce(ok)) - float(np.fmin.reduce(ok)) <= finger_depth_m:
+        return None  # flat: nothing can lie below the floor (the cheap common case)
+    k = 0.95 * (ok.size - 1)  # np.percentile's linear 95th percentile, by partition
+    k0 = int(k)
+    k1 = min(k0 + 1, ok.size - 1)
+    p = np.partition(ok, (k0, k1))
+    floor = np.float32(float(p[k0]) + (k - k0) * (float(p[k1]) - float(p[k0])) - finger_depth_m)
+    below = hv <= floor  # NaN compares False: invalid depth stays
+    if not below.any():
+        return None
+    band_flat = flat[~below]
+    if band_flat.size < min_px:
+        return None
+    band = np.zeros(shape[0] * shape[1], bool)
+    band[band_flat] = True
+    return band.reshape(shape), band_flat

@@ -47,6 +47,30 @@ def test_response_encoding_follows_request_or_override(pool):
     assert r.content_type == CONTENT_TYPE_BINARY and decode_response(r.body, CONTENT_TYPE_BINARY).grasps
 
 
+def test_payload_as_a_list_of_chunks_is_the_same_request(pool):
+    """HTTP hands the body over as the chunks it received; the pool writes them into the slot in order."""
+    body = golden_bytes("bin")
+    whole = pool.submit(body, CONTENT_TYPE_BINARY).result(30)
+    cuts = [0, 1, 13, 4096, 4097, len(body) // 2, len(body)]
+    parts = [body[a:b] for a, b in zip(cuts, cuts[1:])]
+    parts = [parts[0], memoryview(parts[1]), bytearray(parts[2])] + parts[3:]
+    split = pool.submit(parts, CONTENT_TYPE_BINARY).result(30)
+    assert whole.ok and split.ok and split.request_id == whole.request_id
+    a, b = decode_response(whole.body, whole.content_type), decode_response(split.body, split.content_type)
+    assert [g.position_m for g in a.grasps] == [g.position_m for g in b.grasps]
+    # a list whose total is truncated is a typed error, not a crash
+    bad = pool.submit(parts[:-1], CONTENT_TYPE_BINARY).result(30)
+    assert not bad.ok and bad.code == "invalid_field" and "truncated" in bad.message
+
+
+def test_tune_malloc_applies_on_glibc():
+    import platform
+
+    from service.workers import tune_malloc
+
+    assert tune_malloc() is (platform.system() == "Linux" and platform.libc_ver()[0] == "glibc")
+
+
 def test_payload_bigger_than_slot_goes_inline():
     p = WorkerPool(1, slot_bytes=16 * 1024, context={"log_level": "warning"})
     p.start()
@@ -55,6 +79,10 @@ def test_payload_bigger_than_slot_goes_inline():
         assert len(data) > 16 * 1024
         r = p.submit(data, CONTENT_TYPE_BINARY).result(30)
         assert r.ok and decode_response(r.body, r.content_type).grasps
+        r2 = p.submit([data[:1000], data[1000:]], CONTENT_TYPE_BINARY).result(30)  # chunks, joined for the pipe
+        assert r2.ok
+        pos = [g.position_m for g in decode_response(r.body, r.content_type).grasps]
+        assert [g.position_m for g in decode_response(r2.body, r2.content_type).grasps] == pos
     finally:
         p.close(5)
 
