@@ -13,6 +13,9 @@ Example::
 URLs: ``"zenoh"`` (peer session connecting to tcp/127.0.0.1:7447),
 ``"zenoh://tcp/127.0.0.1:7447"`` (comma-separate several endpoints; add
 ``?mode=client`` or ``?config=/path/zenoh.json5``), ``"http://host:port"``.
+``zenoh_shm=True`` (or ``?shm=1``): put each request straight into a zenoh
+shared-memory buffer (same host; relies on zenoh's *unstable* ``zenoh.shm``;
+falls back to the plain payload on any SHM failure -- see ``client._zenoh``).
 
 Errors: bad inputs raise :class:`InvalidRequest` before anything is sent;
 the service's refusals raise :class:`PlanningError` (``.error`` is the body);
@@ -127,20 +130,23 @@ def _parse_url(url: str) -> tuple[str, dict[str, Any]]:
         rest = url[len("zenoh"):].removeprefix(":").removeprefix("//")
         rest, _, query = rest.partition("?")
         q = {k: v[-1] for k, v in parse_qs(query).items()}
-        unknown = set(q) - {"mode", "config"}
+        unknown = set(q) - {"mode", "config", "shm"}
         if unknown:
-            raise InvalidRequest("url", f"unknown zenoh URL option(s) {sorted(unknown)}; use mode=peer|client, config=PATH")
+            raise InvalidRequest("url", f"unknown zenoh URL option(s) {sorted(unknown)}; use mode=peer|client, config=PATH, shm=0|1")
+        if q.get("shm", "0") not in ("0", "1"):
+            raise InvalidRequest("url", f"zenoh URL option shm must be 0 or 1, got {q['shm']!r}")
         endpoints = tuple(e for e in rest.split(",") if e) or (DEFAULT_ZENOH_ENDPOINT,)
         for e in endpoints:
             if "/" not in e:
                 raise InvalidRequest("url", f"zenoh endpoint {e!r} needs a protocol, e.g. tcp/127.0.0.1:7447")
-        return "zenoh", {"endpoints": endpoints, "mode": q.get("mode", "peer"), "config_path": q.get("config")}
+        return "zenoh", {"endpoints": endpoints, "mode": q.get("mode", "peer"), "config_path": q.get("config"),
+                         "shm": q.get("shm") == "1"}
     raise InvalidRequest("url", f"unsupported URL {url!r}; use 'zenoh', 'zenoh://tcp/127.0.0.1:7447' or 'http://127.0.0.1:8000'")
 
 
 class _Base:
     def __init__(self, url: str = "zenoh", binary: bool = True, token: str | None = None, timeout_s: float = 5.0,
-                 *, http_transport: Any = None, http_async_transport: Any = None) -> None:
+                 *, http_transport: Any = None, http_async_transport: Any = None, zenoh_shm: bool = False) -> None:
         if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) or not 0 < timeout_s < 3600:
             raise InvalidRequest("timeout_s", f"must be seconds in (0, 3600), got {timeout_s!r}")
         self.url = url
@@ -157,7 +163,8 @@ class _Base:
         else:
             from client._zenoh import ZenohTransport  # noqa: PLC0415 - lazy: zenoh only when used
 
-            self._t = ZenohTransport(opts["endpoints"], mode=opts["mode"], config_path=opts["config_path"])
+            self._t = ZenohTransport(opts["endpoints"], mode=opts["mode"], config_path=opts["config_path"],
+                                     shm=bool(zenoh_shm) or opts["shm"])
 
     def replicas(self) -> list[str]:
         """Replica ids discovered through liveliness (zenoh); [] over HTTP."""

@@ -184,6 +184,9 @@ def _image_json(path: str, img: Image) -> dict[str, Any]:
     }
 
 
+_GRIPPER_FIELDS = ("max_opening_m", "plate_width_m", "plate_length_m", "finger_depth_m", "clearance_m")
+
+
 def _request_dict(req: PlanRequest, image_out: ImageOut) -> dict[str, Any]:
     i = req.intrinsics
     d: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "request_id": req.request_id}
@@ -194,7 +197,7 @@ def _request_dict(req: PlanRequest, image_out: ImageOut) -> dict[str, Any]:
     d["intrinsics"] = {"fx": i.fx, "fy": i.fy, "cx": i.cx, "cy": i.cy, "width": i.width, "height": i.height}
     if req.gripper is not None:
         g = req.gripper
-        d["gripper"] = {"max_opening_m": g.max_opening_m, "plate_width_m": g.plate_width_m, "plate_length_m": g.plate_length_m}
+        d["gripper"] = {name: getattr(g, name) for name in _GRIPPER_FIELDS}
     d["params"] = dict(req.params)
     d["deadline_ms"] = req.deadline_ms
     d["depth_scale_m"] = req.depth_scale_m
@@ -293,7 +296,7 @@ def _request_from(d: Any, image_in: ImageIn, extra: tuple[str, ...] = ()) -> Pla
     intr = _obj(d["intrinsics"], "intrinsics", ("fx", "fy", "cx", "cy", "width", "height"))
     kw["intrinsics"] = _build("intrinsics", Intrinsics, **intr)
     if d.get("gripper") is not None:
-        g = _obj(d["gripper"], "gripper", (), ("max_opening_m", "plate_width_m", "plate_length_m"))
+        g = _obj(d["gripper"], "gripper", (), _GRIPPER_FIELDS)
         kw["gripper"] = _build("gripper", GripperSpec, **g)
     if d.get("params") is not None:
         kw["params"] = d["params"]

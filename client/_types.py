@@ -281,7 +281,9 @@ class Image:
 
 @dataclass(frozen=True)
 class GripperSpec:
-    """A parallel gripper: largest opening, plate width (along the closing line) and length, metres.
+    """A parallel gripper, metres: largest opening, plate width (along the closing line) and length,
+    how far the fingers reach below the object's top (``finger_depth_m``), and the free space wanted
+    between each plate and the object (``clearance_m``, 0 = off).
 
     Defaults: the Baxter electric gripper with wide fingers, as in the paper.
     """
@@ -289,12 +291,17 @@ class GripperSpec:
     max_opening_m: float = 0.085
     plate_width_m: float = 0.012
     plate_length_m: float = 0.02
+    finger_depth_m: float = 0.04
+    clearance_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("max_opening_m", "plate_width_m", "plate_length_m"):
+        for name in ("max_opening_m", "plate_width_m", "plate_length_m", "finger_depth_m"):
             _set(self, name, _pos(f"gripper.{name}", getattr(self, name)))
+        _set(self, "clearance_m", _num("gripper.clearance_m", self.clearance_m))
         if self.max_opening_m > 2.0:
             raise SchemaError("gripper.max_opening_m", f"{self.max_opening_m} m is not a gripper; pass metres")
+        if not 0.0 <= self.clearance_m <= 0.5 * self.max_opening_m:
+            raise SchemaError("gripper.clearance_m", f"must be in 0 .. max_opening_m / 2 (metres), got {self.clearance_m}")
 
 
 ParamValue = float | int | str

@@ -21,6 +21,28 @@ Decisions (the contract leaves them open):
 * With nothing answering at all, the transport keeps retrying with a short
   backoff for ``connect_grace_s`` (session start-up, a replica restarting),
   then raises ``ConnectionError_``.
+
+Shared memory (measured with eclipse-zenoh 1.10.2, 2-core host):
+
+* Zenoh's default config already carries a loopback payload over shared
+  memory: ``transport/shared_memory`` is enabled with ``transport_optimization``
+  (payloads > 3 KiB are copied by zenoh into a 16 MiB SHM pool of the sender).
+  With it, a 4.3 MB request costs ~3.1 ms of round-trip overhead; with SHM
+  disabled (plain TCP) ~5.4 ms.
+* ``shm=True`` (``GraspClient(..., zenoh_shm=True)`` or ``?shm=1``) is an
+  opt-in on top: the request bytes go straight into a buffer of this
+  transport's own :class:`zenoh.shm.ShmProvider`, which saves the copy
+  ``ZBytes(bytes)`` makes before zenoh's own SHM copy (~0.15 ms for 4.3 MB).
+  It relies on ``zenoh.shm``, marked *unstable* in this release. Any failure
+  (no ``zenoh.shm`` in the build, too little ``/dev/shm``, pool full, an
+  allocation error) falls back to the plain payload for that request; the
+  results are identical either way. To a peer on another host zenoh sends the
+  buffer's bytes as usual.
+* Not possible with this API: writing a ``memoryview``/ndarray into the SHM
+  buffer (``ZShmMut.__setitem__`` takes only ``bytes``/``bytearray``, so
+  encoding the image parts straight into it costs an extra copy each), and
+  reading one without a copy on the receiving side (``ZShm`` offers only
+  ``bytes()``).
 """
 
 from __future__ import annotations
@@ -28,6 +50,7 @@ from __future__ import annotations
 import asyncio
 import itertools
 import json
+import shutil
 import threading
 import time
 from dataclasses import dataclass, field
@@ -63,6 +86,70 @@ def make_config(endpoints: tuple[str, ...] | list[str], mode: str = "peer", conf
     cfg.insert_json5("listen/endpoints", json.dumps([]))
     cfg.insert_json5("scouting/multicast/enabled", "false")
     return cfg
+
+
+SHM_POOL_BYTES = 32 * 1024 * 1024
+SHM_MIN_PAYLOAD_BYTES = 64 * 1024  # below this the copy saved is noise next to the round trip
+
+
+class ShmWriter:
+    """Put request bytes into zenoh shared memory (opt-in; see the module docstring).
+
+    :meth:`payload` never raises: it returns a ``ZBytes`` over an SHM buffer,
+    or ``body`` itself when SHM is unavailable or the allocation fails.
+    ``used`` / ``fallbacks`` count the two outcomes (for tests and benches).
+    The provider is created on first use; a provider that cannot be created
+    disables the writer for good (``reason`` says why).
+    """
+
+    def __init__(self, zenoh: Any, pool_bytes: int = SHM_POOL_BYTES, min_bytes: int = SHM_MIN_PAYLOAD_BYTES,
+                 shm_dir: str = "/dev/shm") -> None:
+        self._zenoh = zenoh
+        self.pool_bytes = int(pool_bytes)
+        self.min_bytes = int(min_bytes)
+        self.shm_dir = shm_dir
+        self._provider: Any = None
+        self._policy: Any = None
+        self._lock = threading.Lock()
+        self.disabled = False
+        self.reason = ""
+        self.used = 0
+        self.fallbacks = 0
+
+    def _init(self) -> Any:
+        if self._provider is None and not self.disabled:
+            try:
+                import zenoh.shm as zshm  # noqa: PLC0415 - unstable module; only when asked for
+
+                # tmpfs overcommits: a pool larger than the free /dev/shm would SIGBUS when touched,
+                # so refuse (and use the plain path) unless twice the pool is free.
+                free = shutil.disk_usage(self.shm_dir).free
+                if free < 2 * self.pool_bytes:
+                    raise OSError(f"only {free} bytes free in {self.shm_dir}; the pool needs {self.pool_bytes} (x2)")
+                self._provider = zshm.ShmProvider.default_backend(self.pool_bytes)
+                self._policy = zshm.GarbageCollect()
+            except Exception as e:  # ImportError (zenoh built without shm), OSError, ZError
+                self.disabled, self.reason = True, f"{type(e).__name__}: {e}"
+        return self._provider
+
+    def payload(self, body: bytes) -> Any:
+        if len(body) < self.min_bytes or len(body) > self.pool_bytes:
+            self.fallbacks += 1
+            return body
+        try:
+            with self._lock:
+                provider = self._init()
+                if provider is None:
+                    self.fallbacks += 1
+                    return body
+                buf = provider.alloc(len(body), self._policy)
+            buf[0:len(body)] = body if isinstance(body, (bytes, bytearray)) else bytes(body)
+            zb = self._zenoh.ZBytes(buf)
+        except Exception:  # pool full (several requests in flight), allocation error: plain payload
+            self.fallbacks += 1
+            return body
+        self.used += 1
+        return zb
 
 
 def _callback(zenoh: Any, fn: Callable[[Any], Any], drop: Callable[[], Any] | None = None) -> Any:
@@ -139,9 +226,11 @@ class ZenohTransport:
         bench_s: float = 2.0,
         connect_grace_s: float = 1.0,
         discover_timeout_s: float = 0.5,
+        shm: bool = False,
     ) -> None:
         zenoh = import_zenoh()
         self._zenoh = zenoh
+        self.shm: ShmWriter | None = ShmWriter(zenoh) if shm else None
         self.endpoints = tuple(endpoints)
         self.bench_s = bench_s
         self.connect_grace_s = connect_grace_s
@@ -216,7 +305,7 @@ class ZenohTransport:
             self._session.get(
                 key,
                 _callback(z, att.on_reply, att.on_drop),
-                payload=body,
+                payload=self.shm.payload(body) if self.shm is not None else body,
                 encoding=z.Encoding(content_type),
                 attachment=content_type.encode(),
                 timeout=max(timeout_s, 0.001),

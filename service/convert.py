@@ -217,7 +217,8 @@ def params_from_overrides(overrides: dict[str, Any]) -> PlannerParams:
 def _gripper(g: WireGripper | None) -> GripperSpec:
     if g is None:
         return GripperSpec()
-    return GripperSpec(max_opening_m=g.max_opening_m, plate_width_m=g.plate_width_m, plate_length_m=g.plate_length_m)
+    return GripperSpec(max_opening_m=g.max_opening_m, plate_width_m=g.plate_width_m, plate_length_m=g.plate_length_m,
+                       finger_depth_m=g.finger_depth_m, clearance_m=g.clearance_m)
 
 
 def request_to_planner(req: PlanRequest) -> PlannerInputs:

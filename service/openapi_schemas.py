@@ -55,6 +55,8 @@ GRIPPER = {
         "max_opening_m": {"type": "number", "exclusiveMinimum": 0},
         "plate_width_m": {"type": "number", "exclusiveMinimum": 0},
         "plate_length_m": {"type": "number", "exclusiveMinimum": 0},
+        "finger_depth_m": {"type": "number", "exclusiveMinimum": 0},
+        "clearance_m": {"type": "number", "minimum": 0},
     },
 }
 

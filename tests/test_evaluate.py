@@ -228,11 +228,13 @@ def test_cli_rejects_true_mask_on_cornell(tmp_path):
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"real data folder {DATA} is absent (only on the dev machine)")
 
 # Floors: a few points under the figures measured when this was written (see the report / README).
-# Measured with plates >= their length, the reachable top band and Jacquard's scaled finger depth:
-# Cornell 86 % (seed 0; 82-86 % over seeds 0-4), Jacquard 87.0 % perfect / 82.6 % stereo (seed 0;
-# 74-91 % / 83-91 % over seeds 0-4: 23 frames of 5 objects, one frame is 4.3 points).
+# Measured with plates >= their length, the reachable top band, Jacquard's scaled finger depth and
+# S(R) on the plane through the object's top parallel to the support (the tilted-table fix):
+# Cornell 84 % seed 0 (84-94 %, mean 87.6 % over seeds 0-4), Jacquard perfect 87.0 % seed 0
+# (78-87 %, mean 83.5 %), stereo 78.3 % seed 0 (78-91 %, mean 83.5 %): 23 frames of 5 objects,
+# one frame is 4.3 points. The tests run seed 0.
 CORNELL_FLOOR = 0.80
-JACQUARD_FLOOR = 0.73
+JACQUARD_FLOOR = 0.74
 
 
 @pytest.mark.data

@@ -83,7 +83,6 @@ __all__ = ["ANGLE_JITTER_RAD", "SHIFT_FRACTION", "NORMAL_RADIUS_PX", "DEPTH_TOLE
 
 ANGLE_JITTER_RAD = math.radians(5.0)
 SHIFT_FRACTION = 0.05
-SHIFT_MIN_M = float(__import__("os").environ.get("SHIFT_MIN_M", "0.004"))
 DEPTH_TOLERANCE_M = 0.01
 MAX_STEPS = 32  # samples per half-line: 1 px steps up to a 64 px wide rectangle, coarser beyond (the 7x7 normal window spans the step)
 
@@ -135,8 +134,7 @@ def find_contacts(rect: GraspRectangle, view: ObjectView, rng: np.random.Generat
 
 
 def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pairs: int,
-                        angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION,
-                        shift_min_px=None):
+                        angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION):
     """:func:`find_contacts` for several rectangles of one object at once: (c1, c2, ok) of shapes (R, n, 2), (R, n).
 
     The random draws are those of calling :func:`find_contacts` on each
@@ -157,10 +155,7 @@ def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pai
     jit[:, 0] *= 2.0 * angle_jitter_rad
     jit[:, 0] += ang - angle_jitter_rad  # jittered line angle
     dirs = np.exp(1j * jit[:, 0])  # (R, n) unit direction of each line
-    amp = (2.0 * shift_fraction) * np.array(wid)
-    if shift_min_px is not None:
-        amp = np.maximum(amp, 2.0 * np.asarray(shift_min_px, float))
-    off = amp[:, None] * (jit[:, 2] - 0.5) + 1j * ((jit[:, 1] - 0.5) * hei)
+    off = (2.0 * shift_fraction) * np.array(wid)[:, None] * (jit[:, 2] - 0.5) + 1j * ((jit[:, 1] - 0.5) * hei)
     z0 = cen + np.exp(1j * ang) * off  # (R, n) line centres: shift along the opening, offset along the plates
     steps = _steps_matrix(wid)  # (R, L), from the short side (w/2) to the centre line (0)
     L = steps.shape[1]
@@ -211,11 +206,7 @@ def quality_batch(rects, view: ObjectView, intr: CameraIntrinsics, rng: np.rando
     ``rng`` (same draws, same order); vectorised over all pairs at once.
     """
     nr, n = len(rects), n_pairs
-    shift_min = None
-    if SHIFT_MIN_M > 0:
-        shift_min = [SHIFT_MIN_M / (d * math.hypot(math.cos(r.angle_rad) / intr.fx, math.sin(r.angle_rad) / intr.fy))
-                     for r, d in zip(rects, ref_depths_m)]
-    c1, c2, ok = find_contacts_batch(rects, view, rng, n, angle_jitter_rad, shift_fraction, shift_min)
+    c1, c2, ok = find_contacts_batch(rects, view, rng, n, angle_jitter_rad, shift_fraction)
     scores = np.zeros((nr, n))
     idx = np.flatnonzero(ok)  # into the flattened (R, n)
     k = idx.size

@@ -83,3 +83,29 @@ def test_tilted_surface_normal():
     n = ps.surface_normal(rect, view, INTR, 0.8)
     expect = np.array([0.2, 0, -1]) / math.sqrt(1.04)
     np.testing.assert_allclose(n, expect, atol=2e-3)
+
+
+def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
+    """A tall object: mid-height would be out of the fingers' reach, so the grasp is finger_depth_m below the top."""
+    m = np.zeros((480, 640), bool)
+    m[220:260, 300:340] = True
+    depth = np.full(m.shape, 1.0, np.float32)  # the table, 1 m away
+    depth[m] = 0.75  # a 25 cm tall box
+    view = ObjectView(m, depth)
+    rect = GraspRectangle((320.0, 240.0), 0.0, 50.0, 25.0)
+    plane = (0.0, 0.0, -1.0, 1.0)  # z = 1 m, normal toward the camera
+    for fd in (0.03, 0.06):
+        pos, _, _, R = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=fd), support_plane=plane)
+        assert pos[2] == pytest.approx(0.75 + fd, abs=1e-9)
+        np.testing.assert_allclose(ps.project(np.asarray(pos), INTR), rect.center_px, atol=1e-9)
+    # fingers longer than half the height: mid-height again
+    pos, _, _, _ = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=0.2), support_plane=plane)
+    assert pos[2] == pytest.approx(0.875, abs=1e-9)
+    # off the optical axis the reach is measured along the approach (top-down, z), not along the ray
+    off = GraspRectangle((500.0, 240.0), 0.0, 50.0, 25.0)
+    m2 = np.zeros_like(m)
+    m2[220:260, 480:520] = True
+    d2 = np.where(m2, np.float32(0.75), np.float32(1.0))
+    pos, _, _, R = ps.grasp_pose(off, 0.75, ObjectView(m2, d2), INTR, GripperSpec(finger_depth_m=0.04), support_plane=plane)
+    assert R[:, 2] == pytest.approx([0, 0, 1], abs=1e-6)
+    assert pos[2] - 0.75 == pytest.approx(0.04, abs=1e-9)

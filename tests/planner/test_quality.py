@@ -135,3 +135,57 @@ def test_outline_gradient_direct_windows_equal_the_filtered_field(centre):
         assert np.array_equal(norm > 0, ok)
         np.testing.assert_allclose(-gx[ok] / norm[ok], nu[ok], atol=1e-12)
         np.testing.assert_allclose(-gy[ok] / norm[ok], nv[ok], atol=1e-12)
+
+
+def _tilted_box_mask(tilt_deg, u_off_m=0.12, half=(0.02, 0.05), dist=0.7):
+    """A flat 2*half[0] x 2*half[1] m box top (x by in-plane y) in a support plane tilted ``tilt_deg`` about x.
+
+    Returns (mask, depth, up, ref_depth, centre_px): depth = z of that plane at every pixel (what
+    the camera sees of the top), up = the plane's unit normal (toward the camera).
+    """
+    import cv2
+
+    a = math.radians(tilt_deg)
+    up = np.array([0.0, -math.sin(a), -math.cos(a)])
+    e_plate = np.array([0.0, math.cos(a), -math.sin(a)])  # in-plane, perpendicular to x
+    c3 = np.array([u_off_m, 0.0, dist])
+    corners = [c3 + sx * half[0] * np.array([1.0, 0, 0]) + sy * half[1] * e_plate for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    uv = np.array([[INTR.fx * p[0] / p[2] + INTR.cx, INTR.fy * p[1] / p[2] + INTR.cy] for p in corners])
+    m = np.zeros((480, 640), np.uint8)
+    cv2.fillConvexPoly(m, np.rint(uv * 16).astype(np.int32), 1, lineType=cv2.LINE_8, shift=4)
+    v, u = np.mgrid[0:480, 0:640]
+    ray_up = ((u - INTR.cx) / INTR.fx) * up[0] + ((v - INTR.cy) / INTR.fy) * up[1] + up[2]
+    depth = (float(up @ c3) / ray_up).astype(np.float32)
+    cen = (INTR.fx * c3[0] / c3[2] + INTR.cx, INTR.fy * c3[1] / c3[2] + INTR.cy)
+    return m.astype(bool), depth, up, float(c3[2]), cen
+
+
+@pytest.mark.parametrize("tilt", [0.0, 30.0, 52.0])
+@pytest.mark.parametrize("across", ["x", "tilted"])
+def test_ideal_antipodal_pair_scores_one_on_a_tilted_support(tilt, across):
+    """The plates close parallel to a tilted support: contacts and normals in the plane through the top (module doc).
+
+    Across the tilted direction the contacts' depths differ by more than ``DEPTH_TOLERANCE_M``
+    (52 degrees: ~3 cm over 4 cm); the camera-plane reading scored such a correct grasp ~0.4.
+    """
+    half = (0.02, 0.05) if across == "x" else (0.05, 0.02)
+    m, depth, up, z, cen = _tilted_box_mask(tilt, half=half)
+    view = ObjectView(m, depth)
+    ys = np.flatnonzero(m.any(axis=1))
+    xs = np.flatnonzero(m.any(axis=0))
+    ang, w = (0.0, xs[-1] - xs[0] + 16.0) if across == "x" else (math.pi / 2, ys[-1] - ys[0] + 16.0)
+    r = GraspRectangle(cen, ang, float(w), 10.0)
+    s = q.quality(r, view, INTR, np.random.default_rng(0), 200, z, up, angle_jitter_rad=0.0, shift_fraction=0.0)
+    assert s > 0.97  # the camera-plane reading: 0.38 at 52 degrees across the tilt
+    s = q.quality(r, view, INTR, np.random.default_rng(0), 100, z, up)
+    assert s > 0.95
+    bad = GraspRectangle(cen, ang + math.pi / 4, float(w), 10.0)  # 45 degrees off: the plates meet corners
+    assert q.quality(bad, view, INTR, np.random.default_rng(0), 100, z, up) < 0.8
+
+
+def test_support_plane_facing_the_camera_equals_the_camera_reading():
+    view = _view(_box())
+    r = GraspRectangle((322, 243), 0.1, 58.0, 29.0)
+    a = q.quality(r, view, INTR, np.random.default_rng(3), 100, 0.8)
+    b = q.quality(r, view, INTR, np.random.default_rng(3), 100, 0.8, np.array([0.0, 0.0, -1.0]))
+    assert b == pytest.approx(a, abs=1e-9)

@@ -439,3 +439,53 @@ def test_gripper_spec_new_fields_are_validated():
     assert e.value.field == "gripper.clearance_m"
     with pytest.raises(PlannerInputError):
         GripperSpec(max_opening_m=0.05, clearance_m=0.03)
+
+
+# --- background mode: the empty table's plane and heights on demand ----------------------------------
+
+
+def test_background_mode_fits_the_table_once_and_gives_heights():
+    from service.planner.segment import background_support
+
+    bg, _ = render(noise_m=0.0005, seed=1)
+    fr, truth = render([BOX, DISC], noise_m=0.0005, seed=7)
+    seg = segment(fr, INTR, PlannerParams(), background=bg)
+    assert seg.method == "background" and seg.n_objects == 2 and seg.height_m is None
+    n, d = _plane()
+    a, b, c, dd = seg.support_plane
+    assert np.dot([a, b, c], n) > math.cos(math.radians(0.5)) and dd == pytest.approx(d, abs=0.003)
+    assert background_support(bg, INTR) is seg.support  # cached per background frame and intrinsics
+    box = np.flatnonzero(truth[0])
+    hb = seg.support.heights(fr.depth_m, box)
+    assert hb.shape == box.shape and abs(float(np.median(hb)) - BOX["height_m"]) < 0.003
+    full = seg.support.heights(fr.depth_m)
+    np.testing.assert_allclose(full.reshape(-1)[box], hb, atol=1e-6)
+    assert abs(float(np.median(full[truth[1]])) - DISC["height_m"]) < 0.003
+    assert abs(float(np.median(full[~(truth[0] | truth[1])]))) < 0.002
+    d2 = fr.depth_m.copy()
+    d2[truth[0]] = np.nan
+    assert np.isnan(seg.support.heights(d2, box)).all()
+    flat_bg = RGBDFrame(bg.rgb, np.zeros_like(bg.depth_m))  # no depth in the background: no plane, as before
+    seg0 = segment(fr, INTR, PlannerParams(), background=flat_bg)
+    assert seg0.support_plane is None and seg0.support is None and seg0.n_objects == 2
+
+
+def test_upright_object_is_gripped_at_its_top_with_a_background():
+    """Background mode: the heights from the empty table's plane give the same reachable top as plane mode."""
+    from service.planner import GripperSpec, plan
+
+    tall = dict(kind="box", center=(280, 240), size=(40, 40), angle=0, height_m=0.10, rgb=(40, 60, 160))
+    plate = dict(kind="box", center=(360, 240), size=(120, 40), angle=0, height_m=0.012, rgb=(40, 60, 160))
+    fr, truth = render([plate, tall], tilt_deg=0.0, noise_m=0.0005, seed=3)
+    bg, _ = render(tilt_deg=0.0, noise_m=0.0005, seed=4)
+    res = plan(fr, INTR, GripperSpec(finger_depth_m=0.04), background=bg)
+    assert res.segmentation_method == "background" and res.n_objects == 1
+    u, v = res.best.candidate.rect.center_px
+    assert 258 <= u <= 302 and 218 <= v <= 262, (u, v)
+    assert res.objects[0].points_px[:, 0].max() <= 302  # the fit sampled the block's top only
+    res2 = plan(fr, INTR, GripperSpec(finger_depth_m=0.5), background=bg)
+    assert (res2.objects[0].points_px[:, 0] > 305).mean() > 0.5  # fingers reach everything: the whole object
+    # a flat object is its own band: the whole mask is sampled
+    fr3, t3 = render([BOX], tilt_deg=0.0, noise_m=0.0005, seed=5)
+    res3 = plan(fr3, INTR, GripperSpec(finger_depth_m=0.04), background=bg)
+    assert res3.n_objects == 1 and res3.best is not None
