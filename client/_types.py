@@ -514,7 +514,8 @@ class GraspInfo:
 class CandidateInfo:
     """One rectangle of one Gaussian component of one fit, with the rules it broke (none = proper).
 
-    ``quality`` is ``None`` when S(R) was not scored (an earlier rule already failed).
+    ``quality`` is ``None`` when S(R) was not scored (an earlier rule already failed);
+    ``width_m`` is ``None`` when there is no valid depth under the rectangle (rule ``depth``).
     """
 
     rect: RectPx
@@ -522,7 +523,7 @@ class CandidateInfo:
     k: int
     component: int
     object_id: int
-    width_m: float
+    width_m: float | None
     failures: tuple[RuleFailureInfo, ...] = ()
 
     def __post_init__(self) -> None:
@@ -532,7 +533,10 @@ class CandidateInfo:
         _set(self, "k", _int("candidate.k", self.k, 1, 1024))
         _set(self, "component", _int("candidate.component", self.component, 0, 1024))
         _set(self, "object_id", _int("candidate.object_id", self.object_id, 0, 2**31))
-        _set(self, "width_m", _nonneg("candidate.width_m", self.width_m))
+        w = _opt_num("candidate.width_m", self.width_m)
+        if w is not None and w < 0:
+            raise SchemaError("candidate.width_m", f"must be >= 0 or null, got {w!r}")
+        _set(self, "width_m", w)
         f = tuple(self.failures) if isinstance(self.failures, (list, tuple)) else self.failures
         if not isinstance(f, tuple) or not all(isinstance(x, RuleFailureInfo) for x in f):
             raise SchemaError("candidate.failures", "must be a sequence of RuleFailureInfo")

@@ -100,7 +100,7 @@ GRASP = {
         "position_m": _vec3,
         "quaternion_xyzw": _vec4,
         "width_m": _num,
-        "quality": _num,
+        "quality": _nullable(_num),
         "object_id": {"type": "integer"},
         "viable": {"type": "boolean"},
         "rect": RECT,
@@ -115,11 +115,11 @@ CANDIDATE = {
     "required": ["rect", "quality", "k", "component", "object_id", "width_m", "failures"],
     "properties": {
         "rect": RECT,
-        "quality": _num,
+        "quality": _nullable(_num),
         "k": {"type": "integer"},
         "component": {"type": "integer"},
         "object_id": {"type": "integer"},
-        "width_m": _num,
+        "width_m": _nullable(_num),
         "failures": {
             "type": "array",
             "items": {
