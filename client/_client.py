@@ -139,8 +139,10 @@ def _parse_url(url: str) -> tuple[str, dict[str, Any]]:
         for e in endpoints:
             if "/" not in e:
                 raise InvalidRequest("url", f"zenoh endpoint {e!r} needs a protocol, e.g. tcp/127.0.0.1:7447")
-        return "zenoh", {"endpoints": endpoints, "mode": q.get("mode", "peer"), "config_path": q.get("config"),
-                         "shm": q.get("shm") == "1"}
+        opts: dict[str, Any] = {"endpoints": endpoints, "mode": q.get("mode", "peer"), "config_path": q.get("config")}
+        if "shm" in q:
+            opts["shm"] = q["shm"] == "1"
+        return "zenoh", opts
     raise InvalidRequest("url", f"unsupported URL {url!r}; use 'zenoh', 'zenoh://tcp/127.0.0.1:7447' or 'http://127.0.0.1:8000'")
 
 
@@ -164,7 +166,7 @@ class _Base:
             from client._zenoh import ZenohTransport  # noqa: PLC0415 - lazy: zenoh only when used
 
             self._t = ZenohTransport(opts["endpoints"], mode=opts["mode"], config_path=opts["config_path"],
-                                     shm=bool(zenoh_shm) or opts["shm"])
+                                     shm=bool(zenoh_shm) or opts.get("shm", False))
 
     def replicas(self) -> list[str]:
         """Replica ids discovered through liveliness (zenoh); [] over HTTP."""

@@ -8,6 +8,12 @@ Starts real replicas (subprocesses, loopback, free ports) and measures, for a
 * ``zenoh`` / ``http_binary`` / ``http_json``: sequential round trips with one
   worker; overhead = round trip − the ``plan`` time the service reported for
   that same request (paired, then the median);
+* ``zenoh_shm``: as ``zenoh`` but the request bytes go into a zenoh SHM
+  buffer first (the SDK's opt-in ``zenoh_shm=True``; its copy into SHM is
+  inside the timed round trip). Measured alternating request by request with
+  ``zenoh`` (same session, same service) so both see the same machine load.
+  Note: plain ``zenoh`` already travels over shared memory on loopback
+  (zenoh's default ``transport_optimization``);
 * ``throughput``: requests/s with 1 and 2 workers under 4 concurrent Zenoh
   clients, on the heavier no-background frame (plane fit) so that planning,
   not the load generator, is what is measured; with ``worker_ms_p50`` (the
@@ -68,7 +74,7 @@ def _zenoh_session(endpoint: str):
     return zenoh.open(conf)
 
 
-def _zenoh_call(session, key: str, body: bytes, ct: str) -> tuple[bytes, str]:
+def _zenoh_call(session, key: str, body: Any, ct: str) -> tuple[bytes, str]:
     for r in session.get(key, payload=body, encoding=ct, timeout=10):
         if r.ok is not None:
             return r.ok.payload.to_bytes(), str(r.ok.encoding)
@@ -77,20 +83,27 @@ def _zenoh_call(session, key: str, body: bytes, ct: str) -> tuple[bytes, str]:
 
 
 def _series(call: Callable[[], tuple[bytes, str]], n: int) -> dict[str, float]:
-    rtt, plan, over = [], [], []
+    return _alternating({"x": call}, n)["x"]
+
+
+def _alternating(calls: dict[str, Callable[[], tuple[bytes, str]]], n: int) -> dict[str, dict[str, float]]:
+    """``n`` timed round trips of each call (after 3 warm-ups), interleaved request by request."""
+    acc: dict[str, tuple[list[float], list[float], list[float]]] = {k: ([], [], []) for k in calls}
     for i in range(n + 3):
-        t = time.perf_counter()
-        body, ct = call()
-        dt = (time.perf_counter() - t) * 1e3
-        resp = decode_response(body, ct)
-        if i < 3:
-            continue  # warm-up
-        p = resp.timings_ms.get("plan", float("nan"))
-        rtt.append(dt)
-        plan.append(p)
-        over.append(dt - p)
-    return {"n": n, "rtt_ms_p50": _pct(rtt, 50), "plan_ms_p50": _pct(plan, 50), "overhead_ms_p50": _pct(over, 50),
-            "overhead_ms_p90": _pct(over, 90)}
+        for name, call in calls.items():
+            t = time.perf_counter()
+            body, ct = call()
+            dt = (time.perf_counter() - t) * 1e3
+            resp = decode_response(body, ct)
+            if i < 3:
+                continue  # warm-up
+            p = resp.timings_ms.get("plan", float("nan"))
+            rtt, plan, over = acc[name]
+            rtt.append(dt)
+            plan.append(p)
+            over.append(dt - p)
+    return {k: {"n": n, "rtt_ms_p50": _pct(rtt, 50), "plan_ms_p50": _pct(plan, 50), "overhead_ms_p50": _pct(over, 50),
+                "overhead_ms_p90": _pct(over, 90)} for k, (rtt, plan, over) in acc.items()}
 
 
 def measure_latency(n: int = 60, background: bool = True) -> dict[str, Any]:
@@ -111,10 +124,21 @@ def measure_latency(n: int = 60, background: bool = True) -> dict[str, Any]:
             pl.append(r.timings_ms["plan"])
     out["in_process"] = {"handler_ms_p50": _pct(tot, 50), "plan_ms_p50": _pct(pl, 50)}
     with ServiceProcess(workers=1) as svc:
+        import zenoh
+
+        from client._zenoh import ShmWriter
+
         zs = _zenoh_session(svc.zenoh_endpoint)
+        shm = ShmWriter(zenoh)
         try:
             time.sleep(0.5)
-            out["zenoh"] = _series(lambda: _zenoh_call(zs, "grasp/v1/plan", b_bin, CONTENT_TYPE_BINARY), n)
+            res = _alternating({
+                "zenoh": lambda: _zenoh_call(zs, "grasp/v1/plan", b_bin, CONTENT_TYPE_BINARY),
+                "zenoh_shm": lambda: _zenoh_call(zs, "grasp/v1/plan", shm.payload(b_bin), CONTENT_TYPE_BINARY),
+            }, n)
+            out["zenoh"] = res["zenoh"]
+            out["zenoh_shm"] = {**res["zenoh_shm"], "shm_used": shm.used, "shm_fallbacks": shm.fallbacks,
+                                "shm_reason": shm.reason}
         finally:
             zs.close()
         with httpx.Client(base_url=svc.http_url, timeout=10) as hc:

@@ -12,12 +12,19 @@ string; neither -> the binary magic is sniffed). Replies: ``reply`` with the
 encoded PlanResponse (encoding = its content type) or ``reply_err`` with the
 encoded ErrorInfo (JSON, encoding ``application/json``).
 
-Copies, decided here (eclipse-zenoh 1.10): ``ZBytes`` has no buffer
+Copies, decided here (eclipse-zenoh 1.10.2): ``ZBytes`` has no buffer
 protocol, so ``payload.to_bytes()`` (one copy) is the only way to the bytes,
 and the pool copies them once more into the worker's shared-memory slot.
-Zenoh's own shared memory (``zenoh.shm``) would carry a loopback payload
-without the TCP copies, but every class of it is marked unstable in this
-release (and ``ZShm`` again only offers ``bytes()``), so it is not used.
+An SHM payload does not change that: ``payload.as_shm()`` gives a ``ZShm``
+that again offers only ``bytes()``. Zenoh's shared-memory *transport* is on
+by default (``transport/shared_memory``, with ``transport_optimization``:
+payloads > 3 KiB from a same-host peer arrive through SHM, not TCP) and this
+config leaves it so: on loopback it halves the transfer (4.3 MB request:
+~5.4 ms round-trip overhead with it disabled, ~3.1 ms with it). There is
+no separate setting for it: a ``--zenoh-config`` file may still set
+``transport/shared_memory/enabled``. Replies (~1.2 kB) are below zenoh's SHM
+threshold and are sent as they are; building them in SHM would gain nothing.
+The SDK's opt-in ``zenoh_shm=True`` (client side only) saves one more copy.
 
 The Zenoh callback only copies the payload and hands it to the worker pool;
 the reply is sent from the pool's completion (a reader thread), so a slow

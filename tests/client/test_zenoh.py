@@ -142,3 +142,53 @@ def test_validation_happens_before_sending(small_scene):
             gc.plan(small_scene.rgb, small_scene.depth_m[:-1], small_scene.intrinsics)
         assert e.value.field == "depth_m" and "intrinsics" in e.value.message
         assert time.monotonic() - t0 < 0.5  # no network wait: rejected locally
+
+
+# ------------------------------------------------------------ opt-in zenoh shared memory (unstable zenoh.shm)
+def test_shm_option_from_url_and_keyword(replicas):
+    a = replicas("A")
+    with GraspClient(_url(a) + "?shm=1", timeout_s=5) as gc:
+        assert gc._t.shm is not None
+    with GraspClient(_url(a), timeout_s=5, zenoh_shm=True) as gc:
+        assert gc._t.shm is not None
+    with GraspClient(_url(a), timeout_s=5) as gc:
+        assert gc._t.shm is None
+    with pytest.raises(InvalidRequest) as e:
+        GraspClient(_url(a) + "?shm=yes")
+    assert e.value.field == "url" and "shm must be 0 or 1" in str(e.value)
+
+
+def test_shm_payload_gives_the_same_answer(replicas, small_scene):
+    a = replicas("A")
+    with GraspClient(_url(a), timeout_s=5) as plain, GraspClient(_url(a), timeout_s=5, zenoh_shm=True) as fast:
+        fast._t.shm.min_bytes = 0  # the 64x48 frame is below the default threshold
+        r_plain = _plan(plain, small_scene, request_id="same")
+        r_fast = _plan(fast, small_scene, request_id="same")
+        assert fast._t.shm.used == 1 and fast._t.shm.fallbacks == 0, fast._t.shm.reason
+    assert r_fast == r_plain
+
+
+def test_shm_falls_back_to_the_plain_payload(replicas, small_scene):
+    from client._zenoh import ShmWriter
+
+    a = replicas("A")
+    with GraspClient(_url(a), timeout_s=5, zenoh_shm=True) as gc:
+        # a pool that /dev/shm cannot hold: the writer refuses to create it and every request goes plain
+        gc._t.shm = ShmWriter(gc._t._zenoh, pool_bytes=1 << 50, min_bytes=0)
+        r1 = _plan(gc, small_scene, request_id="fb")
+        r2 = _plan(gc, small_scene, request_id="fb")
+        assert gc._t.shm.disabled and "free" in gc._t.shm.reason
+        assert gc._t.shm.used == 0 and gc._t.shm.fallbacks == 2
+        # a body larger than the pool: plain payload for that request, no error
+        gc._t.shm = ShmWriter(gc._t._zenoh, pool_bytes=4096, min_bytes=0)
+        r3 = _plan(gc, small_scene, request_id="fb")
+        assert gc._t.shm.used == 0 and gc._t.shm.fallbacks == 1
+    assert r1 == r2 == r3 and r1.request_id == "fb"
+
+
+def test_shm_url_option_parsing():
+    from client._client import _parse_url
+
+    assert _parse_url("zenoh://tcp/127.0.0.1:7447?shm=1")[1]["shm"] is True
+    assert _parse_url("zenoh://tcp/127.0.0.1:7447?shm=0&mode=client")[1]["shm"] is False
+    assert "shm" not in _parse_url("zenoh")[1]
