@@ -177,6 +177,15 @@ class _Base:
             return encode_request(dataclasses.replace(req, deadline_ms=max(remaining_s, 0.001) * 1000.0), self.binary)
         return rebuild
 
+    def _prepare_arrays(self, rgb, depth_m, intrinsics, background_rgb, background_depth_m, mask, gripper, params,
+                        deadline_s, request_id) -> tuple[bytes, float, PlanRequest]:
+        """Build (validating client-side) and encode the request of ``plan()``."""
+        req = build_request(rgb, depth_m, intrinsics, background_rgb=background_rgb,
+                            background_depth_m=background_depth_m, mask=mask, gripper=gripper, params=params,
+                            deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
+                            request_id=request_id)
+        return self._prepare(req, None, check=False)
+
     def _prepare(self, req: PlanRequest, deadline_s: float | None, check: bool = True) -> tuple[bytes, float, PlanRequest]:
         if not isinstance(req, PlanRequest):
             raise InvalidRequest("request", f"must be a PlanRequest, got {type(req).__name__}")
@@ -217,11 +226,8 @@ class GraspClient(_Base):
              params: Mapping[str, ParamValue] | None = None, deadline_s: float | None = None,
              request_id: str | None = None) -> PlanResponse:
         """Plan grasps for one RGB-D frame (uint8 HxWx3 RGB, float32 HxW metres) and return the typed response."""
-        req = build_request(rgb, depth_m, intrinsics, background_rgb=background_rgb,
-                            background_depth_m=background_depth_m, mask=mask, gripper=gripper, params=params,
-                            deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
-                            request_id=request_id)
-        body, deadline, req = self._prepare(req, None, check=False)
+        body, deadline, req = self._prepare_arrays(rgb, depth_m, intrinsics, background_rgb, background_depth_m,
+                                                   mask, gripper, params, deadline_s, request_id)
         return self._check(req, self._t.request(body, self.content_type, deadline, self._rebuild(req)))
 
     def plan_request(self, req: PlanRequest, *, deadline_s: float | None = None) -> PlanResponse:
@@ -252,11 +258,8 @@ class AsyncGraspClient(_Base):
                    params: Mapping[str, ParamValue] | None = None, deadline_s: float | None = None,
                    request_id: str | None = None) -> PlanResponse:
         """Plan grasps for one RGB-D frame; see :meth:`GraspClient.plan`."""
-        req = build_request(rgb, depth_m, intrinsics, background_rgb=background_rgb,
-                            background_depth_m=background_depth_m, mask=mask, gripper=gripper, params=params,
-                            deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
-                            request_id=request_id)
-        body, deadline, req = self._prepare(req, None, check=False)
+        body, deadline, req = self._prepare_arrays(rgb, depth_m, intrinsics, background_rgb, background_depth_m,
+                                                   mask, gripper, params, deadline_s, request_id)
         return self._check(req, await self._t.request_async(body, self.content_type, deadline, self._rebuild(req)))
 
     async def plan_request(self, req: PlanRequest, *, deadline_s: float | None = None) -> PlanResponse:
