@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ObjectView", "unit_grid", "NORMAL_RADIUS_PX"]
+__all__ = ["ObjectView", "flat_in_box", "unit_grid", "NORMAL_RADIUS_PX"]
 
 NORMAL_RADIUS_PX = 3
 _KX = np.arange(-NORMAL_RADIUS_PX, NORMAL_RADIUS_PX + 1, dtype=np.float32)
@@ -26,6 +26,20 @@ _PLATE_GRIDS: dict[tuple[int, int], np.ndarray] = {}
 _WDY, _WDX = (a.reshape(-1) for a in np.mgrid[-NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1, -NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1])
 _DIRECT_MAX = 256  # up to this many pixels, windows are summed directly (one rectangle's contacts)
 _WXY = np.stack([_WDX, _WDY], axis=1).astype(np.float64)  # window offsets (dx, dy) as the weights of gx, gy
+
+
+def flat_in_box(mask: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+    """``np.flatnonzero(mask)`` when every True pixel lies in ``box`` = (y0, y1, x0, x1), half-open (sorted, intp)."""
+    y0, y1, x0, x1 = box
+    nz = np.flatnonzero(mask[y0:y1, x0:x1])
+    if x1 - x0 == mask.shape[1]:
+        return nz + y0 * mask.shape[1]
+    r, c = np.divmod(nz, x1 - x0)
+    r += y0
+    r *= mask.shape[1]
+    r += c
+    r += x0
+    return r
 
 
 def unit_grid(ns: int, nt: int) -> tuple[np.ndarray, np.ndarray]:
@@ -53,8 +67,9 @@ class ObjectView:
     """One object of one frame, ready for fast look-ups (see module doc)."""
 
     def __init__(self, mask: np.ndarray, depth_m: np.ndarray, collide_mask: np.ndarray | None = None,
-                 flat: np.ndarray | None = None):
-        """``flat``: the mask's sorted row-major pixel indices when the caller has them (else computed)."""
+                 flat: np.ndarray | None = None, box: tuple[int, int, int, int] | None = None):
+        """``flat``: the mask's sorted row-major pixel indices when the caller has them (else computed);
+        ``box``: (y0, y1, x0, x1), half-open, a box holding every mask pixel: ``flat`` is then found in it."""
         self.mask = mask
         self.depth = depth_m
         self.collide = mask if collide_mask is None else collide_mask
@@ -62,7 +77,9 @@ class ObjectView:
         self.wh_max = np.array([self.w - 1, self.h - 1], np.float32)
         self._wh_max64 = np.array([self.w - 1.0, self.h - 1.0])
         self._flat_w = np.array([1.0, float(self.w)])
-        self.flat = np.flatnonzero(mask) if flat is None else flat
+        if flat is None:
+            flat = np.flatnonzero(mask) if box is None else flat_in_box(mask, box)
+        self.flat = flat
         self.mask_flat = mask.reshape(-1)
         self.depth_flat = depth_m.reshape(-1)
         self.collide_flat = self.collide.reshape(-1)

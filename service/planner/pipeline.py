@@ -10,9 +10,12 @@ Decisions where the paper is silent:
     * Largest K: ``params.k_max`` (6). When no K gives a proper rectangle the
       result still lists every candidate as a non-viable grasp, ranked by
       S(R), and ``message`` says why.
-    * Randomness: one ``np.random.default_rng([params.seed, object_id])`` per
-      object drives point sampling, EM initialisation and the S(R) draws, so
-      equal inputs give equal outputs.
+    * Randomness: per object, ``np.random.default_rng([params.seed, object_id])``
+      drives point sampling and EM initialisation, and a second stream,
+      ``default_rng([params.seed, object_id, 1])``, the S(R) draws, so equal
+      inputs give equal outputs and the fits do not depend on how many
+      rectangles were scored (``score_all_candidates`` or a change to the
+      rules leaves every K's mixture as it was).
     * S(R) is computed only for rectangles that passed the width and
       collision rules, unless ``params.score_all_candidates``; the others get
       ``quality = NaN`` and list the rules they broke. The rectangles of one
@@ -130,8 +133,9 @@ def _validate(frame, intrinsics, gripper, params, background) -> None:
         if background.rgb.shape != frame.rgb.shape:
             raise PlannerInputError("background", f"is {background.width}×{background.height} but the frame is {frame.width}×{frame.height}")
     d = frame.depth_m
-    coarse = d[::8, ::8]
-    if not np.any(coarse > 0):  # NaN compares False
+    # fast paths first (same outcome): the middle row (contiguous: ~40 cache lines where the strided
+    # 8x8 grid reads ~4800 of a frame not in cache, ~40 us), then that grid, then every pixel
+    if not np.any(d[d.shape[0] // 2] > 0) and not np.any(d[::8, ::8] > 0):  # NaN compares False
         if not np.any(d > 0):
             raise PlannerInputError("depth_m", "has no valid pixel (all 0, negative or NaN); check the depth file and --depth-scale")
 
@@ -150,7 +154,15 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
     t_seg = time.perf_counter()
     tm = {"fit": 0.0, "rectangles": 0.0, "quality": 0.0, "pose": 0.0}
     masks = tuple(seg.object_masks)
-    collide_mask = masks[0] if len(masks) == 1 else (seg.labels > 0 if masks else None)
+    boxes = getattr(seg, "object_boxes", None)  # background mode: each mask's bounding box (speed only)
+    if len(masks) == 1 or not masks:
+        collide_mask = masks[0] if masks else None
+    elif boxes is not None:  # = labels > 0, without building the full-frame labels
+        collide_mask = np.zeros(masks[0].shape, bool)
+        for mb, (y0, y1, x0, x1) in zip(masks, boxes):
+            collide_mask[y0:y1, x0:x1] |= mb[y0:y1, x0:x1]
+    else:
+        collide_mask = seg.labels > 0
     plane = getattr(seg, "support_plane", None)
     up = None
     if plane is not None:
@@ -170,9 +182,11 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
     for obj_id, m in enumerate(masks, start=1):
         t0 = time.perf_counter()
         rng = np.random.default_rng([params.seed, obj_id])
+        rng_q = np.random.default_rng([params.seed, obj_id, 1])  # S(R) draws: their own stream (module doc)
         top = _seg_mod().reachable_top(m, hgt, gripper.finger_depth_m, params.min_object_px, collide_mask) \
             if hgt is not None else None
-        view = ObjectView(m, depth, collide_mask) if top is None else ObjectView(top[0], depth, top[1])
+        box = boxes[obj_id - 1] if boxes is not None else None
+        view = ObjectView(m, depth, collide_mask, box=box) if top is None else ObjectView(top[0], depth, top[1])
         if hgt is None and sup is not None:
             hs = sup.heights(depth, view.flat[::_HEIGHT_SCREEN_STEP])  # screening: every 8th pixel (module doc)
             if hs.size and float(np.fmax.reduce(hs)) - float(np.fmin.reduce(hs)) > gripper.finger_depth_m:
@@ -192,7 +206,8 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
         feats = _mx.prepare(pts)
         tm["fit"] += time.perf_counter() - t0
-        border = _touches_border(m)
+        border = _touches_border(m) if box is None else (box[0] == 0 or box[2] == 0 or box[1] == m.shape[0]
+                                                         or box[3] == m.shape[1])
         if border:
             notes.append(f"object {obj_id} touches the image border; its shape is incomplete")
         fits: list[FitTrace] = []
@@ -225,7 +240,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
             tm["rectangles"] += t1 - t0
             # S(R) only where it can matter (params.score_all_candidates); one batched call per K, same draws
             need = [i for i in range(k) if d_ats[i] is not None and (not fails_k[i] or params.score_all_candidates)]
-            scores = dict(zip(need, _q.quality_batch([rects[i] for i in need], view, intrinsics, rng, params.n_pairs,
+            scores = dict(zip(need, _q.quality_batch([rects[i] for i in need], view, intrinsics, rng_q, params.n_pairs,
                                                      [d_ats[i] for i in need], up))) if need else {}
             any_proper = False
             for i in range(k):

@@ -21,9 +21,16 @@ Three ways in, one result type (:class:`Segmentation`):
       (absdiff, squared-term LUTs in fixed point where s^2 = 100, saturating
       sums, a 3x3 opening and closing, 16-bit connected components); the
       background's decimated copy and valid-depth mask are cached per
-      background object. Measured on one core of a shared 2-vCPU Xeon VM:
-      0.87-0.99 ms (min / p10) for 640x480 under load, of which decimation
-      0.09, Eq. 3 0.35, components 0.10, labels and masks 0.2.
+      background object. Components are labelled only over the bounding box
+      of the object pixels (started on even rows/columns: the same labels and
+      stats as the whole grid); each object's full-size mask is its component
+      upsampled over its own box only, and the H x W int32 ``labels`` are built
+      from the grid labels on first read (``_GridSegmentation``), so the
+      planner, which needs only the masks, never pays for them (~0.1-0.3 ms).
+      Measured on one core of a shared 2-vCPU Xeon VM, benchmark stage
+      "segment" p50 (frames not in cache): 0.71-0.86 ms (was 1.09-1.16 ms);
+      most of what is left is reading the frame (decimation of a 640x480
+      frame not in cache: ~0.3 ms) and Eq. 3 (~0.35 ms).
     * clean-up: 3x3 opening (speckle) then 3x3 closing (pinholes), on the grid; components
       of fewer than ``params.min_object_px`` pixels are dropped; at most
       ``params.max_objects`` are kept, largest first.
@@ -77,12 +84,15 @@ class Segmentation:
     message: str = ""
     height_m: np.ndarray | None = field(default=None, repr=False)
     support: "SupportModel | None" = field(default=None, repr=False)
+    object_boxes: tuple[tuple[int, int, int, int], ...] | None = field(default=None, repr=False)
 
     # ``height_m`` (additive to the contract): H x W float32 height of every pixel above the
     # fitted support surface, metres, NaN where depth is invalid; only for ``method == "plane"``.
     # It lets the pipeline take an object's *top* (what a top-down gripper's fingers reach).
     # ``support`` (additive): with a background frame, the empty table's surface
     # (:class:`SupportModel`): heights on demand, only where the pipeline needs them.
+    # ``object_boxes`` (additive, speed only): per object, its mask's bounding box (y0, y1, x0, x1),
+    # half-open, full-size pixels, when segmentation knows it (background mode); None otherwise.
 
     @property
     def n_objects(self) -> int:
@@ -153,6 +163,86 @@ def _from_stats(n, lab, stats, scale, min_px, max_objects, method, plane, empty_
     labels = remap.astype(np.int32)
     masks = tuple(remap == k for k in range(1, len(order) + 1))
     return Segmentation(labels, masks, method, plane, "")
+
+
+class _GridSegmentation(Segmentation):
+    """A background-mode :class:`Segmentation` whose full-frame ``labels`` are built on first read.
+
+    Speed only (same values): the pipeline needs only the per-object masks, which are
+    upsampled over each object's bounding box (:func:`_objects_on_grid`); the H x W
+    int32 label image (1.2 MB at 640x480, ~0.1-0.3 ms to upsample and widen) is made
+    from the grid labels only when something reads ``labels``.
+    """
+
+    def _get_labels(self) -> np.ndarray:
+        d = self.__dict__
+        lab = d.get("_labels")
+        if lab is None:
+            lab = d["_labels"] = d.pop("_labels_fn")()
+        return lab
+
+    def _set_labels(self, value) -> None:  # the dataclass __init__ sets the field once
+        self.__dict__["_labels"] = value
+
+    labels = property(_get_labels, _set_labels)
+
+    def __reduce__(self):  # pickle / copy as a plain Segmentation, labels built
+        return (Segmentation, (self.labels, self.object_masks, self.method, self.support_plane, self.message,
+                               self.height_m, self.support, self.object_boxes))
+
+
+def _objects_on_grid(n, lab, stats, step, min_px, max_objects, plane, support, empty_message, full_shape,
+                     origin=(0, 0), grid_shape=None):
+    """:func:`_from_stats` for the background path (no veto), with lazy labels and per-box masks.
+
+    Each object's full-size mask is its grid component upsampled by nearest-neighbour
+    (each grid pixel -> a step x step block, as ``cv2.resize`` of the whole label image
+    did) over its bounding box only, into a zeroed H x W mask; ``object_boxes`` gives the
+    boxes (y0, y1, x0, x1), half-open, full-size pixels: the masks' exact extents.
+    ``lab``/``stats`` may be of a crop of the grid at ``origin`` (row, col) of a ``grid_shape`` grid.
+    """
+    oy, ox = origin
+    h, w = full_shape
+    areas = stats[1:, cv2.CC_STAT_AREA].astype(np.int64) * (step * step)
+    order = [i + 1 for i in np.argsort(-areas, kind="stable") if areas[i] >= min_px]
+    n_small = int(np.count_nonzero((areas > 0) & (areas < min_px)))
+    order = order[:max_objects]
+    if not order:
+        msg = empty_message
+        if n_small:
+            msg += f"; {n_small} component(s) smaller than min_object_px={min_px} were dropped"
+        return Segmentation(np.zeros((h, w), np.int32), (), "background", plane, msg, None, support)
+    masks, boxes = [], []
+    for i in order:
+        x0, y0, bw, bh = (int(v) for v in stats[i, :4])
+        crop = lab[y0:y0 + bh, x0:x0 + bw] == i
+        ya, xa = (y0 + oy) * step, (x0 + ox) * step
+        if step > 1:
+            crop = crop.repeat(step, axis=0).repeat(step, axis=1)
+        yb, xb = min(ya + crop.shape[0], h), min(xa + crop.shape[1], w)
+        m = np.zeros((h, w), bool)
+        m[ya:yb, xa:xb] = crop[:yb - ya, :xb - xa]
+        masks.append(m)
+        boxes.append((ya, yb, xa, xb))
+
+    def labels() -> np.ndarray:
+        lut = np.zeros(max(n, 256), np.int32)
+        lut[np.asarray(order)] = np.arange(1, len(order) + 1)
+        g = lut[lab]
+        if grid_shape is not None and g.shape != tuple(grid_shape):
+            full = np.zeros(grid_shape, np.int32)
+            full[oy:oy + g.shape[0], ox:ox + g.shape[1]] = g
+            g = full
+        if step > 1:
+            lh, lw = g.shape
+            g = cv2.resize(g, (lw * step, lh * step), interpolation=cv2.INTER_NEAREST)[:h, :w]
+            if g.shape != (h, w):
+                g = np.pad(g, ((0, h - g.shape[0]), (0, w - g.shape[1])), mode="edge")
+        return np.ascontiguousarray(g, np.int32)
+
+    seg = _GridSegmentation(None, tuple(masks), "background", plane, "", None, support, tuple(boxes))
+    seg.__dict__["_labels_fn"] = labels
+    return seg
 
 
 def _check_mask(mask: np.ndarray, frame: RGBDFrame) -> np.ndarray:
@@ -275,7 +365,8 @@ def background_support(bg: RGBDFrame, intr: CameraIntrinsics) -> SupportModel | 
     The plane is :func:`fit_table_plane`'s on the background's depth. Cached per
     background frame object (weakly, like its decimated copy) and intrinsics;
     a service decodes a new background object per request, so the fit itself
-    must be cheap too (~0.1-0.2 ms).
+    must be cheap too (~0.1-0.2 ms; the benchmark reuses its background objects,
+    so there it hits the cache).
     """
     key = (intr.fx, intr.fy, intr.cx, intr.cy)
     try:
@@ -298,6 +389,8 @@ def background_support(bg: RGBDFrame, intr: CameraIntrinsics) -> SupportModel | 
 
 _TABLE_SAMPLES = 600
 _TABLE_ITERS = 48
+_TABLE_GRID: dict = {}
+_TABLE_DRAWS: dict = {}
 
 
 def fit_table_plane(z: np.ndarray, intr: CameraIntrinsics) -> tuple[float, float, float, float] | None:
@@ -308,25 +401,52 @@ def fit_table_plane(z: np.ndarray, intr: CameraIntrinsics) -> tuple[float, float
     centre-weighted inliers (tolerance 4 mm + 0.8 % of the depth; planes more
     than ~70 degrees from the optical axis refused), then least squares on the
     inliers. No bow correction: the heights it gives only decide what the
-    fingers reach. Deterministic (fixed seed).
+    fingers reach. Deterministic (fixed seed). Speed only (the same numbers as
+    the plain computation, checked in tests/planner/test_segment_speed.py): the
+    grid's pixel terms and centre weights are kept per image size and
+    intrinsics, the 48 draws per number of valid samples, the median by one
+    sort, the cross products written out (~2x faster: ~0.15 instead of ~0.3 ms
+    on the loaded VM).
     """
     h, w = z.shape
     step = max(1, int(round(np.sqrt(h * w / _TABLE_SAMPLES))))
     zz = np.asarray(z[step // 2::step, step // 2::step], np.float64)
-    vs = np.arange(step // 2, h, step, dtype=np.float64)
-    us = np.arange(step // 2, w, step, dtype=np.float64)
     ok = zz > 0  # NaN compares False
-    if np.count_nonzero(ok) < 50:
+    n_ok = np.count_nonzero(ok)
+    if n_ok < 50:
         return None
-    vi, ui = np.nonzero(ok)
-    zs = zz[vi, ui]
-    uo, vo = us[ui], vs[vi]
-    pts = np.stack([zs * (uo - intr.cx) / intr.fx, zs * (vo - intr.cy) / intr.fy, zs], axis=1)
-    wgt = np.exp(-0.5 * (((uo - w / 2) / (0.3 * w)) ** 2 + ((vo - h / 2) / (0.3 * h)) ** 2))
-    tol = 0.004 + 0.008 * float(np.median(zs))
-    idx = np.random.default_rng(0).integers(0, len(pts), size=(_TABLE_ITERS, 3))
+    # speed only (same numbers): the grid's pixel terms per (size, intrinsics), the draws per point count
+    key = (h, w, intr.fx, intr.fy, intr.cx, intr.cy)
+    grid = _TABLE_GRID.get(key)
+    if grid is None:
+        vs = np.arange(step // 2, h, step, dtype=np.float64)
+        us = np.arange(step // 2, w, step, dtype=np.float64)
+        uo, vo = np.meshgrid(us, vs)
+        grid = _TABLE_GRID[key] = (uo.ravel() - intr.cx, vo.ravel() - intr.cy, np.exp(
+            -0.5 * (((uo.ravel() - w / 2) / (0.3 * w)) ** 2 + ((vo.ravel() - h / 2) / (0.3 * h)) ** 2)))
+    gu, gv, wgt = grid
+    zs = zz.ravel()
+    if n_ok < zs.size:
+        sel = ok.ravel()
+        zs, gu, gv, wgt = zs[sel], gu[sel], gv[sel], wgt[sel]
+    pts = np.empty((zs.size, 3))
+    pts[:, 0] = zs * gu / intr.fx
+    pts[:, 1] = zs * gv / intr.fy
+    pts[:, 2] = zs
+    srt = np.sort(zs)
+    m = srt.size // 2
+    zmed = float(srt[m]) if srt.size % 2 else (float(srt[m - 1]) + float(srt[m])) / 2.0  # = np.median
+    tol = 0.004 + 0.008 * zmed
+    idx = _TABLE_DRAWS.get(zs.size)
+    if idx is None:
+        idx = _TABLE_DRAWS[zs.size] = np.random.default_rng(0).integers(0, zs.size, size=(_TABLE_ITERS, 3))
     p0 = pts[idx[:, 0]]
-    nrm = np.cross(pts[idx[:, 1]] - p0, pts[idx[:, 2]] - p0)
+    a = pts[idx[:, 1]] - p0
+    b = pts[idx[:, 2]] - p0
+    nrm = np.empty_like(a)  # a x b, the arithmetic of np.cross
+    nrm[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    nrm[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    nrm[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     ln = np.linalg.norm(nrm, axis=1)
     good = ln > 1e-9
     nrm[good] /= ln[good, None]
@@ -397,14 +517,19 @@ def segment(
         _check_background(background, frame)
         step = 2 if frame.width > 320 and frame.height > 240 else 1
         m = _background_mask(frame, background, params, step)
-        n, lab, stats = _cc(m)
-        seg = _from_stats(n, lab, stats, step, params.min_object_px, params.max_objects, "background", None,
-                          "nothing differs from the background frame (Eq. 3 found no object pixels)", None,
-                          (frame.height, frame.width))
+        # components only over the box of the object pixels (a few % of the grid; the same labels and
+        # stats: the box starts on even rows/columns, so 2x2-block labelling scans it in the same order)
+        bx, by, bw, bh = cv2.boundingRect(m)
+        bx, by = bx & ~1, by & ~1
+        if bw:
+            n, lab, stats = _cc(m[by:by + bh + 1, bx:bx + bw + 1])
+        else:
+            n, lab, stats = 1, np.zeros((1, 1), np.uint16), np.zeros((1, 5), np.int32)
         sup = background_support(background, intrinsics)
-        if sup is None:
-            return seg
-        return Segmentation(seg.labels, seg.object_masks, seg.method, sup.plane, seg.message, None, sup)
+        return _objects_on_grid(n, lab, stats, step, params.min_object_px, params.max_objects,
+                                None if sup is None else sup.plane, sup,
+                                "nothing differs from the background frame (Eq. 3 found no object pixels)",
+                                (frame.height, frame.width), (by, bx), m.shape)
     return segment_plane(frame, intrinsics, params)
 
 

@@ -189,3 +189,34 @@ def test_support_plane_facing_the_camera_equals_the_camera_reading():
     a = q.quality(r, view, INTR, np.random.default_rng(3), 100, 0.8)
     b = q.quality(r, view, INTR, np.random.default_rng(3), 100, 0.8, np.array([0.0, 0.0, -1.0]))
     assert b == pytest.approx(a, abs=1e-9)
+
+
+def test_stratified_lines_cover_every_stratum_once_and_cut_the_spread():
+    """The N lines are a Latin hypercube: each of N strata of every draw holds one line; S(R) varies less over seeds."""
+    for n in (1, 7, 100, 128):
+        st = q._strata(n)
+        assert st.shape == (3, n)
+        for row in st:  # a permutation of 0..n-1 per dimension
+            assert sorted(row.astype(int).tolist()) == list(range(n))
+    # the contacts' offsets along the plates: one line per stratum of the plate length
+    m = _box(u0=250, u1=390, v0=200, v1=280)  # 140 px along the plates (u), 80 px across (v)
+    r = GraspRectangle((320.0, 240.0), math.pi / 2, 100.0, 100.0)  # opening along v, plates along u, 100 px long
+    c1, _, ok = q.find_contacts(r, _view(m), np.random.default_rng(0), 50, 0.0, 0.0)
+    assert ok.all()
+    u = np.sort(c1[:, 0].astype(float))  # 50 lines over u in [270, 370): one per 2 px stratum
+    assert u[0] <= 272 and u[-1] >= 368 and np.diff(u).max() <= 5  # no gap beyond two strata (+ rounding)
+    # lower spread of S(R) over seeds than with independent draws, same mean
+    yy, xx = np.mgrid[0:480, 0:640]
+    disc = (xx - 320) ** 2 + (yy - 240) ** 2 <= 30**2
+    view = _view(disc)
+    rd = GraspRectangle((320.0, 240.0), 0.3, 80.0, 40.0)
+    strat = [q.quality(rd, view, INTR, np.random.default_rng(s), 100, 0.8) for s in range(30)]
+    orig = q._strata
+    try:  # independent draws: strata of width 1 (u -> (0 + u) * n / n)
+        q._strata = lambda n: np.zeros((3, n))
+        iid = [q.quality(rd, view, INTR, np.random.default_rng(s), 1, 0.8) for s in range(3000)]
+    finally:
+        q._strata = orig
+    iid = np.asarray(iid).reshape(30, 100).mean(axis=1)  # 30 estimates of N = 100 independent pairs
+    assert abs(np.mean(strat) - np.mean(iid)) < 0.03
+    assert np.std(strat) < 0.6 * np.std(iid)
