@@ -264,26 +264,9 @@ def _components(rows: list, reg: float) -> list:
     return comps
 
 
-def _qrows(comps: list) -> np.ndarray:
-    """E-step rows q_i (K, 6) with ``q_i . [1,x,y,x^2,xy,y^2] = log(w_i p_i(x))``, closed-form 2x2 inverse."""
-    log = math.log
-    q = []
-    for w, mx, my, a, b, c in comps:
-        det = a * c - b * b
-        if det < 1e-300:
-            det = 1e-300
-        inv = 1.0 / det
-        p00 = c * inv
-        p01 = -b * inv
-        p11 = a * inv
-        g0 = p00 * mx + p01 * my
-        g1 = p01 * mx + p11 * my
-        q.append((log(w) - _LOG_2PI - 0.5 * log(det) - 0.5 * (g0 * mx + g1 * my), g0, g1, -0.5 * p00, -p01, -0.5 * p11))
-    return np.array(q)
-
-
 def _qrows_from_stats(rows: list, reg: float) -> np.ndarray:
-    """``_qrows(_components(rows, reg))`` in one loop (the EM inner step; the same arithmetic)."""
+    """E-step rows q_i (K, 6) with ``q_i . [1,x,y,x^2,xy,y^2] = log(w_i p_i(x))`` straight from the sufficient
+    statistics: :func:`_components` and a closed-form 2x2 inverse fused in one loop (the EM inner step)."""
     log = math.log
     total = 0.0
     for r in rows:
@@ -324,7 +307,7 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
     r = _kmeanspp_init(feats, k, rng)
     ft = feats.ft
     rows = np.dot(r, ft).tolist()
-    q = _qrows(_components(rows, reg))
+    q = _qrows_from_stats(rows, reg)
     f = feats.f
     prev = -np.inf
     inv_m1 = 0.0 if fuzzy_m is None else 1.0 / (fuzzy_m - 1.0)

@@ -63,62 +63,14 @@ from . import mixture as _mx
 from . import pose as _pose
 from . import quality as _q
 from . import rectangles as _rect
+from . import segment as _seg
 from .objectview import ObjectView
-from .types import (Candidate, CameraIntrinsics, FitTrace, Grasp, GripperSpec, ObjectTrace, PlannerError,
+from .types import (Candidate, CameraIntrinsics, FitTrace, Grasp, GripperSpec, ObjectTrace,
                     PlannerInputError, PlannerParams, PlanResult, RGBDFrame, RuleFailure)
 
 __all__ = ["plan"]
 
 _HEIGHT_SCREEN_STEP = 8
-
-
-class _MaskSegmentation:
-    """Private stand-in used only while service/planner/segment.py does not exist (mask input only)."""
-
-    def __init__(self, labels, masks, method, support_plane=None, message=""):
-        self.labels, self.object_masks, self.method = labels, masks, method
-        self.support_plane, self.message = support_plane, message
-
-
-def _fallback_segment(frame: RGBDFrame, params: PlannerParams, mask) -> _MaskSegmentation:
-    import cv2
-
-    if not isinstance(mask, np.ndarray) or mask.ndim != 2 or mask.shape != (frame.height, frame.width):
-        raise PlannerInputError("mask", f"must be a {frame.height}×{frame.width} bool/uint8 array, got {getattr(mask, 'shape', type(mask).__name__)}")
-    if mask.dtype not in (np.bool_, np.uint8):
-        raise PlannerInputError("mask", f"must be bool or uint8, got {mask.dtype}")
-    n, lab, stats, _ = cv2.connectedComponentsWithStats((mask > 0).astype(np.uint8), connectivity=8)
-    ids = [i for i in range(1, n) if stats[i, cv2.CC_STAT_AREA] >= params.min_object_px]
-    ids.sort(key=lambda i: -stats[i, cv2.CC_STAT_AREA])
-    ids = ids[: params.max_objects]
-    labels = np.zeros(mask.shape, np.int32)
-    masks = []
-    for j, i in enumerate(ids, start=1):
-        m = lab == i
-        labels[m] = j
-        masks.append(m)
-    msg = "" if masks else f"the mask has no component of at least {params.min_object_px} px"
-    return _MaskSegmentation(labels, tuple(masks), "mask", None, msg)
-
-
-def _seg_mod():
-    from . import segment
-
-    return segment
-
-
-def _segment(frame, intrinsics, params, background, mask):
-    try:
-        from . import segment as seg_mod
-    except ModuleNotFoundError as e:  # only while the module is not written yet
-        if e.name != __package__ + ".segment":
-            raise
-        seg_mod = None
-    if seg_mod is not None:
-        return seg_mod.segment(frame, intrinsics, params, background=background, mask=mask)
-    if mask is None:
-        raise PlannerError("segmentation: service/planner/segment.py is not available yet; pass mask=")
-    return _fallback_segment(frame, params, mask)
 
 
 def _validate(frame, intrinsics, gripper, params, background) -> None:
@@ -150,7 +102,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
     """Plan grasps for every object in ``frame`` (see the module doc and PLANNER_CONTRACT.md)."""
     t_start = time.perf_counter()
     _validate(frame, intrinsics, gripper, params, background)
-    seg = _segment(frame, intrinsics, params, background, mask)
+    seg = _seg.segment(frame, intrinsics, params, background=background, mask=mask)
     t_seg = time.perf_counter()
     tm = {"fit": 0.0, "rectangles": 0.0, "quality": 0.0, "pose": 0.0}
     masks = tuple(seg.object_masks)
@@ -183,7 +135,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         t0 = time.perf_counter()
         rng = np.random.default_rng([params.seed, obj_id])
         rng_q = np.random.default_rng([params.seed, obj_id, 1])  # S(R) draws: their own stream (module doc)
-        top = _seg_mod().reachable_top(m, hgt, gripper.finger_depth_m, params.min_object_px, collide_mask) \
+        top = _seg.reachable_top(m, hgt, gripper.finger_depth_m, params.min_object_px, collide_mask) \
             if hgt is not None else None
         box = boxes[obj_id - 1] if boxes is not None else None
         view = ObjectView(m, depth, collide_mask, box=box) if top is None else ObjectView(top[0], depth, top[1])
@@ -191,14 +143,14 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
             hs = sup.heights(depth, view.flat[::_HEIGHT_SCREEN_STEP])  # screening: every 8th pixel (module doc)
             if hs.size and float(np.fmax.reduce(hs)) - float(np.fmin.reduce(hs)) > gripper.finger_depth_m:
                 if collide_mask is m:  # one object: its own pixels suffice
-                    top = _seg_mod().reachable_top_pixels(m.shape, view.flat, sup.heights(depth, view.flat),
+                    top = _seg.reachable_top_pixels(m.shape, view.flat, sup.heights(depth, view.flat),
                                                           gripper.finger_depth_m, params.min_object_px)
                     if top is not None:
                         view = ObjectView(top[0], depth, None, flat=top[1])
                 else:  # neighbours' heights matter too: the whole frame, once per plan
                     if sup_h is None:
                         sup_h = sup.heights(depth)
-                    top = _seg_mod().reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px,
+                    top = _seg.reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px,
                                                    collide_mask)
                     if top is not None:
                         view = ObjectView(top[0], depth, top[1])
