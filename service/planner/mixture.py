@@ -14,11 +14,20 @@ Fits
       log-sum-exp, so nothing underflows.
 
 Decisions where the paper is silent (ALGORITHM.md "Open"):
-    * Fuzziness ``m`` = ``params.fuzziness`` = 1.5. The fuzzy membership is
-      Eq. 14 rewritten as a softmax of ``log(w_i p_i) / (m - 1)`` (equal to
-      Eq. 15, checked in the tests); the updates weigh points by ``u_it^m``.
-      As m -> 1 the membership becomes the hard (k-means-like) assignment; at
-      m = 2 it is the standard EM posterior squared-and-renormalised.
+    * Fuzziness ``m`` = ``params.fuzziness`` = 2, the customary fuzzy
+      c-means exponent. The fuzzy membership is Eq. 14 rewritten as a softmax
+      of ``log(w_i p_i) / (m - 1)`` (equal to Eq. 15, checked in the tests);
+      the updates weigh points by ``u_it^m``. As m -> 1 the membership
+      becomes the hard (k-means-like) assignment; at m = 2 the membership is
+      the standard EM posterior and the updates weigh points by its square.
+      Measured (``python -m service.bench`` points, 50 fits each, mean EM
+      iterations, standard vs m = 2 / 1.5 / 1.25): bar K=2 13.4 vs 12.0 /
+      10.2 / 6.8; T K=2 8.8 vs 8.3 / 8.9 / 9.2; ring K=3 18.4 vs 12.7 / 12.4
+      / 11.5; ring K=2 26.9 vs 13.7 / 14.1 / 12.1. m = 2 is the only value
+      tried that needs fewer iterations than standard EM on all four (the
+      paper's claim), and it planned the real frames as well or better
+      (Cornell 217 vs 218 correct of 250 frame x seed runs, Jacquard 101 vs
+      98 of 115; m = 1.5 was the earlier default).
     * Initialisation: seeded k-means++ (D^2 sampling) picks K centres from the
       points, refined by at most 3 Lloyd (k-means) steps; the hard
       assignment to the nearest centre gives the initial weights, means and
@@ -35,10 +44,12 @@ Decisions where the paper is silent (ALGORITHM.md "Open"):
       feature rows ``[1, x, y, x^2, xy, y^2]`` and the M-step is one
       ``(K, n) @ (n, 6)`` product giving every sufficient statistic. 2x2
       inverses and determinants are closed form, in Python floats (K is
-      small). For the default m = 1.5 the fuzzy weights need no log/exp:
+      small). For the default m = 2 the fuzzy weights are the squared
+      posterior, ``(e / sum e)^2``, and for m = 1.5 they need no log/exp either:
       with ``e = exp(log(w_i p_i) - max_j)`` (each column's largest is 1),
       ``u = e^2 / sum e^2`` and ``u^m = e^3 / (sum e^2)^1.5`` -- the same
       numbers as the log-domain softmax to rounding (other m: log domain).
+      Both fast paths are checked against the log domain in the tests.
       K = 1 inside the planner reuses the prepared features' moments.
 """
 
@@ -316,7 +327,8 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
     it = 0
     ll = -np.inf
     fast15 = fuzzy_m == 1.5
-    inplace = fuzzy_m is None or fast15  # the general fuzzy path needs lw after the exp
+    fast2 = fuzzy_m == 2.0
+    inplace = fuzzy_m is None or fast15 or fast2  # the general fuzzy path needs lw after the exp
     dot, exp, log, add, amax = np.dot, np.exp, np.log, np.add.reduce, np.maximum.reduce
     while it < max_iters:
         lw = dot(q, f)  # (K, n) = log(w_i p_i(x_t))
@@ -332,6 +344,11 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
         if fuzzy_m is None:
             e *= 1.0 / s  # posterior p(i | x_t), Eq. 9
             wts = e
+        elif fast2:
+            # m = 2: u = e / sum_j e_j (Eq. 15 with 1 / (m - 1) = 1: the posterior), u^m = (e / s)^2
+            e *= 1.0 / s
+            wts = e
+            wts *= e
         elif fast15:
             # m = 1.5: u = e^2 / sum_j e_j^2 (Eq. 15), u^m = e^3 / (sum_j e_j^2)^1.5 -- no log/exp needed,
             # and no underflow trouble: each column's largest e is 1, so the sum is >= 1

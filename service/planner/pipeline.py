@@ -48,12 +48,18 @@ Decisions where the paper is silent:
     * ``grasps``: for an object with a proper K, every candidate of that K
       (viable and not); for an object without, every candidate of every K
       (all non-viable), so a client always gets the best failed attempts.
-      Ranked viable first, each group by S(R) descending. Candidates without
-      depth cannot be placed in 3-D and appear only in ``candidates``.
+      Ranked viable first, each group by S(R) descending. When an object has
+      no proper K, its candidates that broke a geometric rule (and so were
+      not scored in the loop) get their S(R) after it, in one batched call,
+      so that its non-viable grasps are ranked by S(R) like the rest
+      (measured on the real frames, Cornell 5 seeds: 219 vs 217 of 250; it
+      was K order before). Candidates without depth cannot be placed in 3-D
+      and appear only in ``candidates``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -90,6 +96,34 @@ def _validate(frame, intrinsics, gripper, params, background) -> None:
     if not np.any(d[d.shape[0] // 2] > 0) and not np.any(d[::8, ::8] > 0):  # NaN compares False
         if not np.any(d > 0):
             raise PlannerInputError("depth_m", "has no valid pixel (all 0, negative or NaN); check the depth file and --depth-scale")
+
+
+def _score_fallback(candidates: list, obj_id: int, ref_depths: dict, view: ObjectView, intrinsics: CameraIntrinsics,
+                    rng_q: np.random.Generator, params: PlannerParams, up) -> None:
+    """No proper K for ``obj_id``: give S(R) to its candidates that a geometric rule left unscored (in place).
+
+    Its grasps are then all non-viable and ranked by S(R) (module doc); one
+    batched call after the K loop, so the draws of the scores the loop made
+    are unchanged.
+    """
+    todo = [j for j, c in enumerate(candidates)
+            if c.object_id == obj_id and c.quality != c.quality and id(c) in ref_depths]
+    if not todo:
+        return
+    rects = [candidates[j].rect for j in todo]
+    d_ats = [ref_depths[id(candidates[j])] for j in todo]
+    scores = _q.quality_batch(rects, view, intrinsics, rng_q, params.n_pairs, d_ats, up)
+    for j, s, d_at in zip(todo, scores, d_ats):
+        c = candidates[j]
+        s = float(s)
+        fails = c.failures
+        if not s > params.quality_threshold:
+            fails = fails + (RuleFailure("quality", s, params.quality_threshold,
+                                         f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}"),)
+        del ref_depths[id(c)]
+        c = dataclasses.replace(c, quality=s, failures=fails)
+        ref_depths[id(c)] = d_at
+        candidates[j] = c
 
 
 def _touches_border(m: np.ndarray) -> bool:
@@ -214,6 +248,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         traces.append(ObjectTrace(obj_id, pts, tuple(fits), chosen, border))
         if chosen is None:
             notes.append(f"object {obj_id}: no proper rectangle for K = 1..{max(em_iters[obj_id], default=0)}")
+            _score_fallback(candidates, obj_id, ref_depths, view, intrinsics, rng_q, params, up)
     t0 = time.perf_counter()
     grasps = []
     for c in candidates:
@@ -224,10 +259,9 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
             continue  # a proper K was found: only its candidates become grasps
         pos, quat, width_m, _ = _pose.grasp_pose(c.rect, d_at, views[c.object_id - 1], intrinsics, gripper, plane)
         grasps.append(Grasp(pos, quat, width_m, c.quality, c.object_id, c.proper, c))
-    # No proper K: the non-viable keep S(R) order, unscored ones (NaN: a geometric rule failed) last in the
-    # order the loop tried them (K = 1 first: the rectangle across the whole object). Ranking those by how
-    # much they miss (relative width excess, collision fraction) was measured worse on Cornell (72.8 % vs
-    # 84.4 %, 5 seeds): it prefers small end-pieces of a too-wide object.
+    # No proper K: every candidate with depth has an S(R) (_score_fallback) and the non-viable are ranked
+    # by it. Ranking them by how much they miss (relative width excess, collision fraction) was measured
+    # worse on Cornell (72.8 % vs 84.4 %, 5 seeds): it prefers small end-pieces of a too-wide object.
     grasps.sort(key=lambda g: (not g.viable, -g.quality if g.quality == g.quality else math.inf))
     tm["pose"] += time.perf_counter() - t0
     t_end = time.perf_counter()

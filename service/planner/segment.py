@@ -359,23 +359,33 @@ class SupportModel:
 _SUPPORT_CACHE: "weakref.WeakKeyDictionary[RGBDFrame, dict]" = weakref.WeakKeyDictionary()
 
 
-def background_support(bg: RGBDFrame, intr: CameraIntrinsics) -> SupportModel | None:
+def background_support(bg: RGBDFrame, intr: CameraIntrinsics, step: int = 1) -> SupportModel | None:
     """The table of an empty-table background frame (:class:`SupportModel`), or None when no plane fits.
 
     The plane is :func:`fit_table_plane`'s on the background's depth. Cached per
     background frame object (weakly, like its decimated copy) and intrinsics;
     a service decodes a new background object per request, so the fit itself
     must be cheap too (~0.1-0.2 ms; the benchmark reuses its background objects,
-    so there it hits the cache).
+    so there it hits the cache). With ``step`` > 1 the plane is fitted on the
+    background's decimated copy that Eq. 3 has just built (one pixel of every
+    ``step`` x ``step`` block, with the intrinsics scaled to that grid): the
+    same metric plane from ~600 depth samples, read from memory that is still
+    in cache instead of ~600 scattered reads of a frame that is not (measured
+    ~0.3 -> ~0.15 ms per new background object).
     """
-    key = (intr.fx, intr.fy, intr.cx, intr.cy)
+    key = (intr.fx, intr.fy, intr.cx, intr.cy, step)
     try:
         per = _SUPPORT_CACHE.setdefault(bg, {})
     except TypeError:  # not weak-referenceable: do not cache
         per = {}
     if key in per:
         return per[key]
-    plane = fit_table_plane(bg.depth_m, intr)
+    if step > 1:
+        z = _decimate_background(bg, step)[1]
+        zi = CameraIntrinsics(intr.fx / step, intr.fy / step, intr.cx / step, intr.cy / step, z.shape[1], z.shape[0])
+        plane = fit_table_plane(z, zi)
+    else:
+        plane = fit_table_plane(bg.depth_m, intr)
     model = None
     if plane is not None:
         a, b, c, d = plane
@@ -525,7 +535,7 @@ def segment(
             n, lab, stats = _cc(m[by:by + bh + 1, bx:bx + bw + 1])
         else:
             n, lab, stats = 1, np.zeros((1, 1), np.uint16), np.zeros((1, 5), np.int32)
-        sup = background_support(background, intrinsics)
+        sup = background_support(background, intrinsics, step)
         return _objects_on_grid(n, lab, stats, step, params.min_object_px, params.max_objects,
                                 None if sup is None else sup.plane, sup,
                                 "nothing differs from the background frame (Eq. 3 found no object pixels)",

@@ -226,7 +226,7 @@ class PlannerParams:
     height_ratio: float = 0.5
     n_pairs: int = 100
     quality_threshold: float = 0.7
-    fuzziness: float = 1.5
+    fuzziness: float = 2.0
     k_max: int = 6
     em_variant: EMVariant = "fuzzy"
     n_points: int = 400

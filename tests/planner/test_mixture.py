@@ -207,11 +207,13 @@ def test_closed_form_k1_from_prepared_features_equals_plain():
     assert b.log_likelihood == pytest.approx(a.log_likelihood, rel=1e-10) and b.variant == "closed_form"
 
 
-def test_fuzzy_m15_closed_form_weights_equal_the_log_domain_path():
-    """m = 1.5 uses u^m = e^3 / (sum e^2)^1.5 without log/exp; any other m goes through the log domain."""
+@pytest.mark.parametrize("m", [1.5, 2.0])
+def test_fuzzy_fast_weights_equal_the_log_domain_path(m):
+    """m = 2 (the default: squared posterior) and m = 1.5 (u^m = e^3 / (sum e^2)^1.5) skip the log domain;
+    any other m goes through it: the same fit as m + 1e-12."""
     x = _blobs(9, sep=25.0)
-    a = mx.fit_fuzzy_em(x, 3, np.random.default_rng(4), m=1.5, tol=1e-10, max_iters=40)
-    b = mx.fit_fuzzy_em(x, 3, np.random.default_rng(4), m=1.5 + 1e-12, tol=1e-10, max_iters=40)
+    a = mx.fit_fuzzy_em(x, 3, np.random.default_rng(4), m=m, tol=1e-10, max_iters=40)
+    b = mx.fit_fuzzy_em(x, 3, np.random.default_rng(4), m=m + 1e-12, tol=1e-10, max_iters=40)
     assert a.iterations == b.iterations
     np.testing.assert_allclose(a.means_px, b.means_px, atol=1e-6)
     np.testing.assert_allclose(a.covariances_px2, b.covariances_px2, atol=1e-5)

@@ -132,6 +132,22 @@ def test_nothing_viable_still_answers_with_ranked_candidates():
     assert all(any(f.rule == "width" for f in g.candidate.failures) for g in r.grasps)
 
 
+def test_no_proper_k_scores_every_candidate_and_ranks_by_s_r_without_being_asked():
+    """The fallback: with no proper K, the rectangles that broke a geometric rule get their S(R) after the
+    loop (they were skipped in it), so the non-viable grasps come ranked by S(R), with a quality failure where
+    it is not above the threshold; the scores the loop made are unchanged by it."""
+    sc = scene("bar")
+    g = GripperSpec(max_opening_m=0.01)
+    r = plan(sc.frame, sc.intrinsics, g, PlannerParams(k_max=3), mask=sc.mask)
+    assert not r.viable and r.k_chosen == {} and len(r.grasps) == 6
+    qs = [gr.quality for gr in r.grasps]
+    assert all(q == q for q in qs) and qs == sorted(qs, reverse=True)
+    for c in r.candidates:
+        assert c.quality == c.quality and c.failures[0].rule == "width"
+        assert any(f.rule == "quality" for f in c.failures) == (not c.quality > 0.7)
+    # with a proper K the loop's skipped scores stay NaN: test_s_r_is_skipped_... below
+
+
 def test_s_r_is_skipped_for_rectangles_that_already_failed_unless_asked():
     sc, lazy = _case("T", 0)
     _, full = _case("T", 0, score_all_candidates=True)

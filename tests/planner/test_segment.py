@@ -454,7 +454,11 @@ def test_background_mode_fits_the_table_once_and_gives_heights():
     n, d = _plane()
     a, b, c, dd = seg.support_plane
     assert np.dot([a, b, c], n) > math.cos(math.radians(0.5)) and dd == pytest.approx(d, abs=0.003)
-    assert background_support(bg, INTR) is seg.support  # cached per background frame and intrinsics
+    step = 2 if INTR.width > 320 and INTR.height > 240 else 1
+    assert background_support(bg, INTR, step) is seg.support  # cached per background frame, intrinsics, grid
+    full = background_support(bg, INTR, 1)  # fitted on every pixel's grid instead of the decimated copy
+    assert full is not seg.support and np.dot(full.plane[:3], seg.support_plane[:3]) > math.cos(math.radians(0.2))
+    assert full.plane[3] == pytest.approx(dd, abs=0.001)
     box = np.flatnonzero(truth[0])
     hb = seg.support.heights(fr.depth_m, box)
     assert hb.shape == box.shape and abs(float(np.median(hb)) - BOX["height_m"]) < 0.003
