@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from simulator.world import (
+    CLOSE_OVERDRIVE_M,
     EEF_SITE,
     FINGER_CLOSED_Q,
     FINGER_OPEN_Q,
@@ -284,7 +285,12 @@ class Arm:
         self.set_gripper(1.0)
 
     def close_gripper(self) -> None:
-        self.set_gripper(0.0)
+        """Force-limited close (world.py): aim past the closed limit so each finger pushes with the
+        servo's full force limit until the object or the limit stops it."""
+        d = self.world.data
+        q = FINGER_CLOSED_Q - CLOSE_OVERDRIVE_M
+        d.ctrl[self.grip_act[0]] = q
+        d.ctrl[self.grip_act[1]] = -q
 
     def finger_q(self) -> tuple[float, float]:
         d = self.world.data

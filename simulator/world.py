@@ -17,6 +17,16 @@ are located with ``importlib.util.find_spec``). Decisions where the paper/robosu
   slot), giving a plate gap of 6.1-70.8 mm (``MIN_OPENING_M``..``MAX_OPENING_M``). robosuite's
   finger actuators carry each other's ranges (capping the opening at 52 mm); each gets its own
   joint's range. The finger force is limited to 20 N (robosuite's value).
+* **Closing is force-limited, as on the real gripper**: Rethink's electric gripper closes until it
+  is blocked and then holds with its set holding force, whatever the object's width. robosuite's
+  position servo (kp 1000 N/m, targeting the closed limit) does not: on a part thinner than
+  ~8 mm the remaining position error (about 1 mm per finger) times kp is no more than the
+  joint's 1 N friction loss, so the pads stop 1-2 mm short and squeeze an 8 mm scissors loop bar
+  with ~0 N (measured: pad gap 8.2-9.1 mm on 8 mm bars, one pad not touching). ``close`` therefore
+  commands each finger ``CLOSE_OVERDRIVE_M`` past its closed limit (the actuator's ctrlrange is
+  extended on the closing side only), so the servo saturates at its 20 N limit until the object
+  or the joint limit stops the finger: 20 N per finger on every width from 6.1 mm up. Opening
+  commands stay exact positions inside the joint range.
 * The camera is fixed in the world (on Baxter's head, whose pan joint robosuite leaves out).
 * Shadows are off and the offscreen buffer is 640x480 (rendering speed on CPU).
 """
@@ -61,12 +71,24 @@ FINGER_SLOT_SHIFT_M = 0.004
 _PAD_HALF_GAP_AT_ZERO = 0.01855 - FINGER_SLOT_SHIFT_M
 FINGER_OPEN_Q = 0.020833
 FINGER_CLOSED_Q = -0.0115
+#: The finger servo's gain (robosuite's) and force limit (N per finger).
+GRIPPER_KP = 1000.0
+GRIP_FORCE_N = 20.0
+#: How far past the closed limit a close command aims (m): kp x this exceeds GRIP_FORCE_N, so a
+#: blocked finger always pushes with the full GRIP_FORCE_N (see the module docstring).
+CLOSE_OVERDRIVE_M = 0.03
 #: Largest / smallest distance between the pads (m).
 MAX_OPENING_M = 2 * (_PAD_HALF_GAP_AT_ZERO + FINGER_OPEN_Q)
 MIN_OPENING_M = 2 * (_PAD_HALF_GAP_AT_ZERO + FINGER_CLOSED_Q)
 #: Pad extent along the closing line (thickness of the finger tip) and across it.
 PLATE_WIDTH_M = 0.008
 PLATE_LENGTH_M = 0.010
+#: What one finger occupies along the closing line at the height of the tips, from the pad's face
+#: outward: the tip (8 mm) sits on the inner face of the finger bar, whose collision box
+#: (robosuite's ``finger_g0``, 13.5 mm thick, like the ``standard_narrow`` mesh's ~12.4 mm bar)
+#: reaches to 1 mm above the tip's end and 7.3 mm beyond the tip's outer face: 15.45 mm from the
+#: pad's face, measured on the compiled model by :func:`finger_footprint_m` (a test checks them).
+FINGER_FOOTPRINT_M = 0.0155
 #: Lowest finger-tip point below the grip site (m), from the gripper geometry.
 FINGERTIP_BELOW_EEF_M = 0.0139
 
@@ -117,7 +139,12 @@ def _gripper_spec() -> mujoco.MjSpec:
     # robosuite gives each finger actuator the *other* finger's range (l: -0.0208..0.0115 while
     # l_finger_joint spans -0.0115..0.0208), which caps the opening at 52 mm; use the joint's.
     for act in grip.actuators:
-        act.ctrlrange = list(grip.joint(act.target).range)
+        lo, hi = grip.joint(act.target).range
+        # The closing side is the lower limit for l (ctrl = q) and the upper one for r (ctrl = -q).
+        act.ctrlrange = [lo - CLOSE_OVERDRIVE_M, hi] if act.target.startswith("l_") else [lo, hi + CLOSE_OVERDRIVE_M]
+        act.forcerange = [-GRIP_FORCE_N, GRIP_FORCE_N]
+        if abs(act.gainprm[0] - GRIPPER_KP) > 1e-9 or GRIPPER_KP * CLOSE_OVERDRIVE_M <= GRIP_FORCE_N:
+            raise WorldError(f"gripper actuator {act.name}: kp {act.gainprm[0]} x overdrive must exceed the force limit")
     for body in grip.bodies:
         body.gravcomp = 1.0
     grip.body("l_finger").pos = [0.0, 0.01 - FINGER_SLOT_SHIFT_M, 0.0444]
@@ -219,6 +246,36 @@ def make_world(object_path: Path | str | None = None, pose: tuple[float, float, 
 
         name = add_object(spec, object_path, pose or (0.68, 0.17, 0.0))
     return compile_world(spec, object_body=name)
+
+
+def finger_footprint_m(world: "World", reach_m: float = 0.02) -> tuple[float, float]:
+    """(along, across) the closing line: the extent of one finger's collision geoms that come
+    within ``reach_m`` of its tip's lowest point, from the pad's face outward (along) and across,
+    with the gripper fully open and pointing down (grip-site frame, any arm pose)."""
+    m = world.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = world.data.qpos
+    d.qpos[m.jnt_qposadr[m.joint(FINGER_JOINTS[0]).id]] = FINGER_OPEN_Q
+    mujoco.mj_kinematics(m, d)
+    site = m.site(EEF_SITE).id
+    R_s, p_s = d.site_xmat[site].reshape(3, 3), d.site_xpos[site]
+    corners = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)], float)
+    boxes = []
+    for g in range(m.ngeom):
+        body = m.body(m.geom_bodyid[g]).name
+        if not body.startswith(GRIPPER_PREFIX + "l_finger") or m.geom_conaffinity[g] == 0:
+            continue
+        if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
+            raise WorldError(f"finger geom {m.geom(g).name}: only boxes are measured")
+        P = d.geom_xpos[g] + (corners * m.geom_size[g]) @ d.geom_xmat[g].reshape(3, 3).T
+        boxes.append(((P - p_s) @ R_s, "pad" in m.geom(g).name))
+    tip_end = max(float(b[:, 2].max()) for b, _ in boxes)  # grip-site z points along the approach
+    low = [(b, pad) for b, pad in boxes if float(b[:, 2].max()) >= tip_end - reach_m]
+    # The l finger lies on -x of the grip site; its pad's face is the largest x of the pad.
+    face = max(float(b[:, 0].max()) for b, pad in low if pad)
+    outer = min(float(b[:, 0].min()) for b, _ in low)
+    across = max(float(b[:, 1].max()) for b, _ in low) - min(float(b[:, 1].min()) for b, _ in low)
+    return face - outer, across
 
 
 def setup_gl() -> None:

@@ -76,3 +76,25 @@ def test_trials_cli_over_zenoh_writes_json_and_report(service, tmp_path, box_xml
     assert "| box |" in md and "Table 1" in md and "Table 2" in md
     assert (rep / "success.png").stat().st_size > 1000
     assert len(list((rep / "overlays").glob("*.png"))) == 4
+
+
+def test_scissors_trials_that_the_old_gripper_model_missed(service):
+    """Seed 3's scissors trials 0, 7 and 9 (of ``grasp-sim trials --seed 3``, 5 mm / 2 deg
+    calibration error) were 'missed' before issue #4's fixes (force-limited close, declared finger
+    footprint): the pads closed short of a loop bar, or a finger bar came down on the loop."""
+    from client import GraspClient
+
+    from simulator.objects import discover
+
+    objs = discover("builtin")
+    j = [o.name for o in objs].index("scissors")
+    runner = TrialRunner(make_world(objs[j].path), "scissors")
+    try:
+        with GraspClient(service.zenoh_url, timeout_s=20) as client:
+            recs = [runner.run(client, np.random.default_rng([3, j, i]), TrialConfig(compare_standard=False))
+                    for i in (0, 7, 9)]
+    finally:
+        runner.close()
+    assert all(r.reason != "service_error" for r in recs), [r.message for r in recs]
+    assert all(r.success for r in recs), [(r.reason, r.message) for r in recs]
+    assert all(r.warnings == {} for r in recs)
