@@ -47,6 +47,7 @@ from client.schema import (
     PlanResponse,
     check_request,
     encode_request,
+    encode_request_parts,
 )
 
 __all__ = ["GraspClient", "AsyncGraspClient", "build_request"]
@@ -178,7 +179,7 @@ class _Base:
         return rebuild
 
     def _prepare_arrays(self, rgb, depth_m, intrinsics, background_rgb, background_depth_m, mask, gripper, params,
-                        deadline_s, request_id) -> tuple[bytes, float, PlanRequest]:
+                        deadline_s, request_id) -> tuple[bytes | list, float, PlanRequest]:
         """Build (validating client-side) and encode the request of ``plan()``."""
         req = build_request(rgb, depth_m, intrinsics, background_rgb=background_rgb,
                             background_depth_m=background_depth_m, mask=mask, gripper=gripper, params=params,
@@ -186,7 +187,7 @@ class _Base:
                             request_id=request_id)
         return self._prepare(req, None, check=False)
 
-    def _prepare(self, req: PlanRequest, deadline_s: float | None, check: bool = True) -> tuple[bytes, float, PlanRequest]:
+    def _prepare(self, req: PlanRequest, deadline_s: float | None, check: bool = True) -> tuple[bytes | list, float, PlanRequest]:
         if not isinstance(req, PlanRequest):
             raise InvalidRequest("request", f"must be a PlanRequest, got {type(req).__name__}")
         if deadline_s is None:
@@ -201,6 +202,8 @@ class _Base:
         if req.deadline_ms is None or abs(req.deadline_ms - deadline_s * 1000.0) > 1e-6:
             req = dataclasses.replace(req, deadline_ms=float(deadline_s) * 1000.0)
         deadline = time.monotonic() + float(deadline_s)
+        if self.binary and getattr(self._t, "wants_parts", False):  # the transport joins only if it must
+            return encode_request_parts(req), deadline, req
         return encode_request(req, self.binary), deadline, req
 
     @staticmethod

@@ -22,6 +22,26 @@ Decisions (the contract leaves them open):
   backoff for ``connect_grace_s`` (session start-up, a replica restarting),
   then raises ``ConnectionError_``.
 
+Planner workers (a replica started with ``--zenoh-direct``, the default):
+
+* They also announce ``grasp/v1/alive/<id>/w<i>`` and answer
+  ``grasp/v1/replica/<id>/w<i>/plan`` inside the process that plans: no hop
+  through the replica's I/O process. Within the chosen replica the transport
+  sends to a worker it has nothing in flight on (round robin); when it has
+  one in flight on every worker, or knows none, to the replica key (the
+  replica's central queue). A worker busy with someone else's request
+  answers ``unavailable`` with ``field="worker"`` at once; that request, and
+  one whose worker vanished, goes to the replica key of the same replica
+  without benching the replica. ``direct=False`` uses only the replica keys.
+* Same host (``shm_ref=True``, the default): towards a worker key the
+  request goes into a POSIX shared-memory segment of this process
+  (:class:`ShmRefWriter`) and the query carries only its name; the worker maps
+  it and decodes in place. A worker that cannot read it (another host,
+  another user, ``--no-zenoh-shm-ref``) answers ``bad_request`` with
+  ``field="shm"``; the same call is re-sent with the bytes at once and that
+  replica gets bytes from then on. Measured (4.3 MB request, 2-core host):
+  ~0.5-0.9 ms less than sending the bytes to the worker key.
+
 Shared memory (measured with eclipse-zenoh 1.10.2, 2-core host):
 
 * Zenoh's default config already carries a loopback payload over shared
@@ -33,6 +53,8 @@ Shared memory (measured with eclipse-zenoh 1.10.2, 2-core host):
   opt-in on top: the request bytes go straight into a buffer of this
   transport's own :class:`zenoh.shm.ShmProvider`, which saves the copy
   ``ZBytes(bytes)`` makes before zenoh's own SHM copy (~0.15 ms for 4.3 MB).
+  The pool's pages are touched once when the provider is made (~25 ms), so
+  requests do not pay the first-touch page faults (0.24 ms of a 1.5 MB copy).
   It relies on ``zenoh.shm``, marked *unstable* in this release. Any failure
   (no ``zenoh.shm`` in the build, too little ``/dev/shm``, pool full, an
   allocation error) falls back to the plain payload for that request; the
@@ -50,6 +72,9 @@ from __future__ import annotations
 import asyncio
 import itertools
 import json
+import os
+import re
+import secrets
 import shutil
 import threading
 import time
@@ -63,6 +88,9 @@ KEY_PLAN = "grasp/v1/plan"
 KEY_REPLICA_PLAN = "grasp/v1/replica/{replica_id}/plan"
 KEY_ALIVE_PREFIX = "grasp/v1/alive/"
 KEY_ALIVE = KEY_ALIVE_PREFIX + "*"
+KEY_ALIVE_ALL = KEY_ALIVE_PREFIX + "**"  # replicas (<id>) and their planner workers (<id>/w<i>)
+KEY_WORKER_PLAN = "grasp/v1/replica/{replica_id}/{worker}/plan"
+WORKER_BUSY_BENCH_S = 0.5  # a worker that said "busy" is skipped this long (saturated: the replica queue is better)
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 INSTALL_HINT = "the zenoh transport needs eclipse-zenoh: pip install fuzzygrasp[client]"
 
@@ -88,6 +116,9 @@ def make_config(endpoints: tuple[str, ...] | list[str], mode: str = "peer", conf
     return cfg
 
 
+SHM_REF_CONTENT_TYPE = "application/x-grasp-shmref-v1"  # payload: {"name","offset","length","content_type"}
+SHM_REF_NAME_RE = re.compile(r"^grasp-[A-Za-z0-9_.-]{1,200}$")
+SHM_REF_SLOTS = 3
 SHM_POOL_BYTES = 32 * 1024 * 1024
 SHM_MIN_PAYLOAD_BYTES = 64 * 1024  # below this the copy saved is noise next to the round trip
 
@@ -128,9 +159,27 @@ class ShmWriter:
                     raise OSError(f"only {free} bytes free in {self.shm_dir}; the pool needs {self.pool_bytes} (x2)")
                 self._provider = zshm.ShmProvider.default_backend(self.pool_bytes)
                 self._policy = zshm.GarbageCollect()
+                self._prefault(self._provider, self._policy)
             except Exception as e:  # ImportError (zenoh built without shm), OSError, ZError
                 self.disabled, self.reason = True, f"{type(e).__name__}: {e}"
         return self._provider
+
+    def _prefault(self, provider: Any, policy: Any, chunk: int = 4 << 20) -> None:
+        """Touch every page of the pool once, so that no request pays for the first touch.
+
+        Measured (1.5 MB request): a fresh buffer's copy took 0.33 ms, 0.24 of it
+        page faults; after this ~25 ms one-off pass, 0.12-0.17 ms.
+        """
+        zeros = bytes(chunk)
+        held = []
+        try:
+            for _ in range(self.pool_bytes // chunk):
+                buf = provider.alloc(chunk, policy)
+                buf[0:chunk] = zeros
+                held.append(buf)
+        except Exception:  # the last chunk may not fit (alignment): the pages before it are touched
+            pass
+        del held
 
     def payload(self, body: bytes) -> Any:
         if len(body) < self.min_bytes or len(body) > self.pool_bytes:
@@ -150,6 +199,102 @@ class ShmWriter:
             return body
         self.used += 1
         return zb
+
+
+class ShmRefWriter:
+    """Same-host fast path: the request goes into a POSIX shared-memory segment, the query carries its name.
+
+    Used only towards a planner worker's own key (``grasp/v1/replica/<id>/w<i>/plan``),
+    whose worker maps the segment and decodes from it
+    (:class:`service.zenoh_server.ShmRefReader`): the frame never crosses
+    zenoh and is never copied out of a ``ZBytes``. A few segments
+    (``slots``) are reused round the calls; one is busy from the send until
+    its reply arrived, and one whose call ended without a reply (the worker may
+    still read it) is retired, never rewritten. Segments are sized up in
+    4 MiB steps, their pages touched once when made, and unlinked by
+    :meth:`close` (and by Python's resource tracker if the process dies).
+    :meth:`acquire` never raises: None means "send the bytes".
+    """
+
+    def __init__(self, slots: int = SHM_REF_SLOTS, min_bytes: int = SHM_MIN_PAYLOAD_BYTES, shm_dir: str = "/dev/shm") -> None:
+        self.slots = slots
+        self.min_bytes = min_bytes
+        self.shm_dir = shm_dir
+        self._free: list[Any] = []
+        self._n = 0
+        self._lock = threading.Lock()
+        self.disabled = False
+        self.reason = ""
+        self.used = 0
+
+    def _make(self, size: int) -> Any:
+        from multiprocessing.shared_memory import SharedMemory  # noqa: PLC0415 - only when asked for
+
+        cap = -(-size // (4 << 20)) * (4 << 20)
+        free = shutil.disk_usage(self.shm_dir).free
+        if free < 2 * cap:  # tmpfs overcommits: touching pages past the free space would SIGBUS
+            raise OSError(f"only {free} bytes free in {self.shm_dir}")
+        seg = SharedMemory(name=f"grasp-{os.getpid()}-{secrets.token_hex(6)}", create=True, size=cap)
+        seg.buf[:cap] = bytes(cap)  # touch every page once (first-touch faults cost ~0.16 ms per MB)
+        return seg
+
+    def acquire(self, body: "bytes | list", content_type: str) -> tuple[bytes, Any] | None:
+        """(reference payload, segment) with ``body`` written into the segment, or None.
+
+        ``body``: the encoded request, or its parts (:func:`client.schema.encode_request_parts`),
+        which are written one after the other: the image buffers go straight from the caller's
+        arrays into the segment, one copy instead of a join and a copy (~0.4 ms for 4.3 MB).
+        """
+        views = [memoryview(x).cast("B") for x in body] if isinstance(body, list) else [memoryview(body).cast("B")]
+        n = sum(v.nbytes for v in views)
+        if self.disabled or n < self.min_bytes:
+            return None
+        try:
+            with self._lock:
+                seg = next((x for x in self._free if x.size >= n), None)
+                if seg is not None:
+                    self._free.remove(seg)
+                elif self._n >= self.slots and not self._free:
+                    return None  # all in flight: send the bytes
+                else:
+                    if self._free:  # too small: replace it
+                        _drop(self._free.pop(0))
+                        self._n -= 1
+                    seg = self._make(n)
+                    self._n += 1
+            pos = 0
+            for v in views:
+                seg.buf[pos:pos + v.nbytes] = v
+                pos += v.nbytes
+        except Exception as e:  # no /dev/shm, no space, ...: this transport sends bytes from now on
+            self.disabled, self.reason = True, f"{type(e).__name__}: {e}"
+            return None
+        self.used += 1
+        ref = json.dumps({"name": seg.name.lstrip("/"), "offset": 0, "length": n, "content_type": content_type})
+        return ref.encode(), seg
+
+    def release(self, seg: Any, reusable: bool) -> None:
+        with self._lock:
+            if reusable and not self.disabled:
+                self._free.append(seg)
+                return
+            self._n -= 1
+        _drop(seg)
+
+    def close(self) -> None:
+        with self._lock:
+            segs, self._free = self._free, []
+            self.disabled = True
+        for seg in segs:
+            _drop(seg)
+
+
+def _drop(seg: Any) -> None:
+    for f in (seg.close, seg.unlink):
+        try:
+            f()
+        except Exception:
+            pass
 
 
 def _callback(zenoh: Any, fn: Callable[[Any], Any], drop: Callable[[], Any] | None = None) -> Any:
@@ -174,6 +319,8 @@ class _Attempt:
     done: threading.Event = field(default_factory=threading.Event)
     loop: asyncio.AbstractEventLoop | None = None
     future: asyncio.Future[None] | None = None
+    worker: bool = False  # sent to one planner worker's own key (grasp/v1/replica/<id>/w<i>/plan)
+    segment: Any = None  # the ShmRefWriter segment holding the request, when sent by reference
 
     def on_reply(self, reply: Any) -> None:
         if self.kind is not None:
@@ -209,9 +356,11 @@ def _resolve(fut: asyncio.Future[None]) -> None:
 class _Retry(Exception):
     """An attempt failed in a way another replica may not: try elsewhere."""
 
-    def __init__(self, error: Exception, bench: bool = True) -> None:
+    def __init__(self, error: Exception, bench: bool = True, worker_only: bool = False, again: bool = False) -> None:
         self.error = error
         self.bench = bench
+        self.again = again  # the same key may be tried again at once (only the way of sending changes)
+        self.worker_only = worker_only  # only this worker failed: retry on its replica's key
 
 
 class ZenohTransport:
@@ -227,10 +376,17 @@ class ZenohTransport:
         connect_grace_s: float = 1.0,
         discover_timeout_s: float = 0.5,
         shm: bool = False,
+        direct: bool = True,
+        shm_ref: bool = True,
     ) -> None:
         zenoh = import_zenoh()
         self._zenoh = zenoh
         self.shm: ShmWriter | None = ShmWriter(zenoh) if shm else None
+        self.shm_ref: ShmRefWriter | None = ShmRefWriter() if shm_ref and direct else None
+        # the binary request may be handed over as its parts (encode_request_parts): the reference path
+        # writes them into its segment directly, any other path joins them first
+        self.wants_parts = self.shm_ref is not None
+        self._no_shm_ref: set[str] = set()  # replicas whose workers cannot read our segments (other host)
         self.endpoints = tuple(endpoints)
         self.bench_s = bench_s
         self.connect_grace_s = connect_grace_s
@@ -241,15 +397,22 @@ class ZenohTransport:
         self._lock = threading.Lock()
         self._live: dict[str, float] = {}  # replica id -> when its token appeared
         self._benched: dict[str, float] = {}  # replica id -> until when to avoid it
+        self.direct = direct
+        self._workers: dict[str, set[str]] = {}  # replica id -> its workers ("w0", ...) with live tokens
+        self._wbenched: dict[str, float] = {}  # worker key -> until when to avoid it
+        self._inflight: dict[str, int] = {}  # worker key -> this transport's calls on it now
+        self._wrr = itertools.count()
+        self.worker_calls = 0  # attempts sent to a worker's own key (for tests and benches)
+        self.worker_retries = 0  # of those, retried on the replica key (worker busy or vanished)
         self._rr = itertools.count()
         self._closed = False
         self._sub = self._session.liveliness().declare_subscriber(
-            KEY_ALIVE, _callback(zenoh, self._on_alive), history=True
+            KEY_ALIVE_ALL if direct else KEY_ALIVE, _callback(zenoh, self._on_alive), history=True
         )
         # Seed the live set now (the subscriber's history arrives asynchronously): usually < 1 ms,
         # so the first request already goes to a replica key rather than the shared one.
         try:
-            for reply in self._session.liveliness().get(KEY_ALIVE, timeout=discover_timeout_s):
+            for reply in self._session.liveliness().get(KEY_ALIVE_ALL if direct else KEY_ALIVE, timeout=discover_timeout_s):
                 if reply.ok is not None:
                     self._on_alive(reply.ok)
         except Exception:  # discovery is an optimisation; the shared key still works
@@ -261,6 +424,18 @@ class ZenohTransport:
         if not key.startswith(KEY_ALIVE_PREFIX):
             return
         rid = key[len(KEY_ALIVE_PREFIX):]
+        rid, _, worker = rid.partition("/")
+        if worker:
+            if "/" in worker or not rid:
+                return
+            with self._lock:
+                ws = self._workers.setdefault(rid, set())
+                if sample.kind == self._zenoh.SampleKind.DELETE:
+                    ws.discard(worker)
+                else:
+                    ws.add(worker)
+                    self._wbenched.pop(KEY_WORKER_PLAN.format(replica_id=rid, worker=worker), None)
+            return
         with self._lock:
             if sample.kind == self._zenoh.SampleKind.DELETE:
                 self._live.pop(rid, None)
@@ -298,19 +473,37 @@ class ZenohTransport:
                loop: asyncio.AbstractEventLoop | None = None) -> _Attempt:
         if self._closed:
             raise ConnectionError_("the zenoh session is closed")
-        rid = key.split("/")[3] if key.startswith("grasp/v1/replica/") else ""
+        parts = key.split("/")
+        rid = parts[3] if key.startswith("grasp/v1/replica/") else ""
         att = _Attempt(key, timeout_s, rid, loop=loop, future=loop.create_future() if loop else None)
+        att.worker = len(parts) == 6
+        if att.worker:
+            with self._lock:
+                self._inflight[key] = self._inflight.get(key, 0) + 1
+                self.worker_calls += 1
         z = self._zenoh
+        ct = content_type
+        ref = None
+        if att.worker and self.shm_ref is not None and rid not in self._no_shm_ref:
+            ref = self.shm_ref.acquire(body, content_type)
+        if ref is not None:
+            payload, att.segment = ref
+            ct = SHM_REF_CONTENT_TYPE
+        else:
+            if isinstance(body, list):  # parts: joined only when the bytes travel (see wants_parts)
+                body = b"".join(body)
+            payload = self.shm.payload(body) if self.shm is not None else body
         try:
             self._session.get(
                 key,
                 _callback(z, att.on_reply, att.on_drop),
-                payload=self.shm.payload(body) if self.shm is not None else body,
-                encoding=z.Encoding(content_type),
-                attachment=content_type.encode(),
+                payload=payload,
+                encoding=z.Encoding(ct),
+                attachment=ct.encode(),
                 timeout=max(timeout_s, 0.001),
             )
         except Exception as e:  # session closed underneath us, ...
+            self._end(att)
             raise ConnectionError_(f"zenoh query on {key} failed to start: {e}") from e
         return att
 
@@ -326,18 +519,44 @@ class ZenohTransport:
             except SchemaError:
                 info = ErrorInfo("internal", f"undecodable error reply from {att.key}: {att.payload[:200]!r}")
             err = PlanningError(info, replica_id=att.replica_id)
+            if info.code == "bad_request" and info.field == "shm" and att.worker:
+                self._no_shm_ref.add(att.replica_id)  # e.g. a replica on another host: send bytes from now on
+                raise _Retry(err, bench=False, worker_only=True, again=True)
+            if info.code == "unavailable" and att.worker and info.field == "worker":
+                raise _Retry(err, bench=False, worker_only=True)  # busy worker: the replica is fine
             if info.code == "unavailable":
                 raise _Retry(err)
             raise err
         elapsed = time.monotonic() - att.started
         if elapsed >= 0.9 * att.timeout_s:
             raise _Retry(Timeout(f"no answer from {att.key} within {att.timeout_s:.3f} s"))
+        if att.worker:  # the worker vanished (killed, restarting): its replica's queue still serves
+            raise _Retry(ConnectionError_(f"no planner answered on {att.key}"), worker_only=True)
         raise _Retry(ConnectionError_(f"no planner answered on {att.key} (it vanished or none is reachable via "
                                       f"{', '.join(self.endpoints)}); is grasp-service running?"))
 
-    def _plan_next(self, tried: set[str], remaining: float) -> tuple[str, str | None, float]:
+    def workers(self, replica_id: str) -> list[str]:
+        """The planner workers ("w0", ...) of ``replica_id`` whose liveliness tokens are alive now."""
+        with self._lock:
+            return sorted(self._workers.get(replica_id, ()))
+
+    def _pick_worker(self, rid: str, tried_keys: set[str]) -> str | None:
+        """A worker key of replica ``rid`` with nothing of ours in flight (round robin), or None."""
+        if not self.direct:
+            return None
+        now = time.monotonic()
+        with self._lock:
+            keys = [KEY_WORKER_PLAN.format(replica_id=rid, worker=w) for w in sorted(self._workers.get(rid, ()))]
+            free = [k for k in keys if k not in tried_keys and not self._inflight.get(k)
+                    and self._wbenched.get(k, 0.0) <= now]
+            return free[next(self._wrr) % len(free)] if free else None
+
+    def _plan_next(self, tried: set[str], remaining: float,
+                   tried_keys: set[str] | None = None) -> tuple[str, str | None, float]:
         rid = self._pick(tried)
         key = KEY_REPLICA_PLAN.format(replica_id=rid) if rid is not None else KEY_PLAN
+        if rid is not None:
+            key = self._pick_worker(rid, tried_keys if tried_keys is not None else set()) or key
         timeout = remaining
         if rid is not None and self._others_left(tried | {rid}):
             timeout = max(remaining / 2, min(remaining, 0.05))
@@ -352,6 +571,7 @@ class ZenohTransport:
         that its ``deadline_ms`` says what is left rather than the original budget.
         """
         tried: set[str] = set()
+        tried_keys: set[str] = set()
         last: Exception | None = None
         first_fail: float | None = None
         backoff = 0.02
@@ -359,16 +579,17 @@ class ZenohTransport:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise _final(last, deadline)
-            key, rid, timeout = self._plan_next(tried, remaining)
+            key, rid, timeout = self._plan_next(tried, remaining, tried_keys)
             if last is not None and rebuild is not None:
                 body = rebuild(remaining)
             att = self._start(key, body, content_type, timeout)
             att.done.wait(timeout + 0.5)
+            self._end(att)
             try:
                 return self._outcome(att)
             except _Retry as r:
                 last = r.error
-                self._after_failure(rid, tried, r)
+                self._after_failure(rid, tried, r, att, tried_keys)
                 if rid is None:
                     now = time.monotonic()
                     first_fail = first_fail or now
@@ -382,6 +603,7 @@ class ZenohTransport:
         """As :meth:`request`, awaiting the reply without blocking the event loop."""
         loop = asyncio.get_running_loop()
         tried: set[str] = set()
+        tried_keys: set[str] = set()
         last: Exception | None = None
         first_fail: float | None = None
         backoff = 0.02
@@ -389,7 +611,7 @@ class ZenohTransport:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 raise _final(last, deadline)
-            key, rid, timeout = self._plan_next(tried, remaining)
+            key, rid, timeout = self._plan_next(tried, remaining, tried_keys)
             if last is not None and rebuild is not None:
                 body = rebuild(remaining)
             att = self._start(key, body, content_type, timeout, loop)
@@ -398,11 +620,15 @@ class ZenohTransport:
                 await asyncio.wait_for(asyncio.shield(att.future), timeout + 0.5)
             except asyncio.TimeoutError:
                 pass
+            except BaseException:  # cancelled: the worker no longer counts as ours in flight
+                self._end(att)
+                raise
+            self._end(att)
             try:
                 return self._outcome(att)
             except _Retry as r:
                 last = r.error
-                self._after_failure(rid, tried, r)
+                self._after_failure(rid, tried, r, att, tried_keys)
                 if rid is None:
                     now = time.monotonic()
                     first_fail = first_fail or now
@@ -411,7 +637,31 @@ class ZenohTransport:
                     await asyncio.sleep(min(backoff, max(0.0, deadline - now)))
                     backoff = min(backoff * 2, 0.2)
 
-    def _after_failure(self, rid: str | None, tried: set[str], r: _Retry) -> None:
+    def _end(self, att: _Attempt) -> None:
+        if att.segment is not None and self.shm_ref is not None:
+            seg, att.segment = att.segment, None
+            # No answer, or zenoh's own timeout: the worker may still be reading it -- never rewrite it.
+            timed_out = att.kind == "err" and att.payload == b"Timeout" and att.encoding.startswith("zenoh/")
+            self.shm_ref.release(seg, reusable=att.kind is not None and not timed_out)
+        if att.worker:
+            with self._lock:
+                n = self._inflight.get(att.key, 0) - 1
+                if n > 0:
+                    self._inflight[att.key] = n
+                else:
+                    self._inflight.pop(att.key, None)
+
+    def _after_failure(self, rid: str | None, tried: set[str], r: _Retry, att: _Attempt | None = None,
+                       tried_keys: set[str] | None = None) -> None:
+        if att is not None and att.worker and tried_keys is not None:
+            if r.again:
+                return
+            tried_keys.add(att.key)
+            with self._lock:
+                self._wbenched[att.key] = time.monotonic() + (WORKER_BUSY_BENCH_S if not r.bench else self.bench_s)
+            if r.worker_only:
+                self.worker_retries += 1
+                return
         if rid is not None:
             tried.add(rid)
             if r.bench:
@@ -421,6 +671,8 @@ class ZenohTransport:
         if self._closed:
             return
         self._closed = True
+        if self.shm_ref is not None:
+            self.shm_ref.close()
         try:
             self._sub.undeclare()
         except Exception:

@@ -1,7 +1,8 @@
 """One replica: the worker pool, the Zenoh server and the HTTP server, started and stopped in order.
 
 Start: workers (each imports and warms the planner) -> Zenoh (queryables,
-then the liveliness token) -> HTTP (a socket bound by us, so port 0 works
+then the liveliness token; with ``zenoh_direct`` each worker then opens its
+own session and key, see :mod:`service.zenoh_server`) -> HTTP (a socket bound by us, so port 0 works
 and the real port is known) -> the ``ready ...`` line on stdout.
 
 Shutdown (SIGTERM/SIGINT, or :meth:`Service.request_shutdown`), decided here:
@@ -66,6 +67,17 @@ class Service:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._signals = 0
 
+    def _on_direct(self, event: str, *args: Any) -> None:
+        """Metrics of a query a worker answered on its own Zenoh key (reported over its pipe)."""
+        if event == "start":
+            self.metrics.in_flight.inc()
+            return
+        code, seconds, timings, request_id = args
+        self.metrics.in_flight.dec()
+        self.metrics.observe("zenoh", code, seconds, timings)
+        log_event(log, logging.INFO if code == "ok" else logging.WARNING, "plan", transport="zenoh", direct=True,
+                  request_id=request_id, outcome=code, ms=round(seconds * 1e3, 3))
+
     # ------------------------------------------------------------ state
     def is_closing(self) -> bool:
         return self._closing
@@ -105,6 +117,9 @@ class Service:
             except Exception as exc:
                 raise OSError(f"cannot start Zenoh (mode={s.effective_zenoh_mode}, listen={s.effective_zenoh_listen}, "
                               f"connect={s.zenoh_connect}): {exc}") from None
+            if s.zenoh_direct:
+                self.pool.on_direct = self._on_direct
+                self.pool.enable_direct(s)
         serve_task = None
         if s.http_enabled:
             # proto=IPPROTO_TCP matters: asyncio sets TCP_NODELAY on accepted

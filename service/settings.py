@@ -47,7 +47,11 @@ class Settings:
 
     ``http_port`` 0 disables HTTP; ``zenoh_enabled`` False disables Zenoh.
     ``zenoh_listen`` / ``zenoh_connect`` are tuples of Zenoh endpoints.
-    ``auth_token`` empty = auth off. ``request_timeout_s`` is the service-side
+    ``zenoh_direct``: each planner worker opens its own Zenoh session and
+    answers its own key (see :mod:`service.zenoh_server`); the replica keys
+    stay on the I/O process either way. ``zenoh_shm_ref``: a worker also reads
+    a request that a same-host SDK left in shared memory (the query carries
+    only a reference). ``auth_token`` empty = auth off. ``request_timeout_s`` is the service-side
     cap on one request (queue + plan) when the request carries no deadline.
     """
 
@@ -69,6 +73,8 @@ class Settings:
     max_queue: int = 64
     shutdown_grace_s: float = 20.0
     event_loop: str = "auto"
+    zenoh_direct: bool = True
+    zenoh_shm_ref: bool = True
 
     def __post_init__(self) -> None:
         if not self.replica_id:
@@ -188,6 +194,8 @@ _ENV: dict[str, tuple[str, object]] = {
     "max_queue": ("GRASP_MAX_QUEUE", _int),
     "shutdown_grace_s": ("GRASP_SHUTDOWN_GRACE_S", _float),
     "event_loop": ("GRASP_EVENT_LOOP", lambda n, v: v.strip().lower()),
+    "zenoh_direct": ("GRASP_ZENOH_DIRECT", _bool),
+    "zenoh_shm_ref": ("GRASP_ZENOH_SHM_REF", _bool),
 }
 
 
@@ -217,6 +225,12 @@ def build_parser() -> argparse.ArgumentParser:
     a("--shutdown-grace-s", dest="shutdown_grace_s", type=float, help="time in-flight requests get on shutdown (default 20)")
     a("--event-loop", dest="event_loop", choices=("auto", "asyncio", "uvloop"),
       help="auto = uvloop when installed (GRASP_EVENT_LOOP)")
+    a("--zenoh-direct", dest="zenoh_direct", action="store_const", const=True,
+      help="each planner worker also serves Zenoh queries itself on grasp/v1/replica/<id>/w<i>/plan (GRASP_ZENOH_DIRECT, default on)")
+    a("--no-zenoh-direct", dest="zenoh_direct", action="store_const", const=False,
+      help="Zenoh queries go only through the replica's I/O process and the worker pool (GRASP_ZENOH_DIRECT=0)")
+    a("--no-zenoh-shm-ref", dest="zenoh_shm_ref", action="store_const", const=False,
+      help="workers refuse same-host shared-memory references and take only request bytes (GRASP_ZENOH_SHM_REF=0)")
     return p
 
 

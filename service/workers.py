@@ -42,11 +42,20 @@ Decided here (measured, see the README's benchmark section):
   views into the slot, the planner's arrays), so that freeing never delays
   an answer.
 
-The per-replica alternative (each worker process owning its own Zenoh
-session and queryable) was rejected: it saves the one memcpy, but Zenoh
-routes a ``grasp/v1/plan`` query to one best-matching queryable, so load
-would not spread over the workers of one replica, HTTP would still need this
-pool, and liveliness/shutdown would be per worker instead of per replica.
+* With ``--zenoh-direct`` (the default) each worker also serves its own
+  Zenoh key (:class:`service.zenoh_server.WorkerZenoh`) on a thread of its
+  own. A :class:`_Gate` keeps it to one job at a time whichever way the job
+  came: a pool job that finds the worker taken by a direct query is sent
+  back (``bounce``) and goes to another worker or the head of the queue; a
+  direct query that finds it busy is refused at once. The worker reports
+  ``dbusy``/``ddone`` over its pipe so that the pool's idle list, the
+  in-flight count, the metrics, shutdown and the watchdog cover direct
+  queries too (the worker answers a runaway direct query with
+  ``deadline_exceeded`` itself and exits; the pool restarts it).
+  Earlier this was rejected because Zenoh routes a query on a key several
+  queryables match to one of them (``complete``) or to all (not complete,
+  and the client then waits for every one); hence one key per worker, with
+  the client choosing among them (:mod:`client._zenoh`).
 """
 
 from __future__ import annotations
@@ -161,6 +170,14 @@ def _resolve(spec: str) -> Callable[..., WorkerReply]:
     return getattr(importlib.import_module(mod), name)
 
 
+class _Gate:
+    """One job at a time in a worker, whether it came from the pool's pipe or from its own Zenoh key."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.busy = False
+
+
 def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str, context: dict[str, Any]) -> None:
     """Body of one worker process: warm up, then serve jobs until told to stop."""
     import signal
@@ -179,7 +196,15 @@ def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str,
     release = getattr(module, "release", None)  # frees the last request's memory, after its reply is sent
     if warm is not None:
         warm(context)
-    conn.send(("ready", index, os.getpid()))
+    send_lock = threading.Lock()
+
+    def send(msg: tuple) -> None:
+        with send_lock:
+            conn.send(msg)
+
+    gate = _Gate()
+    direct: Any = None
+    send(("ready", index, os.getpid()))
     while True:
         try:
             msg = conn.recv()
@@ -187,15 +212,46 @@ def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str,
             break
         if msg[0] == "stop":
             break
+        if msg[0] == "direct":  # open this worker's own Zenoh session (the I/O process's is up by now)
+            try:
+                from .zenoh_server import WorkerZenoh
+
+                direct = WorkerZenoh(msg[1], index, gate, send, handler, release, context, msg[2])
+                direct.start()
+                send(("direct_ready", direct.key))
+            except Exception as exc:  # the pool path still serves; say why once
+                direct = None
+                send(("direct_failed", repr(exc)))
+            continue
+        if msg[0] == "closing":
+            if direct is not None:
+                direct.withdraw()
+            continue
         _, job_id, nbytes, inline, content_type, want_binary, queued_ms = msg
+        with gate.lock:
+            bounce = gate.busy
+            gate.busy = True
+
+        if bounce:  # taken by a direct query a moment ago: the pool gives the job to someone else
+            send(("bounce", job_id))
+            continue
         view = shm.buf[:nbytes] if inline is None else memoryview(inline)
+        reply = None
         try:
             reply = handler(view, content_type, want_binary, context, queued_ms)
-            conn.send(("done", job_id, reply))
         finally:
+            # Idle again in the same breath as "done": sending first and opening the
+            # gate after lost races (measured: this process descheduled > 1 ms after the
+            # write while the client already had its answer and sent the next query).
+            with gate.lock:
+                gate.busy = False
+                if reply is not None:
+                    send(("done", job_id, reply))
             if release is not None:
                 release()
             view.release()
+    if direct is not None:
+        direct.close()
     try:
         shm.close()
     except BufferError:
@@ -216,6 +272,11 @@ class _Worker:
         self.failed = False
         self.deaths: list[float] = []
         self.watchdog_kill = False
+        self.direct_since: float | None = None  # planning a query from its own Zenoh key since (perf_counter)
+        self.direct_seq = 0  # the latest direct query it reported busy with
+        self.direct_done_seq = 0  # the latest one it reported answered ("ddone" may overtake "dbusy")
+        self.direct_key = ""
+        self.send_lock = threading.Lock()  # jobs, "direct" and "closing" are sent from different threads
 
     def start(self) -> None:
         parent, child = self.pool._ctx.Pipe(duplex=True)
@@ -245,10 +306,35 @@ class _Worker:
             kind = msg[0]
             if kind == "ready":
                 self.pid = msg[2]
+                self.direct_since, self.direct_key, self.direct_seq, self.direct_done_seq = None, "", 0, 0
+                if self.pool._direct is not None:
+                    self.send(("direct", *self.pool._direct))
                 self.ready.set()
                 self.pool._worker_idle(self)
             elif kind == "done":
                 self.pool._job_done(self, msg[1], msg[2])
+            elif kind == "dbusy":
+                self.pool._direct_busy(self, msg[1], msg[2])
+            elif kind == "ddone":
+                self.pool._direct_done(self, *msg[1:])
+            elif kind == "bounce":
+                self.pool._bounce(self, msg[1])
+            elif kind == "dtimeout":
+                self.watchdog_kill = True
+                self.pool.timeouts += 1
+            elif kind == "direct_ready":
+                self.direct_key = msg[1]
+            elif kind == "direct_failed":
+                log_event(log, logging.WARNING, "worker could not serve zenoh directly; the pool path still serves",
+                          worker=self.index, error=msg[1])
+
+    def send(self, msg: tuple) -> None:
+        try:
+            if self.conn is not None:
+                with self.send_lock:
+                    self.conn.send(msg)
+        except (OSError, BrokenPipeError, ValueError):
+            pass
 
     def send_job(self, job: _Job) -> None:
         n = job.nbytes
@@ -268,7 +354,8 @@ class _Worker:
         else:
             inline = b"".join(job.payload) if isinstance(job.payload, list) else bytes(job.payload)
         assert self.conn is not None
-        self.conn.send(("job", job.job_id, n, inline, job.content_type, job.want_binary, queued_ms))
+        with self.send_lock:
+            self.conn.send(("job", job.job_id, n, inline, job.content_type, job.want_binary, queued_ms))
 
     def stop(self, timeout: float) -> None:
         try:
@@ -337,6 +424,10 @@ class WorkerPool:
         self.timeouts = 0
         self.job_timeout_s = job_timeout_s
         self.on_reply: Callable[[WorkerReply], None] | None = None
+        # Direct Zenoh queries (see enable_direct): on_direct("start", t0) / on_direct("done", code, seconds,
+        # timings_ms, request_id), called on a reader thread -- metrics of the requests the pool never saw.
+        self.on_direct: Callable[..., None] | None = None
+        self._direct: tuple[Any, float] | None = None
         self._watchdog = threading.Thread(target=self._watch, name="grasp-worker-watchdog", daemon=True)
 
     # ----------------------------------------------------------------- life
@@ -364,7 +455,22 @@ class WorkerPool:
 
     def in_flight(self) -> int:
         with self._lock:
-            return len(self._pending) + sum(1 for w in self._workers if w.job is not None)
+            return len(self._pending) + sum(1 for w in self._workers if w.job is not None or w.direct_since is not None)
+
+    def enable_direct(self, settings: Any) -> None:
+        """Let every worker (and every restarted one) serve its own Zenoh key (:class:`service.zenoh_server.WorkerZenoh`).
+
+        Call it once the I/O process's Zenoh session is up: a worker's session
+        connects to it so that clients learn the worker's locator by gossip.
+        """
+        self._direct = (settings, self.job_timeout_s)
+        for w in self._workers:
+            if w.ready.is_set():
+                w.send(("direct", *self._direct))
+
+    def direct_keys(self) -> list[str]:
+        """The Zenoh keys the workers serve themselves now (empty until their sessions are up)."""
+        return [w.direct_key for w in self._workers if w.direct_key and w.ready.is_set()]
 
     def worker_pids(self) -> list[int]:
         return [w.pid for w in self._workers]
@@ -373,6 +479,8 @@ class WorkerPool:
         """Refuse new jobs from now on; queued and running ones still finish."""
         with self._lock:
             self._closing = True
+        for w in self._workers:
+            w.send(("closing",))  # a worker's own Zenoh key: token withdrawn, new queries refused
 
     def close(self, grace_s: float = 20.0) -> None:
         """Refuse new jobs, let the queued/in-flight ones finish (≤ ``grace_s``), stop the workers."""
@@ -381,7 +489,8 @@ class WorkerPool:
                 return
             self._closing = True
             end = time.monotonic() + grace_s
-            while self._pending or any(w.job is not None for w in self._workers):
+            while self._pending or any(w.job is not None or (w.direct_since is not None and w.ready.is_set())
+                                       for w in self._workers):
                 left = end - time.monotonic()
                 if left <= 0:
                     break
@@ -411,6 +520,16 @@ class WorkerPool:
             with self._lock:
                 late = [(w, w.job) for w in self._workers
                         if w.job is not None and w.job.dispatched and now - w.job.dispatched > self.job_timeout_s]
+                # A direct query is stopped by the worker itself at job_timeout_s (it answers first);
+                # this is the backstop for a worker too stuck to do even that.
+                hung = [w for w in self._workers
+                        if w.direct_since is not None and now - w.direct_since > self.job_timeout_s + 5.0]
+            for w in hung:
+                self.timeouts += 1
+                w.watchdog_kill = True
+                log_event(log, logging.WARNING, "worker stuck on a direct query; restarting it", worker=w.index)
+                if w.proc is not None and w.proc.is_alive():
+                    w.proc.kill()
             for w, job in late:
                 if job.future.done():
                     continue
@@ -463,6 +582,10 @@ class WorkerPool:
     # ------------------------------------------------------------ callbacks
     def _next_for(self, worker: _Worker) -> _Job | None:
         """Under the lock: give ``worker`` the next queued job, or mark it idle."""
+        if worker.direct_since is not None:  # planning a direct query: it goes idle on "ddone"
+            worker.job = None
+            self._drained.notify_all()
+            return None
         if self._pending and not self._closed:
             job = self._pending.popleft()
             worker.job = job
@@ -502,6 +625,56 @@ class WorkerPool:
         if nxt is not None:
             self._dispatch(worker, nxt)
 
+    def _direct_busy(self, worker: _Worker, t0: float, seq: int) -> None:
+        """A worker took query ``seq`` on its own key (two threads send dbusy/ddone: either may come first)."""
+        if self.on_direct is not None:
+            try:
+                self.on_direct("start", t0)
+            except Exception:
+                log.exception("on_direct hook failed")
+        with self._lock:
+            if seq <= worker.direct_done_seq:  # answered already (a quick refusal): nothing to mark
+                return
+            worker.direct_since = t0
+            worker.direct_seq = seq
+            if worker in self._idle:
+                self._idle.remove(worker)
+
+    def _direct_done(self, worker: _Worker, seq: int, code: str, seconds: float, timings: dict[str, float] | None,
+                     request_id: str) -> None:
+        if self.on_direct is not None:
+            try:
+                self.on_direct("done", code, seconds, timings, request_id)
+            except Exception:
+                log.exception("on_direct hook failed")
+        with self._lock:
+            worker.direct_done_seq = max(worker.direct_done_seq, seq)
+            if seq != worker.direct_seq:  # its "dbusy" is yet to come, or a later query's came first
+                return
+            worker.direct_since = None
+            nxt = None
+            if worker.job is None and not worker.watchdog_kill and worker.ready.is_set():
+                nxt = self._next_for(worker)
+            else:
+                self._drained.notify_all()
+        if nxt is not None:
+            self._dispatch(worker, nxt)
+
+    def _bounce(self, worker: _Worker, job_id: int) -> None:
+        """The worker had just taken a direct query: give its job to another idle worker (or queue it first)."""
+        with self._lock:
+            job = worker.job
+            if job is None or job.job_id != job_id:
+                return
+            worker.job = None
+            other = self._idle.popleft() if self._idle and not self._closed else None
+            if other is not None:
+                other.job = job
+            else:
+                self._pending.appendleft(job)
+        if other is not None:
+            self._dispatch(other, job)
+
     def _worker_died(self, worker: _Worker) -> None:
         was_ready = worker.ready.is_set()
         worker.ready.clear()
@@ -521,6 +694,14 @@ class WorkerPool:
         if worker.proc is not None:
             worker.proc.join(1.0)
         code = worker.proc.exitcode if worker.proc is not None else None
+        if worker.direct_since is not None:  # its direct query died with it (answered first if timed out)
+            dt = time.perf_counter() - worker.direct_since
+            worker.direct_since = None
+            if self.on_direct is not None:
+                try:
+                    self.on_direct("done", "deadline_exceeded" if worker.watchdog_kill else "internal", dt, None, "")
+                except Exception:
+                    log.exception("on_direct hook failed")
         if not was_ready:
             # Died before it was ever ready: a broken install, not a bad request.
             # Restarting would crash-loop; start() reports it instead.
@@ -528,6 +709,7 @@ class WorkerPool:
             log_event(log, logging.ERROR, "planner worker failed to start", worker=worker.index, exitcode=code)
             return
         now = time.monotonic()
+        deliberate = worker.watchdog_kill
         if worker.watchdog_kill:  # killed on purpose: not a crash, always restart
             worker.watchdog_kill = False
         else:
@@ -536,7 +718,9 @@ class WorkerPool:
             worker.failed = True
             log_event(log, logging.ERROR, "planner worker keeps dying; not restarting", worker=worker.index, exitcode=code)
             return
-        log_event(log, logging.WARNING if code == -9 else logging.ERROR, "planner worker died; restarting", worker=worker.index, exitcode=code)
+        log_event(log, logging.WARNING if code == -9 or deliberate else logging.ERROR,
+                  "planner worker stopped by the watchdog; restarting" if deliberate else "planner worker died; restarting",
+                  worker=worker.index, exitcode=code)
         try:
             worker.start()
         except Exception:

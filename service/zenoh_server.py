@@ -1,10 +1,17 @@
-"""The Zenoh side of a replica: two queryables and a liveliness token.
+"""The Zenoh side of a replica: queryables and liveliness tokens, in the I/O process and in the workers.
 
-* ``grasp/v1/plan`` -- any replica may answer (Zenoh picks one).
-* ``grasp/v1/replica/<replica_id>/plan`` -- this replica only (the SDK spreads
-  load and retries over these keys).
-* ``grasp/v1/alive/<replica_id>`` -- a liveliness token, held while serving;
-  undeclared first thing on shutdown so clients stop choosing this replica.
+Keys:
+
+* ``grasp/v1/plan`` -- any replica may answer (Zenoh picks one); I/O process.
+* ``grasp/v1/replica/<replica_id>/plan`` -- this replica only; I/O process
+  -> the worker pool's central queue (:class:`ZenohServer`).
+* ``grasp/v1/replica/<replica_id>/w<i>/plan`` -- planner worker ``i`` itself
+  (``--zenoh-direct``, the default; :class:`WorkerZenoh`, in the worker
+  process): no hop through the I/O process.
+* ``grasp/v1/alive/<replica_id>`` -- the replica's liveliness token, and
+  ``grasp/v1/alive/<replica_id>/w<i>`` each worker's; withdrawn first thing
+  on shutdown so clients stop choosing them. ``grasp/v1/alive/*`` (what older
+  clients subscribe to) sees only replicas.
 
 The query payload is the encoded request; its content type is the query's
 encoding (or, if that is the default ``zenoh/bytes``, the attachment as a
@@ -12,25 +19,41 @@ string; neither -> the binary magic is sniffed). Replies: ``reply`` with the
 encoded PlanResponse (encoding = its content type) or ``reply_err`` with the
 encoded ErrorInfo (JSON, encoding ``application/json``).
 
-Copies, decided here (eclipse-zenoh 1.10.2): ``ZBytes`` has no buffer
-protocol, so ``payload.to_bytes()`` (one copy) is the only way to the bytes,
-and the pool copies them once more into the worker's shared-memory slot.
-An SHM payload does not change that: ``payload.as_shm()`` gives a ``ZShm``
-that again offers only ``bytes()``. Zenoh's shared-memory *transport* is on
-by default (``transport/shared_memory``, with ``transport_optimization``:
-payloads > 3 KiB from a same-host peer arrive through SHM, not TCP) and this
-config leaves it so: on loopback it halves the transfer (4.3 MB request:
-~5.4 ms round-trip overhead with it disabled, ~3.1 ms with it). There is
-no separate setting for it: a ``--zenoh-config`` file may still set
-``transport/shared_memory/enabled``. Replies (~1.2 kB) are below zenoh's SHM
-threshold and are sent as they are; building them in SHM would gain nothing.
-The SDK's opt-in ``zenoh_shm=True`` (client side only) saves one more copy.
+Where the time went (eclipse-zenoh 1.10.2, 2-core host shared with other
+jobs, load ~1.5; 4.3 MB request = rgb8 + 32FC1 + background, 1.5 MB = rgb8 +
+16UC1; per-hop time stamps, medians):
 
-The Zenoh callback only copies the payload and hands it to the worker pool;
-the reply is sent from the pool's completion (a reader thread), so a slow
-plan never blocks the delivery of other queries. Configuration: the mode and
-endpoints come from :class:`Settings`; multicast scouting is off unless asked
-for; a ``--zenoh-config`` json5 file is the starting point when given.
+* through the I/O process (before ``--zenoh-direct``): client ``get`` with
+  the bytes 1.5 / 0.6 ms (``ZBytes`` copy, zenoh's SHM copy), delivery to
+  the callback 0.25, ``to_bytes`` 0.6-0.9 / 0.3, copy into the worker's slot
+  + pipe 0.66 / 0.30, worker wake-up 0.08, decode + checks 0.5-0.6, encode
+  0.2, reply over the pipe 0.23-0.31, ``query.reply`` to the client 0.35-0.43:
+  overhead 3.4-5.4 ms (4.3 MB), 2.6-3.6 ms (1.5 MB).
+* a bare zenoh echo (no planning, reply right after ``to_bytes``) costs
+  1.6-2.3 ms (4.3 MB) and 1.0-1.4 ms (1.5 MB) round trip: the floor for any
+  design that moves the bytes through zenoh with this binding (``ZBytes`` has
+  no buffer protocol, so the receiver must copy; ``ZShm`` neither).
+* the worker's own key removes the slot copy, the pipe both ways and the
+  I/O process's GIL (-0.7 to -1.0 ms); a shared-memory reference from a
+  same-host SDK (:class:`ShmRefReader`) removes the frame's zenoh transfer
+  and the ``to_bytes`` copy as well: the query is ~100 bytes, the worker
+  decodes straight from the mapped segment. Left: the SDK's copy into its
+  segment 0.1-0.35, ``get`` 0.11, delivery + hand-off to the executor
+  thread 0.25, map 0.07, decode + checks 0.35-0.6, encode 0.15-0.2, reply
+  0.3 ms.
+* Zenoh knobs tried: ``transport/shared_memory`` on (default) halves the
+  transfer against TCP (4.3 MB: ~5.4 ms overhead without); ``lowlatency``
+  mode drops messages larger than a batch (unusable for frames); QoS off
+  made no difference beyond noise. The config is left at zenoh's defaults
+  apart from mode, endpoints and scouting.
+
+In the I/O process the Zenoh callback only copies the payload and hands it
+to the worker pool; the reply is sent from the pool's completion (a reader
+thread), so a slow plan never blocks the delivery of other queries.
+Configuration: the mode and endpoints come from :class:`Settings`;
+multicast scouting is off unless asked for; a ``--zenoh-config`` json5 file
+is the starting point when given (the workers' sessions too, see
+:func:`worker_config`).
 """
 
 from __future__ import annotations
@@ -44,6 +67,7 @@ from typing import Any, Callable
 
 import zenoh
 
+from client._zenoh import SHM_REF_CONTENT_TYPE, SHM_REF_NAME_RE
 from client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, ErrorInfo, encode_error, media_type
 
 from .log import log_event
@@ -56,6 +80,26 @@ __all__ = ["ZenohServer", "build_config", "PLAN_KEY", "replica_key", "alive_key"
 log = logging.getLogger("service.zenoh")
 
 PLAN_KEY = "grasp/v1/plan"
+
+
+def _undeclare(x: Any) -> None:
+    """Undeclare a zenoh token or queryable if there is one (the session may already be gone); returns None."""
+    if x is not None:
+        try:
+            x.undeclare()
+        except Exception:
+            pass
+    return None
+
+
+def _close_session(session: Any) -> None:
+    """Close a zenoh session if there is one (errors at shutdown are not worth raising); returns None."""
+    if session is not None:
+        try:
+            session.close()
+        except Exception:
+            pass
+    return None
 
 
 def replica_key(replica_id: str) -> str:
@@ -134,12 +178,7 @@ class ZenohServer:
 
     def withdraw(self) -> None:
         """Stop advertising this replica (liveliness token first, then the shared key)."""
-        if self._token is not None:
-            try:
-                self._token.undeclare()
-            except Exception:
-                pass
-            self._token = None
+        self._token = _undeclare(self._token)
 
     def wait_idle(self, timeout: float) -> bool:
         end = time.monotonic() + timeout
@@ -154,17 +193,9 @@ class ZenohServer:
     def close(self) -> None:
         self.withdraw()
         for q in self._queryables:
-            try:
-                q.undeclare()
-            except Exception:
-                pass
+            _undeclare(q)
         self._queryables.clear()
-        if self.session is not None:
-            try:
-                self.session.close()
-            except Exception:
-                pass
-            self.session = None
+        self.session = _close_session(self.session)
 
     # ------------------------------------------------------------- queries
     def _make_callback(self, key: str) -> Callable[[zenoh.Query], None]:
@@ -253,3 +284,318 @@ class ZenohServer:
             finish(r.code, r.timings_ms, r.request_id)
 
         fut.add_done_callback(done)
+
+
+# ---------------------------------------------------------------------------
+# The direct path: inside a planner worker process (see WorkerZenoh).
+
+def worker_key(replica_id: str, index: int) -> str:
+    return f"grasp/v1/replica/{replica_id}/w{index}/plan"
+
+
+def worker_alive_key(replica_id: str, index: int) -> str:
+    return f"grasp/v1/alive/{replica_id}/w{index}"
+
+
+def _port_zero(ep: str) -> str | None:
+    """``tcp/HOST:PORT`` -> ``tcp/HOST:0`` (a worker listens next to the replica, on a free port)."""
+    proto, _, addr = ep.partition("/")
+    host, sep, _port = addr.rpartition(":")
+    if proto != "tcp" or not sep:
+        return None
+    return f"tcp/{host}:0"
+
+
+def _endpoints(conf: zenoh.Config, path: str, mode: str) -> list[str]:
+    """A config's endpoint list (zenoh also allows a per-mode object ``{router: [...], peer: [...]}``)."""
+    v = json.loads(conf.get_json(path))
+    if isinstance(v, dict):
+        v = v.get(mode, [])
+    return [e for e in v if isinstance(e, str)] if isinstance(v, list) else []
+
+
+def worker_config(settings: Settings) -> zenoh.Config:
+    """A worker's session: the replica's config (flags or ``--zenoh-config``), with its own listen port.
+
+    Client mode (e.g. behind a router): the same router(s), no listener.
+    Peer mode: listen on port 0 of each of the replica's TCP listen hosts (so
+    a client can connect to the worker directly: zenoh's gossip tells it the
+    worker's locator through the replica) and connect to the replica's own
+    listen endpoints (0.0.0.0/[::] read as loopback) on top of its connect
+    list. A ``router``-mode config makes the worker a peer of that router.
+    """
+    conf = build_config(settings)
+    mode = json.loads(conf.get_json("mode")) or "peer"
+    if mode == "client":
+        conf.insert_json5("listen/endpoints", "[]")
+        return conf
+    listen = _endpoints(conf, "listen/endpoints", mode)
+    connect = _endpoints(conf, "connect/endpoints", mode)
+    conf.insert_json5("mode", '"peer"')
+    own = list(dict.fromkeys(p for p in (_port_zero(ep) for ep in listen) if p)) or ["tcp/127.0.0.1:0"]
+    conf.insert_json5("listen/endpoints", json.dumps(own))
+    local = [ep.replace("/0.0.0.0:", "/127.0.0.1:").replace("/[::]:", "/[::1]:") for ep in listen if _port_zero(ep)]
+    conf.insert_json5("connect/endpoints", json.dumps(list(dict.fromkeys(local + connect))))
+    return conf
+
+
+class ShmRefError(ValueError):
+    """A shared-memory reference that cannot be read (message says why)."""
+
+
+class ShmRefReader:
+    """Read a request that a same-host SDK left in a POSIX shared-memory segment (see :mod:`client._zenoh`).
+
+    The query's payload is then a small JSON reference ``{"name", "offset",
+    "length", "content_type"}`` and its encoding ``application/x-grasp-shmref-v1``;
+    the worker maps ``/dev/shm/<name>`` read-only and decodes straight from the
+    mapping -- no zenoh transfer of the frame, no ``to_bytes`` copy. Decided here:
+
+    * Only names matching ``grasp-[A-Za-z0-9_.-]+`` (no path), only within the
+      segment's size and ``max_body_bytes``, only segments owned by this
+      service's user; anything else is a typed ``bad_request`` with
+      ``field="shm"`` (the SDK then sends the bytes).
+    * Mappings are cached (``cache`` segments, the SDK reuses a few), keyed by
+      name and checked against the file's inode and size on every request, so
+      a re-created segment is re-mapped. Pages stay mapped between requests:
+      a fresh mapping costs a page fault per 4 KiB on first read.
+    * Mapped read-only (``PROT_READ``) with plain ``os.open``/``mmap``:
+      ``multiprocessing.shared_memory`` would register the client's segment
+      with this service's resource tracker, which unlinks it at exit.
+    * The client owns the segment and must not rewrite it until it has the
+      reply; if it does anyway, the decoder's checks still hold (garbage in is
+      a typed error, never a crash).
+    """
+
+    def __init__(self, cache: int = 8, shm_dir: str = "/dev/shm") -> None:
+        self.cache = cache
+        self.shm_dir = shm_dir
+        self._maps: dict[str, tuple[Any, int, int]] = {}  # name -> (mmap, inode, size), oldest first
+
+    def view(self, ref_bytes: bytes, max_bytes: int) -> tuple[memoryview, str]:
+        import mmap
+        import os
+
+        try:
+            ref = json.loads(ref_bytes)
+            name, off, n, ct = ref["name"], ref["offset"], ref["length"], ref.get("content_type", CONTENT_TYPE_BINARY)
+        except (ValueError, TypeError, KeyError) as e:
+            raise ShmRefError(f"not a JSON object with name/offset/length ({type(e).__name__})") from None
+        if not isinstance(name, str) or not SHM_REF_NAME_RE.match(name):
+            raise ShmRefError("the segment name must match grasp-[A-Za-z0-9_.-]+")
+        if not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in (off, n)):
+            raise ShmRefError("offset and length must be integers >= 0")
+        if not isinstance(ct, str) or media_type(ct) not in (CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON):
+            raise ShmRefError(f"content_type must be {CONTENT_TYPE_BINARY} or {CONTENT_TYPE_JSON}")
+        if n > max_bytes:
+            raise ShmRefError(f"length {n} is over the limit of {max_bytes} bytes")
+        path = os.path.join(self.shm_dir, name)
+        try:
+            st = os.stat(path)
+        except OSError:
+            raise ShmRefError(f"no segment {name!r} on this host (is the client on another machine?)") from None
+        if st.st_uid != os.getuid():
+            # only a segment of this service's own user: another user's client could shrink its segment
+            # while the worker reads it (SIGBUS); a same-user process could stop the worker anyway
+            raise ShmRefError(f"segment {name!r} belongs to another user; send the bytes") from None
+        hit = self._maps.get(name)
+        if hit is None or hit[1] != st.st_ino or hit[2] != st.st_size:
+            if st.st_size <= 0:
+                raise ShmRefError(f"segment {name!r} is empty")
+            try:
+                fd = os.open(path, os.O_RDONLY)
+                try:
+                    mm = mmap.mmap(fd, st.st_size, prot=mmap.PROT_READ)
+                finally:
+                    os.close(fd)
+            except (OSError, ValueError) as e:
+                raise ShmRefError(f"cannot map segment {name!r}: {e}") from None
+            self._maps.pop(name, None)
+            while len(self._maps) >= self.cache:  # drop the oldest; views still alive keep it mapped
+                self._maps.pop(next(iter(self._maps)))
+            hit = self._maps[name] = (mm, st.st_ino, st.st_size)
+        if off + n > hit[2]:
+            raise ShmRefError(f"offset {off} + length {n} is past the end of the segment ({hit[2]} bytes)")
+        return memoryview(hit[0])[off:off + n], ct
+
+
+class WorkerZenoh:
+    """One planner worker's own Zenoh queryable (``--zenoh-direct``), run inside the worker process.
+
+    * Key ``grasp/v1/replica/<id>/w<i>/plan`` (``complete``), liveliness
+      token ``grasp/v1/alive/<id>/w<i>``. Only this worker matches its key,
+      so zenoh routing never has to choose between workers: the client does
+      (the SDK picks a worker it has nothing in flight on, see
+      :mod:`client._zenoh`). The replica's shared and per-replica keys stay
+      on the I/O process (the pool's central queue): old clients, ``z_get``
+      and the SDK's fall-back use them.
+    * One job at a time per worker, shared with the pool (``gate``): a query
+      that finds the worker busy (with another client's query or a pool job)
+      is answered at once, on zenoh's thread, with ``reply_err``
+      ``unavailable`` and ``field="worker"``; the SDK then sends it to the
+      replica key, which queues it centrally. A slow request therefore never
+      holds up another one behind it on this worker.
+    * Planning runs on this object's executor thread, never on zenoh's.
+    * ``send`` reports to the I/O process: ``("dbusy", t0, seq)`` when a
+      query is taken, ``("ddone", seq, code, seconds, timings_ms, request_id)``
+      once it is answered (metrics, the pool's idle list, the watchdog). Both
+      are sent off the request's critical path (measured: ~0.2-0.3 ms when
+      "ddone" went before the reply); the gate itself opens before the reply.
+    * A query still planning after ``timeout_s`` is answered
+      ``deadline_exceeded`` and the process exits (code 70): the pool
+      restarts it, as its watchdog does for pool jobs.
+    """
+
+    EXIT_TIMEOUT = 70
+
+    def __init__(self, settings: Settings, index: int, gate: Any, send: Callable[[tuple], None],
+                 handle: Callable[..., Any], release: Callable[[], None] | None, context: dict[str, Any],
+                 timeout_s: float) -> None:
+        import queue
+
+        self.settings, self.index, self.gate, self.send = settings, index, gate, send
+        self.handle, self.release, self.context, self.timeout_s = handle, release, context, timeout_s
+        self.key = worker_key(settings.replica_id, index)
+        self.session: zenoh.Session | None = None
+        self._queryable: Any = None
+        self._token: Any = None
+        self._jobs: "queue.SimpleQueue[tuple[Any, float, int] | None]" = queue.SimpleQueue()
+        self.shm_refs = ShmRefReader() if settings.zenoh_shm_ref else None
+        self._seq = 0  # numbers the direct queries, so the pool can match a late "ddone" to its "dbusy"
+        self.closing = False
+        self._current: tuple[Any, float] | None = None
+        self._stop = threading.Event()
+
+    def start(self) -> None:
+        self.session = zenoh.open(worker_config(self.settings))
+        threading.Thread(target=self._run, name=f"grasp-direct-{self.index}", daemon=True).start()
+        threading.Thread(target=self._watch, name=f"grasp-direct-watch-{self.index}", daemon=True).start()
+        self._queryable = self.session.declare_queryable(self.key, _direct(self._on_query), complete=True)
+        self._token = self.session.liveliness().declare_token(worker_alive_key(self.settings.replica_id, self.index))
+
+    def withdraw(self) -> None:
+        """Shutdown has begun: stop advertising; new queries are refused ``unavailable``."""
+        self.closing = True
+        self._token = _undeclare(self._token)
+
+    def close(self) -> None:
+        self.withdraw()
+        self._stop.set()
+        self._jobs.put(None)
+        self._queryable = _undeclare(self._queryable)
+        self.session = _close_session(self.session)
+
+    # ------------------------------------------------------------ queries
+    @staticmethod
+    def _err(query: Any, info: ErrorInfo) -> None:
+        try:
+            query.reply_err(encode_error(info), encoding=CONTENT_TYPE_JSON)
+        except Exception:
+            pass
+        try:
+            query.drop()
+        except Exception:
+            pass
+
+    def _on_query(self, query: Any) -> None:
+        """On zenoh's thread: take the query if this worker is idle, else refuse it at once."""
+        try:
+            if self.closing:
+                return self._err(query, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
+            t0 = time.perf_counter()
+            with self.gate.lock:
+                busy = self.gate.busy
+                if not busy:
+                    self.gate.busy = True
+                    self._seq += 1
+                    seq = self._seq
+            if busy:
+                return self._err(query, ErrorInfo(
+                    "unavailable", f"planner worker {self.index} is busy; send the request to "
+                    f"{replica_key(self.settings.replica_id)} (queued) or to another worker", "worker"))
+            self._jobs.put((query, t0, seq))
+            self.send(("dbusy", t0, seq))  # after the hand-off: the executor starts meanwhile
+        except Exception:  # never raise into zenoh
+            log.exception("direct zenoh query handling failed")
+
+    def _run(self) -> None:
+        while True:
+            item = self._jobs.get()
+            if item is None:
+                return
+            self._current = item[:2]
+            query, t0, seq = item
+            try:
+                ok, body, ct, code, timings, rid = self._plan(query)
+            except Exception:
+                log.exception("direct zenoh query failed")
+                info = ErrorInfo("internal", "internal error; the service logged it")
+                ok, body, ct, code, timings, rid = False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
+            self._current = None
+            dt = time.perf_counter() - t0
+            # Idle again *before* the reply goes out: the client may send its next
+            # request the moment it has this answer, and must not find us "busy".
+            # The I/O process hears of it after the reply (off the critical path);
+            # ``seq`` tells it which query a late "ddone" belongs to.
+            with self.gate.lock:
+                self.gate.busy = False
+            try:
+                if ok:
+                    query.reply(self.key, body, encoding=ct)
+                else:
+                    query.reply_err(body, encoding=CONTENT_TYPE_JSON)
+            except Exception as exc:
+                log_event(log, logging.WARNING, "zenoh reply failed", request_id=rid, error=repr(exc))
+            finally:
+                try:
+                    query.drop()
+                except Exception:
+                    pass
+            self.send(("ddone", seq, code, dt, timings, rid))
+            if self.release is not None:
+                self.release()
+
+    def _plan(self, query: Any) -> tuple[bool, bytes, str, str, dict[str, float] | None, str]:
+        """(ok, body, content type, code, timings_ms, request_id) for one query; never replies itself."""
+        def refuse(info: ErrorInfo) -> tuple[bool, bytes, str, str, None, str]:
+            return False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
+
+        payload = query.payload
+        if payload is None:
+            return refuse(ErrorInfo("bad_request", "the query has no payload; send an encoded PlanRequest", "body"))
+        n = len(payload)
+        if n > self.settings.max_body_bytes:
+            return refuse(ErrorInfo("too_large", f"request is {n} bytes; the limit is {self.settings.max_body_bytes}", "body"))
+        ct = _content_type(query)
+        mt = media_type(ct) if ct else None
+        if mt == SHM_REF_CONTENT_TYPE and self.shm_refs is None:
+            return refuse(ErrorInfo("bad_request", "this replica takes no shared-memory references "
+                                                   "(--no-zenoh-shm-ref); send the request bytes", "shm"))
+        accepted = (CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, "text/json", "text/plain", SHM_REF_CONTENT_TYPE)
+        if mt is not None and mt not in accepted:
+            return refuse(ErrorInfo("bad_request", f"unsupported content type {ct!r:.80}; use {CONTENT_TYPE_BINARY} "
+                                                   f"or {CONTENT_TYPE_JSON}", "content_type"))
+        if mt == SHM_REF_CONTENT_TYPE and self.shm_refs is not None:
+            try:
+                view, inner = self.shm_refs.view(payload.to_bytes(), self.settings.max_body_bytes)
+            except ShmRefError as e:
+                return refuse(ErrorInfo("bad_request", f"shared-memory reference: {e}; send the request bytes instead", "shm"))
+            r = self.handle(view, inner, None, self.context, 0.0)
+        else:
+            r = self.handle(payload.to_bytes(), ct or "", None, self.context, 0.0)
+        return r.ok, r.body, r.content_type, r.code, r.timings_ms, r.request_id
+
+    def _watch(self) -> None:
+        import os
+
+        while not self._stop.wait(0.1):
+            cur = self._current
+            if cur is not None and time.perf_counter() - cur[1] > self.timeout_s:
+                self.withdraw()
+                self._err(cur[0], ErrorInfo("deadline_exceeded", f"planning took longer than the service's limit of "
+                                                                 f"{self.timeout_s:g} s; the planner was stopped"))
+                try:
+                    self.send(("dtimeout",))
+                    time.sleep(0.3)  # zenoh sends from its own threads: let the reply leave before we exit
+                finally:
+                    os._exit(self.EXIT_TIMEOUT)

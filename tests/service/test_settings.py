@@ -77,3 +77,38 @@ def test_main_rejects_bad_flags_with_status_2(capsys):
 
     assert main(["--workers", "0"]) == 2
     assert "GRASP_WORKERS" in capsys.readouterr().err
+
+
+def test_zenoh_direct_default_env_and_flags():
+    assert load_settings([], env={}).zenoh_direct is True
+    assert load_settings([], env={"GRASP_ZENOH_DIRECT": "0"}).zenoh_direct is False
+    assert load_settings(["--zenoh-direct"], env={"GRASP_ZENOH_DIRECT": "0"}).zenoh_direct is True
+    assert load_settings(["--no-zenoh-direct"], env={}).zenoh_direct is False
+    with pytest.raises(SettingsError) as ei:
+        load_settings([], env={"GRASP_ZENOH_DIRECT": "maybe"})
+    assert ei.value.name == "GRASP_ZENOH_DIRECT"
+
+
+def test_worker_config_listens_on_a_free_port_next_to_the_replica_and_connects_to_it():
+    from service.zenoh_server import worker_config
+
+    s = Settings(zenoh_listen=("tcp/0.0.0.0:7447", "tcp/127.0.0.1:7448"), zenoh_connect=("tcp/10.0.0.9:7447",))
+    conf = worker_config(s)
+    assert json.loads(conf.get_json("listen/endpoints")) == ["tcp/0.0.0.0:0", "tcp/127.0.0.1:0"]
+    assert json.loads(conf.get_json("connect/endpoints")) == ["tcp/127.0.0.1:7447", "tcp/127.0.0.1:7448", "tcp/10.0.0.9:7447"]
+    assert json.loads(conf.get_json("scouting/multicast/enabled")) is False
+    c = worker_config(Settings(zenoh_mode="client", zenoh_connect=("tcp/127.0.0.1:7447",)))
+    assert json.loads(c.get_json("listen/endpoints")) == []
+    assert json.loads(c.get_json("connect/endpoints")) == ["tcp/127.0.0.1:7447"]
+
+
+def test_worker_config_keeps_a_config_files_mode_and_router():
+    from pathlib import Path
+
+    from service.zenoh_server import worker_config
+
+    f = Path(__file__).resolve().parents[2] / "deploy" / "zenoh" / "service-client.json5"
+    conf = worker_config(Settings(zenoh_config=str(f)))
+    assert json.loads(conf.get_json("mode")) == "client"
+    assert json.loads(conf.get_json("connect/endpoints")) == ["tls/zenoh-router:7447"]
+    assert json.loads(conf.get_json("listen/endpoints")) == []

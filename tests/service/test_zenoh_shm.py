@@ -2,7 +2,9 @@
 
 A real ``grasp-service`` subprocess (real planner, one worker) on loopback;
 the requests are a 160x120 synthetic frame with background (~270 kB, above
-the writer's 64 KiB threshold so the SHM path is really taken).
+the writer's 64 KiB threshold so the SHM path is really taken). These go to
+the replica key (``direct`` off): towards a worker's own key the SDK sends a
+shared-memory reference instead (tests/service/test_zenoh_direct.py).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ def test_shm_and_plain_give_identical_plans(service):
     s = synthetic_scene(160, 120)
     url = f"zenoh://{service.zenoh_endpoint}"
     with GraspClient(url, timeout_s=10) as plain, GraspClient(url, timeout_s=10, zenoh_shm=True) as fast:
+        fast._t.direct = False  # the replica key: zenoh SHM (worker keys take a reference, test_zenoh_direct)
         shm_before = fast._t.shm.used
         for i in range(3):
             a, b = _plan(plain, s, f"r{i}"), _plan(fast, s, f"r{i}")
@@ -51,6 +54,7 @@ def test_shm_fallback_is_invisible_to_the_caller(service):
     s = synthetic_scene(160, 120)
     url = f"zenoh://{service.zenoh_endpoint}?shm=1"
     with GraspClient(url, timeout_s=10) as gc:
+        gc._t.direct = False
         ref = _plan(gc, s, "x")
         assert gc._t.shm.used == 1
         gc._t.shm = ShmWriter(gc._t._zenoh, pool_bytes=64 * 1024)  # smaller than the request
@@ -69,6 +73,7 @@ def test_async_client_with_shm(service):
 
     async def go():
         async with AsyncGraspClient(url, timeout_s=10, zenoh_shm=True) as fast:
+            fast._t.direct = False
             rs = await asyncio.gather(*(fast.plan(s.rgb, s.depth_m, s.intrinsics, background_rgb=s.background_rgb,
                                                   background_depth_m=s.background_depth_m, request_id=f"a{i}")
                                         for i in range(3)))
