@@ -16,6 +16,9 @@ URLs: ``"zenoh"`` (peer session connecting to tcp/127.0.0.1:7447),
 ``zenoh_shm=True`` (or ``?shm=1``): put each request straight into a zenoh
 shared-memory buffer (same host; relies on zenoh's *unstable* ``zenoh.shm``;
 falls back to the plain payload on any SHM failure -- see ``client._zenoh``).
+``?direct=0``: send to the replicas' keys only, not to their planner workers'
+own keys; ``?shm_ref=0``: send the bytes to a worker even on the same host
+(default: by a shared-memory reference there -- see ``client._zenoh``).
 
 Errors: bad inputs raise :class:`InvalidRequest` before anything is sent;
 the service's refusals raise :class:`PlanningError` (``.error`` is the body);
@@ -131,18 +134,21 @@ def _parse_url(url: str) -> tuple[str, dict[str, Any]]:
         rest = url[len("zenoh"):].removeprefix(":").removeprefix("//")
         rest, _, query = rest.partition("?")
         q = {k: v[-1] for k, v in parse_qs(query).items()}
-        unknown = set(q) - {"mode", "config", "shm"}
+        unknown = set(q) - {"mode", "config", "shm", "direct", "shm_ref"}
         if unknown:
-            raise InvalidRequest("url", f"unknown zenoh URL option(s) {sorted(unknown)}; use mode=peer|client, config=PATH, shm=0|1")
-        if q.get("shm", "0") not in ("0", "1"):
-            raise InvalidRequest("url", f"zenoh URL option shm must be 0 or 1, got {q['shm']!r}")
+            raise InvalidRequest("url", f"unknown zenoh URL option(s) {sorted(unknown)}; use mode=peer|client, "
+                                        "config=PATH, shm=0|1, direct=0|1, shm_ref=0|1")
+        for flag in ("shm", "direct", "shm_ref"):
+            if q.get(flag, "0") not in ("0", "1"):
+                raise InvalidRequest("url", f"zenoh URL option {flag} must be 0 or 1, got {q[flag]!r}")
         endpoints = tuple(e for e in rest.split(",") if e) or (DEFAULT_ZENOH_ENDPOINT,)
         for e in endpoints:
             if "/" not in e:
                 raise InvalidRequest("url", f"zenoh endpoint {e!r} needs a protocol, e.g. tcp/127.0.0.1:7447")
         opts: dict[str, Any] = {"endpoints": endpoints, "mode": q.get("mode", "peer"), "config_path": q.get("config")}
-        if "shm" in q:
-            opts["shm"] = q["shm"] == "1"
+        for flag in ("shm", "direct", "shm_ref"):
+            if flag in q:
+                opts[flag] = q[flag] == "1"
         return "zenoh", opts
     raise InvalidRequest("url", f"unsupported URL {url!r}; use 'zenoh', 'zenoh://tcp/127.0.0.1:7447' or 'http://127.0.0.1:8000'")
 
@@ -167,7 +173,8 @@ class _Base:
             from client._zenoh import ZenohTransport  # noqa: PLC0415 - lazy: zenoh only when used
 
             self._t = ZenohTransport(opts["endpoints"], mode=opts["mode"], config_path=opts["config_path"],
-                                     shm=bool(zenoh_shm) or opts.get("shm", False))
+                                     shm=bool(zenoh_shm) or opts.get("shm", False),
+                                     direct=opts.get("direct", True), shm_ref=opts.get("shm_ref", True))
 
     def replicas(self) -> list[str]:
         """Replica ids discovered through liveliness (zenoh); [] over HTTP."""

@@ -192,3 +192,7 @@ def test_shm_url_option_parsing():
     assert _parse_url("zenoh://tcp/127.0.0.1:7447?shm=1")[1]["shm"] is True
     assert _parse_url("zenoh://tcp/127.0.0.1:7447?shm=0&mode=client")[1]["shm"] is False
     assert "shm" not in _parse_url("zenoh")[1]
+    o = _parse_url("zenoh://tcp/127.0.0.1:7447?direct=0&shm_ref=0")[1]
+    assert o["direct"] is False and o["shm_ref"] is False and "direct" not in _parse_url("zenoh")[1]
+    with pytest.raises(InvalidRequest, match="direct must be 0 or 1"):
+        _parse_url("zenoh://tcp/127.0.0.1:7447?direct=yes")

@@ -130,11 +130,14 @@ def test_sdk_sends_to_idle_workers_with_identical_results(svc, session):
         assert _wait(lambda: gc._t.workers(svc.replica_id) == ["w0", "w1"], 10), gc._t.workers(svc.replica_id)
         got = [gc.plan_request(req) for _ in range(4)]
         assert gc._t.worker_calls == 4 and gc._t.worker_retries == 0
-    with GraspClient(url, timeout_s=10) as gc:
-        gc._t.direct = False  # replica keys only: through the I/O process and the pool
+    with GraspClient(url + "?direct=0", timeout_s=10) as gc:  # replica keys only: I/O process and pool
         ref = gc.plan_request(req)
-        assert gc._t.worker_calls == 0
-    assert all(grasp_key(g) == grasp_key(ref) for g in got)
+        assert gc._t.worker_calls == 0 and gc._t.shm_ref is None
+    with GraspClient(url + "?shm_ref=0", timeout_s=10) as gc:  # worker keys, the bytes through zenoh
+        assert _wait(lambda: gc._t.workers(svc.replica_id) == ["w0", "w1"], 10)
+        by_bytes = gc.plan_request(req)
+        assert gc._t.worker_calls == 1 and gc._t.shm_ref is None
+    assert all(grasp_key(g) == grasp_key(ref) for g in got + [by_bytes])
 
 
 def test_bad_input_on_a_worker_key_is_reply_err_and_the_worker_goes_on(svc, session):
