@@ -229,8 +229,8 @@ needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"real data folder {DA
 
 # Floors: a few points under the figures measured when this was written (see the report / README).
 # Measured with fuzzy EM at m = 2 and the no-proper-K fallback ranked by S(R): Cornell 88 % seed 0
-# (82-94 %, mean 87.6 % over seeds 0-4), Jacquard perfect 95.7 % seed 0 (87-96 %, mean 89.6 %),
-# stereo 78.3 % seed 0 (78-87 %, mean 84.3 %): 23 frames of 5 objects, one frame is 4.3 points.
+# (82-94 %, mean 87.6 % over seeds 0-4), Jacquard perfect 95.7 % seed 0 (83-96 %, mean 87.8 %),
+# stereo 78.3 % seed 0 (78-91 %, mean 86.1 %): 23 frames of 5 objects, one frame is 4.3 points.
 # The tests run seed 0; the Jacquard floor is set under the stereo figure (both depths share it).
 CORNELL_FLOOR = 0.84
 JACQUARD_FLOOR = 0.74
