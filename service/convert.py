@@ -158,8 +158,8 @@ def decode_image_depth(path: str, img: Image, depth_scale_m: float) -> np.ndarra
     """H×W float32 metres from 32FC1 / 16UC1 (× depth_scale_m) / png / tiff."""
     if img.encoding == "32FC1":
         return img.to_array()
-    if img.encoding == "16UC1":
-        return img.to_array().astype(np.float32) * np.float32(depth_scale_m)
+    if img.encoding == "16UC1":  # one pass, the same float32 numbers as astype(float32) * scale
+        return np.multiply(img.to_array(), np.float32(depth_scale_m), dtype=np.float32)
     if img.encoding in ("png", "tiff"):
         arr = _imdecode(path, img)
         if arr.ndim != 2:
