@@ -570,51 +570,27 @@ class ZenohTransport:
         ``rebuild(remaining_s)``, when given, re-encodes the request for a retry so
         that its ``deadline_ms`` says what is left rather than the original budget.
         """
-        tried: set[str] = set()
-        tried_keys: set[str] = set()
-        last: Exception | None = None
-        first_fail: float | None = None
-        backoff = 0.02
+        call = _Call(self, body, deadline, rebuild)
         while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise _final(last, deadline)
-            key, rid, timeout = self._plan_next(tried, remaining, tried_keys)
-            if last is not None and rebuild is not None:
-                body = rebuild(remaining)
-            att = self._start(key, body, content_type, timeout)
+            key, timeout = call.next_attempt()
+            att = self._start(key, call.body, content_type, timeout)
             att.done.wait(timeout + 0.5)
             self._end(att)
             try:
                 return self._outcome(att)
             except _Retry as r:
-                last = r.error
-                self._after_failure(rid, tried, r, att, tried_keys)
-                if rid is None:
-                    now = time.monotonic()
-                    first_fail = first_fail or now
-                    if now - first_fail > self.connect_grace_s or isinstance(r.error, Timeout):
-                        raise r.error from None
-                    time.sleep(min(backoff, max(0.0, deadline - now)))
-                    backoff = min(backoff * 2, 0.2)
+                wait_s = call.failed(r, att)
+            if wait_s:
+                time.sleep(wait_s)
 
     async def request_async(self, body: bytes, content_type: str, deadline: float,
                             rebuild: Callable[[float], bytes] | None = None) -> PlanResponse:
         """As :meth:`request`, awaiting the reply without blocking the event loop."""
         loop = asyncio.get_running_loop()
-        tried: set[str] = set()
-        tried_keys: set[str] = set()
-        last: Exception | None = None
-        first_fail: float | None = None
-        backoff = 0.02
+        call = _Call(self, body, deadline, rebuild)
         while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                raise _final(last, deadline)
-            key, rid, timeout = self._plan_next(tried, remaining, tried_keys)
-            if last is not None and rebuild is not None:
-                body = rebuild(remaining)
-            att = self._start(key, body, content_type, timeout, loop)
+            key, timeout = call.next_attempt()
+            att = self._start(key, call.body, content_type, timeout, loop)
             assert att.future is not None
             try:
                 await asyncio.wait_for(asyncio.shield(att.future), timeout + 0.5)
@@ -627,15 +603,9 @@ class ZenohTransport:
             try:
                 return self._outcome(att)
             except _Retry as r:
-                last = r.error
-                self._after_failure(rid, tried, r, att, tried_keys)
-                if rid is None:
-                    now = time.monotonic()
-                    first_fail = first_fail or now
-                    if now - first_fail > self.connect_grace_s or isinstance(r.error, Timeout):
-                        raise r.error from None
-                    await asyncio.sleep(min(backoff, max(0.0, deadline - now)))
-                    backoff = min(backoff * 2, 0.2)
+                wait_s = call.failed(r, att)
+            if wait_s:
+                await asyncio.sleep(wait_s)
 
     def _end(self, att: _Attempt) -> None:
         if att.segment is not None and self.shm_ref is not None:
@@ -681,6 +651,51 @@ class ZenohTransport:
             self._session.close()
         except Exception:
             pass
+
+
+class _Call:
+    """The retry bookkeeping of one call, shared by :meth:`ZenohTransport.request` and ``request_async``.
+
+    Which replicas and worker keys were tried, the last error, and the backoff
+    while no replica is known (the shared key) within ``connect_grace_s``.
+    """
+
+    def __init__(self, transport: "ZenohTransport", body: Any, deadline: float,
+                 rebuild: Callable[[float], bytes] | None) -> None:
+        self.t = transport
+        self.body = body
+        self.deadline = deadline
+        self.rebuild = rebuild
+        self.tried: set[str] = set()
+        self.tried_keys: set[str] = set()
+        self.last: Exception | None = None
+        self.first_fail: float | None = None
+        self.backoff = 0.02
+        self.rid: str | None = None
+
+    def next_attempt(self) -> tuple[str, float]:
+        """(key, timeout_s) of the next attempt, re-encoding the body for a retry; raises when time is up."""
+        remaining = self.deadline - time.monotonic()
+        if remaining <= 0:
+            raise _final(self.last, self.deadline)
+        key, self.rid, timeout = self.t._plan_next(self.tried, remaining, self.tried_keys)
+        if self.last is not None and self.rebuild is not None:
+            self.body = self.rebuild(remaining)
+        return key, timeout
+
+    def failed(self, r: _Retry, att: _Attempt) -> float:
+        """Record a failed attempt; returns the seconds to wait before the next one (raises to give up)."""
+        self.last = r.error
+        self.t._after_failure(self.rid, self.tried, r, att, self.tried_keys)
+        if self.rid is not None:
+            return 0.0
+        now = time.monotonic()
+        self.first_fail = self.first_fail or now
+        if now - self.first_fail > self.t.connect_grace_s or isinstance(r.error, Timeout):
+            raise r.error from None
+        wait_s = min(self.backoff, max(0.0, self.deadline - now))
+        self.backoff = min(self.backoff * 2, 0.2)
+        return wait_s
 
 
 def _final(last: Exception | None, deadline: float) -> Exception:

@@ -205,20 +205,17 @@ def run_service(settings: Settings) -> int:
     svc = Service(settings)
     try:
         return _run_loop(svc.run(), settings.event_loop)
-    except OSError as exc:  # e.g. port in use
-        log_event(log, logging.ERROR, "could not start", error=str(exc))
-        print(f"grasp-service: cannot start: {exc}", file=sys.stderr, flush=True)
-        try:
-            svc.pool.close(0.1)
-        except Exception:
-            pass
-        return 2
     except Exception as exc:
-        log.exception("service failed")
-        print(f"grasp-service: failed: {exc}", file=sys.stderr, flush=True)
+        if isinstance(exc, OSError):  # e.g. port in use
+            log_event(log, logging.ERROR, "could not start", error=str(exc))
+            what, code = "cannot start", 2
+        else:
+            log.exception("service failed")
+            what, code = "failed", 1
+        print(f"grasp-service: {what}: {exc}", file=sys.stderr, flush=True)
         try:
             svc.pool.close(0.1)
         except Exception:
             pass
-        return 1
+        return code
 

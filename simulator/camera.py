@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from client import Intrinsics  # the SDK's validated type: what the service is sent
 from simulator.world import CAMERA_NAME, World, setup_gl
 
 WIDTH = 640
@@ -34,30 +35,6 @@ HEIGHT = 480
 
 #: Rotation from MuJoCo's camera frame (x right, y up, looking along -z) to the optical frame.
 _R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
-
-
-@dataclass(frozen=True)
-class PinholeIntrinsics:
-    """Intrinsics of a rendered camera, pixel-centre convention of this module's docstring."""
-
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
-
-    def __post_init__(self) -> None:
-        for name in ("fx", "fy"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name}: must be a positive finite focal length in pixels, got {v}")
-        if self.width <= 0 or self.height <= 0:
-            raise ValueError(f"width/height: must be positive, got {self.width}x{self.height}")
-
-    @property
-    def matrix(self) -> np.ndarray:
-        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
 
 
 @dataclass(frozen=True)
@@ -88,11 +65,11 @@ NO_NOISE = KinectNoise(enabled=False)
 
 
 def intrinsics_from_model(model: mujoco.MjModel, camera: str = CAMERA_NAME,
-                          width: int = WIDTH, height: int = HEIGHT) -> PinholeIntrinsics:
-    """fx = fy = (H/2)/tan(fovy/2), cx = (W-1)/2, cy = (H-1)/2 (pixel centres at integers)."""
+                          width: int = WIDTH, height: int = HEIGHT) -> Intrinsics:
+    """fx = fy = (H/2)/tan(fovy/2), cx = (W-1)/2, cy = (H-1)/2 (pixel centres at integers, as the module doc says)."""
     fovy = np.deg2rad(float(model.cam_fovy[model.camera(camera).id]))
     f = (height / 2.0) / np.tan(fovy / 2.0)
-    return PinholeIntrinsics(fx=f, fy=f, cx=(width - 1) / 2.0, cy=(height - 1) / 2.0, width=width, height=height)
+    return Intrinsics(fx=f, fy=f, cx=(width - 1) / 2.0, cy=(height - 1) / 2.0, width=width, height=height)
 
 
 def T_base_camera(model: mujoco.MjModel, data: mujoco.MjData, camera: str = CAMERA_NAME) -> np.ndarray:
@@ -173,7 +150,7 @@ class RGBDCamera:
         self.close()
 
 
-def backproject(u: np.ndarray, v: np.ndarray, depth_m: np.ndarray, K: PinholeIntrinsics) -> np.ndarray:
+def backproject(u: np.ndarray, v: np.ndarray, depth_m: np.ndarray, K: Intrinsics) -> np.ndarray:
     """Eq. 1: pixels (u, v) with z-depth to Nx3 points in the optical frame."""
     u = np.asarray(u, float)
     v = np.asarray(v, float)

@@ -435,11 +435,10 @@ def gripper_spec_kwargs() -> dict[str, float]:
 
 
 def _service_candidates(client, rgb, depth, bg_rgb, bg_depth, K, planner: str, deadline_s: float | None):
-    from client import GripperSpec, Intrinsics
+    from client import GripperSpec
 
-    intr = Intrinsics(fx=K.fx, fy=K.fy, cx=K.cx, cy=K.cy, width=K.width, height=K.height)
     t0 = time.perf_counter()
-    resp = client.plan(rgb, depth, intr, background_rgb=bg_rgb, background_depth_m=bg_depth,
+    resp = client.plan(rgb, depth, K, background_rgb=bg_rgb, background_depth_m=bg_depth,
                        gripper=GripperSpec(**gripper_spec_kwargs()), params=dict(PLANNER_PARAMS[planner]),
                        deadline_s=deadline_s)
     rt = (time.perf_counter() - t0) * 1000

@@ -277,22 +277,10 @@ def _components(rows: list, reg: float) -> list:
 
 def _qrows_from_stats(rows: list, reg: float) -> np.ndarray:
     """E-step rows q_i (K, 6) with ``q_i . [1,x,y,x^2,xy,y^2] = log(w_i p_i(x))`` straight from the sufficient
-    statistics: :func:`_components` and a closed-form 2x2 inverse fused in one loop (the EM inner step)."""
+    statistics: :func:`_components` and a closed-form 2x2 inverse (the EM inner step)."""
     log = math.log
-    total = 0.0
-    for r in rows:
-        total += r[0] if r[0] > 1e-12 else 1e-12
     q = []
-    for r in rows:
-        nk = r[0] if r[0] > 1e-12 else 1e-12
-        inv = 1.0 / nk
-        mx = r[1] * inv
-        my = r[2] * inv
-        a = r[3] * inv - mx * mx
-        b = r[4] * inv - mx * my
-        c = r[5] * inv - my * my
-        a = (a if a > 0.0 else 0.0) + reg
-        c = (c if c > 0.0 else 0.0) + reg
+    for w, mx, my, a, b, c in _components(rows, reg):
         det = a * c - b * b
         if det < 1e-300:
             det = 1e-300
@@ -302,7 +290,7 @@ def _qrows_from_stats(rows: list, reg: float) -> np.ndarray:
         p11 = a * inv
         g0 = p00 * mx + p01 * my
         g1 = p01 * mx + p11 * my
-        q.append((log(nk / total) - _LOG_2PI - 0.5 * log(det) - 0.5 * (g0 * mx + g1 * my), g0, g1, -0.5 * p00, -p01, -0.5 * p11))
+        q.append((log(w) - _LOG_2PI - 0.5 * log(det) - 0.5 * (g0 * mx + g1 * my), g0, g1, -0.5 * p00, -p01, -0.5 * p11))
     return np.array(q)
 
 

@@ -130,18 +130,26 @@ def _cc(m: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
     return n, lab, stats
 
 
-def _from_stats(n, lab, stats, scale, min_px, max_objects, method, plane, empty_message, keep, full_shape):
-    h, w = full_shape
+def _ranked(stats, scale, min_px, max_objects, empty_message, keep=None, lab=None) -> tuple[list[int], str]:
+    """The labels to keep, largest first (full-size area >= ``min_px``, passing ``keep``, at most
+    ``max_objects``), and the message for when none is left (saying how many were too small)."""
     areas = stats[1:, cv2.CC_STAT_AREA].astype(np.int64) * (scale * scale)
     order = [i + 1 for i in np.argsort(-areas, kind="stable") if areas[i] >= min_px]
     if keep is not None:
         order = [i for i in order if keep(i, stats[i], lab)]
-    n_small = int(np.count_nonzero((areas > 0) & (areas < min_px)))
     order = order[:max_objects]
+    msg = empty_message
     if not order:
-        msg = empty_message
+        n_small = int(np.count_nonzero((areas > 0) & (areas < min_px)))
         if n_small:
             msg += f"; {n_small} component(s) smaller than min_object_px={min_px} were dropped"
+    return order, msg
+
+
+def _from_stats(n, lab, stats, scale, min_px, max_objects, method, plane, empty_message, keep, full_shape):
+    h, w = full_shape
+    order, msg = _ranked(stats, scale, min_px, max_objects, empty_message, keep, lab)
+    if not order:
         return Segmentation(np.zeros((h, w), np.int32), (), method, plane, msg)
     if n <= 256:  # the common case: 8-bit labels, an 8-bit table lookup, 8-bit compares
         lab8 = lab.astype(np.uint8)
@@ -203,14 +211,8 @@ def _objects_on_grid(n, lab, stats, step, min_px, max_objects, plane, support, e
     """
     oy, ox = origin
     h, w = full_shape
-    areas = stats[1:, cv2.CC_STAT_AREA].astype(np.int64) * (step * step)
-    order = [i + 1 for i in np.argsort(-areas, kind="stable") if areas[i] >= min_px]
-    n_small = int(np.count_nonzero((areas > 0) & (areas < min_px)))
-    order = order[:max_objects]
+    order, msg = _ranked(stats, step, min_px, max_objects, empty_message)
     if not order:
-        msg = empty_message
-        if n_small:
-            msg += f"; {n_small} component(s) smaller than min_object_px={min_px} were dropped"
         return Segmentation(np.zeros((h, w), np.int32), (), "background", plane, msg, None, support)
     masks, boxes = [], []
     for i in order:

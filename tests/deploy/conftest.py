@@ -18,22 +18,24 @@ MAKE_CERTS = ROOT / "deploy" / "zenoh" / "make-certs.sh"
 FRAME_W, FRAME_H = 160, 120
 
 
-@pytest.fixture(scope="session")
-def certs_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A dev CA + router/planner/robot certificates made by deploy/zenoh/make-certs.sh."""
-    out = tmp_path_factory.mktemp("certs") / "certs"
+def _make_certs(tmp_path_factory: pytest.TempPathFactory, name: str) -> Path:
+    """A fresh CA and its router/planner/robot certificates, made by deploy/zenoh/make-certs.sh."""
+    out = tmp_path_factory.mktemp(name) / "certs"
     r = subprocess.run(["bash", str(MAKE_CERTS), str(out)], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     return out
+
+
+@pytest.fixture(scope="session")
+def certs_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A dev CA + router/planner/robot certificates made by deploy/zenoh/make-certs.sh."""
+    return _make_certs(tmp_path_factory, "certs")
 
 
 @pytest.fixture(scope="session")
 def other_ca_certs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Certificates with the right common names, signed by a CA the router does not trust."""
-    out = tmp_path_factory.mktemp("rogue") / "certs"
-    r = subprocess.run(["bash", str(MAKE_CERTS), str(out)], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
-    return out
+    return _make_certs(tmp_path_factory, "rogue")
 
 
 def make_request(deadline_s: float = 3.0, seed: int = 0) -> PlanRequest:
