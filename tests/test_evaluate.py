@@ -228,12 +228,12 @@ def test_cli_rejects_true_mask_on_cornell(tmp_path):
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"real data folder {DATA} is absent (only on the dev machine)")
 
 # Floors: a few points under the figures measured when this was written (see the report / README).
-# Measured with fuzzy EM at m = 2 and the no-proper-K fallback ranked by S(R): Cornell 88 % seed 0
-# (82-94 %, mean 87.6 % over seeds 0-4), Jacquard perfect 95.7 % seed 0 (83-96 %, mean 87.8 %),
-# stereo 78.3 % seed 0 (78-91 %, mean 86.1 %): 23 frames of 5 objects, one frame is 4.3 points.
-# The tests run seed 0; the Jacquard floor is set under the stereo figure (both depths share it).
-CORNELL_FLOOR = 0.84
-JACQUARD_FLOOR = 0.74
+# Measured with distinct-pixel sampling and the flat-edge-patch refusal (session 3): Cornell 90 % seed 0
+# (84-96 %, mean 91.0 % over seeds 0-15), Jacquard perfect 95.7 % seed 0 (78-96 %, mean 89.4 %),
+# stereo 87.0 % seed 0 (83-96 %, mean 87.0 % over seeds 0-7): 23 frames of 5 objects, one frame is
+# 4.3 points. The tests run seed 0; the Jacquard floor is set under the stereo figure (both share it).
+CORNELL_FLOOR = 0.88
+JACQUARD_FLOOR = 0.82
 
 
 @pytest.mark.data

@@ -565,7 +565,15 @@ def segment(
 #   component is refused when more than 15 % of it lies within 2 % of the image
 #   size of the hull's edge, or when less than 30 % of a ring around it (2 % of
 #   the image wide) is table: the table's own edge, a wall foot, the floor seen past a
-#   corner. An object on a table is surrounded by table.
+#   corner. An object on a table is surrounded by table. A *flat* component (fewer
+#   than 5 % of its pixels above the height bar below, so colour alone made it) needs
+#   60 % of that ring to be table: on the Cornell frames the floor's colour bleeds
+#   over the board's edge in strips of 4-7 x 20-100 px with the board's depth (colour
+#   and depth misregistered there), 47-54 % surrounded by table; they came and went
+#   with the RANSAC seed and, being proper thin "objects", took the top grasp from the
+#   real object in 6 of 400 frame x seed runs. Flat objects inside the table (paper,
+#   glasses, whose thin frame the depth misses) are surrounded (>= 0.85 measured); a
+#   tall object at the edge keeps the 30 % bar.
 # * Object pixels in the region: height > max(6 mm, 4 sigma); or height >
 #   max(2 mm, 1.5 sigma) and a colour unlike the table's (median colour of the
 #   inliers, distance > max(0.12, 4 robust spreads) in RGB/255); or invalid depth
@@ -581,6 +589,8 @@ def segment(
 
 _PLANE_SAMPLES = 2500
 _RANSAC_ITERS = 128
+_FLAT_RING_TABLE = 0.6  # share of the ring that must be table around a flat component (see above)
+_RAISED_FRAC = 0.05  # a component with fewer pixels than this share above the height bar is flat
 _MIN_NORMAL_Z = 0.34  # |cos| of the plane normal to the optical axis (~70 degrees)
 
 
@@ -833,8 +843,15 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
         cm = (lab_[ya:yb, xa:xb] == i).view(np.uint8)
         ring = cv2.dilate(cm, ring_k) > cm
         n_ring = int(np.count_nonzero(ring))
-        if n_ring and np.count_nonzero(tmask[ya:yb, xa:xb][ring]) < 0.3 * n_ring:
+        n_table = int(np.count_nonzero(tmask[ya:yb, xa:xb][ring])) if n_ring else 0
+        if n_ring and n_table < 0.3 * n_ring:
             return refuse("not surrounded by table")
+        if n_ring and n_table < _FLAT_RING_TABLE * n_ring:
+            # half off the table and flat: colour alone made it (the floor past the table's edge,
+            # misregistered with the depth of the edge); an object standing there has height
+            hv = hgt[y0:y0 + bh, x0:x0 + bw][comp & valid[y0:y0 + bh, x0:x0 + bw]]
+            if np.count_nonzero(hv > hi) < _RAISED_FRAC * area:
+                return refuse("a flat patch at the table's edge")
         size_m = np.sqrt(area) * zmed / f
         if not 0.008 <= size_m <= 0.8:
             return refuse("implausible size for a graspable object")

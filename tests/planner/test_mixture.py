@@ -43,6 +43,14 @@ def test_sample_points_are_object_pixels_and_seeded():
     assert sc.mask[iv, iu].all()
 
 
+def test_sample_points_are_distinct_pixels():
+    m = np.zeros((60, 60), bool)
+    m[10:50, 20:30] = True  # 400 px: 300 draws with replacement would repeat ~90 of them
+    p = mx.sample_points(m, 300, np.random.default_rng(1))
+    px = np.rint(p).astype(int)
+    assert len({(int(u), int(v)) for u, v in px}) == 300
+
+
 def test_sample_points_small_object_uses_every_pixel():
     m = np.zeros((50, 50), bool)
     m[10:15, 10:14] = True

@@ -272,6 +272,34 @@ def test_plane_object_cut_by_border():
     assert seg2.n_objects == 0
 
 
+def _notched_table(strip_u0: int, strip_height_m: float):
+    """A table with a floor-coloured notch (the floor 30 cm below) at u 540..600, v 150..350, and a
+    6 x 140 px floor-coloured strip at ``strip_u0`` standing ``strip_height_m`` on the table."""
+    floor_rgb = (140, 90, 62)
+    strip = dict(kind="box", center=(strip_u0 + 3, 250), size=(6, 140), angle=0, height_m=strip_height_m,
+                 rgb=floor_rgb)
+    fr, truth = render([strip], noise_m=0.0005, seed=7)
+    rgb, z = fr.rgb.copy(), fr.depth_m.copy()
+    rgb[150:350, 540:600] = floor_rgb
+    z[150:350, 540:600] += 0.3
+    return RGBDFrame(rgb, z), truth[0]
+
+
+def test_plane_flat_patch_at_the_tables_edge_is_refused():
+    """Cornell's misregistered floor colour on the board's edge (module doc): flat, half off the table."""
+    fr, _ = _notched_table(534, 0.0)
+    seg = segment(fr, INTR, PlannerParams())
+    assert seg.n_objects == 0 and "flat patch at the table's edge" in seg.message
+    # the same flat strip inside the table is a flat object (a card, a ruler): kept
+    fr, truth = _notched_table(300, 0.0)
+    seg = segment(fr, INTR, PlannerParams())
+    assert seg.n_objects == 1 and iou(seg.object_masks[0], truth) > 0.7
+    # a raised bar at the edge: height, not colour, makes it; kept
+    fr, truth = _notched_table(534, 0.02)
+    seg = segment(fr, INTR, PlannerParams())
+    assert seg.n_objects == 1 and iou(seg.object_masks[0], truth) > 0.7
+
+
 def test_plane_deterministic():
     fr, _ = render([BOX, DISC], noise_m=0.001, seed=6)
     a = segment(fr, INTR, PlannerParams(seed=3))
