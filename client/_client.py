@@ -125,6 +125,19 @@ def build_request(
     return req
 
 
+def _with_deadline(req: PlanRequest, deadline_ms: float) -> PlanRequest:
+    """``dataclasses.replace(req, deadline_ms=...)`` without validating every field again.
+
+    Only for a ``deadline_ms`` in (0, 3.6e6) (checked by the caller); the rest of
+    ``req`` was validated when it was built. ``replace`` re-ran ``__post_init__``:
+    ~0.17 ms of each round trip right after a long plan, when every cache is cold.
+    """
+    new = object.__new__(PlanRequest)
+    new.__dict__.update(req.__dict__)
+    new.__dict__["deadline_ms"] = deadline_ms
+    return new
+
+
 def _parse_url(url: str) -> tuple[str, dict[str, Any]]:
     if not isinstance(url, str) or not url:
         raise InvalidRequest("url", f"must be 'zenoh', 'zenoh://<endpoint>[,<endpoint>]' or 'http://host:port', got {url!r}")
@@ -207,7 +220,7 @@ class _Base:
             except SchemaError as e:
                 raise InvalidRequest(e.field, e.message) from None
         if req.deadline_ms is None or abs(req.deadline_ms - deadline_s * 1000.0) > 1e-6:
-            req = dataclasses.replace(req, deadline_ms=float(deadline_s) * 1000.0)
+            req = _with_deadline(req, float(deadline_s) * 1000.0)
         deadline = time.monotonic() + float(deadline_s)
         if self.binary and getattr(self._t, "wants_parts", False):  # the transport joins only if it must
             return encode_request_parts(req), deadline, req

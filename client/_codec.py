@@ -79,6 +79,9 @@ def _build(path: str, cls: type, **kw: Any) -> Any:
         raise SchemaError(path or cls.__name__, f"cannot build {cls.__name__}: {e}") from None
 
 
+_ALLOWED: dict[tuple[tuple[str, ...], tuple[str, ...]], frozenset[str]] = {}
+
+
 def _obj(d: Any, path: str, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> dict[str, Any]:
     where = path or "body"
     if not isinstance(d, dict):
@@ -86,13 +89,16 @@ def _obj(d: Any, path: str, required: tuple[str, ...], optional: tuple[str, ...]
     for k in required:
         if k not in d:
             raise SchemaError(f"{path}.{k}" if path else k, "is missing; it is required")
-    allowed = set(required) | set(optional)
-    for k in d:
-        if k not in allowed:
-            raise SchemaError(
-                f"{path}.{k}" if path else str(k),
-                f"unknown field; remove it or fix the spelling (known: {', '.join(sorted(allowed))})",
-            )
+    allowed = _ALLOWED.get((required, optional))
+    if allowed is None:
+        allowed = _ALLOWED[(required, optional)] = frozenset(required) | frozenset(optional)
+    if not allowed.issuperset(d):
+        for k in d:
+            if k not in allowed:
+                raise SchemaError(
+                    f"{path}.{k}" if path else str(k),
+                    f"unknown field; remove it or fix the spelling (known: {', '.join(sorted(allowed))})",
+                )
     return d
 
 
@@ -117,13 +123,19 @@ def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return d
 
 
+# what json.dumps(obj, separators=..., allow_nan=False) / json.loads(text, parse_constant=...,
+# object_pairs_hook=...) build on every call
+_ENCODER = json.JSONEncoder(separators=(",", ":"), allow_nan=False)
+_DECODER = json.JSONDecoder(parse_constant=_reject_constant, object_pairs_hook=_pairs)
+
+
 def _loads(raw: bytes | memoryview, where: str = "body") -> Any:
     try:
         text = bytes(raw).decode("utf-8")
     except UnicodeDecodeError as e:
         raise SchemaError(where, f"is not UTF-8 ({e.reason} at byte {e.start}); send UTF-8 JSON") from None
     try:
-        return json.loads(text, parse_constant=_reject_constant, object_pairs_hook=_pairs)
+        return _DECODER.decode(text)
     except SchemaError:
         raise
     except json.JSONDecodeError as e:
@@ -351,7 +363,7 @@ def _error_from(d: Any) -> ErrorInfo:
 
 # ================================================================= binary frame
 def _frame_parts(kind: int, header: dict[str, Any], buffers: list[Any]) -> list[Any]:
-    h = json.dumps(header, separators=(",", ":"), allow_nan=False).encode("utf-8")
+    h = _ENCODER.encode(header).encode("utf-8")
     h += b" " * ((-(_PREFIX.size + len(h))) % _ALIGN)
     return [_PREFIX.pack(MAGIC, FORMAT_VERSION, kind, 0, len(h)), h, *buffers]
 
@@ -430,7 +442,7 @@ def encode_request(req: PlanRequest, binary: bool = True) -> bytes:
     if not isinstance(req, PlanRequest):
         raise SchemaError("request", f"must be a PlanRequest, got {type(req).__name__}")
     if not binary:
-        return json.dumps(_request_dict(req, _image_json), separators=(",", ":"), allow_nan=False).encode("utf-8")
+        return _ENCODER.encode(_request_dict(req, _image_json)).encode("utf-8")
     return b"".join(encode_request_parts(req))
 
 
@@ -476,7 +488,7 @@ def encode_response(resp: PlanResponse, binary: bool = True) -> bytes:
         raise SchemaError("response", f"must be a PlanResponse, got {type(resp).__name__}")
     d = _response_dict(resp)
     if not binary:
-        return json.dumps(d, separators=(",", ":"), allow_nan=False).encode("utf-8")
+        return _ENCODER.encode(d).encode("utf-8")
     d["buffers_length"] = 0
     return _frame(KIND_RESPONSE, d, [])
 
@@ -496,7 +508,7 @@ def encode_error(err: ErrorInfo, binary: bool = False) -> bytes:
         raise SchemaError("error", f"must be an ErrorInfo, got {type(err).__name__}")
     d = _error_dict(err)
     if not binary:
-        return json.dumps(d, separators=(",", ":"), allow_nan=False).encode("utf-8")
+        return _ENCODER.encode(d).encode("utf-8")
     d["buffers_length"] = 0
     return _frame(KIND_ERROR, d, [])
 

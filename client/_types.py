@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from collections.abc import Mapping  # not typing.Mapping: its isinstance() goes through typing's hook
+from typing import Any
 
 import numpy as np
 
@@ -37,6 +38,7 @@ RAW_ENCODINGS: dict[str, tuple[int, str]] = {
     "16UC1": (1, "<u2"),
     "32FC1": (1, "<f4"),
 }
+_RAW_DTYPES = {enc: np.dtype(dt) for enc, (_ch, dt) in RAW_ENCODINGS.items()}
 COMPRESSED_ENCODINGS = ("png", "tiff")
 ENCODINGS = tuple(RAW_ENCODINGS) + COMPRESSED_ENCODINGS
 RGB_ENCODINGS = ("rgb8", "bgr8", "png", "tiff")
@@ -61,11 +63,22 @@ _TIFF_MAGICS = (b"II*\x00", b"MM\x00*")
 
 
 # ----------------------------------------------------------------- validators
+# Each has a fast path for the plain Python type the decoders produce (``type(v) is float``...),
+# and builds the field path of its message only on failure: the response of a plan is decoded
+# (and built) through these on every round trip, where they were most of the time spent.
+_isfinite = math.isfinite
+
+
 def _num(path: str, v: Any) -> float:
+    t = type(v)
+    if t is float:
+        if _isfinite(v):
+            return v
+        raise SchemaError(path, f"must be finite, got {v!r}; NaN/inf are not allowed here")
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
         raise SchemaError(path, f"must be a number, got {type(v).__name__}")
     f = float(v)
-    if not math.isfinite(f):
+    if not _isfinite(f):
         raise SchemaError(path, f"must be finite, got {f!r}; NaN/inf are not allowed here")
     return f
 
@@ -78,23 +91,26 @@ def _pos(path: str, v: Any) -> float:
 
 
 def _nonneg(path: str, v: Any) -> float:
-    f = _num(path, v)
+    f = v if type(v) is float and _isfinite(v) else _num(path, v)
     if f < 0:
         raise SchemaError(path, f"must be >= 0, got {f!r}")
     return f
 
 
 def _int(path: str, v: Any, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+    if type(v) is int:
+        i = v
+    elif isinstance(v, bool) or not isinstance(v, (int, np.integer)):
         raise SchemaError(path, f"must be an integer in {lo}..{hi}, got {type(v).__name__} {v!r}")
-    i = int(v)
+    else:
+        i = int(v)
     if not lo <= i <= hi:
         raise SchemaError(path, f"must be an integer in {lo}..{hi}, got {i}")
     return i
 
 
 def _str(path: str, v: Any, max_chars: int = MAX_STR_CHARS, nonempty: bool = False) -> str:
-    if not isinstance(v, str):
+    if type(v) is not str and not isinstance(v, str):
         raise SchemaError(path, f"must be a string, got {type(v).__name__}")
     if len(v) > max_chars:
         raise SchemaError(path, f"is {len(v)} characters long; the limit is {max_chars}")
@@ -104,6 +120,8 @@ def _str(path: str, v: Any, max_chars: int = MAX_STR_CHARS, nonempty: bool = Fal
 
 
 def _bool(path: str, v: Any) -> bool:
+    if v is True or v is False:
+        return v
     if not isinstance(v, (bool, np.bool_)):
         raise SchemaError(path, f"must be true or false, got {type(v).__name__}")
     return bool(v)
@@ -114,11 +132,13 @@ def _vec(path: str, v: Any, n: int) -> tuple[float, ...]:
         v = v.tolist()
     if not isinstance(v, (tuple, list)) or len(v) != n:
         raise SchemaError(path, f"must be a sequence of {n} numbers, got {v!r:.80}")
-    return tuple(_num(f"{path}[{i}]", x) for i, x in enumerate(v))
+    for x in v:
+        if type(x) is not float or not _isfinite(x):
+            return tuple(_num(f"{path}[{i}]", x) for i, x in enumerate(v))
+    return tuple(v)
 
 
-def _set(obj: Any, name: str, value: Any) -> None:
-    object.__setattr__(obj, name, value)
+_set = object.__setattr__  # (obj, name, value): frozen dataclasses normalise their own fields
 
 
 # ----------------------------------------------------------------- request
@@ -194,13 +214,14 @@ class Image:
         _set(self, "data", data)
         n = len(data)
         if enc in RAW_ENCODINGS:
-            ch, dt = RAW_ENCODINGS[enc]
-            want = self.width * self.height * ch * np.dtype(dt).itemsize
+            ch = RAW_ENCODINGS[enc][0]
+            size = _RAW_DTYPES[enc].itemsize
+            want = self.width * self.height * ch * size
             if n != want:
                 raise SchemaError(
                     f"{path}.data",
                     f"{enc} {self.width}x{self.height} needs {want} bytes "
-                    f"(width*height*{ch}*{np.dtype(dt).itemsize}), got {n}; send tightly packed rows",
+                    f"(width*height*{ch}*{size}), got {n}; send tightly packed rows",
                 )
         elif enc == "png" and bytes(data[:8]) != _PNG_MAGIC:
             raise SchemaError(f"{path}.data", "is not a PNG file (bad signature); send the .png file bytes")
@@ -270,8 +291,8 @@ class Image:
         """
         if self.encoding not in RAW_ENCODINGS:
             raise SchemaError("image.encoding", f"to_array() decodes raw encodings only, not {self.encoding!r}")
-        ch, dt = RAW_ENCODINGS[self.encoding]
-        a = np.frombuffer(self.data, dtype=np.dtype(dt))
+        ch = RAW_ENCODINGS[self.encoding][0]
+        a = np.frombuffer(self.data, dtype=_RAW_DTYPES[self.encoding])
         shape = (self.height, self.width, 3) if ch == 3 else (self.height, self.width)
         a = a.reshape(shape)
         if a.flags.writeable:
@@ -412,7 +433,7 @@ def check_request(req: PlanRequest) -> None:
         d = img.to_array()
         if img.encoding == "32FC1":
             _check_depth_f32(path, d)
-        elif not d.any():
+        elif not np.count_nonzero(d):  # the same test as d.any(), ~1.5x faster on uint16
             raise SchemaError(path, "has no valid pixel (all 0); check the depth stream")
 
 
@@ -496,7 +517,7 @@ class GraspInfo:
     def __post_init__(self) -> None:
         _set(self, "position_m", _vec("grasp.position_m", self.position_m, 3))
         q = _vec("grasp.quaternion_xyzw", self.quaternion_xyzw, 4)
-        if abs(math.sqrt(sum(x * x for x in q)) - 1.0) > 1e-3:
+        if abs(math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0) > 1e-3:
             raise SchemaError("grasp.quaternion_xyzw", f"must be a unit quaternion (x, y, z, w), norm is {math.hypot(*q):.4f}")
         _set(self, "quaternion_xyzw", q)
         _set(self, "width_m", _nonneg("grasp.width_m", self.width_m))
@@ -550,7 +571,12 @@ class CandidateInfo:
 def _int_dict(path: str, d: Any, lo: int = 0, hi: int = 2**31) -> dict[int, int]:
     if not isinstance(d, Mapping):
         raise SchemaError(path, f"must be a mapping int -> int, got {type(d).__name__}")
-    return {_int(f"{path}.key", k, 0, 2**31): _int(f"{path}[{k}]", v, lo, hi) for k, v in d.items()}
+    out: dict[int, int] = {}
+    for k, v in d.items():
+        if type(k) is not int or not 0 <= k <= 2**31:
+            k = _int(f"{path}.key", k, 0, 2**31)
+        out[k] = v if type(v) is int and lo <= v <= hi else _int(f"{path}[{k}]", v, lo, hi)
+    return out
 
 
 @dataclass(frozen=True)
@@ -592,7 +618,12 @@ class PlanResponse:
         t = self.timings_ms
         if not isinstance(t, Mapping):
             raise SchemaError("timings_ms", "must be a mapping stage -> milliseconds")
-        _set(self, "timings_ms", {_str("timings_ms.key", k, 64): _nonneg(f"timings_ms.{k}", v) for k, v in t.items()})
+        tm: dict[str, float] = {}
+        for k, v in t.items():
+            if type(k) is not str or len(k) > 64:
+                _str("timings_ms.key", k, 64)
+            tm[k] = v if type(v) is float and 0.0 <= v < math.inf else _nonneg(f"timings_ms.{k}", v)
+        _set(self, "timings_ms", tm)
         _set(self, "n_objects", _int("n_objects", self.n_objects, 0, 2**31))
         _str("message", self.message)
         _str("replica_id", self.replica_id, MAX_ID_CHARS)

@@ -121,6 +121,7 @@ SHM_REF_NAME_RE = re.compile(r"^grasp-[A-Za-z0-9_.-]{1,200}$")
 SHM_REF_SLOTS = 3
 SHM_POOL_BYTES = 32 * 1024 * 1024
 SHM_MIN_PAYLOAD_BYTES = 64 * 1024  # below this the copy saved is noise next to the round trip
+REPLY_QUEUE = 16  # replies one blocking call may queue before it takes the first (zenoh would block past it)
 
 
 class ShmWriter:
@@ -307,7 +308,7 @@ def _callback(zenoh: Any, fn: Callable[[Any], Any], drop: Callable[[], Any] | No
 
 @dataclass
 class _Attempt:
-    """One query; filled from zenoh's thread by the callbacks, read by the waiting caller."""
+    """One query: filled from zenoh's thread by the callbacks (async calls) or by :meth:`ZenohTransport._wait`."""
 
     key: str
     timeout_s: float
@@ -321,6 +322,7 @@ class _Attempt:
     future: asyncio.Future[None] | None = None
     worker: bool = False  # sent to one planner worker's own key (grasp/v1/replica/<id>/w<i>/plan)
     segment: Any = None  # the ShmRefWriter segment holding the request, when sent by reference
+    replies: Any = None  # zenoh's reply channel (blocking calls; async ones get callbacks)
 
     def on_reply(self, reply: Any) -> None:
         if self.kind is not None:
@@ -471,6 +473,8 @@ class ZenohTransport:
     # ------------------------------------------------------------ one attempt
     def _start(self, key: str, body: bytes, content_type: str, timeout_s: float,
                loop: asyncio.AbstractEventLoop | None = None) -> _Attempt:
+        """Send one query. With ``loop`` the replies come by callback (see :class:`_Attempt`); without,
+        ``att.replies`` is zenoh's channel, for :meth:`_wait` (the blocking call)."""
         if self._closed:
             raise ConnectionError_("the zenoh session is closed")
         parts = key.split("/")
@@ -494,9 +498,9 @@ class ZenohTransport:
                 body = b"".join(body)
             payload = self.shm.payload(body) if self.shm is not None else body
         try:
-            self._session.get(
+            replies = self._session.get(
                 key,
-                _callback(z, att.on_reply, att.on_drop),
+                _callback(z, att.on_reply, att.on_drop) if loop is not None else z.handlers.FifoChannel(REPLY_QUEUE),
                 payload=payload,
                 encoding=z.Encoding(ct),
                 attachment=ct.encode(),
@@ -505,7 +509,28 @@ class ZenohTransport:
         except Exception as e:  # session closed underneath us, ...
             self._end(att)
             raise ConnectionError_(f"zenoh query on {key} failed to start: {e}") from e
+        if loop is None:
+            att.replies = replies
         return att
+
+    @staticmethod
+    def _wait(att: _Attempt) -> None:
+        """Block (GIL released) until the first reply, or the end of the query without one.
+
+        Zenoh ends every query by its timeout at the latest (with a ``Timeout``
+        error reply), so this returns. Replies through a channel rather than a
+        callback: the caller's thread wakes straight from zenoh's, where a
+        callback on zenoh's thread had to take the GIL, set an Event and hand
+        the GIL over again (~0.15 ms of each round trip, measured).
+        """
+        replies, att.replies = att.replies, None
+        try:
+            reply = replies.recv()
+        except Exception:  # "channel is empty and closed": the query ended without a reply
+            return
+        finally:
+            del replies  # dropped: any later reply (the shared key reaches several replicas) is discarded
+        att.on_reply(reply)
 
     def _outcome(self, att: _Attempt) -> PlanResponse:
         """Turn a finished attempt into a response, a final error, or a _Retry."""
@@ -574,8 +599,10 @@ class ZenohTransport:
         while True:
             key, timeout = call.next_attempt()
             att = self._start(key, call.body, content_type, timeout)
-            att.done.wait(timeout + 0.5)
-            self._end(att)
+            try:
+                self._wait(att)
+            finally:  # also on KeyboardInterrupt: the worker no longer counts as ours in flight
+                self._end(att)
             try:
                 return self._outcome(att)
             except _Retry as r:

@@ -95,9 +95,8 @@ def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, co
         t0 = time.perf_counter()
         req = decode_request(data, content_type)
         request_id = req.request_id
-        binary_in = media_type(content_type) == CONTENT_TYPE_BINARY or (
-            media_type(content_type) is None and bytes(data[:4]) == b"GRSP"
-        )
+        mt = media_type(content_type)
+        binary_in = mt == CONTENT_TYPE_BINARY or (mt is None and bytes(data[:4]) == b"GRSP")
         binary_out = binary_in if want_binary is None else want_binary
         if req.deadline_ms is not None and queued_ms > req.deadline_ms:
             raise ServiceError(

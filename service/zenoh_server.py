@@ -41,8 +41,20 @@ jobs, load ~1.5; 4.3 MB request = rgb8 + 32FC1 + background, 1.5 MB = rgb8 +
   segment 0.1-0.35, ``get`` 0.11, delivery + hand-off to the executor
   thread 0.25, map 0.07, decode + checks 0.35-0.6, encode 0.15-0.2, reply
   0.3 ms.
-* Zenoh knobs tried: ``transport/shared_memory`` on (default) halves the
-  transfer against TCP (4.3 MB: ~5.4 ms overhead without); ``lowlatency``
+* after a long plan (a 640×480 frame without background plans ~19 ms, with
+  one ~3 ms) every hop is slower, ~1.2 ms in all on this 2-vCPU VM: code and
+  data are cold and the vCPU runs slower for a while after ~20 ms of anything
+  else, even of a busy loop (a bare zenoh echo: 0.2-0.5 ms back to back,
+  0.8-1.3 ms 19 ms apart). Not GC, not the response size (one grasp, ~1.1 KB),
+  not release(). What helps is doing less: the I/O process is told of a
+  direct query once per query, not twice (see :class:`WorkerZenoh`), the SDK
+  waits on zenoh's channel instead of a callback + Event, and the codec and
+  the 16UC1 conversion do less work (Kinect frame, reference path:
+  3.5 -> 3.1 ms, side by side).
+* Zenoh knobs tried: ``express`` on the query and the reply (no gain, ~0.05 ms
+  worse), one tokio thread per runtime (no gain); ``transport/shared_memory``
+  on (default) halves the transfer against TCP (4.3 MB: ~5.4 ms overhead
+  without); ``lowlatency``
   mode drops messages larger than a batch (unusable for frames); QoS off
   made no difference beyond noise. The config is left at zenoh's defaults
   apart from mode, endpoints and scouting.
@@ -419,6 +431,13 @@ class ShmRefReader:
         return memoryview(hit[0])[off:off + n], ct
 
 
+# How long a worker holds back the "ddone" of a direct query it answered (unless its next query comes
+# first, which then carries it): sent at once, waking the I/O process competed for the two cores with
+# the client decoding its answer (measured ~0.1 ms of its round trip). The pool sees the worker busy
+# this much longer, at most.
+DONE_LAG_S = 0.002
+
+
 class WorkerZenoh:
     """One planner worker's own Zenoh queryable (``--zenoh-direct``), run inside the worker process.
 
@@ -439,8 +458,13 @@ class WorkerZenoh:
     * ``send`` reports to the I/O process: ``("dbusy", t0, seq)`` when a
       query is taken, ``("ddone", seq, code, seconds, timings_ms, request_id)``
       once it is answered (metrics, the pool's idle list, the watchdog). Both
-      are sent off the request's critical path (measured: ~0.2-0.3 ms when
-      "ddone" went before the reply); the gate itself opens before the reply.
+      are sent off the reply's path, by the executor thread: "dbusy" as it
+      takes the query, "ddone" inside the next query's "dbusy"
+      (``("dbusy", t0, seq, ddone)``) or after ``DONE_LAG_S`` idle. Sent right
+      after the reply, "ddone" woke the I/O process while the client decoded
+      its answer (~0.1 ms of the round trip; before the reply, 0.2-0.3 ms); sent
+      from zenoh's thread, "dbusy" held up the executor. The gate opens before
+      the reply.
     * A query still planning after ``timeout_s`` is answered
       ``deadline_exceeded`` and the process exits (code 70): the pool
       restarts it, as its watchdog does for pool jobs.
@@ -464,6 +488,7 @@ class WorkerZenoh:
         self._seq = 0  # numbers the direct queries, so the pool can match a late "ddone" to its "dbusy"
         self.closing = False
         self._current: tuple[Any, float] | None = None
+        self._done: tuple | None = None  # the last answered query's "ddone", not sent yet (under gate.lock)
         self._stop = threading.Event()
 
     def start(self) -> None:
@@ -509,22 +534,33 @@ class WorkerZenoh:
                     self.gate.busy = True
                     self._seq += 1
                     seq = self._seq
+                    prev, self._done = self._done, None
             if busy:
                 return self._err(query, ErrorInfo(
                     "unavailable", f"planner worker {self.index} is busy; send the request to "
                     f"{replica_key(self.settings.replica_id)} (queued) or to another worker", "worker"))
-            self._jobs.put((query, t0, seq))
-            self.send(("dbusy", t0, seq))  # after the hand-off: the executor starts meanwhile
+            self._jobs.put((query, t0, seq, prev))  # the executor reports it (see _run)
         except Exception:  # never raise into zenoh
             log.exception("direct zenoh query handling failed")
 
     def _run(self) -> None:
+        import queue
+
         while True:
-            item = self._jobs.get()
+            try:
+                item = self._jobs.get(timeout=DONE_LAG_S) if self._done is not None else self._jobs.get()
+            except queue.Empty:  # idle for DONE_LAG_S: the I/O process hears of the last answer now
+                self._flush_done()
+                continue
             if item is None:
+                self._flush_done()
                 return
-            self._current = item[:2]
-            query, t0, seq = item
+            query, t0, seq, prev = item
+            self._current = (query, t0)
+            # "dbusy" from here rather than from zenoh's thread, whose pipe write held the GIL while this
+            # thread woke; with the previous query's "ddone" riding along (one write, one wake of the
+            # I/O process per query). In this order the pool never counts the worker idle in between.
+            self.send(("dbusy", t0, seq, prev))
             try:
                 ok, body, ct, code, timings, rid = self._plan(query)
             except Exception:
@@ -535,10 +571,11 @@ class WorkerZenoh:
             dt = time.perf_counter() - t0
             # Idle again *before* the reply goes out: the client may send its next
             # request the moment it has this answer, and must not find us "busy".
-            # The I/O process hears of it after the reply (off the critical path);
-            # ``seq`` tells it which query a late "ddone" belongs to.
+            # The I/O process hears of it later, off the critical path: with the
+            # next query's "dbusy", or after DONE_LAG_S of idleness.
             with self.gate.lock:
                 self.gate.busy = False
+                self._done = ("ddone", seq, code, dt, timings, rid)
             try:
                 if ok:
                     query.reply(self.key, body, encoding=ct)
@@ -551,9 +588,14 @@ class WorkerZenoh:
                     query.drop()
                 except Exception:
                     pass
-            self.send(("ddone", seq, code, dt, timings, rid))
             if self.release is not None:
                 self.release()
+
+    def _flush_done(self) -> None:
+        with self.gate.lock:
+            done, self._done = self._done, None
+        if done is not None:
+            self.send(done)
 
     def _plan(self, query: Any) -> tuple[bool, bytes, str, str, dict[str, float] | None, str]:
         """(ok, body, content type, code, timings_ms, request_id) for one query; never replies itself."""

@@ -74,6 +74,16 @@ def test_depth_encodings_in_metres(scene):
     assert ei.value.field == "depth.data"
 
 
+@pytest.mark.parametrize("scale", [0.001, 0.0001, 0.00025, 1 / 3, 7.3e-5, 1.0, 10.0, 1e-29, 1e-31, 1e-44])
+def test_16uc1_to_metres_is_exactly_float32_multiplication(scale):
+    every = np.arange(65536, dtype=np.uint16).reshape(256, 256)
+    want = every.astype(np.float32) * np.float32(scale)
+    img = Image.from_array(every)  # a read-only view, as decoded from the wire
+    got = decode_image_depth("depth", img, scale)
+    assert got.dtype == np.float32 and got.shape == (256, 256) and got.flags.c_contiguous
+    assert np.array_equal(got.view(np.uint32), want.view(np.uint32))  # bit for bit, subnormals included
+
+
 def test_mask_encodings(scene):
     m = scene.mask
     h, w = m.shape
