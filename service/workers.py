@@ -319,8 +319,8 @@ class _Worker:
                 self.pool._worker_idle(self)
             elif kind == "done":
                 self.pool._job_done(self, msg[1], msg[2])
-            elif kind == "dbusy":  # ("dbusy", t0, seq[, the previous query's "ddone" or None])
-                self.pool._direct_busy(self, msg[1], msg[2], msg[3] if len(msg) > 3 else None)
+            elif kind == "dbusy":
+                self.pool._direct_busy(self, msg[1], msg[2])
             elif kind == "ddone":
                 self.pool._direct_done(self, *msg[1:])
             elif kind == "bounce":
@@ -631,27 +631,20 @@ class WorkerPool:
         if nxt is not None:
             self._dispatch(worker, nxt)
 
-    def _direct_busy(self, worker: _Worker, t0: float, seq: int, prev_done: tuple | None = None) -> None:
-        """A worker took query ``seq`` on its own key (two threads send dbusy/ddone: either may come first).
-
-        ``prev_done``: the previous query's ``("ddone", ...)``, which the worker holds back until its
-        next query (or a short idle time) to keep it off the reply's path; handled after this query
-        is marked, so that the worker never counts as idle in between.
-        """
+    def _direct_busy(self, worker: _Worker, t0: float, seq: int) -> None:
+        """A worker took query ``seq`` on its own key (two threads send dbusy/ddone: either may come first)."""
         if self.on_direct is not None:
             try:
                 self.on_direct("start", t0)
             except Exception:
                 log.exception("on_direct hook failed")
         with self._lock:
-            answered = seq <= worker.direct_done_seq  # answered already (a quick refusal): nothing to mark
-            if not answered:
-                worker.direct_since = t0
-                worker.direct_seq = seq
-                if worker in self._idle:
-                    self._idle.remove(worker)
-        if prev_done is not None:
-            self._direct_done(worker, *prev_done[1:])
+            if seq <= worker.direct_done_seq:  # answered already (a quick refusal): nothing to mark
+                return
+            worker.direct_since = t0
+            worker.direct_seq = seq
+            if worker in self._idle:
+                self._idle.remove(worker)
 
     def _direct_done(self, worker: _Worker, seq: int, code: str, seconds: float, timings: dict[str, float] | None,
                      request_id: str) -> None:

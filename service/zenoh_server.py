@@ -431,13 +431,6 @@ class ShmRefReader:
         return memoryview(hit[0])[off:off + n], ct
 
 
-# How long a worker holds back the "ddone" of a direct query it answered (unless its next query comes
-# first, which then carries it): sent at once, waking the I/O process competed for the two cores with
-# the client decoding its answer (measured ~0.1 ms of its round trip). The pool sees the worker busy
-# this much longer, at most.
-DONE_LAG_S = 0.002
-
-
 class WorkerZenoh:
     """One planner worker's own Zenoh queryable (``--zenoh-direct``), run inside the worker process.
 
@@ -458,13 +451,15 @@ class WorkerZenoh:
     * ``send`` reports to the I/O process: ``("dbusy", t0, seq)`` when a
       query is taken, ``("ddone", seq, code, seconds, timings_ms, request_id)``
       once it is answered (metrics, the pool's idle list, the watchdog). Both
-      are sent off the reply's path, by the executor thread: "dbusy" as it
-      takes the query, "ddone" inside the next query's "dbusy"
-      (``("dbusy", t0, seq, ddone)``) or after ``DONE_LAG_S`` idle. Sent right
-      after the reply, "ddone" woke the I/O process while the client decoded
-      its answer (~0.1 ms of the round trip; before the reply, 0.2-0.3 ms); sent
-      from zenoh's thread, "dbusy" held up the executor. The gate opens before
-      the reply.
+      are sent off the reply's path by the executor thread: "dbusy" as it
+      takes the query (sent from zenoh's thread, its pipe write held up the
+      executor), "ddone" right after the reply (before it, 0.2-0.3 ms of the
+      round trip). The gate opens before the reply. Holding "ddone" back to
+      ride on the next query's "dbusy" saved ~0.1 ms of the round trip but
+      starved the pool's queue: under a steady stream of direct queries the
+      pool never saw the worker idle, and with one worker and four clients a
+      queued request waited up to 1.5 s (p99 0.95 s; 0.11 s with "ddone"
+      sent at once). Not done.
     * A query still planning after ``timeout_s`` is answered
       ``deadline_exceeded`` and the process exits (code 70): the pool
       restarts it, as its watchdog does for pool jobs.
@@ -488,7 +483,6 @@ class WorkerZenoh:
         self._seq = 0  # numbers the direct queries, so the pool can match a late "ddone" to its "dbusy"
         self.closing = False
         self._current: tuple[Any, float] | None = None
-        self._done: tuple | None = None  # the last answered query's "ddone", not sent yet (under gate.lock)
         self._stop = threading.Event()
 
     def start(self) -> None:
@@ -534,33 +528,24 @@ class WorkerZenoh:
                     self.gate.busy = True
                     self._seq += 1
                     seq = self._seq
-                    prev, self._done = self._done, None
             if busy:
                 return self._err(query, ErrorInfo(
                     "unavailable", f"planner worker {self.index} is busy; send the request to "
                     f"{replica_key(self.settings.replica_id)} (queued) or to another worker", "worker"))
-            self._jobs.put((query, t0, seq, prev))  # the executor reports it (see _run)
+            self._jobs.put((query, t0, seq))  # the executor reports it (see _run)
         except Exception:  # never raise into zenoh
             log.exception("direct zenoh query handling failed")
 
     def _run(self) -> None:
-        import queue
-
         while True:
-            try:
-                item = self._jobs.get(timeout=DONE_LAG_S) if self._done is not None else self._jobs.get()
-            except queue.Empty:  # idle for DONE_LAG_S: the I/O process hears of the last answer now
-                self._flush_done()
-                continue
+            item = self._jobs.get()
             if item is None:
-                self._flush_done()
                 return
-            query, t0, seq, prev = item
+            query, t0, seq = item
             self._current = (query, t0)
             # "dbusy" from here rather than from zenoh's thread, whose pipe write held the GIL while this
-            # thread woke; with the previous query's "ddone" riding along (one write, one wake of the
-            # I/O process per query). In this order the pool never counts the worker idle in between.
-            self.send(("dbusy", t0, seq, prev))
+            # thread woke
+            self.send(("dbusy", t0, seq))
             try:
                 ok, body, ct, code, timings, rid = self._plan(query)
             except Exception:
@@ -571,11 +556,10 @@ class WorkerZenoh:
             dt = time.perf_counter() - t0
             # Idle again *before* the reply goes out: the client may send its next
             # request the moment it has this answer, and must not find us "busy".
-            # The I/O process hears of it later, off the critical path: with the
-            # next query's "dbusy", or after DONE_LAG_S of idleness.
+            # The I/O process hears of it after the reply (off the critical path);
+            # ``seq`` tells it which query a late "ddone" belongs to.
             with self.gate.lock:
                 self.gate.busy = False
-                self._done = ("ddone", seq, code, dt, timings, rid)
             try:
                 if ok:
                     query.reply(self.key, body, encoding=ct)
@@ -588,14 +572,9 @@ class WorkerZenoh:
                     query.drop()
                 except Exception:
                     pass
+            self.send(("ddone", seq, code, dt, timings, rid))
             if self.release is not None:
                 self.release()
-
-    def _flush_done(self) -> None:
-        with self.gate.lock:
-            done, self._done = self._done, None
-        if done is not None:
-            self.send(done)
 
     def _plan(self, query: Any) -> tuple[bool, bytes, str, str, dict[str, float] | None, str]:
         """(ok, body, content type, code, timings_ms, request_id) for one query; never replies itself."""

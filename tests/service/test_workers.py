@@ -149,21 +149,3 @@ def test_watchdog_stops_a_runaway_plan_and_the_pool_recovers():
         assert p.timeouts == 1 and p.restarts == 1
     finally:
         p.close(5)
-
-
-def test_a_held_back_ddone_riding_on_the_next_dbusy_keeps_the_worker_busy():
-    """A direct-query worker reports the end of query n with the start of query n + 1 ("dbusy", t0, seq, ddone)."""
-    p = WorkerPool(1)  # not started: the bookkeeping only
-    events: list[tuple] = []
-    p.on_direct = lambda *a: events.append(a)
-    w = p._workers[0]
-    try:
-        p._direct_busy(w, 1.0, 1)
-        assert w.direct_since == 1.0 and w.direct_seq == 1
-        p._direct_busy(w, 2.0, 2, ("ddone", 1, "ok", 0.02, {"plan": 10.0}, "r1"))
-        assert w.direct_since == 2.0 and w.direct_seq == 2  # busy with query 2, never idle in between
-        assert [e[0] for e in events] == ["start", "start", "done"] and events[2][1:] == ("ok", 0.02, {"plan": 10.0}, "r1")
-        p._direct_done(w, 2, "invalid_field", 0.001, None, "r2")  # held back, then sent when idle
-        assert w.direct_since is None and w.direct_done_seq == 2 and len(events) == 4
-    finally:
-        w.release()

@@ -350,3 +350,38 @@ def test_async_client_spreads_concurrent_calls_over_workers_and_the_queue(svc, s
     assert [r.request_id for r in rs] == ["c0", "c1", "c2"] and all(r.grasps for r in rs)
     assert calls >= 2  # one on each worker (the third goes to the replica key while both are in flight)
     assert inflight == {}
+
+
+def test_one_worker_four_clients_no_request_starves_behind_direct_queries():
+    """A client the busy worker sent to the queue is served within a few others' requests, not after many.
+
+    With one worker and four SDK clients in a loop, three keep winning the worker's own key while the
+    fourth waits in the replica's queue; the pool must see the worker idle between direct queries to
+    give it the queued one. Counted, not timed: for every request, how many other requests completed
+    while it waited. FIFO service gives 3-4 (the other clients once each); a worker that never looked idle
+    to the pool (its "ddone" held back until the next query) let one request wait through 28-35.
+    """
+    s = synthetic_scene(640, 480)
+    with ServiceProcess(workers=1, http=False) as svc:
+        url = f"zenoh://{svc.zenoh_endpoint}"
+        lock = threading.Lock()
+        done: list[int] = [0]
+        waits: list[int] = []
+
+        def client() -> None:
+            with GraspClient(url, timeout_s=20) as c:
+                for _ in range(40):
+                    with lock:
+                        before = done[0]
+                    c.plan(s.rgb, s.depth_m, s.intrinsics)  # no background: ~20 ms plans
+                    with lock:
+                        waits.append(done[0] - before)
+                        done[0] += 1
+
+        threads = [threading.Thread(target=client, daemon=True) for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(120)
+        assert len(waits) == 160, "a client did not finish its requests"
+        assert max(waits) <= 15, sorted(waits)[-5:]
