@@ -269,6 +269,7 @@ class _Worker:
         self.pool = pool
         self.index = index
         self.shm = SharedMemory(create=True, size=pool.slot_bytes)
+        self.shm_unlinked = False  # the slot's name is removed once its worker has mapped it (see start)
         self.conn: Connection | None = None
         self.proc: mp.process.BaseProcess | None = None
         self.job: _Job | None = None
@@ -285,6 +286,23 @@ class _Worker:
         self.send_lock = threading.Lock()  # jobs, "direct" and "closing" are sent from different threads
 
     def start(self) -> None:
+        """Spawn the worker process on this slot (a fresh slot if the last one's name is gone).
+
+        The slot's name is unlinked as soon as the worker reports ready, i.e.
+        has mapped it: the memory lives on while the two mappings do, and a
+        service killed with SIGKILL (no ``close``, no resource tracker) leaves
+        nothing in /dev/shm. Before this, every killed service left its slots
+        behind (139 x 8 MB names on the dev box after two days of tests). A
+        restarted worker needs a name to attach to, so it gets a new slot.
+        """
+        if self.shm_unlinked:
+            old = self.shm
+            self.shm = SharedMemory(create=True, size=self.pool.slot_bytes)
+            self.shm_unlinked = False
+            try:
+                old.close()
+            except BufferError:  # a view of it is still alive somewhere: the mapping goes with it
+                pass
         parent, child = self.pool._ctx.Pipe(duplex=True)
         self.conn = parent
         self.ready.clear()
@@ -311,6 +329,7 @@ class _Worker:
                 return
             kind = msg[0]
             if kind == "ready":
+                self._unlink_slot()  # the worker has mapped it: the name is no longer needed (see start)
                 self.pid = msg[2]
                 self.direct_since, self.direct_key, self.direct_seq, self.direct_done_seq = None, "", 0, 0
                 if self.pool._direct is not None:
@@ -382,14 +401,19 @@ class _Worker:
         if self.reader is not None:
             self.reader.join(2.0)
 
-    def release(self) -> None:
-        try:
-            self.shm.close()
-        finally:
+    def _unlink_slot(self) -> None:
+        if not self.shm_unlinked:
+            self.shm_unlinked = True
             try:
                 self.shm.unlink()
             except FileNotFoundError:
                 pass
+
+    def release(self) -> None:
+        try:
+            self.shm.close()
+        finally:
+            self._unlink_slot()
 
 
 class WorkerPool:

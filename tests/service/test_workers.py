@@ -149,3 +149,26 @@ def test_watchdog_stops_a_runaway_plan_and_the_pool_recovers():
         assert p.timeouts == 1 and p.restarts == 1
     finally:
         p.close(5)
+
+
+def test_slots_leave_no_name_in_dev_shm_once_workers_are_up_and_a_restart_gets_a_new_slot():
+    """A service killed with SIGKILL cannot unlink its slots: so their names are gone as soon as the workers
+    have mapped them. The memory stays shared (jobs still run), and a restarted worker gets a fresh slot."""
+    p = WorkerPool(1, context={"replica_id": "shm-test", "log_level": "warning"})
+    try:
+        w = p._workers[0]
+        first = w.shm.name
+        assert os.path.exists(f"/dev/shm/{first.lstrip('/')}")  # the worker still has to attach by name
+        p.start()
+        assert w.ready.wait(60)
+        assert not os.path.exists(f"/dev/shm/{first.lstrip('/')}")
+        assert p.submit(_slow_body(), CONTENT_TYPE_BINARY).result(60).ok  # through the unlinked slot
+        os.kill(w.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (w.shm.name == first or not w.ready.is_set()):
+            time.sleep(0.05)
+        assert w.shm.name != first and w.ready.is_set()
+        assert not os.path.exists(f"/dev/shm/{w.shm.name.lstrip('/')}")
+        assert p.submit(_slow_body(1), CONTENT_TYPE_BINARY).result(60).ok
+    finally:
+        p.close(5)
