@@ -317,7 +317,6 @@ class _Attempt:
     kind: str | None = None  # "ok" | "err" | None (no reply yet / none came)
     payload: bytes = b""
     encoding: str = ""
-    done: threading.Event = field(default_factory=threading.Event)
     loop: asyncio.AbstractEventLoop | None = None
     future: asyncio.Future[None] | None = None
     worker: bool = False  # sent to one planner worker's own key (grasp/v1/replica/<id>/w<i>/plan)
@@ -342,7 +341,6 @@ class _Attempt:
         self._finish()
 
     def _finish(self) -> None:
-        self.done.set()
         if self.loop is not None and self.future is not None:
             try:
                 self.loop.call_soon_threadsafe(_resolve, self.future)
@@ -576,12 +574,11 @@ class ZenohTransport:
                     and self._wbenched.get(k, 0.0) <= now]
             return free[next(self._wrr) % len(free)] if free else None
 
-    def _plan_next(self, tried: set[str], remaining: float,
-                   tried_keys: set[str] | None = None) -> tuple[str, str | None, float]:
+    def _plan_next(self, tried: set[str], remaining: float, tried_keys: set[str]) -> tuple[str, str | None, float]:
         rid = self._pick(tried)
         key = KEY_REPLICA_PLAN.format(replica_id=rid) if rid is not None else KEY_PLAN
         if rid is not None:
-            key = self._pick_worker(rid, tried_keys if tried_keys is not None else set()) or key
+            key = self._pick_worker(rid, tried_keys) or key
         timeout = remaining
         if rid is not None and self._others_left(tried | {rid}):
             timeout = max(remaining / 2, min(remaining, 0.05))
@@ -648,9 +645,8 @@ class ZenohTransport:
                 else:
                     self._inflight.pop(att.key, None)
 
-    def _after_failure(self, rid: str | None, tried: set[str], r: _Retry, att: _Attempt | None = None,
-                       tried_keys: set[str] | None = None) -> None:
-        if att is not None and att.worker and tried_keys is not None:
+    def _after_failure(self, rid: str | None, tried: set[str], r: _Retry, att: _Attempt, tried_keys: set[str]) -> None:
+        if att.worker:
             if r.again:
                 return
             tried_keys.add(att.key)

@@ -111,7 +111,8 @@ def _zenoh_call(session, key: str, body: Any, ct: str) -> tuple[bytes, str]:
 
 
 def _by_reference(session, key: str, refs, body: bytes) -> tuple[bytes, str]:
-    """As the SDK's ``shm=True`` does towards a worker key: the bytes into a segment, the query names it."""
+    """As the SDK does towards a worker key (``shm_ref=True``, its default): the bytes into a segment,
+    the query names it."""
     from client._zenoh import SHM_REF_CONTENT_TYPE
 
     got = refs.acquire(body, CONTENT_TYPE_BINARY)

@@ -655,13 +655,17 @@ class WorkerPool:
         if nxt is not None:
             self._dispatch(worker, nxt)
 
-    def _direct_busy(self, worker: _Worker, t0: float, seq: int) -> None:
-        """A worker took query ``seq`` on its own key (two threads send dbusy/ddone: either may come first)."""
+    def _notify_direct(self, *event: Any) -> None:
+        """``on_direct(*event)`` if set; a failing hook is logged, never raised into a reader thread."""
         if self.on_direct is not None:
             try:
-                self.on_direct("start", t0)
+                self.on_direct(*event)
             except Exception:
                 log.exception("on_direct hook failed")
+
+    def _direct_busy(self, worker: _Worker, t0: float, seq: int) -> None:
+        """A worker took query ``seq`` on its own key (two threads send dbusy/ddone: either may come first)."""
+        self._notify_direct("start", t0)
         with self._lock:
             if seq <= worker.direct_done_seq:  # answered already (a quick refusal): nothing to mark
                 return
@@ -672,11 +676,7 @@ class WorkerPool:
 
     def _direct_done(self, worker: _Worker, seq: int, code: str, seconds: float, timings: dict[str, float] | None,
                      request_id: str) -> None:
-        if self.on_direct is not None:
-            try:
-                self.on_direct("done", code, seconds, timings, request_id)
-            except Exception:
-                log.exception("on_direct hook failed")
+        self._notify_direct("done", code, seconds, timings, request_id)
         with self._lock:
             worker.direct_done_seq = max(worker.direct_done_seq, seq)
             if seq != worker.direct_seq:  # its "dbusy" is yet to come, or a later query's came first
@@ -727,11 +727,7 @@ class WorkerPool:
         if worker.direct_since is not None:  # its direct query died with it (answered first if timed out)
             dt = time.perf_counter() - worker.direct_since
             worker.direct_since = None
-            if self.on_direct is not None:
-                try:
-                    self.on_direct("done", "deadline_exceeded" if worker.watchdog_kill else "internal", dt, None, "")
-                except Exception:
-                    log.exception("on_direct hook failed")
+            self._notify_direct("done", "deadline_exceeded" if worker.watchdog_kill else "internal", dt, None, "")
         if not was_ready:
             # Died before it was ever ready: a broken install, not a bad request.
             # Restarting would crash-loop; start() reports it instead.

@@ -46,11 +46,11 @@ jobs, load ~1.5; 4.3 MB request = rgb8 + 32FC1 + background, 1.5 MB = rgb8 +
   data are cold and the vCPU runs slower for a while after ~20 ms of anything
   else, even of a busy loop (a bare zenoh echo: 0.2-0.5 ms back to back,
   0.8-1.3 ms 19 ms apart). Not GC, not the response size (one grasp, ~1.1 KB),
-  not release(). What helps is doing less: the I/O process is told of a
-  direct query once per query, not twice (see :class:`WorkerZenoh`), the SDK
+  not release(). What helps is doing less: the worker's "busy" notice goes
+  from its planning thread, not zenoh's (see :class:`WorkerZenoh`), the SDK
   waits on zenoh's channel instead of a callback + Event, and the codec and
-  the 16UC1 conversion do less work (Kinect frame, reference path:
-  3.5 -> 3.1 ms, side by side).
+  the 16UC1 conversion do less work (Kinect frame through the SDK, side by
+  side: 2.62 -> 2.08 ms).
 * Zenoh knobs tried: ``express`` on the query and the reply (no gain, ~0.05 ms
   worse), one tokio thread per runtime (no gain); ``transport/shared_memory``
   on (default) halves the transfer against TCP (4.3 MB: ~5.4 ms overhead
@@ -94,24 +94,36 @@ log = logging.getLogger("service.zenoh")
 PLAN_KEY = "grasp/v1/plan"
 
 
-def _undeclare(x: Any) -> None:
-    """Undeclare a zenoh token or queryable if there is one (the session may already be gone); returns None."""
+def _dispose(x: Any, method: str) -> None:
+    """``x.<method>()`` if there is an ``x`` (undeclare a token or queryable, close a session, drop a
+    query), ignoring errors: the session may already be gone. Returns None, to clear the attribute."""
     if x is not None:
         try:
-            x.undeclare()
+            getattr(x, method)()
         except Exception:
             pass
     return None
 
 
-def _close_session(session: Any) -> None:
-    """Close a zenoh session if there is one (errors at shutdown are not worth raising); returns None."""
-    if session is not None:
-        try:
-            session.close()
-        except Exception:
-            pass
-    return None
+def _answer(query: Any, key: str, ok: bool, body: bytes, content_type: str, request_id: str = "") -> None:
+    """Reply (``ok``: the encoded response; else ``reply_err`` with the error body), then drop the query.
+
+    Never raises (a client that went away is logged, not an error of ours).
+    """
+    try:
+        if ok:
+            query.reply(key, body, encoding=content_type)
+        else:
+            query.reply_err(body, encoding=CONTENT_TYPE_JSON)
+    except Exception as exc:
+        log_event(log, logging.WARNING, "zenoh reply failed", request_id=request_id, error=repr(exc))
+    finally:
+        _dispose(query, "drop")
+
+
+def _reply_err(query: Any, info: ErrorInfo) -> None:
+    """``reply_err`` with the error body, then drop the query; never raises."""
+    _answer(query, "", False, encode_error(info), CONTENT_TYPE_JSON)
 
 
 def replica_key(replica_id: str) -> str:
@@ -190,7 +202,7 @@ class ZenohServer:
 
     def withdraw(self) -> None:
         """Stop advertising this replica (liveliness token first, then the shared key)."""
-        self._token = _undeclare(self._token)
+        self._token = _dispose(self._token, "undeclare")
 
     def wait_idle(self, timeout: float) -> bool:
         end = time.monotonic() + timeout
@@ -205,9 +217,9 @@ class ZenohServer:
     def close(self) -> None:
         self.withdraw()
         for q in self._queryables:
-            _undeclare(q)
+            _dispose(q, "undeclare")
         self._queryables.clear()
-        self.session = _close_session(self.session)
+        self.session = _dispose(self.session, "close")
 
     # ------------------------------------------------------------- queries
     def _make_callback(self, key: str) -> Callable[[zenoh.Query], None]:
@@ -216,20 +228,9 @@ class ZenohServer:
                 self._on_query(key, query)
             except Exception:  # a callback must never raise into zenoh
                 log.exception("zenoh query handling failed")
-                self._reply_err(query, ErrorInfo("internal", "internal error receiving the query; the service logged it"))
+                _reply_err(query, ErrorInfo("internal", "internal error receiving the query; the service logged it"))
 
         return on_query
-
-    def _reply_err(self, query: zenoh.Query, info: ErrorInfo) -> None:
-        try:
-            query.reply_err(encode_error(info), encoding=CONTENT_TYPE_JSON)
-        except Exception as exc:
-            log_event(log, logging.WARNING, "zenoh reply_err failed", error=repr(exc))
-        finally:
-            try:
-                query.drop()
-            except Exception:
-                pass
 
     def _on_query(self, key: str, query: zenoh.Query) -> None:
         t0 = time.perf_counter()
@@ -248,7 +249,7 @@ class ZenohServer:
                 self._idle.notify_all()
 
         def refuse(info: ErrorInfo) -> None:
-            self._reply_err(query, info)
+            _reply_err(query, info)
             finish(info.code)
 
         if self.is_closing():
@@ -277,22 +278,11 @@ class ZenohServer:
                     code, msg = "deadline_exceeded", str(exc)
                 else:
                     code, msg = "internal", "a planner worker failed on this request; retry"
-                self._reply_err(query, ErrorInfo(code, msg))
+                _reply_err(query, ErrorInfo(code, msg))
                 finish(code)
                 return
             r: WorkerReply = f.result()
-            try:
-                if r.ok:
-                    query.reply(key, r.body, encoding=r.content_type)
-                else:
-                    query.reply_err(r.body, encoding=CONTENT_TYPE_JSON)
-            except Exception as e:
-                log_event(log, logging.WARNING, "zenoh reply failed", request_id=r.request_id, error=repr(e))
-            finally:
-                try:
-                    query.drop()
-                except Exception:
-                    pass
+            _answer(query, key, r.ok, r.body, r.content_type, r.request_id)
             finish(r.code, r.timings_ms, r.request_id)
 
         fut.add_done_callback(done)
@@ -495,32 +485,21 @@ class WorkerZenoh:
     def withdraw(self) -> None:
         """Shutdown has begun: stop advertising; new queries are refused ``unavailable``."""
         self.closing = True
-        self._token = _undeclare(self._token)
+        self._token = _dispose(self._token, "undeclare")
 
     def close(self) -> None:
         self.withdraw()
         self._stop.set()
         self._jobs.put(None)
-        self._queryable = _undeclare(self._queryable)
-        self.session = _close_session(self.session)
+        self._queryable = _dispose(self._queryable, "undeclare")
+        self.session = _dispose(self.session, "close")
 
     # ------------------------------------------------------------ queries
-    @staticmethod
-    def _err(query: Any, info: ErrorInfo) -> None:
-        try:
-            query.reply_err(encode_error(info), encoding=CONTENT_TYPE_JSON)
-        except Exception:
-            pass
-        try:
-            query.drop()
-        except Exception:
-            pass
-
     def _on_query(self, query: Any) -> None:
         """On zenoh's thread: take the query if this worker is idle, else refuse it at once."""
         try:
             if self.closing:
-                return self._err(query, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
+                return _reply_err(query, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
             t0 = time.perf_counter()
             with self.gate.lock:
                 busy = self.gate.busy
@@ -529,7 +508,7 @@ class WorkerZenoh:
                     self._seq += 1
                     seq = self._seq
             if busy:
-                return self._err(query, ErrorInfo(
+                return _reply_err(query, ErrorInfo(
                     "unavailable", f"planner worker {self.index} is busy; send the request to "
                     f"{replica_key(self.settings.replica_id)} (queued) or to another worker", "worker"))
             self._jobs.put((query, t0, seq))  # the executor reports it (see _run)
@@ -560,18 +539,7 @@ class WorkerZenoh:
             # ``seq`` tells it which query a late "ddone" belongs to.
             with self.gate.lock:
                 self.gate.busy = False
-            try:
-                if ok:
-                    query.reply(self.key, body, encoding=ct)
-                else:
-                    query.reply_err(body, encoding=CONTENT_TYPE_JSON)
-            except Exception as exc:
-                log_event(log, logging.WARNING, "zenoh reply failed", request_id=rid, error=repr(exc))
-            finally:
-                try:
-                    query.drop()
-                except Exception:
-                    pass
+            _answer(query, self.key, ok, body, ct, rid)
             self.send(("ddone", seq, code, dt, timings, rid))
             if self.release is not None:
                 self.release()
@@ -596,7 +564,7 @@ class WorkerZenoh:
         if mt is not None and mt not in accepted:
             return refuse(ErrorInfo("bad_request", f"unsupported content type {ct!r:.80}; use {CONTENT_TYPE_BINARY} "
                                                    f"or {CONTENT_TYPE_JSON}", "content_type"))
-        if mt == SHM_REF_CONTENT_TYPE and self.shm_refs is not None:
+        if mt == SHM_REF_CONTENT_TYPE:  # (self.shm_refs is set: refused above otherwise)
             try:
                 view, inner = self.shm_refs.view(payload.to_bytes(), self.settings.max_body_bytes)
             except ShmRefError as e:
@@ -613,7 +581,7 @@ class WorkerZenoh:
             cur = self._current
             if cur is not None and time.perf_counter() - cur[1] > self.timeout_s:
                 self.withdraw()
-                self._err(cur[0], ErrorInfo("deadline_exceeded", f"planning took longer than the service's limit of "
+                _reply_err(cur[0], ErrorInfo("deadline_exceeded", f"planning took longer than the service's limit of "
                                                                  f"{self.timeout_s:g} s; the planner was stopped"))
                 try:
                     self.send(("dtimeout",))

@@ -843,15 +843,16 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
         cm = (lab_[ya:yb, xa:xb] == i).view(np.uint8)
         ring = cv2.dilate(cm, ring_k) > cm
         n_ring = int(np.count_nonzero(ring))
-        n_table = int(np.count_nonzero(tmask[ya:yb, xa:xb][ring])) if n_ring else 0
-        if n_ring and n_table < 0.3 * n_ring:
-            return refuse("not surrounded by table")
-        if n_ring and n_table < _FLAT_RING_TABLE * n_ring:
-            # half off the table and flat: colour alone made it (the floor past the table's edge,
-            # misregistered with the depth of the edge); an object standing there has height
-            hv = hgt[y0:y0 + bh, x0:x0 + bw][comp & valid[y0:y0 + bh, x0:x0 + bw]]
-            if np.count_nonzero(hv > hi) < _RAISED_FRAC * area:
-                return refuse("a flat patch at the table's edge")
+        if n_ring:
+            n_table = int(np.count_nonzero(tmask[ya:yb, xa:xb][ring]))
+            if n_table < 0.3 * n_ring:
+                return refuse("not surrounded by table")
+            if n_table < _FLAT_RING_TABLE * n_ring:
+                # half off the table and flat: colour alone made it (the floor past the table's edge,
+                # misregistered with the depth of the edge); an object standing there has height
+                hv = hgt[y0:y0 + bh, x0:x0 + bw][comp & valid[y0:y0 + bh, x0:x0 + bw]]
+                if np.count_nonzero(hv > hi) < _RAISED_FRAC * area:
+                    return refuse("a flat patch at the table's edge")
         size_m = np.sqrt(area) * zmed / f
         if not 0.008 <= size_m <= 0.8:
             return refuse("implausible size for a graspable object")

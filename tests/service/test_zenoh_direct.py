@@ -23,18 +23,15 @@ from client import GraspClient
 from client.schema import CONTENT_TYPE_BINARY, Image, PlanRequest, decode_request, encode_request
 from client.synthetic import synthetic_scene
 from service.launch import ServiceProcess, _children
+from tests.client.helpers import wait_for
 from tests.service.e2e_helpers import bad_inputs, golden_bytes, grasp_key, zenoh_call, zenoh_session
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
 
-def _wait(pred, timeout: float = 30.0, step: float = 0.05) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(step)
-    return pred()
+def _wait(pred, timeout_s: float = 30.0) -> bool:
+    """:func:`tests.client.helpers.wait_for` with a longer default (worker processes start in seconds)."""
+    return wait_for(pred, timeout_s)
 
 
 def _tokens(session, rid: str) -> set[str]:
