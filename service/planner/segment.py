@@ -27,10 +27,16 @@ Three ways in, one result type (:class:`Segmentation`):
       upsampled over its own box only, and the H x W int32 ``labels`` are built
       from the grid labels on first read (``_GridSegmentation``), so the
       planner, which needs only the masks, never pays for them (~0.1-0.3 ms).
+      For frames whose size is a multiple of 4, Eq. 3 and the clean-up run on
+      the whole grid only where the result can be non-zero
+      (:func:`_background_mask_roi`): a screening pass over the grid's even
+      rows finds runs of 3 object pixels, and the grid pass runs on their box
+      grown by 8 grid px -- the same mask bit for bit (proof in the function,
+      checked against the whole grid in tests/planner/test_segment_speed.py).
       Measured on one core of a shared 2-vCPU Xeon VM, benchmark stage
-      "segment" p50 (frames not in cache): 0.71-0.86 ms (was 1.09-1.16 ms);
-      most of what is left is reading the frame (decimation of a 640x480
-      frame not in cache: ~0.3 ms) and Eq. 3 (~0.35 ms).
+      "segment" p50 (frames not in cache): 0.54-0.59 ms side by side with
+      0.82-0.87 ms for the whole-grid pass (which was itself 1.09-1.16 ms
+      before the label and box shortcuts).
     * clean-up: 3x3 opening (speckle) then 3x3 closing (pinholes), on the grid; components
       of fewer than ``params.min_object_px`` pixels are dropped; at most
       ``params.max_objects`` are kept, largest first.
@@ -369,11 +375,11 @@ def background_support(bg: RGBDFrame, intr: CameraIntrinsics, step: int = 1) -> 
     a service decodes a new background object per request, so the fit itself
     must be cheap too (~0.1-0.2 ms; the benchmark reuses its background objects,
     so there it hits the cache). With ``step`` > 1 the plane is fitted on the
-    background's decimated copy that Eq. 3 has just built (one pixel of every
-    ``step`` x ``step`` block, with the intrinsics scaled to that grid): the
-    same metric plane from ~600 depth samples, read from memory that is still
-    in cache instead of ~600 scattered reads of a frame that is not (measured
-    ~0.3 -> ~0.15 ms per new background object).
+    background's decimated grid (one pixel of every ``step`` x ``step`` block,
+    with the intrinsics scaled to that grid): its cached copy when Eq. 3 built
+    one, else a strided view of the frame with the same values (the screened
+    Eq. 3 of :func:`_background_mask_roi` never decimates a background whole;
+    ~600 depth samples are read either way).
     """
     key = (intr.fx, intr.fy, intr.cx, intr.cy, step)
     try:
@@ -383,7 +389,13 @@ def background_support(bg: RGBDFrame, intr: CameraIntrinsics, step: int = 1) -> 
     if key in per:
         return per[key]
     if step > 1:
-        z = _decimate_background(bg, step)[1]
+        hit = _BG_CACHE.get(bg)
+        if hit is not None and hit[0] == step:
+            z = hit[2]
+        elif bg.height % step == 0 and bg.width % step == 0:
+            z = bg.depth_m[::step, ::step]  # the decimated grid's values (a view: only ~600 of them are read)
+        else:
+            z = _decimate_background(bg, step)[1]
         zi = CameraIntrinsics(intr.fx / step, intr.fy / step, intr.cx / step, intr.cy / step, z.shape[1], z.shape[0])
         plane = fit_table_plane(z, zi)
     else:
@@ -484,10 +496,8 @@ def fit_table_plane(z: np.ndarray, intr: CameraIntrinsics) -> tuple[float, float
     return float(n[0]), float(n[1]), float(n[2]), d
 
 
-def _background_mask(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams, step: int) -> np.ndarray:
-    """Eq. 3 on the decimated grid; returns a uint8 0/255 mask (after clean-up)."""
-    rgb, d = _decimate(frame, step)
-    brgb, bd, bvalid = _decimate_background(bg, step)
+def _eq3_raw(rgb, d, brgb, bd, bvalid, params: PlannerParams) -> np.ndarray:
+    """Eq. 3 pixel by pixel on co-registered grids (no clean-up); uint8 0/255."""
     lc, ld = _luts(params)
     diff = cv2.LUT(cv2.absdiff(rgb, brgb), lc)
     r, g, b = diff[:, :, 0], diff[:, :, 1], diff[:, :, 2]
@@ -501,9 +511,107 @@ def _background_mask(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams, ste
         valid = cv2.bitwise_and(cv2.compare(d, 0.0, cv2.CMP_GT), bvalid)
         dterm = cv2.bitwise_and(cv2.LUT(q, ld), valid)  # NaN / 0 in either frame -> 0
         total = cv2.add(total, dterm)
-    m = cv2.compare(total, _Q, cv2.CMP_GT)
+    return cv2.compare(total, _Q, cv2.CMP_GT)
+
+
+def _clean(m: np.ndarray) -> np.ndarray:
     m = cv2.morphologyEx(m, cv2.MORPH_OPEN, _KERNEL3)
     return cv2.morphologyEx(m, cv2.MORPH_CLOSE, _KERNEL3)
+
+
+def _background_mask(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams, step: int) -> np.ndarray:
+    """Eq. 3 on the decimated grid; returns a uint8 0/255 mask (after clean-up)."""
+    rgb, d = _decimate(frame, step)
+    brgb, bd, bvalid = _decimate_background(bg, step)
+    return _clean(_eq3_raw(rgb, d, brgb, bd, bvalid, params))
+
+
+# Clean-up reach, in grid pixels (see _background_mask_roi)
+_ROI_KEEP = 3
+_ROI_MARGIN = 8  # >= _ROI_KEEP + 4 (the clean-up's reach), even (keeps the crop on even grid rows / columns)
+_RUN3 = np.ones((1, 3), np.uint8)
+
+
+def _even_rows_background(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The even rows of the background's decimated grid (rgb, depth, valid), cached per frame object.
+
+    Read straight from the frame (every ``2 step``-th row, every ``step``-th column: the grid's even
+    rows, for a size that is a multiple of ``2 step``), so a background seen once is never decimated whole.
+    """
+    hit = _BG_EVEN.get(bg)
+    if hit is not None and hit[0] == step:
+        return hit[1]
+    size = (bg.width // step, bg.height // (2 * step))
+    rgb = cv2.resize(np.ascontiguousarray(bg.rgb), size, interpolation=cv2.INTER_NEAREST)
+    d = cv2.resize(np.ascontiguousarray(bg.depth_m), size, interpolation=cv2.INTER_NEAREST)
+    out = (rgb, d, cv2.compare(d, 0.0, cv2.CMP_GT))
+    try:
+        _BG_EVEN[bg] = (step, out)
+    except TypeError:  # not weak-referenceable: do not cache
+        pass
+    return out
+
+
+def _background_crop(bg: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: int):
+    """(rgb, depth, valid) of the background's decimated grid over rows y0:y1, columns x0:x1 (grid px):
+    a slice of its cached grid when there is one, else decimated from the frame over the crop only."""
+    hit = _BG_CACHE.get(bg)
+    if hit is not None and hit[0] == step:
+        return hit[1][y0:y1, x0:x1], hit[2][y0:y1, x0:x1], hit[3][y0:y1, x0:x1]
+    size = (x1 - x0, y1 - y0)
+    rgb = cv2.resize(np.ascontiguousarray(bg.rgb[y0 * step:y1 * step, x0 * step:x1 * step]), size,
+                     interpolation=cv2.INTER_NEAREST)
+    d = cv2.resize(np.ascontiguousarray(bg.depth_m[y0 * step:y1 * step, x0 * step:x1 * step]), size,
+                   interpolation=cv2.INTER_NEAREST)
+    return rgb, d, cv2.compare(d, 0.0, cv2.CMP_GT)
+
+
+_BG_EVEN: "weakref.WeakKeyDictionary[RGBDFrame, tuple]" = weakref.WeakKeyDictionary()
+
+
+def _background_mask_roi(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams, step: int):
+    """:func:`_background_mask` computed only where it can be non-zero: ``(mask crop, (row, col) origin)``
+    on the decimated grid, or None when the mask is empty. The same pixels, bit for bit (speed only).
+
+    A screening pass runs Eq. 3 on the grid's even rows only (every ``2 step``-th frame row, the same
+    pixels and arithmetic as the grid's) and keeps the pixels that centre a run of 3 set
+    pixels along the row (a 1 x 3 erosion; outside the image counts as set, as in the opening). Every
+    pixel the clean-up leaves set lies within Chebyshev distance 3 of such a run centre: the opening
+    keeps only the union of fully set 3x3 blocks (cut at the image's edge, where the outside counts as
+    set), any such block spans 2 or 3 grid rows and so an even one (the grid has an even number of
+    rows), on which its 3 columns are a run, centred 1 from the block's centre; the block's pixels lie
+    within 1 of its centre and the closing adds at most 1. So the grid pass runs only on the run
+    centres' bounding box grown by ``_ROI_MARGIN`` = 8 grid px, and its result is kept within 3 of that
+    box: there each output pixel depends only on raw pixels within 4 more (inside the crop, or the image's
+    own edge), so it equals the whole grid's; beyond 3 the whole grid's is zero. Sensor noise sets
+    isolated pixels, which almost never make a run of 3, so the box is the objects' (the whole grid pass
+    cost ~0.35 ms on the benchmark; screening and crop ~0.2). Needs the frame's size to be a multiple of
+    ``2 step`` (the decimations then pick exactly those pixels); the caller checks.
+    """
+    h, w = frame.height, frame.width
+    hg, wg = h // step, w // step
+    rgb_e = cv2.resize(np.ascontiguousarray(frame.rgb), (wg, hg // 2), interpolation=cv2.INTER_NEAREST)
+    d_e = cv2.resize(np.ascontiguousarray(frame.depth_m), (wg, hg // 2), interpolation=cv2.INTER_NEAREST)
+    runs = cv2.erode(_eq3_raw(rgb_e, d_e, *_even_rows_background(bg, step), params), _RUN3)
+    x, y, bw, bh = cv2.boundingRect(runs)
+    if bw == 0:
+        return None
+    # even-row (i, j) is grid (2i, j); the box on the grid, inclusive
+    ya, yb, xa, xb = 2 * y, 2 * (y + bh - 1), x, x + bw - 1
+    y0, y1 = max(0, ya - _ROI_MARGIN), min(hg, yb + _ROI_MARGIN + 1)
+    x0, x1 = max(0, (xa - _ROI_MARGIN) & ~1), min(wg, xb + _ROI_MARGIN + 1)
+    size = (x1 - x0, y1 - y0)
+    rgb = cv2.resize(np.ascontiguousarray(frame.rgb[y0 * step:y1 * step, x0 * step:x1 * step]), size,
+                     interpolation=cv2.INTER_NEAREST)
+    d = cv2.resize(np.ascontiguousarray(frame.depth_m[y0 * step:y1 * step, x0 * step:x1 * step]), size,
+                   interpolation=cv2.INTER_NEAREST)
+    m = _clean(_eq3_raw(rgb, d, *_background_crop(bg, step, y0, y1, x0, x1), params))
+    # zero beyond _ROI_KEEP of the box (only the crop's own edges could leave set pixels there)
+    m[:max(ya - _ROI_KEEP - y0, 0)] = 0
+    m[yb + _ROI_KEEP + 1 - y0:] = 0
+    m[:, :max(xa - _ROI_KEEP - x0, 0)] = 0
+    m[:, xb + _ROI_KEEP + 1 - x0:] = 0
+    return m, (y0, x0)
 
 
 def segment(
@@ -528,7 +636,13 @@ def segment(
     if background is not None:
         _check_background(background, frame)
         step = 2 if frame.width > 320 and frame.height > 240 else 1
-        m = _background_mask(frame, background, params, step)
+        if step == 2 and frame.width % 4 == 0 and frame.height % 4 == 0:
+            grid_shape = (frame.height // 2, frame.width // 2)
+            hit = _background_mask_roi(frame, background, params, step)
+            m, (oy, ox) = hit if hit is not None else (np.zeros((1, 1), np.uint8), (0, 0))
+        else:
+            m = _background_mask(frame, background, params, step)
+            grid_shape, oy, ox = m.shape, 0, 0
         # components only over the box of the object pixels (a few % of the grid; the same labels and
         # stats: the box starts on even rows/columns, so 2x2-block labelling scans it in the same order)
         bx, by, bw, bh = cv2.boundingRect(m)
@@ -541,7 +655,7 @@ def segment(
         return _objects_on_grid(n, lab, stats, step, params.min_object_px, params.max_objects,
                                 None if sup is None else sup.plane, sup,
                                 "nothing differs from the background frame (Eq. 3 found no object pixels)",
-                                (frame.height, frame.width), (by, bx), m.shape)
+                                (frame.height, frame.width), (by + oy, bx + ox), grid_shape)
     return segment_plane(frame, intrinsics, params)
 
 

@@ -1,5 +1,7 @@
 """The background path's speed-only shortcuts give the same numbers as the plain computations."""
 
+import dataclasses
+
 import cv2
 import numpy as np
 import pytest
@@ -65,6 +67,66 @@ def test_components_on_the_even_aligned_box_equal_the_whole_grid():
         st2[1:, 0] += x0
         st2[1:, 1] += y0
         assert n == n2 and np.array_equal(full, lab) and np.array_equal(st[1:], st2[1:])
+
+
+def _roi_as_grid(hit, shape):
+    out = np.zeros(shape, np.uint8)
+    if hit is not None:
+        m, (oy, ox) = hit
+        out[oy:oy + m.shape[0], ox:ox + m.shape[1]] = m
+    return out
+
+
+def test_screened_crop_equals_the_whole_grid_mask_on_clustered_patches():
+    """Clusters of 1-9 px patches (many too small to survive the opening, some at the image's edges and corners)
+    around a random point: the crop route gives the whole grid's mask bit for bit."""
+    rng = np.random.default_rng(2)
+    p = PlannerParams()
+    bg = make_scene("bar", seed=0).background
+    nonempty = 0
+    for _ in range(400):
+        rgb = bg.rgb.copy()
+        cy, cx = int(rng.integers(0, 480)), int(rng.integers(0, 640))
+        for _ in range(int(rng.integers(1, 12))):
+            y = min(max(cy + int(rng.integers(-40, 41)), 0), 479)
+            x = min(max(cx + int(rng.integers(-40, 41)), 0), 639)
+            hh, ww = int(rng.integers(1, 10)), int(rng.integers(1, 10))
+            rgb[y:y + hh, x:x + ww] = 255 - rgb[y:y + hh, x:x + ww]
+        fr = RGBDFrame(rgb, bg.depth_m)
+        full = sg._background_mask(fr, bg, p, 2)
+        nonempty += bool(full.any())
+        assert np.array_equal(_roi_as_grid(sg._background_mask_roi(fr, bg, p, 2), full.shape), full)
+    assert nonempty > 200
+
+
+def test_screened_crop_equals_the_whole_grid_mask_on_noisy_scenes_and_is_small():
+    rng = np.random.default_rng(3)
+    p = PlannerParams()
+    for i in range(30):
+        objs = [ObjectSpec(("bar", "T", "ring")[int(rng.integers(3))], (float(rng.uniform(-20, 660)),
+                           float(rng.uniform(-20, 500))), float(rng.uniform(0, 3.14))) for _ in range(1 + i % 3)]
+        sc = make_scene(objs, seed=i)
+        rgb = sc.frame.rgb.copy()
+        k = 150
+        rgb[rng.integers(0, 480, k), rng.integers(0, 640, k)] = rng.integers(0, 256, (k, 3))  # salt noise
+        fr = RGBDFrame(rgb, sc.frame.depth_m)
+        full = sg._background_mask(fr, sc.background, p, 2)
+        assert np.array_equal(_roi_as_grid(sg._background_mask_roi(fr, sc.background, p, 2), full.shape), full)
+    sc = make_scene("ring", seed=100)
+    m, _ = sg._background_mask_roi(sc.frame, sc.background, p, 2)
+    assert m.size < 0.15 * 240 * 320  # the sensor noise does not spread the crop over the frame
+
+
+def test_frames_not_a_multiple_of_four_take_the_whole_grid_and_still_plan():
+    sc = make_scene("T", seed=3)
+    fr = RGBDFrame(np.ascontiguousarray(sc.frame.rgb[:478, :638]), np.ascontiguousarray(sc.frame.depth_m[:478, :638]))
+    bg = RGBDFrame(np.ascontiguousarray(sc.background.rgb[:478, :638]),
+                   np.ascontiguousarray(sc.background.depth_m[:478, :638]))
+    intr = dataclasses.replace(sc.intrinsics, width=638, height=478)
+    seg = sg.segment(fr, intr, PlannerParams(), background=bg)
+    ref = _plain_labels(fr, bg, PlannerParams())
+    assert seg.n_objects == ref.n_objects == 1 and np.array_equal(seg.object_masks[0], ref.object_masks[0])
+    assert plan(fr, intr, background=bg).k_chosen == {1: 2}
 
 
 def _plain_table_plane(z, intr):
