@@ -164,6 +164,30 @@ def test_deterministic_for_a_seed_and_log_domain_safe():
         assert np.all(np.linalg.eigvalsh(c) > 0)
 
 
+def _far_points():
+    """Two tight blobs of 5000 points 100 px apart and one point half way. A point always pulls some
+    component's covariance (to ~ distance^2 / n), so only with many points can one lie so far (~30 sigma)
+    from every component that its densities underflow."""
+    r = np.random.default_rng(4)
+    return np.concatenate([r.normal(0.0, 0.5, (5000, 2)), r.normal(0.0, 0.5, (5000, 2)) + 100.0, [[50.0, 50.0]]])
+
+
+@pytest.mark.parametrize("variant", ["standard", "fuzzy"])
+def test_unshifted_densities_fall_back_to_the_shifted_form_where_they_underflow(monkeypatch, variant):
+    x = _far_points()
+    fit = lambda: mx.fit_mixture(x, 2, np.random.default_rng(0), variant, 2.0)  # noqa: E731
+    got = fit()
+    monkeypatch.setattr(mx, "_UNSHIFTED_MIN", np.inf)  # always shifted: the textbook log-sum-exp
+    ref = fit()
+    assert got.iterations == ref.iterations and np.all(np.isfinite(got.means_px))
+    np.testing.assert_allclose(got.means_px, ref.means_px, rtol=1e-9)
+    np.testing.assert_allclose(got.covariances_px2, ref.covariances_px2, rtol=1e-9)
+    assert got.log_likelihood == pytest.approx(ref.log_likelihood, rel=1e-12)
+    monkeypatch.setattr(mx, "_UNSHIFTED_MIN", -1.0)  # never shifted: the far points' sums are 0
+    with np.errstate(all="ignore"):
+        assert not np.isfinite(fit().log_likelihood)  # so the fallback above was taken
+
+
 def test_bad_points():
     rng = np.random.default_rng(0)
     with pytest.raises(PlannerInputError, match="points"):
