@@ -295,36 +295,55 @@ def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k,
     """Eq. 23 on the plane through the object's top parallel to the support (module doc).
 
     ``rid``: the rectangle of each of the k pairs; ``up``: the support's unit normal.
+
+    Worked in 2-D coordinates of that plane (speed only: the same numbers as
+    the 3-D form to rounding, checked in tests/planner/test_quality.py). With
+    an orthonormal basis (e1, e2) of the plane and A = [e1; e2; up] K^-1, a
+    pixel (u, v) with (p, q, w) = A (u, v, 1) meets the plane ``up . X = c``
+    at plane coordinates c (p / w, q / w) (w = up . ray; the contact lies in
+    front of the camera when c w > 0). The outline's normal there is the
+    image normal carried by the inverse transpose of that map's Jacobian
+    c / w J', J' = [[A00 - x A20, A01 - x A21], [A10 - y A20, A11 - y A21]]
+    at (x, y) = (p / w, q / w), whose determinant is det(A) / w: so
+    ``n ~ adj(J')^T (-g) w sign(det A)``, outward, and perpendicular in the
+    plane to the lifted outline tangent, as ``up x t`` of the 3-D form. Eq. 23
+    is invariant to the normals' lengths and to the scale of d, but not to
+    its sign, which is c's.
     """
     ux, uy, uz = (float(c) for c in up)
+    # e1: the camera x (or y) axis made orthogonal to up; e2 = up x e1
+    if abs(ux) < 0.9:
+        ax, ay, az = 1.0 - ux * ux, -ux * uy, -ux * uz
+    else:
+        ax, ay, az = -uy * ux, 1.0 - uy * uy, -uy * uz
+    na = math.sqrt(ax * ax + ay * ay + az * az)
+    ax, ay, az = ax / na, ay / na, az / na
+    bx, by, bz = uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax
+    ifx, ify = 1.0 / intr.fx, 1.0 / intr.fy
+    ox_, oy_ = -intr.cx * ifx, -intr.cy * ify
+    A = [[ex * ifx, ey * ify, ex * ox_ + ey * oy_ + ez] for ex, ey, ez in ((ax, ay, az), (bx, by, bz), (ux, uy, uz))]
+    sgn_a = 1.0 if (A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0])
+                    + A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0])) > 0 else -1.0
+    pqw = np.dot(np.array([row[:2] for row in A]), cc.T.astype(np.float64))  # (3, 2k)
+    pqw += np.array([[row[2]] for row in A])
+    p, q, w = pqw
     cen = np.array([r.center_px for r in rects], np.float64)
-    # the plane up . X = c through each rectangle's centre ray at its object depth
-    cst = (((cen[:, 0] - intr.cx) / intr.fx) * ux + ((cen[:, 1] - intr.cy) / intr.fy) * uy + uz) * ref_depths
-    cst = np.concatenate([cst[rid], cst[rid]])
-    rx = (cc[:, 0] - intr.cx) * (1.0 / intr.fx)
-    ry = (cc[:, 1] - intr.cy) * (1.0 / intr.fy)
-    ur = rx * ux + ry * uy + uz  # up . ray
-    okr = np.abs(ur) > 1e-9
-    t = np.divide(cst, ur, out=np.zeros_like(ur), where=okr)  # ray parameter = z of the contact
-    okr &= t > 0
-    # Jacobian of the ray-plane map: dX/du = t/fx (e_x - (ux / ur) r), dX/dv = t/fy (e_y - (uy / ur) r)
-    iur = np.divide(1.0, ur, out=np.zeros_like(ur), where=okr)
-    a, b = t * (1.0 / intr.fx), t * (1.0 / intr.fy)
-    au, bv = a * ux * iur, b * uy * iur
-    jux, juy, juz = a - au * rx, -au * ry, -au
-    jvx, jvy, jvz = -bv * rx, b - bv * ry, -bv
-    # image tangent (-gv, gu) of the outward normal g = -(gx, gy), lifted; and the lifted outward normal
-    tu, tv = gy, -gx
-    tx, ty, tz = jux * tu + jvx * tv, juy * tu + jvy * tv, juz * tu + jvz * tv
-    ox, oy, oz = -(jux * gx + jvx * gy), -(juy * gx + jvy * gy), -(juz * gx + jvz * gy)
-    nx, ny, nz = uy * tz - uz * ty, uz * tx - ux * tz, ux * ty - uy * tx  # up x t
-    sgn = np.sign(nx * ox + ny * oy + nz * oz)
-    nx *= sgn
-    ny *= sgn
-    nz *= sgn
-    nn = np.where(okr, nx * nx + ny * ny + nz * nz, 0.0)
-    px, py, pz = rx * t, ry * t, t
-    dx, dy, dz = px[k:] - px[:k], py[k:] - py[:k], pz[k:] - pz[:k]
-    c1n = nx[:k] * dx + ny[:k] * dy + nz[:k] * dz
-    c2n = nx[k:] * dx + ny[k:] * dy + nz[k:] * dz
-    return _eq23(c1n, c2n, nn, dx * dx + dy * dy + dz * dz, k)
+    # c of the plane up . X = c through each rectangle's centre ray at its object depth, per pair
+    cst = ((((cen[:, 0] - intr.cx) * ifx) * ux + ((cen[:, 1] - intr.cy) * ify) * uy + uz) * ref_depths)[rid]
+    c2 = np.concatenate([cst, cst])
+    okr = (c2 * w > 0.0) & (np.abs(w) > 1e-9)  # the contact's ray meets the plane in front of the camera
+    iw = np.divide(1.0, w, out=np.zeros_like(w), where=okr)
+    x = p * iw
+    y = q * iw
+    (a00, a01, _), (a10, a11, _), (a20, a21, _) = A
+    j00, j01 = a00 - a20 * x, a01 - a21 * x
+    j10, j11 = a10 - a20 * y, a11 - a21 * y
+    ws = w * sgn_a
+    nx = (j10 * gy - j11 * gx) * ws  # adj(J')^T (-g), times w sign(det A): the outward in-plane normal
+    ny = (j01 * gx - j00 * gy) * ws
+    nn = np.where(okr, nx * nx + ny * ny, 0.0)
+    dx = (x[k:] - x[:k]) * cst
+    dy = (y[k:] - y[:k]) * cst
+    c1n = nx[:k] * dx + ny[:k] * dy
+    c2n = nx[k:] * dx + ny[k:] * dy
+    return _eq23(c1n, c2n, nn, dx * dx + dy * dy, k)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from service.planner import GraspRectangle
+from service.planner import CameraIntrinsics, GraspRectangle
 from service.planner import quality as q
 from service.planner.objectview import ObjectView
 from service.planner.synthetic import default_intrinsics
@@ -220,3 +220,61 @@ def test_stratified_lines_cover_every_stratum_once_and_cut_the_spread():
     iid = np.asarray(iid).reshape(30, 100).mean(axis=1)  # 30 estimates of N = 100 independent pairs
     assert abs(np.mean(strat) - np.mean(iid)) < 0.03
     assert np.std(strat) < 0.6 * np.std(iid)
+
+
+def _scores_plane_3d(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k, up):
+    """The 3-D form of quality._scores_plane as first written (contacts, Jacobian and up x t in camera coordinates).
+
+    ``rid``: the rectangle of each of the k pairs; ``up``: the support's unit normal.
+    """
+    ux, uy, uz = (float(c) for c in up)
+    cen = np.array([r.center_px for r in rects], np.float64)
+    # the plane up . X = c through each rectangle's centre ray at its object depth
+    cst = (((cen[:, 0] - intr.cx) / intr.fx) * ux + ((cen[:, 1] - intr.cy) / intr.fy) * uy + uz) * ref_depths
+    cst = np.concatenate([cst[rid], cst[rid]])
+    rx = (cc[:, 0] - intr.cx) * (1.0 / intr.fx)
+    ry = (cc[:, 1] - intr.cy) * (1.0 / intr.fy)
+    ur = rx * ux + ry * uy + uz  # up . ray
+    okr = np.abs(ur) > 1e-9
+    t = np.divide(cst, ur, out=np.zeros_like(ur), where=okr)  # ray parameter = z of the contact
+    okr &= t > 0
+    # Jacobian of the ray-plane map: dX/du = t/fx (e_x - (ux / ur) r), dX/dv = t/fy (e_y - (uy / ur) r)
+    iur = np.divide(1.0, ur, out=np.zeros_like(ur), where=okr)
+    a, b = t * (1.0 / intr.fx), t * (1.0 / intr.fy)
+    au, bv = a * ux * iur, b * uy * iur
+    jux, juy, juz = a - au * rx, -au * ry, -au
+    jvx, jvy, jvz = -bv * rx, b - bv * ry, -bv
+    # image tangent (-gv, gu) of the outward normal g = -(gx, gy), lifted; and the lifted outward normal
+    tu, tv = gy, -gx
+    tx, ty, tz = jux * tu + jvx * tv, juy * tu + jvy * tv, juz * tu + jvz * tv
+    ox, oy, oz = -(jux * gx + jvx * gy), -(juy * gx + jvy * gy), -(juz * gx + jvz * gy)
+    nx, ny, nz = uy * tz - uz * ty, uz * tx - ux * tz, ux * ty - uy * tx  # up x t
+    sgn = np.sign(nx * ox + ny * oy + nz * oz)
+    nx *= sgn
+    ny *= sgn
+    nz *= sgn
+    nn = np.where(okr, nx * nx + ny * ny + nz * nz, 0.0)
+    px, py, pz = rx * t, ry * t, t
+    dx, dy, dz = px[k:] - px[:k], py[k:] - py[:k], pz[k:] - pz[:k]
+    c1n = nx[:k] * dx + ny[:k] * dy + nz[:k] * dz
+    c2n = nx[k:] * dx + ny[k:] * dy + nz[k:] * dz
+    return q._eq23(c1n, c2n, nn, dx * dx + dy * dy + dz * dz, k)
+
+
+@pytest.mark.parametrize("up", [(0.0, 0.0, -1.0), (0.0, 0.6, -0.8), (0.3, -0.5, -0.81), (0.95, 0.1, -0.29)])
+def test_plane_scores_in_plane_coordinates_equal_the_3d_form(up):
+    rng = np.random.default_rng(5)
+    up = np.asarray(up) / np.linalg.norm(up)
+    intr = CameraIntrinsics(585.0, 590.0, 320.0, 240.0, 640, 480)
+    rects = [GraspRectangle((float(rng.uniform(100, 540)), float(rng.uniform(80, 400))), float(rng.uniform(-1.5, 1.5)),
+                            30.0, 15.0) for _ in range(3)]
+    k = 250
+    rid = rng.integers(0, 3, k)
+    cc = np.concatenate([rng.integers(0, 640, (2 * k, 1)), rng.integers(0, 480, (2 * k, 1))], axis=1).astype(np.intp)
+    gx, gy = rng.normal(size=2 * k) * 10, rng.normal(size=2 * k) * 10
+    gx[:5] = gy[:5] = 0.0  # undefined normals score 0 either way
+    depths = rng.uniform(0.4, 1.2, 3)
+    got = q._scores_plane(cc, gx, gy, rects, intr, depths, rid, k, up)
+    ref = _scores_plane_3d(cc, gx, gy, rects, intr, depths, rid, k, up)
+    assert np.count_nonzero(ref > 0.05) > 20
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
