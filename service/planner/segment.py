@@ -19,9 +19,10 @@ Three ways in, one result type (:class:`Segmentation`):
       for frames larger than 320x240, and the labels are scaled back with
       nearest-neighbour: edges are exact to 1 px. All of it is a uint8 chain
       (absdiff, squared-term LUTs in fixed point where s^2 = 100, saturating
-      sums, a 3x3 opening and closing, 16-bit connected components); the
-      background's decimated copy and valid-depth mask are cached per
-      background object. Components are labelled only over the bounding box
+      sums, a 3x3 opening and closing, 16-bit connected components); what
+      is read of the background (its decimated copy and valid-depth mask, or
+      on the screened path below only the grid's even rows of them) is cached
+      per background object. Components are labelled only over the bounding box
       of the object pixels (started on even rows/columns: the same labels and
       stats as the whole grid); each object's full-size mask is its component
       upsampled over its own box only, and the H x W int32 ``labels`` are built
