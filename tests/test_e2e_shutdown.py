@@ -17,9 +17,13 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
 
 def _slow_body(i: int) -> bytes:
-    # 640x480 without background: the support-plane path, tens of ms per plan on one worker.
+    # 640x480 without background, and every K up to 4 fitted to 4000 points to a tight tolerance (no
+    # rectangle is proper at S(R) > 1): ~0.2 s per plan here, so that all six are in flight together.
+    # (The plain frame plans in ~30 ms: the first answer could leave before the last request came.)
     s = synthetic_scene(640, 480, box_angle_rad=0.1 * i)
-    return encode_request(PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics), True)
+    params = {"n_points": 4000, "em_tol": 1e-12, "em_max_iters": 2000, "k_max": 4, "quality_threshold": 1.0}
+    return encode_request(PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
+                                      params=params), True)
 
 
 def test_sigterm_drains_in_flight_and_refuses_new():
@@ -47,13 +51,14 @@ def test_sigterm_drains_in_flight_and_refuses_new():
             t.start()
         # wait until the service has them all (metrics: in flight == 6), bounded
         end = time.monotonic() + 10
+        all_in = False
         with httpx.Client(timeout=5) as c:
-            while time.monotonic() < end:
+            while not all_in and time.monotonic() < end:
                 text = c.get(svc.http_url + "/metrics").text
                 line = [ln for ln in text.splitlines() if ln.startswith("grasp_in_flight ")]
-                if line and float(line[0].split()[1]) >= 6:
-                    break
-                time.sleep(0.005)
+                all_in = bool(line) and float(line[0].split()[1]) >= 6
+                if not all_in:
+                    time.sleep(0.005)
             t_term = time.monotonic()
             svc.proc.send_signal(15)
             time.sleep(0.05)
@@ -66,6 +71,7 @@ def test_sigterm_drains_in_flight_and_refuses_new():
         zs.close()
     finally:
         svc.kill()
+    assert all_in, "the six requests were never in flight together: the test would not exercise the drain"
     assert code == 0, "\n".join(svc.stderr)
     assert late.status_code == 503 and decode_error(late.content).code == "unavailable"
     assert not late_z.ok and late_z.error.code == "unavailable"
