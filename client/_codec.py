@@ -49,6 +49,8 @@ from client.errors import SchemaError
 
 CONTENT_TYPE_JSON = "application/json"
 CONTENT_TYPE_BINARY = "application/x-grasp-v1"
+JSON_MEDIA_TYPES = (CONTENT_TYPE_JSON, "text/json", "text/plain")  # what a JSON body may be labelled
+REQUEST_MEDIA_TYPES = (CONTENT_TYPE_BINARY, *JSON_MEDIA_TYPES)  # the media types a plan request may carry
 MAGIC = b"GRSP"
 FORMAT_VERSION = 1
 KIND_REQUEST, KIND_RESPONSE, KIND_ERROR = 1, 2, 3
@@ -173,7 +175,7 @@ def _is_binary(buf: memoryview, content_type: str | None) -> bool:
             raise SchemaError("content_type", f"says {CONTENT_TYPE_BINARY} but the body looks like JSON; "
                                               f"send Content-Type: {CONTENT_TYPE_JSON}")
         return True
-    if mt in (CONTENT_TYPE_JSON, "text/json", "text/plain"):
+    if mt in JSON_MEDIA_TYPES:
         if bytes(buf[:4]) == MAGIC:
             raise SchemaError("content_type", f"says {mt} but the body is a binary {CONTENT_TYPE_BINARY} message; "
                                               f"send Content-Type: {CONTENT_TYPE_BINARY}")

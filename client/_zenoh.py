@@ -124,6 +124,14 @@ SHM_MIN_PAYLOAD_BYTES = 64 * 1024  # below this the copy saved is noise next to 
 REPLY_QUEUE = 16  # replies one blocking call may queue before it takes the first (zenoh would block past it)
 
 
+def _check_shm_room(shm_dir: str, nbytes: int) -> None:
+    """Raise OSError unless twice ``nbytes`` is free in ``shm_dir``: tmpfs overcommits, and touching
+    pages of a segment past the free space would SIGBUS."""
+    free = shutil.disk_usage(shm_dir).free
+    if free < 2 * nbytes:
+        raise OSError(f"only {free} bytes free in {shm_dir}; {nbytes} bytes of shared memory need twice that")
+
+
 class ShmWriter:
     """Put request bytes into zenoh shared memory (opt-in; see the module docstring).
 
@@ -153,11 +161,7 @@ class ShmWriter:
             try:
                 import zenoh.shm as zshm  # noqa: PLC0415 - unstable module; only when asked for
 
-                # tmpfs overcommits: a pool larger than the free /dev/shm would SIGBUS when touched,
-                # so refuse (and use the plain path) unless twice the pool is free.
-                free = shutil.disk_usage(self.shm_dir).free
-                if free < 2 * self.pool_bytes:
-                    raise OSError(f"only {free} bytes free in {self.shm_dir}; the pool needs {self.pool_bytes} (x2)")
+                _check_shm_room(self.shm_dir, self.pool_bytes)  # else the plain path
                 self._provider = zshm.ShmProvider.default_backend(self.pool_bytes)
                 self._policy = zshm.GarbageCollect()
                 self._prefault(self._provider, self._policy)
@@ -232,9 +236,7 @@ class ShmRefWriter:
         from multiprocessing.shared_memory import SharedMemory  # noqa: PLC0415 - only when asked for
 
         cap = -(-size // (4 << 20)) * (4 << 20)
-        free = shutil.disk_usage(self.shm_dir).free
-        if free < 2 * cap:  # tmpfs overcommits: touching pages past the free space would SIGBUS
-            raise OSError(f"only {free} bytes free in {self.shm_dir}")
+        _check_shm_room(self.shm_dir, cap)
         seg = SharedMemory(name=f"grasp-{os.getpid()}-{secrets.token_hex(6)}", create=True, size=cap)
         seg.buf[:cap] = bytes(cap)  # touch every page once (first-touch faults cost ~0.16 ms per MB)
         return seg
@@ -406,13 +408,12 @@ class ZenohTransport:
         self.worker_retries = 0  # of those, retried on the replica key (worker busy or vanished)
         self._rr = itertools.count()
         self._closed = False
-        self._sub = self._session.liveliness().declare_subscriber(
-            KEY_ALIVE_ALL if direct else KEY_ALIVE, _callback(zenoh, self._on_alive), history=True
-        )
+        alive = KEY_ALIVE_ALL if direct else KEY_ALIVE  # with direct, the workers' tokens too
+        self._sub = self._session.liveliness().declare_subscriber(alive, _callback(zenoh, self._on_alive), history=True)
         # Seed the live set now (the subscriber's history arrives asynchronously): usually < 1 ms,
         # so the first request already goes to a replica key rather than the shared one.
         try:
-            for reply in self._session.liveliness().get(KEY_ALIVE_ALL if direct else KEY_ALIVE, timeout=discover_timeout_s):
+            for reply in self._session.liveliness().get(alive, timeout=discover_timeout_s):
                 if reply.ok is not None:
                     self._on_alive(reply.ok)
         except Exception:  # discovery is an optimisation; the shared key still works

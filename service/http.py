@@ -49,7 +49,7 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, ErrorInfo, encode_error, media_type
+from client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, REQUEST_MEDIA_TYPES, ErrorInfo, encode_error, media_type
 
 from .convert import HTTP_STATUS
 from .log import log_event
@@ -62,7 +62,6 @@ __all__ = ["create_app", "HttpState"]
 
 log = logging.getLogger("service.http")
 
-_ACCEPTED = (CONTENT_TYPE_JSON, CONTENT_TYPE_BINARY, "text/json", "text/plain")
 _UNAUTHORIZED = ErrorInfo("unauthorized", "a valid bearer token is required")
 PLAN_PATH = "/v1/plan"
 
@@ -159,7 +158,7 @@ class _PlanHandler:
             return self._refused(t0, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
         ct = header(b"content-type")
         mt = media_type(ct) if ct else None
-        if mt is not None and mt not in _ACCEPTED:
+        if mt is not None and mt not in REQUEST_MEDIA_TYPES:
             return self._refused(t0, ErrorInfo(
                 "bad_request", f"unsupported Content-Type {ct!r:.80}; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}",
                 "content_type"), 415)

@@ -736,7 +736,7 @@ class WorkerPool:
             return
         now = time.monotonic()
         deliberate = worker.watchdog_kill
-        if worker.watchdog_kill:  # killed on purpose: not a crash, always restart
+        if deliberate:  # killed on purpose: not a crash, always restart
             worker.watchdog_kill = False
         else:
             worker.deaths = [t for t in worker.deaths if now - t < 60.0] + [now]

@@ -80,7 +80,7 @@ from typing import Any, Callable
 import zenoh
 
 from client._zenoh import SHM_REF_CONTENT_TYPE, SHM_REF_NAME_RE
-from client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, ErrorInfo, encode_error, media_type
+from client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, REQUEST_MEDIA_TYPES, ErrorInfo, encode_error, media_type
 
 from .log import log_event
 from .metrics import Metrics
@@ -119,6 +119,23 @@ def _answer(query: Any, key: str, ok: bool, body: bytes, content_type: str, requ
         log_event(log, logging.WARNING, "zenoh reply failed", request_id=request_id, error=repr(exc))
     finally:
         _dispose(query, "drop")
+
+
+def _check_query(query: Any, max_bytes: int, accepted: tuple[str, ...] = REQUEST_MEDIA_TYPES) -> tuple[ErrorInfo | None, str]:
+    """(why to refuse ``query`` before reading its body -- no payload, over ``max_bytes``, a media type
+    not in ``accepted`` -- or None; its content type, "" when it states none)."""
+    payload = query.payload
+    if payload is None:
+        return ErrorInfo("bad_request", "the query has no payload; send an encoded PlanRequest", "body"), ""
+    n = len(payload)
+    if n > max_bytes:
+        return ErrorInfo("too_large", f"request is {n} bytes; the limit is {max_bytes}", "body"), ""
+    ct = _content_type(query) or ""
+    mt = media_type(ct) if ct else None
+    if mt is not None and mt not in accepted:
+        return ErrorInfo("bad_request", f"unsupported content type {ct!r:.80}; use {CONTENT_TYPE_BINARY} or "
+                                        f"{CONTENT_TYPE_JSON}", "content_type"), ct
+    return None, ct
 
 
 def _reply_err(query: Any, info: ErrorInfo) -> None:
@@ -254,18 +271,11 @@ class ZenohServer:
 
         if self.is_closing():
             return refuse(ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
-        payload = query.payload
-        if payload is None:
-            return refuse(ErrorInfo("bad_request", "the query has no payload; send an encoded PlanRequest", "body"))
-        data = payload.to_bytes()
-        if len(data) > self.settings.max_body_bytes:
-            return refuse(ErrorInfo("too_large", f"request is {len(data)} bytes; the limit is {self.settings.max_body_bytes}", "body"))
-        ct = _content_type(query)
-        mt = media_type(ct) if ct else None
-        if mt is not None and mt not in (CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, "text/json", "text/plain"):
-            return refuse(ErrorInfo("bad_request", f"unsupported content type {ct!r:.80}; use {CONTENT_TYPE_BINARY} or {CONTENT_TYPE_JSON}", "content_type"))
+        refusal, ct = _check_query(query, self.settings.max_body_bytes)
+        if refusal is not None:
+            return refuse(refusal)
         try:
-            fut = self.pool.submit(data, ct or "", None)
+            fut = self.pool.submit(query.payload.to_bytes(), ct, None)
         except PoolUnavailable as exc:
             return refuse(ErrorInfo("unavailable", exc.reason))
 
@@ -549,29 +559,21 @@ class WorkerZenoh:
         def refuse(info: ErrorInfo) -> tuple[bool, bytes, str, str, None, str]:
             return False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
 
+        refusal, ct = _check_query(query, self.settings.max_body_bytes, REQUEST_MEDIA_TYPES + (SHM_REF_CONTENT_TYPE,))
+        if refusal is not None:
+            return refuse(refusal)
         payload = query.payload
-        if payload is None:
-            return refuse(ErrorInfo("bad_request", "the query has no payload; send an encoded PlanRequest", "body"))
-        n = len(payload)
-        if n > self.settings.max_body_bytes:
-            return refuse(ErrorInfo("too_large", f"request is {n} bytes; the limit is {self.settings.max_body_bytes}", "body"))
-        ct = _content_type(query)
-        mt = media_type(ct) if ct else None
-        if mt == SHM_REF_CONTENT_TYPE and self.shm_refs is None:
-            return refuse(ErrorInfo("bad_request", "this replica takes no shared-memory references "
-                                                   "(--no-zenoh-shm-ref); send the request bytes", "shm"))
-        accepted = (CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, "text/json", "text/plain", SHM_REF_CONTENT_TYPE)
-        if mt is not None and mt not in accepted:
-            return refuse(ErrorInfo("bad_request", f"unsupported content type {ct!r:.80}; use {CONTENT_TYPE_BINARY} "
-                                                   f"or {CONTENT_TYPE_JSON}", "content_type"))
-        if mt == SHM_REF_CONTENT_TYPE:  # (self.shm_refs is set: refused above otherwise)
+        if ct and media_type(ct) == SHM_REF_CONTENT_TYPE:
+            if self.shm_refs is None:
+                return refuse(ErrorInfo("bad_request", "this replica takes no shared-memory references "
+                                                       "(--no-zenoh-shm-ref); send the request bytes", "shm"))
             try:
                 view, inner = self.shm_refs.view(payload.to_bytes(), self.settings.max_body_bytes)
             except ShmRefError as e:
                 return refuse(ErrorInfo("bad_request", f"shared-memory reference: {e}; send the request bytes instead", "shm"))
             r = self.handle(view, inner, None, self.context, 0.0)
         else:
-            r = self.handle(payload.to_bytes(), ct or "", None, self.context, 0.0)
+            r = self.handle(payload.to_bytes(), ct, None, self.context, 0.0)
         return r.ok, r.body, r.content_type, r.code, r.timings_ms, r.request_id
 
     def _watch(self) -> None:

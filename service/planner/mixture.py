@@ -334,6 +334,7 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
     dot, exp, log, add, amax, amin = np.dot, np.exp, np.log, np.add.reduce, np.maximum.reduce, np.minimum.reduce
     while it < max_iters:
         lw = dot(q, f)  # (K, n) = log(w_i p_i(x_t))
+        shift = not ratios
         if ratios:
             e = exp(lw, out=lw)
             s = add(e, 0)
@@ -341,12 +342,8 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
                 ll = add(log(s)) * inv_n
             else:  # a point far from every component: its densities underflow, so shift by the column max
                 lw = dot(q, f)
-                mx = amax(lw, 0)
-                lw -= mx
-                e = exp(lw, out=lw)
-                s = add(e, 0)
-                ll = (add(log(s)) + add(mx)) * inv_n
-        else:
+                shift = True
+        if shift:
             mx = amax(lw, 0)
             lw -= mx
             e = exp(lw, out=lw) if inplace else exp(lw)  # in (0, 1], the largest of each column is 1

@@ -304,9 +304,10 @@ def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k,
     front of the camera when c w > 0). The outline's normal there is the
     image normal carried by the inverse transpose of that map's Jacobian
     c / w J', J' = [[A00 - x A20, A01 - x A21], [A10 - y A20, A11 - y A21]]
-    at (x, y) = (p / w, q / w), whose determinant is det(A) / w: so
-    ``n ~ adj(J')^T (-g) w sign(det A)``, outward, and perpendicular in the
-    plane to the lifted outline tangent, as ``up x t`` of the 3-D form. Eq. 23
+    at (x, y) = (p / w, q / w), whose determinant is det(A) / w, and
+    det(A) = 1 / (fx fy) > 0 (the basis is right-handed): so
+    ``n ~ adj(J')^T (-g) w``, outward, and perpendicular in the plane to the
+    lifted outline tangent, as ``up x t`` of the 3-D form. Eq. 23
     is invariant to the normals' lengths and to the scale of d, but not to
     its sign, which is c's.
     """
@@ -321,11 +322,9 @@ def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k,
     bx, by, bz = uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax
     ifx, ify = 1.0 / intr.fx, 1.0 / intr.fy
     ox_, oy_ = -intr.cx * ifx, -intr.cy * ify
-    A = [[ex * ifx, ey * ify, ex * ox_ + ey * oy_ + ez] for ex, ey, ez in ((ax, ay, az), (bx, by, bz), (ux, uy, uz))]
-    sgn_a = 1.0 if (A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0])
-                    + A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0])) > 0 else -1.0
-    pqw = np.dot(np.array([row[:2] for row in A]), cc.T.astype(np.float64))  # (3, 2k)
-    pqw += np.array([[row[2]] for row in A])
+    A = np.array([[ex * ifx, ey * ify, ex * ox_ + ey * oy_ + ez] for ex, ey, ez in ((ax, ay, az), (bx, by, bz), (ux, uy, uz))])
+    pqw = np.dot(A[:, :2], cc.T.astype(np.float64))  # (3, 2k)
+    pqw += A[:, 2:]
     p, q, w = pqw
     cen = np.array([r.center_px for r in rects], np.float64)
     # c of the plane up . X = c through each rectangle's centre ray at its object depth, per pair
@@ -335,12 +334,11 @@ def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k,
     iw = np.divide(1.0, w, out=np.zeros_like(w), where=okr)
     x = p * iw
     y = q * iw
-    (a00, a01, _), (a10, a11, _), (a20, a21, _) = A
+    (a00, a01, _), (a10, a11, _), (a20, a21, _) = A.tolist()
     j00, j01 = a00 - a20 * x, a01 - a21 * x
     j10, j11 = a10 - a20 * y, a11 - a21 * y
-    ws = w * sgn_a
-    nx = (j10 * gy - j11 * gx) * ws  # adj(J')^T (-g), times w sign(det A): the outward in-plane normal
-    ny = (j01 * gx - j00 * gy) * ws
+    nx = (j10 * gy - j11 * gx) * w  # adj(J')^T (-g), times w: the outward in-plane normal
+    ny = (j01 * gx - j00 * gy) * w
     nn = np.where(okr, nx * nx + ny * ny, 0.0)
     dx = (x[k:] - x[:k]) * cst
     dy = (y[k:] - y[:k]) * cst

@@ -297,13 +297,30 @@ def _luts(params: PlannerParams) -> tuple[np.ndarray, np.ndarray]:
     return _LUT_CACHE[key]
 
 
+def _nearest(rgb: np.ndarray, depth: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """(rgb, depth) resized to ``size`` = (width, height) by nearest neighbour (cv2.resize is ~5x faster
+    than a strided copy; at a whole-number ratio it picks every ratio-th pixel from the first)."""
+    return (cv2.resize(np.ascontiguousarray(rgb), size, interpolation=cv2.INTER_NEAREST),
+            cv2.resize(np.ascontiguousarray(depth), size, interpolation=cv2.INTER_NEAREST))
+
+
 def _decimate(fr: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray]:
-    """Nearest-neighbour decimation (cv2.resize is ~5x faster than a strided copy)."""
+    """Nearest-neighbour decimation of the whole frame."""
     if step == 1:
         return np.ascontiguousarray(fr.rgb), np.ascontiguousarray(fr.depth_m)
-    size = ((fr.width + step - 1) // step, (fr.height + step - 1) // step)
-    return (cv2.resize(np.ascontiguousarray(fr.rgb), size, interpolation=cv2.INTER_NEAREST),
-            cv2.resize(np.ascontiguousarray(fr.depth_m), size, interpolation=cv2.INTER_NEAREST))
+    return _nearest(fr.rgb, fr.depth_m, ((fr.width + step - 1) // step, (fr.height + step - 1) // step))
+
+
+def _decimate_crop(fr: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: int) -> tuple[np.ndarray, np.ndarray]:
+    """The decimated grid of ``fr`` over grid rows y0:y1 and columns x0:x1 only (a size that is a multiple of
+    ``step``: the same pixels as :func:`_decimate`'s)."""
+    return _nearest(fr.rgb[y0 * step:y1 * step, x0 * step:x1 * step],
+                    fr.depth_m[y0 * step:y1 * step, x0 * step:x1 * step], (x1 - x0, y1 - y0))
+
+
+def _valid(d: np.ndarray) -> np.ndarray:
+    """0/255 where the depth is valid (> 0; NaN compares false)."""
+    return cv2.compare(d, 0.0, cv2.CMP_GT)
 
 
 # A robot plans many frames against one background: its decimated copy is kept per
@@ -311,13 +328,19 @@ def _decimate(fr: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray]:
 _BG_CACHE: "weakref.WeakKeyDictionary[RGBDFrame, tuple]" = weakref.WeakKeyDictionary()
 
 
+def _cached_grid(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The background's decimated (rgb, depth, valid) if :func:`_decimate_background` has built it."""
+    hit = _BG_CACHE.get(bg)
+    return hit[1:] if hit is not None and hit[0] == step else None
+
+
 def _decimate_background(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(rgb, depth, valid-depth 0/255) of the background on the decimated grid, cached per frame object."""
-    hit = _BG_CACHE.get(bg)
-    if hit is not None and hit[0] == step:
-        return hit[1], hit[2], hit[3]
+    hit = _cached_grid(bg, step)
+    if hit is not None:
+        return hit
     rgb, d = _decimate(bg, step)
-    valid = cv2.compare(d, 0.0, cv2.CMP_GT)  # NaN compares false
+    valid = _valid(d)
     try:
         _BG_CACHE[bg] = (step, rgb, d, valid)
     except TypeError:  # not weak-referenceable: just do not cache
@@ -390,9 +413,9 @@ def background_support(bg: RGBDFrame, intr: CameraIntrinsics, step: int = 1) -> 
     if key in per:
         return per[key]
     if step > 1:
-        hit = _BG_CACHE.get(bg)
-        if hit is not None and hit[0] == step:
-            z = hit[2]
+        hit = _cached_grid(bg, step)
+        if hit is not None:
+            z = hit[1]
         elif bg.height % step == 0 and bg.width % step == 0:
             z = bg.depth_m[::step, ::step]  # the decimated grid's values (a view: only ~600 of them are read)
         else:
@@ -509,7 +532,7 @@ def _eq3_raw(rgb, d, brgb, bd, bvalid, params: PlannerParams) -> np.ndarray:
         dz = cv2.subtract(bd, d)  # > 0: closer than the empty table
         dz = cv2.threshold(dz, 0.0, 0.0, cv2.THRESH_TOZERO)[1]
         q = cv2.convertScaleAbs(dz, alpha=255.0 / params.depth_scale_m)  # saturates at 255 = clip to 1
-        valid = cv2.bitwise_and(cv2.compare(d, 0.0, cv2.CMP_GT), bvalid)
+        valid = cv2.bitwise_and(_valid(d), bvalid)
         dterm = cv2.bitwise_and(cv2.LUT(q, ld), valid)  # NaN / 0 in either frame -> 0
         total = cv2.add(total, dterm)
     return cv2.compare(total, _Q, cv2.CMP_GT)
@@ -542,10 +565,8 @@ def _even_rows_background(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndar
     hit = _BG_EVEN.get(bg)
     if hit is not None and hit[0] == step:
         return hit[1]
-    size = (bg.width // step, bg.height // (2 * step))
-    rgb = cv2.resize(np.ascontiguousarray(bg.rgb), size, interpolation=cv2.INTER_NEAREST)
-    d = cv2.resize(np.ascontiguousarray(bg.depth_m), size, interpolation=cv2.INTER_NEAREST)
-    out = (rgb, d, cv2.compare(d, 0.0, cv2.CMP_GT))
+    rgb, d = _nearest(bg.rgb, bg.depth_m, (bg.width // step, bg.height // (2 * step)))
+    out = (rgb, d, _valid(d))
     try:
         _BG_EVEN[bg] = (step, out)
     except TypeError:  # not weak-referenceable: do not cache
@@ -556,15 +577,11 @@ def _even_rows_background(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndar
 def _background_crop(bg: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: int):
     """(rgb, depth, valid) of the background's decimated grid over rows y0:y1, columns x0:x1 (grid px):
     a slice of its cached grid when there is one, else decimated from the frame over the crop only."""
-    hit = _BG_CACHE.get(bg)
-    if hit is not None and hit[0] == step:
-        return hit[1][y0:y1, x0:x1], hit[2][y0:y1, x0:x1], hit[3][y0:y1, x0:x1]
-    size = (x1 - x0, y1 - y0)
-    rgb = cv2.resize(np.ascontiguousarray(bg.rgb[y0 * step:y1 * step, x0 * step:x1 * step]), size,
-                     interpolation=cv2.INTER_NEAREST)
-    d = cv2.resize(np.ascontiguousarray(bg.depth_m[y0 * step:y1 * step, x0 * step:x1 * step]), size,
-                   interpolation=cv2.INTER_NEAREST)
-    return rgb, d, cv2.compare(d, 0.0, cv2.CMP_GT)
+    hit = _cached_grid(bg, step)
+    if hit is not None:
+        return tuple(a[y0:y1, x0:x1] for a in hit)
+    rgb, d = _decimate_crop(bg, step, y0, y1, x0, x1)
+    return rgb, d, _valid(d)
 
 
 _BG_EVEN: "weakref.WeakKeyDictionary[RGBDFrame, tuple]" = weakref.WeakKeyDictionary()
@@ -591,8 +608,7 @@ def _background_mask_roi(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams,
     """
     h, w = frame.height, frame.width
     hg, wg = h // step, w // step
-    rgb_e = cv2.resize(np.ascontiguousarray(frame.rgb), (wg, hg // 2), interpolation=cv2.INTER_NEAREST)
-    d_e = cv2.resize(np.ascontiguousarray(frame.depth_m), (wg, hg // 2), interpolation=cv2.INTER_NEAREST)
+    rgb_e, d_e = _nearest(frame.rgb, frame.depth_m, (wg, hg // 2))
     runs = cv2.erode(_eq3_raw(rgb_e, d_e, *_even_rows_background(bg, step), params), _RUN3)
     x, y, bw, bh = cv2.boundingRect(runs)
     if bw == 0:
@@ -601,11 +617,7 @@ def _background_mask_roi(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams,
     ya, yb, xa, xb = 2 * y, 2 * (y + bh - 1), x, x + bw - 1
     y0, y1 = max(0, ya - _ROI_MARGIN), min(hg, yb + _ROI_MARGIN + 1)
     x0, x1 = max(0, (xa - _ROI_MARGIN) & ~1), min(wg, xb + _ROI_MARGIN + 1)
-    size = (x1 - x0, y1 - y0)
-    rgb = cv2.resize(np.ascontiguousarray(frame.rgb[y0 * step:y1 * step, x0 * step:x1 * step]), size,
-                     interpolation=cv2.INTER_NEAREST)
-    d = cv2.resize(np.ascontiguousarray(frame.depth_m[y0 * step:y1 * step, x0 * step:x1 * step]), size,
-                   interpolation=cv2.INTER_NEAREST)
+    rgb, d = _decimate_crop(frame, step, y0, y1, x0, x1)
     m = _clean(_eq3_raw(rgb, d, *_background_crop(bg, step, y0, y1, x0, x1), params))
     # zero beyond _ROI_KEEP of the box (only the crop's own edges could leave set pixels there)
     m[:max(ya - _ROI_KEEP - y0, 0)] = 0

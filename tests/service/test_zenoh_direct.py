@@ -23,6 +23,7 @@ from client import GraspClient
 from client.schema import CONTENT_TYPE_BINARY, Image, PlanRequest, decode_request, encode_request
 from client.synthetic import synthetic_scene
 from service.launch import ServiceProcess, _children
+from service.transport_bench import _cpu_s as _cpu  # utime + stime, seconds
 from tests.client.helpers import wait_for
 from tests.service.e2e_helpers import bad_inputs, golden_bytes, grasp_key, zenoh_call, zenoh_session
 
@@ -63,12 +64,6 @@ def _worker_pids(svc: ServiceProcess) -> list[int]:
         except OSError:
             pass
     return out
-
-
-def _cpu(pid: int) -> float:
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return int(fields[11]) + int(fields[12])
 
 
 def _busiest_worker(svc: ServiceProcess) -> int:
