@@ -33,6 +33,7 @@ import struct
 from typing import Any, Callable
 
 from client._types import (
+    PARAM_NAME_RE,
     SCHEMA_VERSION,
     CandidateInfo,
     ErrorInfo,
@@ -44,6 +45,7 @@ from client._types import (
     PlanResponse,
     RectPx,
     RuleFailureInfo,
+    describe,
 )
 from client.errors import SchemaError
 
@@ -97,8 +99,10 @@ def _obj(d: Any, path: str, required: tuple[str, ...], optional: tuple[str, ...]
     if not allowed.issuperset(d):
         for k in d:
             if k not in allowed:
+                # the key is named only when it is a plain name (never repeat arbitrary input)
+                name = k if PARAM_NAME_RE.fullmatch(k) else "<a key that is not a plain name>"
                 raise SchemaError(
-                    f"{path}.{k}" if path else str(k),
+                    f"{path}.{name}" if path else name,
                     f"unknown field; remove it or fix the spelling (known: {', '.join(sorted(allowed))})",
                 )
     return d
@@ -120,7 +124,8 @@ def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
         seen: set[str] = set()
         for k, _ in pairs:
             if k in seen:
-                raise SchemaError(str(k), "appears twice in one JSON object; send it once")
+                name = k if PARAM_NAME_RE.fullmatch(k) else "body"
+                raise SchemaError(name, "a key appears twice in one JSON object; send it once")
             seen.add(k)
     return d
 
@@ -180,9 +185,7 @@ def _is_binary(buf: memoryview, content_type: str | None) -> bool:
             raise SchemaError("content_type", f"says {mt} but the body is a binary {CONTENT_TYPE_BINARY} message; "
                                               f"send Content-Type: {CONTENT_TYPE_BINARY}")
         return False
-    raise SchemaError(
-        "content_type", f"unsupported content type {content_type!r:.80}; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}"
-    )
+    raise SchemaError("content_type", f"unsupported content type; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}")
 
 
 # ================================================================= to dicts
@@ -284,7 +287,7 @@ def _image_from_json(path: str, d: Any) -> Image:
 
 def _key_int(path: str, k: str) -> int:
     if not (isinstance(k, str) and k.isascii() and k.isdigit() and len(k) <= 10):
-        raise SchemaError(path, f"keys must be object ids written as decimal strings, got {k!r:.40}")
+        raise SchemaError(path, f"keys must be object ids written as decimal strings, got {describe(k)}")
     return int(k)
 
 
@@ -301,7 +304,8 @@ def _request_from(d: Any, image_in: ImageIn, extra: tuple[str, ...] = ()) -> Pla
          "depth_scale_m") + extra,
     )
     if "schema_version" in d and d["schema_version"] != SCHEMA_VERSION:
-        raise SchemaError("schema_version", f"is {d['schema_version']!r:.20}; this service speaks {SCHEMA_VERSION!r}")
+        raise SchemaError("schema_version", f"is not {SCHEMA_VERSION!r} ({describe(d['schema_version'])}); "
+                                            f"this service speaks {SCHEMA_VERSION!r}")
     kw: dict[str, Any] = {"request_id": d["request_id"]}
     for name in _IMAGE_FIELDS:
         v = d.get(name)
@@ -331,7 +335,8 @@ def _response_from(d: Any) -> PlanResponse:
         ("k_chosen", "em_iterations", "timings_ms", "n_objects", "message", "replica_id"),
     )
     if d["schema_version"] != SCHEMA_VERSION:
-        raise SchemaError("schema_version", f"is {d['schema_version']!r:.20}; this client speaks {SCHEMA_VERSION!r}")
+        raise SchemaError("schema_version", f"is not {SCHEMA_VERSION!r} ({describe(d['schema_version'])}); "
+                                            f"this client speaks {SCHEMA_VERSION!r}")
     grasps = []
     for i, g in enumerate(_list(d["grasps"], "grasps")):
         p = f"grasps[{i}]"
@@ -381,12 +386,11 @@ def _unframe(data: Any, want_kind: int) -> tuple[dict[str, Any], memoryview]:
         raise SchemaError("body", f"is {n} bytes, shorter than the {_PREFIX.size}-byte binary prefix (truncated?)")
     magic, version, kind, flags, hlen = _PREFIX.unpack_from(buf, 0)
     if magic != MAGIC:
-        raise SchemaError("body", f"bad magic {bytes(magic)!r}; binary messages start with {MAGIC!r} "
-                                  f"(or send {CONTENT_TYPE_JSON})")
+        raise SchemaError("body", f"bad magic: binary messages start with {MAGIC!r} (or send {CONTENT_TYPE_JSON})")
     if version != FORMAT_VERSION:
         raise SchemaError("format_version", f"is {version}; this side speaks binary format {FORMAT_VERSION}")
     if kind != want_kind:
-        raise SchemaError("kind", f"is {_KIND_NAMES.get(kind, kind)!r}; expected a {_KIND_NAMES[want_kind]} message")
+        raise SchemaError("kind", f"is {_KIND_NAMES.get(kind, kind)}; expected a {_KIND_NAMES[want_kind]} message")
     if flags != 0:
         raise SchemaError("flags", f"is {flags}; no flags are defined in format {FORMAT_VERSION}, send 0")
     if hlen > MAX_HEADER_BYTES:
@@ -413,7 +417,7 @@ def _image_from_section(section: memoryview) -> ImageIn:
         off, ln = d["offset"], d["length"]
         for k, v in (("offset", off), ("length", ln)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise SchemaError(f"{path}.{k}", f"must be a non-negative integer, got {v!r:.40}")
+                raise SchemaError(f"{path}.{k}", f"must be a non-negative integer, got {describe(v)}")
         if off + ln > len(section):
             raise SchemaError(f"{path}.length", f"bytes {off}..{off + ln} run past the {len(section)}-byte buffer section")
         return _build(path, Image, encoding=d["encoding"], width=d["width"], height=d["height"],
@@ -431,7 +435,7 @@ def _guarded(fn: Callable[..., Any], data: Any, content_type: str | None, what: 
     except (MemoryError, RecursionError) as e:
         raise SchemaError("body", f"undecodable {what}: {type(e).__name__}") from None
     except Exception as e:  # pragma: no cover - would be a bug; still a typed error for the caller
-        raise SchemaError("body", f"undecodable {what}: {type(e).__name__}: {e}") from None
+        raise SchemaError("body", f"undecodable {what}: {type(e).__name__}") from None
 
 
 def encode_request(req: PlanRequest, binary: bool = True) -> bytes:

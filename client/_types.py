@@ -20,6 +20,7 @@ Decisions the paper and the contract leave open, made here:
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from collections.abc import Mapping  # not typing.Mapping: its isinstance() goes through typing's hook
 from typing import Any
@@ -55,6 +56,12 @@ ERROR_CODES = (
 )
 MAX_SIDE_PX = 16384
 MAX_ID_CHARS = 256
+# A request id travels in HTTP headers and logs: 1..256 visible ASCII characters (0x21-0x7E), no
+# space, no control character. Anything else is refused (422) before any work is done.
+REQUEST_ID_RE = re.compile(r"[\x21-\x7e]{1,%d}" % MAX_ID_CHARS)
+# Parameter names are Python identifiers (the planner's parameter names); only such names are
+# ever repeated back in an error message.
+PARAM_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
 MAX_PARAMS = 64
 MAX_STR_CHARS = 4096
 
@@ -67,6 +74,29 @@ _TIFF_MAGICS = (b"II*\x00", b"MM\x00*")
 # and builds the field path of its message only on failure: the response of a plan is decoded
 # (and built) through these on every round trip, where they were most of the time spent.
 _isfinite = math.isfinite
+
+
+def describe(v: Any) -> str:
+    """What an error message may say about an input value: a finite number, or its type and size.
+
+    Decision (hardening): error messages never repeat input bytes or strings. A client's own
+    value is of no use to it in the reply, and a message that echoes it lets whoever can point
+    the service at data (a shared-memory reference, say) read that data back.
+    """
+    if isinstance(v, bool) or v is None:
+        return repr(v)
+    if isinstance(v, (int, np.integer)):
+        i = int(v)
+        return str(i) if abs(i) < 10**18 else f"an integer of {len(str(abs(i)))} digits"
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    if isinstance(v, str):
+        return f"a string of {len(v)} characters"
+    if isinstance(v, (bytes, bytearray, memoryview)):
+        return f"{len(v)} bytes"
+    if isinstance(v, (list, tuple, dict)):
+        return f"a {type(v).__name__} of {len(v)} items"
+    return f"a {type(v).__name__}"
 
 
 def _num(path: str, v: Any) -> float:
@@ -101,7 +131,7 @@ def _int(path: str, v: Any, lo: int, hi: int) -> int:
     if type(v) is int:
         i = v
     elif isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-        raise SchemaError(path, f"must be an integer in {lo}..{hi}, got {type(v).__name__} {v!r}")
+        raise SchemaError(path, f"must be an integer in {lo}..{hi}, got {describe(v)}")
     else:
         i = int(v)
     if not lo <= i <= hi:
@@ -119,6 +149,20 @@ def _str(path: str, v: Any, max_chars: int = MAX_STR_CHARS, nonempty: bool = Fal
     return v
 
 
+def _request_id(path: str, v: Any, nonempty: bool) -> str:
+    """A request id: :data:`REQUEST_ID_RE` (empty allowed in a response to a request that had none)."""
+    if type(v) is not str and not isinstance(v, str):
+        raise SchemaError(path, f"must be a string, got {describe(v)}")
+    if not v and nonempty:
+        raise SchemaError(path, "must not be empty; send 1..256 visible ASCII characters")
+    if len(v) > MAX_ID_CHARS:
+        raise SchemaError(path, f"is {len(v)} characters long; the limit is {MAX_ID_CHARS}")
+    if v and not REQUEST_ID_RE.fullmatch(v):
+        raise SchemaError(path, f"must be 1..{MAX_ID_CHARS} visible ASCII characters (0x21-0x7E: no space, "
+                                f"no control character), got {describe(v)}")
+    return v
+
+
 def _bool(path: str, v: Any) -> bool:
     if v is True or v is False:
         return v
@@ -131,7 +175,7 @@ def _vec(path: str, v: Any, n: int) -> tuple[float, ...]:
     if isinstance(v, np.ndarray):
         v = v.tolist()
     if not isinstance(v, (tuple, list)) or len(v) != n:
-        raise SchemaError(path, f"must be a sequence of {n} numbers, got {v!r:.80}")
+        raise SchemaError(path, f"must be a sequence of {n} numbers, got {describe(v)}")
     for x in v:
         if type(x) is not float or not _isfinite(x):
             return tuple(_num(f"{path}[{i}]", x) for i, x in enumerate(v))
@@ -198,7 +242,7 @@ class Image:
     def _validate(self, path: str) -> None:
         enc = self.encoding
         if enc not in ENCODINGS:
-            raise SchemaError(f"{path}.encoding", f"unknown encoding {enc!r:.40}; use one of {', '.join(ENCODINGS)}")
+            raise SchemaError(f"{path}.encoding", f"unknown encoding ({describe(enc)}); use one of {', '.join(ENCODINGS)}")
         _set(self, "width", _int(f"{path}.width", self.width, 1, MAX_SIDE_PX))
         _set(self, "height", _int(f"{path}.height", self.height, 1, MAX_SIDE_PX))
         data = self.data
@@ -332,7 +376,7 @@ def _check_image(path: str, img: Any, allowed: tuple[str, ...], intr: Intrinsics
     if not isinstance(img, Image):
         raise SchemaError(path, f"must be an Image, got {type(img).__name__}; use Image.from_array(arr)")
     if img.encoding not in allowed:
-        raise SchemaError(f"{path}.encoding", f"{img.encoding!r} is not allowed for {path}; use one of {', '.join(allowed)}")
+        raise SchemaError(f"{path}.encoding", f"{img.encoding} is not allowed for {path}; use one of {', '.join(allowed)}")
     if (img.width, img.height) != (intr.width, intr.height):
         raise SchemaError(
             path, f"is {img.width}x{img.height} but intrinsics say {intr.width}x{intr.height}; register and resize to match"
@@ -364,7 +408,7 @@ class PlanRequest:
     depth_scale_m: float = 0.001
 
     def __post_init__(self) -> None:
-        _str("request_id", self.request_id, MAX_ID_CHARS, nonempty=True)
+        _request_id("request_id", self.request_id, nonempty=True)
         if not isinstance(self.intrinsics, Intrinsics):
             raise SchemaError("intrinsics", f"must be an Intrinsics, got {type(self.intrinsics).__name__}")
         intr = self.intrinsics
@@ -399,8 +443,9 @@ def _check_params(params: Any) -> dict[str, ParamValue]:
         raise SchemaError("params", f"has {len(params)} entries; the limit is {MAX_PARAMS}")
     out: dict[str, ParamValue] = {}
     for k, v in params.items():
-        if not isinstance(k, str) or not k or len(k) > 64:
-            raise SchemaError("params", f"keys must be non-empty strings of <= 64 chars, got {k!r:.80}")
+        if not isinstance(k, str) or not PARAM_NAME_RE.fullmatch(k):
+            raise SchemaError("params", f"keys must be non-empty parameter names ([A-Za-z_][A-Za-z0-9_]*, <= 64 chars), "
+                                        f"got {describe(k)}")
         p = f"params.{k}"
         if isinstance(v, str):
             out[k] = _str(p, v, 256)
@@ -599,9 +644,10 @@ class PlanResponse:
     replica_id: str = ""
 
     def __post_init__(self) -> None:
-        _str("request_id", self.request_id, MAX_ID_CHARS)
+        _request_id("request_id", self.request_id, nonempty=False)
         if self.schema_version != SCHEMA_VERSION:
-            raise SchemaError("schema_version", f"is {self.schema_version!r:.20}; this client speaks {SCHEMA_VERSION!r}")
+            raise SchemaError("schema_version", f"is not {SCHEMA_VERSION!r} ({describe(self.schema_version)}); "
+                                                f"this client speaks {SCHEMA_VERSION!r}")
         for name, typ in (("grasps", GraspInfo), ("candidates", CandidateInfo)):
             v = getattr(self, name)
             v = tuple(v) if isinstance(v, (list, tuple)) else v
@@ -648,7 +694,7 @@ class ErrorInfo:
 
     def __post_init__(self) -> None:
         if self.code not in ERROR_CODES:
-            raise SchemaError("code", f"unknown error code {self.code!r:.40}; one of {', '.join(ERROR_CODES)}")
+            raise SchemaError("code", f"unknown error code ({describe(self.code)}); one of {', '.join(ERROR_CODES)}")
         _str("message", self.message)
         if self.field is not None:
             _str("field", self.field, 256)

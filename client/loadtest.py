@@ -40,6 +40,7 @@ import collections
 import dataclasses
 import ipaddress
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -110,7 +111,7 @@ def load_frames(spec: str, size: tuple[int, int] = (640, 480), use_background: b
                     opt.pop("background_rgb", None)
                     opt.pop("background_depth_m", None)
                 reqs.append(build_request(rgb, np.ascontiguousarray(depth, np.float32), intr,
-                                          request_id=f.stem[:200] or "frame", **opt))
+                                          request_id=re.sub(r"[^\x21-\x7e]", "_", f.stem)[:200] or "frame", **opt))
         except (KeyError, ValueError, GraspError) as e:
             raise SystemExit(f"--frames: {f}: {e} (need rgb, depth_m, fx, fy, cx, cy)") from None
     return reqs

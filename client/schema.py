@@ -40,7 +40,9 @@ from client._types import (
     ENCODINGS,
     ERROR_CODES,
     MASK_ENCODINGS,
+    MAX_ID_CHARS,
     RAW_ENCODINGS,
+    REQUEST_ID_RE,
     RGB_ENCODINGS,
     SCHEMA_VERSION,
     CandidateInfo,
@@ -55,6 +57,7 @@ from client._types import (
     RectPx,
     RuleFailureInfo,
     check_request,
+    describe,
 )
 from client.errors import SchemaError
 
@@ -72,6 +75,8 @@ __all__ = [
     "DEPTH_ENCODINGS",
     "MASK_ENCODINGS",
     "ERROR_CODES",
+    "MAX_ID_CHARS",
+    "REQUEST_ID_RE",
     "Intrinsics",
     "Image",
     "GripperSpec",
@@ -85,6 +90,7 @@ __all__ = [
     "ErrorInfo",
     "SchemaError",
     "check_request",
+    "describe",
     "encode_request",
     "encode_request_parts",
     "decode_request",

@@ -25,7 +25,8 @@ from client.schema import (
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64, min_value=-1e6, max_value=1e6)
 nonneg = st.floats(min_value=0.0, max_value=1e4, allow_nan=False)
 text = st.text(max_size=40)
-ident = st.text(min_size=1, max_size=30)
+ident = st.text(st.characters(min_codepoint=0x21, max_codepoint=0x7E), min_size=1, max_size=30)  # a request id
+param_name = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,19}", fullmatch=True)
 sizes = st.tuples(st.integers(1, 12), st.integers(1, 10))
 
 
@@ -45,7 +46,7 @@ def intrinsics(draw, w: int, h: int) -> Intrinsics:
 
 
 params = st.dictionaries(
-    st.text(min_size=1, max_size=20),
+    param_name,
     st.one_of(st.integers(-(2**53), 2**53), finite, st.text(max_size=20)),
     max_size=5,
 )
@@ -109,7 +110,7 @@ candidates = st.builds(
 small_int_map = st.dictionaries(st.integers(0, 1000), st.integers(1, 32), max_size=4)
 plan_responses = st.builds(
     PlanResponse,
-    request_id=st.text(max_size=30),
+    request_id=st.one_of(st.just(""), ident),
     grasps=st.lists(grasps, max_size=3).map(tuple),
     candidates=st.lists(candidates, max_size=3).map(tuple),
     k_chosen=small_int_map,
