@@ -11,7 +11,12 @@ Decisions made here:
 * Mask: non-zero = object, from ``mono8`` or an 8/16-bit PNG/TIFF (any
   channel non-zero when it has several).
 * The decoded size must equal the declared ``width``/``height`` and the
-  intrinsics; the schema already checks raw buffers, this checks PNG/TIFF.
+  intrinsics; the schema already checks raw buffers, this checks PNG/TIFF --
+  from the file's header, before decoding (:mod:`service.imageheader`), and
+  all images of a request together decode to at most
+  :data:`service.limits.MAX_DECODED_BYTES`.
+* The planner work a request asks for is bounded (:func:`service.limits.check_work`).
+* No error message repeats input strings or bytes (:func:`client.schema.describe`).
 * ``params``: names of :class:`PlannerParams` fields; an unknown name or a
   wrong type is an ``invalid_field`` error naming ``params.<name>``. An
   integral float (``4.0``) is accepted for an integer parameter.
@@ -34,6 +39,7 @@ import numpy as np
 
 from client.errors import SchemaError
 from client.schema import (
+    RAW_ENCODINGS,
     SCHEMA_VERSION,
     CandidateInfo,
     ErrorInfo,
@@ -43,8 +49,11 @@ from client.schema import (
     PlanResponse,
     RectPx,
     RuleFailureInfo,
+    describe,
 )
 from client.schema import GripperSpec as WireGripper
+from service import limits
+from service.imageheader import HeaderError, declared_size
 from service.planner.types import (
     CameraIntrinsics,
     GripperSpec,
@@ -116,6 +125,35 @@ class PlannerInputs:
 
 
 # ---------------------------------------------------------------- images
+_IMAGE_FIELDS = ("rgb", "depth", "background_rgb", "background_depth", "mask")
+
+
+def check_decoded_size(req: PlanRequest, max_bytes: int = limits.MAX_DECODED_BYTES) -> None:
+    """Refuse, before decoding anything, a request whose images would decode to over ``max_bytes``.
+
+    A PNG/TIFF must declare the size its image says (read from its header); raw
+    buffers count as their length (the schema has checked it).
+    """
+    total = 0
+    for path in _IMAGE_FIELDS:
+        img: Image | None = getattr(req, path)
+        if img is None:
+            continue
+        if img.encoding in RAW_ENCODINGS:
+            total += len(img.data)
+            continue
+        try:
+            size = declared_size(img.encoding, img.data)
+        except HeaderError as e:
+            raise SchemaError(f"{path}.data", f"{e}; send a valid .{img.encoding} file") from None
+        if (size.width, size.height) != (img.width, img.height):
+            raise SchemaError(path, f"the {img.encoding} header says {size.width}x{size.height} but the image says "
+                                    f"{img.width}x{img.height}")
+        total += size.decoded_bytes
+    if total > max_bytes:
+        raise SchemaError("body", f"the images decode to {total} bytes; the limit is {max_bytes}")
+
+
 def _imdecode(path: str, img: Image) -> np.ndarray:
     import cv2
 
@@ -152,7 +190,7 @@ def decode_image_rgb(path: str, img: Image) -> np.ndarray:
         if arr.shape[2] == 4:
             return cv2.cvtColor(arr, cv2.COLOR_BGRA2RGB)
         raise SchemaError(f"{path}.data", f"colour {img.encoding} has {arr.shape[2]} channels; send 1, 3 or 4")
-    raise SchemaError(f"{path}.encoding", f"{img.encoding!r} is not a colour encoding; use rgb8, bgr8, png or tiff")
+    raise SchemaError(f"{path}.encoding", f"{img.encoding} is not a colour encoding; use rgb8, bgr8, png or tiff")
 
 
 def depth16_to_metres(a: np.ndarray, depth_scale_m: float) -> np.ndarray:
@@ -192,7 +230,7 @@ def decode_image_depth(path: str, img: Image, depth_scale_m: float) -> np.ndarra
         raise SchemaError(
             f"{path}.data", f"depth {img.encoding} must be 16-bit (units of depth_scale_m) or float32 metres, got {arr.dtype}"
         )
-    raise SchemaError(f"{path}.encoding", f"{img.encoding!r} is not a depth encoding; use 32FC1, 16UC1, png or tiff")
+    raise SchemaError(f"{path}.encoding", f"{img.encoding} is not a depth encoding; use 32FC1, 16UC1, png or tiff")
 
 
 def decode_image_mask(path: str, img: Image) -> np.ndarray:
@@ -202,12 +240,13 @@ def decode_image_mask(path: str, img: Image) -> np.ndarray:
     if img.encoding in ("png", "tiff"):
         arr = _imdecode(path, img)
         return (arr != 0) if arr.ndim == 2 else (arr != 0).any(axis=2)
-    raise SchemaError(f"{path}.encoding", f"{img.encoding!r} is not a mask encoding; use mono8, png or tiff")
+    raise SchemaError(f"{path}.encoding", f"{img.encoding} is not a mask encoding; use mono8, png or tiff")
 
 
 # ---------------------------------------------------------------- params
-def params_from_overrides(overrides: dict[str, Any]) -> PlannerParams:
-    """PlannerParams with ``overrides`` applied; unknown names/wrong types raise PlannerInputError."""
+def params_from_overrides(overrides: dict[str, Any], work_budget: float = 1.0) -> PlannerParams:
+    """PlannerParams with ``overrides`` applied; unknown names, wrong types and work past the budget
+    (:func:`service.limits.check_work`, its totals scaled by ``work_budget``) raise PlannerInputError."""
     if not overrides:
         return _PARAM_DEFAULTS
     kw: dict[str, Any] = {}
@@ -222,16 +261,18 @@ def params_from_overrides(overrides: dict[str, Any]) -> PlannerParams:
             if isinstance(value, float) and math.isfinite(value) and value.is_integer():
                 value = int(value)
             if not isinstance(value, int):
-                raise PlannerInputError(f"params.{name}", f"must be an integer, got {type(value).__name__} {value!r:.40}")
+                raise PlannerInputError(f"params.{name}", f"must be an integer, got {describe(value)}")
         elif isinstance(default, float):
             if isinstance(value, int):
                 value = float(value)
             if not isinstance(value, float):
-                raise PlannerInputError(f"params.{name}", f"must be a number, got {type(value).__name__} {value!r:.40}")
+                raise PlannerInputError(f"params.{name}", f"must be a number, got {describe(value)}")
         elif isinstance(default, str) and not isinstance(value, str):
-            raise PlannerInputError(f"params.{name}", f"must be a string, got {type(value).__name__} {value!r:.40}")
+            raise PlannerInputError(f"params.{name}", f"must be a string, got {describe(value)}")
         kw[name] = value
-    return dataclasses.replace(_PARAM_DEFAULTS, **kw)
+    p = dataclasses.replace(_PARAM_DEFAULTS, **kw)
+    limits.check_work(p, work_budget)
+    return p
 
 
 # ---------------------------------------------------------------- request
@@ -242,8 +283,13 @@ def _gripper(g: WireGripper | None) -> GripperSpec:
                        finger_depth_m=g.finger_depth_m, clearance_m=g.clearance_m)
 
 
-def request_to_planner(req: PlanRequest) -> PlannerInputs:
-    """Decode the images of ``req`` and build the planner's inputs (raises SchemaError / PlannerInputError)."""
+def request_to_planner(req: PlanRequest, work_budget: float = 1.0) -> PlannerInputs:
+    """Decode the images of ``req`` and build the planner's inputs (raises SchemaError / PlannerInputError).
+
+    Cheap checks first: the parameters and their work, then the images' declared sizes, then decoding.
+    """
+    params = params_from_overrides(dict(req.params), work_budget)
+    check_decoded_size(req)
     i = req.intrinsics
     intr = CameraIntrinsics(fx=i.fx, fy=i.fy, cx=i.cx, cy=i.cy, width=i.width, height=i.height)
     rgb = decode_image_rgb("rgb", req.rgb)
@@ -264,7 +310,7 @@ def request_to_planner(req: PlanRequest) -> PlannerInputs:
         frame=frame,
         intrinsics=intr,
         gripper=_gripper(req.gripper),
-        params=params_from_overrides(dict(req.params)),
+        params=params,
         background=background,
         mask=mask,
     )
@@ -337,7 +383,7 @@ def error_from_exception(exc: BaseException, request_id: str = "") -> ErrorInfo:
     if isinstance(exc, PlannerInputError):
         return ErrorInfo("invalid_field", _clip(exc.message), _clip(exc.field, 256))
     log.error("internal error while planning", exc_info=exc, extra={"request_id": request_id})
-    rid = f" {request_id!r:.80}" if request_id else ""
+    rid = f" {request_id}" if request_id else ""  # a request id is validated: visible ASCII only
     return ErrorInfo("internal", f"internal error while planning request{rid}; the service logged the details")
 
 

@@ -106,7 +106,7 @@ def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, co
                 "deadline_ms",
             )
         check_request(req)
-        inputs = request_to_planner(req)
+        inputs = request_to_planner(req, float(context.get("work_budget", 1.0)))
         t1 = time.perf_counter()
         timings["decode"] = (t1 - t0) * 1e3
         result = _planner()(**inputs.as_kwargs())

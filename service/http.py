@@ -41,6 +41,7 @@ from __future__ import annotations
 import asyncio
 import hmac
 import logging
+import re
 import time
 from pathlib import Path
 from typing import Any, Awaitable, Callable
@@ -160,7 +161,7 @@ class _PlanHandler:
         mt = media_type(ct) if ct else None
         if mt is not None and mt not in REQUEST_MEDIA_TYPES:
             return self._refused(t0, ErrorInfo(
-                "bad_request", f"unsupported Content-Type {ct!r:.80}; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}",
+                "bad_request", f"unsupported Content-Type; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}",
                 "content_type"), 415)
         cap = s.max_body_bytes
         cl = header(b"content-length")
@@ -221,18 +222,42 @@ class _PlanHandler:
 
     async def asgi(self, scope: dict[str, Any], receive: Callable[[], Awaitable[dict]],
                    send: Callable[[dict], Awaitable[None]]) -> None:
+        """Run the request and send the reply; every failure is answered as the FastAPI app's handlers
+        answer it (a 500 with the error body), never by dropping the connection."""
         try:
             r = await self.run(scope, receive)
+            if r is not None and not all(_header_ok(v) for _, v in r[3]):
+                raise ValueError("a response header value holds a control character")
         except Exception:  # a bug here: the error body, never a traceback or a dropped connection
             log.exception("unhandled error in POST /v1/plan")
-            r = 500, encode_error(ErrorInfo("internal", "internal error; the service logged the details")), CONTENT_TYPE_JSON, []
+            r = _INTERNAL_REPLY
         if r is None:
             return
         status, body, ctype, headers = r
-        await send({"type": "http.response.start", "status": status,
-                    "headers": [(b"content-type", ctype.encode("latin-1")),
-                                (b"content-length", str(len(body)).encode("ascii")), *headers]})
+        start = {"type": "http.response.start", "status": status,
+                 "headers": [(b"content-type", ctype.encode("latin-1")),
+                             (b"content-length", str(len(body)).encode("ascii")), *headers]}
+        try:
+            await send(start)
+        except Exception:  # the server refused the start (nothing was sent yet): the error body instead
+            log.exception("sending the reply of POST /v1/plan failed")
+            status, body, ctype, _ = _INTERNAL_REPLY
+            await send({"type": "http.response.start", "status": status,
+                        "headers": [(b"content-type", ctype.encode("latin-1")),
+                                    (b"content-length", str(len(body)).encode("ascii"))]})
         await send({"type": "http.response.body", "body": body})
+
+
+_INTERNAL_REPLY: _Reply = (500, encode_error(ErrorInfo("internal", "internal error; the service logged the details")),
+                           CONTENT_TYPE_JSON, [])
+
+
+_BAD_HEADER_VALUE = re.compile(rb"[\x00-\x08\x0a-\x1f\x7f]")
+
+
+def _header_ok(v: bytes) -> bool:
+    """A header value a server may send: no control character but tab (RFC 9110 field-value)."""
+    return _BAD_HEADER_VALUE.search(v) is None
 
 
 class _PlanFastPath:
@@ -365,8 +390,7 @@ def create_app(state: HttpState) -> FastAPI:
     async def metrics(request: Request) -> Response:
         if not authorized(request):
             return _err(unauthorized, 401, www)
-        state.metrics.restarts.set(state.pool.restarts)
-        state.metrics.timeouts.set(state.pool.timeouts)
+        state.metrics.sync_pool(state.pool.restarts, state.pool.timeouts)
         return Response(state.metrics.render(), media_type=CONTENT_TYPE_LATEST)
 
     app.add_middleware(_PlanFastPath, handler=handler)

@@ -4,7 +4,8 @@
 * ``grasp_request_seconds{transport}``: time from receipt to the reply being handed back.
 * ``grasp_stage_seconds{stage}``: the worker's stages (queue, decode, plan, encode) and the
   planner's own stages, from the response's ``timings_ms``.
-* ``grasp_in_flight``, ``grasp_worker_restarts``, ``grasp_ready``.
+* ``grasp_worker_restarts_total``, ``grasp_worker_timeouts_total``: counters (since start).
+* ``grasp_in_flight``, ``grasp_ready``: gauges.
 """
 
 from __future__ import annotations
@@ -26,8 +27,9 @@ class Metrics:
         self.latency = Histogram("grasp_request_seconds", "Service-side latency of a plan request", ("transport",), buckets=_BUCKETS, registry=r)
         self.stage = Histogram("grasp_stage_seconds", "Per-stage time inside a planner worker", ("stage",), buckets=_BUCKETS, registry=r)
         self.in_flight = Gauge("grasp_in_flight", "Plan requests received and not yet answered", registry=r)
-        self.restarts = Gauge("grasp_worker_restarts", "Planner worker processes restarted after dying (since start)", registry=r)
-        self.timeouts = Gauge("grasp_worker_timeouts", "Plans stopped by the watchdog at request_timeout_s (since start)", registry=r)
+        self.restarts = Counter("grasp_worker_restarts", "Planner worker processes restarted after dying", registry=r)
+        self.timeouts = Counter("grasp_worker_timeouts", "Plans stopped by the watchdog at request_timeout_s", registry=r)
+        self._pool_seen = [0, 0]  # the pool's restart and timeout counts already added to the counters
         self.ready = Gauge("grasp_ready", "1 when the replica accepts requests", registry=r)
         self._stages: set[str] = set()
 
@@ -40,6 +42,13 @@ class Metrics:
                     continue
                 self._stages.add(stage)
             self.stage.labels(stage).observe(max(0.0, ms) / 1e3)
+
+    def sync_pool(self, restarts: int, timeouts: int) -> None:
+        """Add what the worker pool counted since the last call (its counts only grow)."""
+        for counter, i, now in ((self.restarts, 0, restarts), (self.timeouts, 1, timeouts)):
+            if now > self._pool_seen[i]:
+                counter.inc(now - self._pool_seen[i])
+                self._pool_seen[i] = now
 
     def render(self) -> bytes:
         return generate_latest(self.registry)

@@ -53,10 +53,11 @@ class Service:
     def __init__(self, settings: Settings, *, handler: str | None = None) -> None:
         self.settings = settings
         self.metrics = Metrics()
-        ctx: dict[str, Any] = {"replica_id": settings.replica_id, "log_level": settings.log_level, "log_format": settings.log_format}
+        ctx: dict[str, Any] = {"replica_id": settings.replica_id, "log_level": settings.log_level,
+                               "log_format": settings.log_format, "work_budget": settings.work_budget}
         kw = {"handler": handler} if handler else {}
         self.pool = WorkerPool(settings.workers, context=ctx, max_queue=settings.max_queue,
-                               job_timeout_s=settings.request_timeout_s, **kw)
+                               job_timeout_s=settings.request_timeout_s, threads=settings.worker_threads, **kw)
         self.pool.on_reply = None
         self.zenoh: Any = None
         self.server: _Server | None = None

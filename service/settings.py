@@ -53,6 +53,9 @@ class Settings:
     a request that a same-host SDK left in shared memory (the query carries
     only a reference). ``auth_token`` empty = auth off. ``request_timeout_s`` is the service-side
     cap on one request (queue + plan) when the request carries no deadline.
+    ``work_budget`` scales the per-request planner work limits of :mod:`service.limits`
+    (1 = the documented defaults). ``worker_threads``: threads of each worker's OpenCV and
+    BLAS/OpenMP pools; 0 = the cores this process may use divided by ``workers`` (at least 1).
     """
 
     http_host: str = "127.0.0.1"
@@ -75,6 +78,8 @@ class Settings:
     event_loop: str = "auto"
     zenoh_direct: bool = True
     zenoh_shm_ref: bool = True
+    work_budget: float = 1.0
+    worker_threads: int = 0
 
     def __post_init__(self) -> None:
         if not self.replica_id:
@@ -112,6 +117,10 @@ class Settings:
                 raise SettingsError(f"GRASP_{name.upper()}", f"must be in (0, 3600] seconds, got {v!r}")
         if self.event_loop not in ("auto", "asyncio", "uvloop"):
             raise SettingsError("GRASP_EVENT_LOOP", f"must be auto, asyncio or uvloop, got {self.event_loop!r}")
+        if not (0.01 <= self.work_budget <= 1000):
+            raise SettingsError("GRASP_WORK_BUDGET", f"must be in 0.01..1000 (1 = the documented limits), got {self.work_budget!r}")
+        if not isinstance(self.worker_threads, int) or not (0 <= self.worker_threads <= 256):
+            raise SettingsError("GRASP_WORKER_THREADS", f"must be an integer 0..256 (0 = cores / workers), got {self.worker_threads!r}")
         if not (1 <= self.max_queue <= 100_000):
             raise SettingsError("GRASP_MAX_QUEUE", f"must be 1..100000, got {self.max_queue!r}")
 
@@ -196,6 +205,8 @@ _ENV: dict[str, tuple[str, object]] = {
     "event_loop": ("GRASP_EVENT_LOOP", lambda n, v: v.strip().lower()),
     "zenoh_direct": ("GRASP_ZENOH_DIRECT", _bool),
     "zenoh_shm_ref": ("GRASP_ZENOH_SHM_REF", _bool),
+    "work_budget": ("GRASP_WORK_BUDGET", _float),
+    "worker_threads": ("GRASP_WORKER_THREADS", _int),
 }
 
 
@@ -231,6 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
       help="Zenoh queries go only through the replica's I/O process and the worker pool (GRASP_ZENOH_DIRECT=0)")
     a("--no-zenoh-shm-ref", dest="zenoh_shm_ref", action="store_const", const=False,
       help="workers refuse same-host shared-memory references and take only request bytes (GRASP_ZENOH_SHM_REF=0)")
+    a("--work-budget", dest="work_budget", type=float,
+      help="scale of the per-request planner work limits, 1 = documented (GRASP_WORK_BUDGET)")
+    a("--worker-threads", dest="worker_threads", type=int,
+      help="threads per worker's OpenCV/BLAS pools, 0 = cores / workers (GRASP_WORKER_THREADS)")
     return p
 
 

@@ -30,6 +30,15 @@ Decided here (measured, see the README's benchmark section):
   queued and in-flight ones finish within the grace period, then stops the
   workers and unlinks the shared memory.
 
+* Thread pools (measured: two workers with OpenCV's and OpenBLAS's pools at
+  their machine-wide default planned 2.3-3.5x slower each than one, and
+  served fewer requests per second than one worker): each worker runs every
+  pool at ``threads`` threads (default: usable cores // workers, at least 1).
+  The ``*_NUM_THREADS`` variables are set in the environment the worker is
+  spawned with, so the libraries size their pools when they load; the worker
+  then applies :func:`cv2.setNumThreads` and ``threadpoolctl`` and reports the
+  sizes it runs at (:attr:`WorkerPool.pool_sizes`).
+
 * glibc's allocator is told to keep freed memory (:func:`tune_malloc`, in
   the workers and in the I/O process): by default every array above 128 KB
   is a fresh ``mmap`` and every free a ``munmap``, so each request paid
@@ -83,6 +92,44 @@ log = logging.getLogger("service.workers")
 
 DEFAULT_HANDLER = "service.handler:handle"
 DEFAULT_SLOT_BYTES = 8 * 1024 * 1024  # a 1280×720 rgb8+32FC1 request is ~6.5 MB
+# the variables native thread pools read when their library loads (OpenMP: OpenCV, Open3D; the BLAS)
+THREAD_ENV_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
+                   "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+_SPAWN_ENV_LOCK = threading.Lock()  # workers are (re)started from several threads; the env is process-wide
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def default_threads(workers: int) -> int:
+    """Threads per worker's pools when not set: the usable cores shared out, at least 1."""
+    return max(1, usable_cores() // max(1, workers))
+
+
+def _limit_pools(threads: int) -> dict[str, Any]:
+    """In a worker: run OpenCV's and the BLAS/OpenMP pools at ``threads``; return the sizes in effect."""
+    sizes: dict[str, Any] = {}
+    try:
+        import cv2
+
+        cv2.setNumThreads(threads)
+        sizes["opencv"] = cv2.getNumThreads()
+    except ImportError:  # a handler without the planner
+        pass
+    try:
+        from threadpoolctl import threadpool_info, threadpool_limits
+
+        threadpool_limits(threads)
+        for info in threadpool_info():
+            sizes[f"{info.get('user_api')}:{info.get('internal_api')}"] = info.get("num_threads")
+    except ImportError:  # pragma: no cover - threadpoolctl is a service dependency
+        pass
+    return sizes
 
 
 @dataclass(frozen=True)
@@ -188,6 +235,7 @@ def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str,
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     tune_malloc()
+    threads = int(context.get("threads", 1))
     # The resource tracker is shared with the parent (spawn hands it down), so
     # attaching here adds nothing to unlink: the parent owns and unlinks the slot.
     shm = SharedMemory(name=shm_name, create=False)
@@ -197,6 +245,7 @@ def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str,
     release = getattr(module, "release", None)  # frees the last request's memory, after its reply is sent
     if warm is not None:
         warm(context)
+    pools = _limit_pools(threads)  # after warm-up: every library whose pool matters is loaded
     # Everything imported and warmed so far lives as long as the process: out of the collector's
     # sight, a full collection walks only what requests allocate (not OpenCV's, Open3D's and
     # numpy's module objects), so none lands as a multi-ms pause between a plan and its reply.
@@ -210,7 +259,7 @@ def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str,
 
     gate = _Gate()
     direct: Any = None
-    send(("ready", index, os.getpid()))
+    send(("ready", index, os.getpid(), pools))
     while True:
         try:
             msg = conn.recv()
@@ -284,6 +333,7 @@ class _Worker:
         self.direct_done_seq = 0  # the latest one it reported answered ("ddone" may overtake "dbusy")
         self.direct_key = ""
         self.send_lock = threading.Lock()  # jobs, "direct" and "closing" are sent from different threads
+        self.pools: dict[str, Any] = {}  # the thread-pool sizes the worker reported when ready
 
     def start(self) -> None:
         """Spawn the worker process on this slot (a fresh slot if the last one's name is gone).
@@ -313,7 +363,17 @@ class _Worker:
             name=f"grasp-worker-{self.index}",
             daemon=True,
         )
-        self.proc.start()
+        with _SPAWN_ENV_LOCK:  # the child inherits the environment as it is at this moment
+            saved = {k: os.environ.get(k) for k in self.pool.spawn_env}
+            os.environ.update(self.pool.spawn_env)
+            try:
+                self.proc.start()
+            finally:
+                for k, v in saved.items():
+                    if v is None:
+                        os.environ.pop(k, None)
+                    else:
+                        os.environ[k] = v
         child.close()
         self.reader = threading.Thread(target=self._read_loop, name=f"grasp-worker-{self.index}-reader", daemon=True)
         self.reader.start()
@@ -331,6 +391,7 @@ class _Worker:
             if kind == "ready":
                 self._unlink_slot()  # the worker has mapped it: the name is no longer needed (see start)
                 self.pid = msg[2]
+                self.pools = msg[3]
                 self.direct_since, self.direct_key, self.direct_seq, self.direct_done_seq = None, "", 0, 0
                 if self.pool._direct is not None:
                     self.send(("direct", *self.pool._direct))
@@ -435,10 +496,18 @@ class WorkerPool:
         max_queue: int = 64,
         job_timeout_s: float = 30.0,
         start_method: str = "spawn",
+        threads: int = 0,
     ) -> None:
         self.n = workers
         self.handler_spec = handler
-        self.context = dict(context or {})
+        self.threads = threads or default_threads(workers)
+        self.context = {**(context or {}), "threads": self.threads}
+        # What each worker is spawned with: its pools' sizes, and OpenCV's cap on the pixels of an
+        # image it decodes (a second guard behind the header checks of service.imageheader).
+        from .limits import MAX_DECODED_BYTES
+
+        self.spawn_env = {**{k: str(self.threads) for k in THREAD_ENV_VARS},
+                          "OPENCV_IO_MAX_IMAGE_PIXELS": str(MAX_DECODED_BYTES)}
         self.slot_bytes = slot_bytes
         self.max_queue = max_queue
         self._ctx = mp.get_context(start_method)
@@ -504,6 +573,11 @@ class WorkerPool:
 
     def worker_pids(self) -> list[int]:
         return [w.pid for w in self._workers]
+
+    @property
+    def pool_sizes(self) -> list[dict[str, Any]]:
+        """Per worker, the thread-pool sizes it reported when it became ready (library -> threads)."""
+        return [dict(w.pools) for w in self._workers]
 
     def begin_shutdown(self) -> None:
         """Refuse new jobs from now on; queued and running ones still finish."""

@@ -133,7 +133,7 @@ def _check_query(query: Any, max_bytes: int, accepted: tuple[str, ...] = REQUEST
     ct = _content_type(query) or ""
     mt = media_type(ct) if ct else None
     if mt is not None and mt not in accepted:
-        return ErrorInfo("bad_request", f"unsupported content type {ct!r:.80}; use {CONTENT_TYPE_BINARY} or "
+        return ErrorInfo("bad_request", f"unsupported content type; use {CONTENT_TYPE_BINARY} or "
                                         f"{CONTENT_TYPE_JSON}", "content_type"), ct
     return None, ct
 
@@ -360,33 +360,67 @@ class ShmRefReader:
 
     The query's payload is then a small JSON reference ``{"name", "offset",
     "length", "content_type"}`` and its encoding ``application/x-grasp-shmref-v1``;
-    the worker maps ``/dev/shm/<name>`` read-only and decodes straight from the
-    mapping -- no zenoh transfer of the frame, no ``to_bytes`` copy. Decided here:
+    the worker maps ``/dev/shm/<name>`` read-only and decodes straight from
+    the mapping -- no zenoh transfer of the frame, no ``to_bytes`` copy. Same
+    host only. Decided here (hardening, ``docs/decisions.md``):
 
-    * Only names matching ``grasp-[A-Za-z0-9_.-]+`` (no path), only within the
-      segment's size and ``max_body_bytes``, only segments owned by this
-      service's user; anything else is a typed ``bad_request`` with
-      ``field="shm"`` (the SDK then sends the bytes).
+    * The name must match ``grasp-[A-Za-z0-9_.-]+`` (no path). The file is
+      opened relative to the shm directory with ``O_NOFOLLOW | O_NONBLOCK``
+      (no symlink is followed, a FIFO cannot block the worker), and the open
+      descriptor must be a regular file owned by this service's user with a
+      single link (no hard link to another file), as large as the reference
+      says. Anything else is a typed ``bad_request`` with ``field="shm"``
+      (the SDK then sends the bytes); no message names the file or repeats
+      a byte of it.
     * Mappings are cached (``cache`` segments, the SDK reuses a few), keyed by
-      name and checked against the file's inode and size on every request, so
-      a re-created segment is re-mapped. Pages stay mapped between requests:
-      a fresh mapping costs a page fault per 4 KiB on first read.
-    * Mapped read-only (``PROT_READ``) with plain ``os.open``/``mmap``:
+      name and checked against the open file's device, inode and size on every
+      request, so a re-created segment is re-mapped. Pages stay mapped between
+      requests: a fresh mapping costs a page fault per 4 KiB on first read.
+    * Mapped read-only (``PROT_READ``) with ``os.open``/``mmap``:
       ``multiprocessing.shared_memory`` would register the client's segment
       with this service's resource tracker, which unlinks it at exit.
     * The client owns the segment and must not rewrite it until it has the
       reply; if it does anyway, the decoder's checks still hold (garbage in is
-      a typed error, never a crash).
+      a typed error, never a crash). Only a process of the service's own user
+      can own such a segment, and such a process could stop the worker anyway.
     """
 
     def __init__(self, cache: int = 8, shm_dir: str = "/dev/shm") -> None:
         self.cache = cache
         self.shm_dir = shm_dir
-        self._maps: dict[str, tuple[Any, int, int]] = {}  # name -> (mmap, inode, size), oldest first
+        self._dir_fd: int | None = None
+        self._maps: dict[str, tuple[Any, tuple[int, int, int]]] = {}  # name -> (mmap, (dev, ino, size)), oldest first
+
+    def close(self) -> None:
+        self._maps.clear()
+        if self._dir_fd is not None:
+            import os
+
+            os.close(self._dir_fd)
+            self._dir_fd = None
+
+    def _open(self, name: str) -> int:
+        import errno
+        import os
+
+        if self._dir_fd is None:
+            try:
+                self._dir_fd = os.open(self.shm_dir, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+            except OSError:
+                raise ShmRefError("this host has no shared-memory directory") from None
+        try:
+            return os.open(name, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC, dir_fd=self._dir_fd)
+        except FileNotFoundError:
+            raise ShmRefError("no such segment on this host (is the client on another machine?)") from None
+        except OSError as e:
+            if e.errno == errno.ELOOP:
+                raise ShmRefError("the segment is a symbolic link; only plain segments are read") from None
+            raise ShmRefError("the segment cannot be opened") from None
 
     def view(self, ref_bytes: bytes, max_bytes: int) -> tuple[memoryview, str]:
         import mmap
         import os
+        import stat
 
         try:
             ref = json.loads(ref_bytes)
@@ -401,33 +435,34 @@ class ShmRefReader:
             raise ShmRefError(f"content_type must be {CONTENT_TYPE_BINARY} or {CONTENT_TYPE_JSON}")
         if n > max_bytes:
             raise ShmRefError(f"length {n} is over the limit of {max_bytes} bytes")
-        path = os.path.join(self.shm_dir, name)
+        fd = self._open(name)
         try:
-            st = os.stat(path)
-        except OSError:
-            raise ShmRefError(f"no segment {name!r} on this host (is the client on another machine?)") from None
-        if st.st_uid != os.getuid():
-            # only a segment of this service's own user: another user's client could shrink its segment
-            # while the worker reads it (SIGBUS); a same-user process could stop the worker anyway
-            raise ShmRefError(f"segment {name!r} belongs to another user; send the bytes") from None
-        hit = self._maps.get(name)
-        if hit is None or hit[1] != st.st_ino or hit[2] != st.st_size:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode):
+                raise ShmRefError("the segment is not a regular file")
+            if st.st_uid != os.geteuid():
+                # only a segment of this service's own user: another user's client could shrink its segment
+                # while the worker reads it (SIGBUS), or point at a file it may not read itself
+                raise ShmRefError("the segment belongs to another user; send the bytes")
+            if st.st_nlink != 1:
+                raise ShmRefError("the segment has other links; only plain segments are read")
             if st.st_size <= 0:
-                raise ShmRefError(f"segment {name!r} is empty")
-            try:
-                fd = os.open(path, os.O_RDONLY)
+                raise ShmRefError("the segment is empty")
+            if off + n > st.st_size:
+                raise ShmRefError(f"offset {off} + length {n} is past the end of the segment ({st.st_size} bytes)")
+            key = (st.st_dev, st.st_ino, st.st_size)
+            hit = self._maps.get(name)
+            if hit is None or hit[1] != key:
                 try:
                     mm = mmap.mmap(fd, st.st_size, prot=mmap.PROT_READ)
-                finally:
-                    os.close(fd)
-            except (OSError, ValueError) as e:
-                raise ShmRefError(f"cannot map segment {name!r}: {e}") from None
-            self._maps.pop(name, None)
-            while len(self._maps) >= self.cache:  # drop the oldest; views still alive keep it mapped
-                self._maps.pop(next(iter(self._maps)))
-            hit = self._maps[name] = (mm, st.st_ino, st.st_size)
-        if off + n > hit[2]:
-            raise ShmRefError(f"offset {off} + length {n} is past the end of the segment ({hit[2]} bytes)")
+                except (OSError, ValueError):
+                    raise ShmRefError("the segment cannot be mapped") from None
+                self._maps.pop(name, None)
+                while len(self._maps) >= self.cache:  # drop the oldest; views still alive keep it mapped
+                    self._maps.pop(next(iter(self._maps)))
+                hit = self._maps[name] = (mm, key)
+        finally:
+            os.close(fd)
         return memoryview(hit[0])[off:off + n], ct
 
 

@@ -21,7 +21,8 @@ def _slow_body(i: int) -> bytes:
     # rectangle is proper at S(R) > 1): ~0.2 s per plan here, so that all six are in flight together.
     # (The plain frame plans in ~30 ms: the first answer could leave before the last request came.)
     s = synthetic_scene(640, 480, box_angle_rad=0.1 * i)
-    params = {"n_points": 4000, "em_tol": 1e-12, "em_max_iters": 2000, "k_max": 4, "quality_threshold": 1.0}
+    params = {"n_points": 4000, "em_tol": 1e-12, "em_max_iters": 2000, "k_max": 4, "quality_threshold": 1.0,
+              "max_objects": 1}
     return encode_request(PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
                                       params=params), True)
 

@@ -26,7 +26,15 @@ from client.schema import (
 from client.synthetic import synthetic_scene
 from service.handler import plan_bytes
 from service.launch import ServiceProcess
-from tests.service.e2e_helpers import bad_inputs, golden_bytes, grasp_key, zenoh_call, zenoh_session
+from tests.service.e2e_helpers import (
+    RUNAWAY_BUDGET,
+    RUNAWAY_PARAMS,
+    bad_inputs,
+    golden_bytes,
+    grasp_key,
+    zenoh_call,
+    zenoh_session,
+)
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
 
@@ -307,9 +315,9 @@ def test_runaway_plan_is_stopped_at_the_service_limit():
     s = synthetic_scene(640, 480)
     req = PlanRequest("runaway", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
                       background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(s.background_depth_m),
-                      params={"k_max": 32, "em_max_iters": 100000, "em_tol": 1e-12, "n_points": 1000000, "quality_threshold": 1.0})
+                      params=RUNAWAY_PARAMS)
     body = encode_request(req, True)
-    with ServiceProcess(workers=1, extra_args=["--request-timeout-s", "1"]) as svc:
+    with ServiceProcess(workers=1, extra_args=["--request-timeout-s", "1", "--work-budget", str(RUNAWAY_BUDGET)]) as svc:
         with httpx.Client(base_url=svc.http_url, timeout=30) as c:
             t = time.monotonic()
             r = c.post("/v1/plan", content=body, headers={"content-type": CONTENT_TYPE_BINARY})
@@ -324,4 +332,4 @@ def test_runaway_plan_is_stopped_at_the_service_limit():
             finally:
                 zs.close()
             _good_http(c)
-            assert "grasp_worker_timeouts 2.0" in c.get("/metrics").text
+            assert "grasp_worker_timeouts_total 2.0" in c.get("/metrics").text

@@ -85,6 +85,8 @@ import math
 
 import numpy as np
 
+from ._cache import BoundedCache
+
 from .objectview import NORMAL_RADIUS_PX, ObjectView
 from .types import CameraIntrinsics, GraspRectangle
 
@@ -94,6 +96,7 @@ __all__ = ["ANGLE_JITTER_RAD", "SHIFT_FRACTION", "NORMAL_RADIUS_PX", "DEPTH_TOLE
 ANGLE_JITTER_RAD = math.radians(5.0)
 SHIFT_FRACTION = 0.05
 DEPTH_TOLERANCE_M = 0.01
+_REMAP_MAX_ROWS = 32767  # cv2.remap's limit on a map's rows (SHRT_MAX)
 MAX_STEPS = 32  # samples per half-line: 1 px steps up to a 64 px wide rectangle, coarser beyond (the 7x7 normal window spans the step)
 
 def antipodal_score(p1: np.ndarray, p2: np.ndarray, n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
@@ -106,8 +109,8 @@ def antipodal_score(p1: np.ndarray, p2: np.ndarray, n1: np.ndarray, n2: np.ndarr
     return np.where(ok, np.maximum(c1, 0.0) * np.maximum(c2, 0.0) / np.where(ok, nd2, 1.0), 0.0)
 
 
-_STEPS: dict[int, np.ndarray] = {}
-_STRATA: dict[int, np.ndarray] = {}
+_STEPS: BoundedCache[int, np.ndarray] = BoundedCache(64)
+_STRATA: BoundedCache[int, np.ndarray] = BoundedCache(64)
 
 
 def _strata(n: int) -> np.ndarray:
@@ -201,7 +204,13 @@ def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pai
     np.subtract(z0, sd, out=pts[:, 0])  # the S1 plate: from -w/2 towards the centre (moving +opening)
     np.add(z0, sd, out=pts[:, 1])  # the S3 plate: from +w/2 towards the centre
     uv = pts.view(np.float32).reshape(nr * 2 * n, L, 2)  # interleaved (u, v): a CV_32FC2 map
-    m = cv2.remap(view.mask_u8, uv, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE).view(np.bool_)
+    if uv.shape[0] < _REMAP_MAX_ROWS:
+        m = cv2.remap(view.mask_u8, uv, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE).view(np.bool_)
+    else:  # cv2.remap takes maps of fewer than 2^15 rows: look the lines up in blocks (same pixels)
+        m = np.concatenate([
+            cv2.remap(view.mask_u8, uv[i:i + _REMAP_MAX_ROWS - 1], None, cv2.INTER_NEAREST,
+                      borderMode=cv2.BORDER_REPLICATE).view(np.bool_)
+            for i in range(0, uv.shape[0], _REMAP_MAX_ROWS - 1)])
     first = m.argmax(axis=1)  # the first object sample, or 0 when there is none
     hit = first > 0  # found, and not already on the object at the plate's first sample
     c = np.rint(uv[np.arange(m.shape[0]), first])  # the pixel remap read: rounded half to even, clipped into the image

@@ -24,6 +24,13 @@ from client.schema import (
 
 GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden"
 
+# Parameters within every single-parameter cap that ask for ~5 s of EM on the synthetic 640x480 scene
+# (all K up to 16, 2000 iterations each, nothing good enough): past service.limits' total, so a service
+# plans them only with a raised work budget (RUNAWAY_BUDGET) -- what the watchdog tests need.
+RUNAWAY_PARAMS = {"k_max": 16, "em_max_iters": 2000, "em_tol": 1e-12, "n_points": 20000, "max_objects": 1,
+                  "quality_threshold": 1.0}
+RUNAWAY_BUDGET = 100.0
+
 
 def golden_bytes(ext: str) -> bytes:
     return (GOLDEN / f"plan_request_64x48.{ext}").read_bytes()

@@ -11,7 +11,7 @@ import pytest
 from client.schema import CONTENT_TYPE_BINARY, Image, PlanRequest, decode_response, encode_request
 from client.synthetic import synthetic_scene
 from service.workers import PoolUnavailable, WorkerPool
-from tests.service.e2e_helpers import golden_bytes
+from tests.service.e2e_helpers import RUNAWAY_BUDGET, RUNAWAY_PARAMS, golden_bytes
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
 
@@ -125,18 +125,18 @@ def test_killed_worker_fails_its_request_and_is_restarted():
 
 
 def _expensive_body() -> bytes:
-    # Legal parameters that ask for tens of seconds of EM (measured ~35 s in-process).
+    # Legal parameters (with a raised work budget) that ask for ~5 s of EM.
     s = synthetic_scene(640, 480)
     req = PlanRequest("expensive", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
                       background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(s.background_depth_m),
-                      params={"k_max": 32, "em_max_iters": 100000, "em_tol": 1e-12, "n_points": 1000000, "quality_threshold": 1.0})
+                      params=RUNAWAY_PARAMS)
     return encode_request(req, True)
 
 
 def test_watchdog_stops_a_runaway_plan_and_the_pool_recovers():
     from service.workers import JobTimeout
 
-    p = WorkerPool(1, job_timeout_s=1.0, context={"log_level": "error"})
+    p = WorkerPool(1, job_timeout_s=1.0, context={"log_level": "error", "work_budget": RUNAWAY_BUDGET})
     p.start()
     try:
         t = time.monotonic()
@@ -172,3 +172,29 @@ def test_slots_leave_no_name_in_dev_shm_once_workers_are_up_and_a_restart_gets_a
         assert p.submit(_slow_body(1), CONTENT_TYPE_BINARY).result(60).ok
     finally:
         p.close(5)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_worker_runs_its_thread_pools_at_the_size_it_was_given(threads):
+    p = WorkerPool(1, threads=threads, context={"log_level": "warning"})
+    p.start()
+    try:
+        sizes = p.pool_sizes[0]
+        assert sizes.get("opencv") == threads, sizes
+        native = {k: v for k, v in sizes.items() if k != "opencv"}
+        assert native and all(v == threads for v in native.values()), sizes  # BLAS and OpenMP pools
+        assert p.submit(golden_bytes("bin"), CONTENT_TYPE_BINARY).result(30).ok
+    finally:
+        p.close(5)
+
+
+def test_default_threads_share_the_cores_out():
+    from service.workers import default_threads, usable_cores
+
+    assert default_threads(1) == usable_cores()
+    assert default_threads(usable_cores() * 4) == 1
+    p = WorkerPool(2)
+    try:
+        assert p.threads == max(1, usable_cores() // 2) and p.spawn_env["OMP_NUM_THREADS"] == str(p.threads)
+    finally:
+        p.close(0)  # never started: only its shared-memory slots to release

@@ -25,7 +25,15 @@ from client.synthetic import synthetic_scene
 from service.launch import ServiceProcess, _children
 from service.transport_bench import _cpu_s as _cpu  # utime + stime, seconds
 from tests.client.helpers import wait_for
-from tests.service.e2e_helpers import bad_inputs, golden_bytes, grasp_key, zenoh_call, zenoh_session
+from tests.service.e2e_helpers import (
+    RUNAWAY_BUDGET,
+    RUNAWAY_PARAMS,
+    bad_inputs,
+    golden_bytes,
+    grasp_key,
+    zenoh_call,
+    zenoh_session,
+)
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
@@ -43,14 +51,13 @@ def _wkey(rid: str, i: int) -> str:
     return f"grasp/v1/replica/{rid}/w{i}/plan"
 
 
-def _slow_body(k_max: int = 10, n_points: int = 40000) -> bytes:
-    """A legal request that plans for ~1-3 s here (many EM iterations on many points)."""
+def _slow_body() -> bytes:
+    """A request that plans for ~5 s here (many EM iterations), planned under RUNAWAY_BUDGET."""
     s = synthetic_scene(640, 480)
     req = PlanRequest("slow", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
                       background_rgb=Image.from_array(s.background_rgb),
                       background_depth=Image.from_array(s.background_depth_m),
-                      params={"k_max": k_max, "em_max_iters": 100000, "em_tol": 1e-12, "n_points": n_points,
-                              "quality_threshold": 1.0})
+                      params=RUNAWAY_PARAMS)
     return encode_request(req, True)
 
 
@@ -88,7 +95,7 @@ def _ok_count(svc: ServiceProcess) -> float:
 
 @pytest.fixture(scope="module")
 def svc():
-    with ServiceProcess(workers=2, extra_args=["--request-timeout-s", "20"]) as s:
+    with ServiceProcess(workers=2, extra_args=["--request-timeout-s", "20", "--work-budget", str(RUNAWAY_BUDGET)]) as s:
         yield s
 
 
@@ -192,8 +199,9 @@ def test_a_killed_worker_is_replaced_and_the_sdk_call_still_succeeds(svc, sessio
 
 
 def test_a_runaway_direct_plan_is_stopped_answered_and_its_worker_restarted():
-    body = _slow_body(k_max=32, n_points=1000000)  # ~35 s of EM: far past the 1.5 s limit
-    with ServiceProcess(workers=1, http=False, extra_args=["--request-timeout-s", "1.5"]) as svc:
+    body = _slow_body()  # ~5 s of EM: far past the 1.5 s limit
+    with ServiceProcess(workers=1, http=False,
+                        extra_args=["--request-timeout-s", "1.5", "--work-budget", str(RUNAWAY_BUDGET)]) as svc:
         zs = zenoh_session(svc.zenoh_endpoint)
         try:
             rid = svc.replica_id
@@ -209,7 +217,7 @@ def test_a_runaway_direct_plan_is_stopped_answered_and_its_worker_restarted():
 
 
 def test_shutdown_finishes_direct_work_in_flight_and_refuses_new():
-    svc = ServiceProcess(workers=2, http=False).start()
+    svc = ServiceProcess(workers=2, http=False, extra_args=["--work-budget", str(RUNAWAY_BUDGET)]).start()
     zs = zenoh_session(svc.zenoh_endpoint)
     try:
         rid = svc.replica_id
