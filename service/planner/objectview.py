@@ -15,14 +15,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._cache import BoundedCache
+
 __all__ = ["ObjectView", "flat_in_box", "unit_grid", "NORMAL_RADIUS_PX"]
 
 NORMAL_RADIUS_PX = 3
 _KX = np.arange(-NORMAL_RADIUS_PX, NORMAL_RADIUS_PX + 1, dtype=np.float32)
 _KONE = np.ones(2 * NORMAL_RADIUS_PX + 1, np.float32)
-_GRIDS: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
-_GRIDS2: dict[tuple[int, int], np.ndarray] = {}
-_PLATE_GRIDS: dict[tuple[int, int], np.ndarray] = {}
+_GRIDS: BoundedCache[tuple[int, int], tuple[np.ndarray, np.ndarray]] = BoundedCache(256)
+_GRIDS2: BoundedCache[tuple[int, int], np.ndarray] = BoundedCache(256)
+_PLATE_GRIDS: BoundedCache[tuple[int, int], np.ndarray] = BoundedCache(256)
 _WDY, _WDX = (a.reshape(-1) for a in np.mgrid[-NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1, -NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1])
 _DIRECT_MAX = 256  # up to this many pixels, windows are summed directly (one rectangle's contacts)
 _WXY = np.stack([_WDX, _WDY], axis=1).astype(np.float64)  # window offsets (dx, dy) as the weights of gx, gy

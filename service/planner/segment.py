@@ -63,6 +63,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from ._cache import BoundedCache
+
 from .types import CameraIntrinsics, PlannerInputError, PlannerParams, RGBDFrame
 
 __all__ = ["Segmentation", "SupportModel", "background_support", "fit_table_plane", "segment", "components", "reachable_top", "reachable_top_pixels"]
@@ -277,7 +279,7 @@ def _check_background(bg: RGBDFrame, frame: RGBDFrame) -> None:
         )
 
 
-_LUT_CACHE: dict[tuple[float, float, float], tuple[np.ndarray, np.ndarray]] = {}
+_LUT_CACHE: BoundedCache[tuple[float, float, float], tuple[np.ndarray, np.ndarray]] = BoundedCache(16)
 
 
 def _luts(params: PlannerParams) -> tuple[np.ndarray, np.ndarray]:
@@ -437,8 +439,8 @@ def background_support(bg: RGBDFrame, intr: CameraIntrinsics, step: int = 1) -> 
 
 _TABLE_SAMPLES = 600
 _TABLE_ITERS = 48
-_TABLE_GRID: dict = {}
-_TABLE_DRAWS: dict = {}
+_TABLE_GRID: BoundedCache = BoundedCache(16)  # keyed by image size and intrinsics
+_TABLE_DRAWS: BoundedCache = BoundedCache(64)  # keyed by the number of valid samples
 
 
 def fit_table_plane(z: np.ndarray, intr: CameraIntrinsics) -> tuple[float, float, float, float] | None:
