@@ -20,7 +20,9 @@ rgb8 + 16UC1 depth, no background (1.5 MB, what a Kinect driver sends; under
   request bytes go into a zenoh SHM buffer first (the SDK's opt-in
   ``zenoh_shm=True``; its copy is timed too). ``sdk``: the SDK's zenoh
   transport with its defaults (a worker key, a same-host reference) from
-  encoded request to *decoded* response. All alternate request by request (same session, same service) so they see the same machine load;
+  encoded request to *decoded* response; ``sdk_paths``: the whole
+  ``GraspClient.plan_request`` (encoding included) with the same-host
+  reference, with zenoh's shared memory, and with plain bytes. All alternate request by request (same session, same service) so they see the same machine load;
   ``decode_ms_p50`` is the worker's decode + checks, ``transport_ms_p50``
   the rest of the overhead (encoding the response ~0.15-0.2 ms included),
   ``loadavg_1m`` the load at the end of the series. Note: plain ``zenoh``
@@ -234,6 +236,7 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
                 out["payloads"][p].update(res)
             for p in bodies:
                 out["payloads"][p]["sdk"]["worker_calls"] = sdk.worker_calls
+            out["sdk_paths"] = _sdk_paths(svc, payloads, n)
         finally:
             refs.close()
             sdk.close()
@@ -253,6 +256,26 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
             out["payloads"][first]["http_json"] = _series(http(b_json, CONTENT_TYPE_JSON), max(10, n // 3))
     out.update(out["payloads"][payloads[0]])
     return out
+
+
+def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int) -> dict[str, Any]:
+    """The whole SDK call (a PlanRequest to its decoded response) three ways, alternating request by
+    request: its defaults (the same-host reference), zenoh's own shared memory, and plain bytes."""
+    from client import GraspClient
+
+    url = f"zenoh://{svc.zenoh_endpoint}"
+    clients = {"reference": GraspClient(url, timeout_s=10), "zenoh_shm": GraspClient(url + "?shm_ref=0&shm=1", timeout_s=10),
+               "bytes": GraspClient(url + "?shm_ref=0", timeout_s=10)}
+    try:
+        time.sleep(0.5)
+        out: dict[str, Any] = {}
+        for p in payloads:
+            req = _request(payload=p)
+            out[p] = _alternating({k: (lambda c=c: c.plan_request(req)) for k, c in clients.items()}, n)
+        return out
+    finally:
+        for c in clients.values():
+            c.close()
 
 
 def _cpu_s(pid: int) -> float:

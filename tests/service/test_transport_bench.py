@@ -22,4 +22,7 @@ def test_latency_bench_reports_every_path_for_both_payloads():
             assert r["decode_ms_p50"] > 0 and "loadavg_1m" in r
         assert d["zenoh_direct_shmref"]["shm_ref_used"] >= 4
         assert d["sdk"]["rtt_ms_p50"] > d["sdk"]["plan_ms_p50"] > 0 and d["sdk"]["worker_calls"] >= 4
+    for name in ("kinect", "background"):
+        assert set(out["sdk_paths"][name]) == {"reference", "zenoh_shm", "bytes"}
+        assert all(r["rtt_ms_p50"] > r["plan_ms_p50"] > 0 for r in out["sdk_paths"][name].values())
     assert "http_json" in out and out["zenoh"] == out["payloads"]["kinect"]["zenoh"]  # first payload on top
