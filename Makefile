@@ -14,7 +14,7 @@ $(STAMP): requirements.lock pyproject.toml scripts/bootstrap.sh
 
 ## demo: service + simulator on loopback; prints the table, writes $(OUT)/demo
 demo: $(STAMP)
-	$(PY) -m simulator demo --trials 2 --report $(OUT)/demo
+	$(PY) -m fuzzygrasp.simulator demo --trials 2 --report $(OUT)/demo
 
 ## test: the whole suite (slow tests included, as CI runs it)
 test: $(STAMP)
@@ -24,11 +24,11 @@ test-fast: $(STAMP)
 	$(PY) -m pytest -q -m "not slow"
 
 bench: $(STAMP)
-	$(PY) -m service.bench --json $(OUT)/bench.json
+	$(PY) -m fuzzygrasp.service.tools.bench --json $(OUT)/bench.json
 
 evaluate: $(STAMP)
-	$(PY) -m service.evaluate cornell ../shared/data/cornell --json $(OUT)/cornell.json --overlays $(OUT)/cornell
-	$(PY) -m service.evaluate jacquard ../shared/data/jacquard --json $(OUT)/jacquard.json --overlays $(OUT)/jacquard
+	$(PY) -m fuzzygrasp.service.tools.evaluate cornell ../shared/data/cornell --json $(OUT)/cornell.json --overlays $(OUT)/cornell
+	$(PY) -m fuzzygrasp.service.tools.evaluate jacquard ../shared/data/jacquard --json $(OUT)/jacquard.json --overlays $(OUT)/jacquard
 
 clean:
 	rm -rf $(OUT) .pytest_cache .hypothesis

@@ -3,7 +3,7 @@
 Imports only the standard library and numpy; the transports import httpx /
 eclipse-zenoh lazily (``pip install fuzzygrasp[client]``). Example::
 
-    from client import GraspClient, Intrinsics
+    from fuzzygrasp.client import GraspClient, Intrinsics
     with GraspClient("zenoh") as gc:            # or "http://127.0.0.1:8000"
         resp = gc.plan(rgb, depth_m, Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480))
         best = resp.best                        # GraspInfo | None, camera optical frame
@@ -11,8 +11,8 @@ eclipse-zenoh lazily (``pip install fuzzygrasp[client]``). Example::
 
 from __future__ import annotations
 
-from client._client import AsyncGraspClient, GraspClient, build_request
-from client.errors import (
+from fuzzygrasp.client._client import AsyncGraspClient, GraspClient, build_request
+from fuzzygrasp.client.errors import (
     ConnectionError_,
     GraspError,
     InvalidRequest,
@@ -21,7 +21,7 @@ from client.errors import (
     Timeout,
     TransportError,
 )
-from client.schema import (
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     SCHEMA_VERSION,

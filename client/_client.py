@@ -3,7 +3,7 @@
 Example::
 
     import numpy as np
-    from client import GraspClient, Intrinsics
+    from fuzzygrasp.client import GraspClient, Intrinsics
 
     with GraspClient("zenoh") as gc:                       # or "http://127.0.0.1:8000"
         resp = gc.plan(rgb, depth_m, Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480), deadline_s=2.0)
@@ -38,8 +38,8 @@ from urllib.parse import parse_qs
 
 import numpy as np
 
-from client.errors import InvalidRequest, SchemaError
-from client.schema import (
+from fuzzygrasp.client.errors import InvalidRequest, SchemaError
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     GripperSpec,
@@ -178,12 +178,12 @@ class _Base:
         kind, opts = _parse_url(url)
         self.transport_name = kind
         if kind == "http":
-            from client._http import HttpTransport  # noqa: PLC0415 - lazy: httpx only when used
+            from fuzzygrasp.client._http import HttpTransport  # noqa: PLC0415 - lazy: httpx only when used
 
             self._t: Any = HttpTransport(opts["base_url"], token=token, transport=http_transport,
                                          async_transport=http_async_transport)
         else:
-            from client._zenoh import ZenohTransport  # noqa: PLC0415 - lazy: zenoh only when used
+            from fuzzygrasp.client._zenoh import ZenohTransport  # noqa: PLC0415 - lazy: zenoh only when used
 
             self._t = ZenohTransport(opts["endpoints"], mode=opts["mode"], config_path=opts["config_path"],
                                      shm=bool(zenoh_shm) or opts.get("shm", False),

@@ -29,10 +29,11 @@ from __future__ import annotations
 import base64
 import binascii
 import json
+import re
 import struct
 from typing import Any, Callable
 
-from client._types import (
+from fuzzygrasp.client._types import (
     PARAM_NAME_RE,
     SCHEMA_VERSION,
     CandidateInfo,
@@ -47,12 +48,17 @@ from client._types import (
     RuleFailureInfo,
     describe,
 )
-from client.errors import SchemaError
+from fuzzygrasp.client.errors import SchemaError
 
 CONTENT_TYPE_JSON = "application/json"
 CONTENT_TYPE_BINARY = "application/x-grasp-v1"
 JSON_MEDIA_TYPES = (CONTENT_TYPE_JSON, "text/json", "text/plain")  # what a JSON body may be labelled
 REQUEST_MEDIA_TYPES = (CONTENT_TYPE_BINARY, *JSON_MEDIA_TYPES)  # the media types a plan request may carry
+# Same host only: a zenoh query to a planner worker's own key may carry, instead of the request, a
+# JSON reference {"name", "offset", "length", "content_type"} to a POSIX shared-memory segment
+# /dev/shm/<name> that holds it (see the worker's reader for what it accepts).
+SHM_REF_CONTENT_TYPE = "application/x-grasp-shmref-v1"
+SHM_REF_NAME_RE = re.compile(r"^grasp-[A-Za-z0-9_.-]{1,200}$")
 MAGIC = b"GRSP"
 FORMAT_VERSION = 1
 KIND_REQUEST, KIND_RESPONSE, KIND_ERROR = 1, 2, 3

@@ -13,8 +13,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from client.errors import ConnectionError_, PlanningError, SchemaError, Timeout, TransportError
-from client.schema import ErrorInfo, PlanResponse, decode_error, decode_response
+from fuzzygrasp.client.errors import ConnectionError_, PlanningError, SchemaError, Timeout, TransportError
+from fuzzygrasp.client.schema import ErrorInfo, PlanResponse, decode_error, decode_response
 
 INSTALL_HINT = "the HTTP transport needs httpx: pip install fuzzygrasp[client]"
 PLAN_PATH = "/v1/plan"

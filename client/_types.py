@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from client.errors import SchemaError
+from fuzzygrasp.client.errors import SchemaError
 
 SCHEMA_VERSION = "1"
 

@@ -81,8 +81,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from client.errors import ConnectionError_, PlanningError, SchemaError, Timeout
-from client.schema import ErrorInfo, PlanResponse, decode_error, decode_response
+from fuzzygrasp.client.errors import ConnectionError_, PlanningError, SchemaError, Timeout
+from fuzzygrasp.client.schema import SHM_REF_CONTENT_TYPE, ErrorInfo, PlanResponse, decode_error, decode_response
 
 KEY_PLAN = "grasp/v1/plan"
 KEY_REPLICA_PLAN = "grasp/v1/replica/{replica_id}/plan"
@@ -116,8 +116,6 @@ def make_config(endpoints: tuple[str, ...] | list[str], mode: str = "peer", conf
     return cfg
 
 
-SHM_REF_CONTENT_TYPE = "application/x-grasp-shmref-v1"  # payload: {"name","offset","length","content_type"}
-SHM_REF_NAME_RE = re.compile(r"^grasp-[A-Za-z0-9_.-]{1,200}$")
 SHM_REF_SLOTS = 3
 SHM_POOL_BYTES = 32 * 1024 * 1024
 SHM_MIN_PAYLOAD_BYTES = 64 * 1024  # below this the copy saved is noise next to the round trip

@@ -17,7 +17,7 @@ derives from the builtin so ``except ConnectionError`` keeps working.
 
 Example::
 
-    from client import GraspClient, PlanningError, Timeout
+    from fuzzygrasp.client import GraspClient, PlanningError, Timeout
     try:
         resp = client.plan(rgb, depth_m, intrinsics)
     except PlanningError as e:
@@ -32,7 +32,7 @@ import builtins
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover - typing only (schema imports this module)
-    from client.schema import ErrorInfo
+    from fuzzygrasp.client.schema import ErrorInfo
 
 __all__ = [
     "GraspError",

@@ -48,10 +48,12 @@ from typing import Any
 
 import numpy as np
 
-from client._client import AsyncGraspClient, build_request
-from client.errors import GraspError, PlanningError
-from client.schema import Intrinsics, PlanRequest, PlanResponse
-from client.synthetic import synthetic_scene
+from fuzzygrasp.client.testing import percentile
+
+from fuzzygrasp.client._client import AsyncGraspClient, build_request
+from fuzzygrasp.client.errors import GraspError, PlanningError
+from fuzzygrasp.client.schema import Intrinsics, PlanRequest, PlanResponse
+from fuzzygrasp.client.synthetic import synthetic_scene
 
 __all__ = ["main", "run_load", "load_frames", "is_loopback"]
 
@@ -152,7 +154,7 @@ class _Stats:
 
 
 def _pct(xs: list[float], q: float) -> float | None:
-    return round(float(np.percentile(xs, q)), 3) if xs else None
+    return round(percentile(xs, q), 3) if xs else None
 
 
 class _Progress:

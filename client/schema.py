@@ -10,7 +10,7 @@ field and the fix; constructing a type with a bad value raises it too.
 Example::
 
     import numpy as np
-    from client.schema import Image, Intrinsics, PlanRequest, encode_request, decode_request, CONTENT_TYPE_BINARY
+    from fuzzygrasp.client.schema import Image, Intrinsics, PlanRequest, encode_request, decode_request, CONTENT_TYPE_BINARY
     req = PlanRequest("r1", Image.from_array(rgb), Image.from_array(depth_m.astype(np.float32)),
                       Intrinsics(615.0, 615.0, 320.0, 240.0, 640, 480))
     wire = encode_request(req, binary=True)
@@ -19,12 +19,14 @@ Example::
 
 from __future__ import annotations
 
-from client._codec import (
+from fuzzygrasp.client._codec import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     FORMAT_VERSION,
     MAGIC,
     REQUEST_MEDIA_TYPES,
+    SHM_REF_CONTENT_TYPE,
+    SHM_REF_NAME_RE,
     decode_error,
     decode_request,
     decode_response,
@@ -34,7 +36,7 @@ from client._codec import (
     encode_response,
     media_type,
 )
-from client._types import (
+from fuzzygrasp.client._types import (
     COMPRESSED_ENCODINGS,
     DEPTH_ENCODINGS,
     ENCODINGS,
@@ -59,7 +61,7 @@ from client._types import (
     check_request,
     describe,
 )
-from client.errors import SchemaError
+from fuzzygrasp.client.errors import SchemaError
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -68,6 +70,8 @@ __all__ = [
     "CONTENT_TYPE_JSON",
     "CONTENT_TYPE_BINARY",
     "REQUEST_MEDIA_TYPES",
+    "SHM_REF_CONTENT_TYPE",
+    "SHM_REF_NAME_RE",
     "ENCODINGS",
     "RAW_ENCODINGS",
     "COMPRESSED_ENCODINGS",

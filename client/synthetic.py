@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from client.schema import Intrinsics
+from fuzzygrasp.client.schema import Intrinsics
 
 __all__ = ["SyntheticScene", "synthetic_scene"]
 

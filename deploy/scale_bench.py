@@ -26,8 +26,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from client.loadtest import load_frames, run_load
-from client.schema import encode_request
+from fuzzygrasp.client.loadtest import load_frames, run_load
+from fuzzygrasp.client.schema import encode_request
 
 from .topology import Topology
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -30,6 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
+from fuzzygrasp.client.testing import free_port
+
 ROOT = Path(__file__).resolve().parents[1]
 DEV_CLIENT_CONFIG = ROOT / "deploy" / "zenoh" / "dev-client.json5"
 READY_RE = re.compile(r"^ready\b")
@@ -37,13 +38,6 @@ READY_RE = re.compile(r"^ready\b")
 
 class ProcessStartError(RuntimeError):
     """A child did not print its ready line in time (or exited); carries its stderr tail."""
-
-
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that was free a moment ago."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @dataclass
@@ -133,7 +127,7 @@ def start_router(port: int | None = None, *, config: Path | None = None, protoco
     last: Exception | None = None
     for _ in range(2):
         p = port or free_port()
-        argv = [sys.executable, "-m", "deploy.router", "--listen", f"{protocol}/127.0.0.1:{p}", *extra]
+        argv = [sys.executable, "-m", "fuzzygrasp.deploy.router", "--listen", f"{protocol}/127.0.0.1:{p}", *extra]
         if config is not None:
             argv += ["--config", str(config)]
         try:
@@ -147,7 +141,7 @@ def start_router(port: int | None = None, *, config: Path | None = None, protoco
 
 def replica_argv(router_endpoint: str, replica_id: str, *, workers: int = 1,
                  zenoh_config: Path | None = DEV_CLIENT_CONFIG, extra: Sequence[str] = ()) -> list[str]:
-    argv = [sys.executable, "-m", "service", "--zenoh-mode", "client", "--zenoh-connect", router_endpoint,
+    argv = [sys.executable, "-m", "fuzzygrasp.service", "--zenoh-mode", "client", "--zenoh-connect", router_endpoint,
             "--zenoh-listen", "", "--http-port", "0", "--workers", str(workers), "--replica-id", replica_id,
             "--log-level", "warning"]
     if zenoh_config is not None:

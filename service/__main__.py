@@ -13,14 +13,14 @@ from typing import Sequence
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from .settings import SettingsError, load_settings
+    from fuzzygrasp.service.runtime.settings import SettingsError, load_settings
 
     try:
         settings = load_settings(sys.argv[1:] if argv is None else argv)
     except SettingsError as exc:
         print(f"grasp-service: {exc}", file=sys.stderr)
         return 2
-    from .runtime import run_service
+    from fuzzygrasp.service.runtime.service import run_service
 
     return run_service(settings)
 

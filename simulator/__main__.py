@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-import simulator  # noqa: F401  (picks the GL backend before mujoco is imported)
+import fuzzygrasp.simulator  # noqa: F401  (picks the GL backend before mujoco is imported)
 
 
 def _calib(s: str) -> tuple[float, float]:
@@ -32,7 +32,7 @@ def _calib(s: str) -> tuple[float, float]:
 
 
 def _planners(s: str) -> tuple[str, ...]:
-    from simulator.trial import PLANNERS
+    from fuzzygrasp.simulator.trial import PLANNERS
 
     out = tuple(p.strip() for p in s.split(",") if p.strip())
     bad = [p for p in out if p not in PLANNERS]
@@ -69,9 +69,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def run_trials(args: argparse.Namespace, service: str | None = None) -> dict:
-    from simulator.experiments import ExperimentConfig, markdown_report, run_experiment, write_report
-    from simulator.objects import discover
-    from simulator.trial import TrialConfig
+    from fuzzygrasp.simulator.experiments import ExperimentConfig, markdown_report, run_experiment, write_report
+    from fuzzygrasp.simulator.objects import discover
+    from fuzzygrasp.simulator.trial import TrialConfig
 
     addr = service or args.service or ("zenoh://tcp/127.0.0.1:7447" if args.transport == "zenoh" else "http://127.0.0.1:8000")
     if args.transport == "zenoh" and not addr.startswith("zenoh"):
@@ -86,7 +86,7 @@ def run_trials(args: argparse.Namespace, service: str | None = None) -> dict:
                            service=addr, trial=tcfg, planners=tuple(args.planner))
 
     def factory():
-        from client import GraspClient
+        from fuzzygrasp.client import GraspClient
 
         return GraspClient(addr, timeout_s=args.timeout_s)
 
@@ -101,11 +101,11 @@ def run_trials(args: argparse.Namespace, service: str | None = None) -> dict:
 
 
 def demo(args: argparse.Namespace) -> int:
-    from simulator.service_proc import ServiceStartError, start_service
+    from fuzzygrasp.client.testing import ServiceProcess, ServiceStartError
 
     print("starting the planning service on free loopback ports ...", flush=True)
     try:
-        svc = start_service()
+        svc = ServiceProcess(workers=1).start()
     except ServiceStartError as exc:
         print(f"grasp-sim demo: {exc}", file=sys.stderr)
         return 1

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from client import Intrinsics  # the SDK's validated type: what the service is sent
-from simulator.world import CAMERA_NAME, World, setup_gl
+from fuzzygrasp.client import Intrinsics  # the SDK's validated type: what the service is sent
+from fuzzygrasp.simulator.world import CAMERA_NAME, World, setup_gl
 
 WIDTH = 640
 HEIGHT = 480

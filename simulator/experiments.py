@@ -20,9 +20,9 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from simulator.objects import ObjectFile
-from simulator.trial import FAILURE_REASONS, TrialConfig, TrialRecord, TrialRunner
-from simulator.world import make_world
+from fuzzygrasp.simulator.objects import ObjectFile
+from fuzzygrasp.simulator.trial import FAILURE_REASONS, TrialConfig, TrialRecord, TrialRunner
+from fuzzygrasp.simulator.world import make_world
 
 
 @dataclass(frozen=True)

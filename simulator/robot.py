@@ -23,7 +23,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from simulator.world import (
+from fuzzygrasp.simulator.world import (
     CLOSE_OVERDRIVE_M,
     EEF_SITE,
     FINGER_CLOSED_Q,

@@ -72,10 +72,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from simulator.camera import KinectNoise, NO_NOISE, RGBDCamera, backproject, transform
-from simulator.objects import hide_object, place_object
-from simulator.robot import Arm, IKResult
-from simulator.world import (
+from fuzzygrasp.simulator.camera import KinectNoise, NO_NOISE, RGBDCamera, backproject, transform
+from fuzzygrasp.simulator.objects import hide_object, place_object
+from fuzzygrasp.simulator.robot import Arm, IKResult
+from fuzzygrasp.simulator.world import (
     FINGERTIP_BELOW_EEF_M,
     GRIPPER_PREFIX,
     LEFT_HOME,
@@ -435,7 +435,7 @@ def gripper_spec_kwargs() -> dict[str, float]:
 
 
 def _service_candidates(client, rgb, depth, bg_rgb, bg_depth, K, planner: str, deadline_s: float | None):
-    from client import GripperSpec
+    from fuzzygrasp.client import GripperSpec
 
     t0 = time.perf_counter()
     resp = client.plan(rgb, depth, K, background_rgb=bg_rgb, background_depth_m=bg_depth,

@@ -242,7 +242,7 @@ def make_world(object_path: Path | str | None = None, pose: tuple[float, float, 
     spec = build_spec()
     name = None
     if object_path is not None:
-        from simulator.objects import add_object
+        from fuzzygrasp.simulator.objects import add_object
 
         name = add_object(spec, object_path, pose or (0.68, 0.17, 0.0))
     return compile_world(spec, object_body=name)
@@ -280,6 +280,6 @@ def finger_footprint_m(world: "World", reach_m: float = 0.02) -> tuple[float, fl
 
 def setup_gl() -> None:
     """Kept for callers: the backend is chosen when the simulator package is imported."""
-    from simulator import _pick_gl
+    from fuzzygrasp.simulator import _pick_gl
 
     _pick_gl()

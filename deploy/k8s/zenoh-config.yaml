@@ -20,7 +20,7 @@ data:
     ///   signed by the deployment CA (deploy/zenoh/make-certs.sh makes a dev one). The certificate's
     ///   common name is the identity the access control matches: grasp-planner answers,
     ///   grasp-robot asks. Nothing secret sits in any json5 file; keys live in a Secret.
-    /// - Paths are the container mount points; `python -m deploy.router --certs-dir DIR` rewrites
+    /// - Paths are the container mount points; `python -m fuzzygrasp.deploy.router --certs-dir DIR` rewrites
     ///   them for local runs.
     /// - default_permission deny: planners may only answer grasp/**, robots may only ask grasp/**,
     ///   both only touch liveliness under grasp/v1/alive/**; the admin space and every other key
@@ -123,7 +123,7 @@ data:
       },
     }
   service-client.json5: |
-    /// Zenoh config for a grasp-service replica (`python -m service --zenoh-config <this file>`).
+    /// Zenoh config for a grasp-service replica (`grasp-service --zenoh-config <this file>`).
     ///
     /// Decisions:
     /// - Client mode, connected to the router only; a replica listens on nothing, so replicas
@@ -167,7 +167,7 @@ data:
       },
     }
   robot-client.json5: |
-    /// Zenoh config for a robot, the simulator or the load tool (GraspClient / `python -m client.loadtest`).
+    /// Zenoh config for a robot, the simulator or the load tool (GraspClient / `grasp-loadtest`).
     ///
     /// Decisions:
     /// - Client mode, connected to the router only; a robot listens on nothing, so robots

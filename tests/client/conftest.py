@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from client.synthetic import synthetic_scene
+from fuzzygrasp.client.synthetic import synthetic_scene
 from tests.client.helpers import Replica
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from client.schema import (
+from fuzzygrasp.client.schema import (
     CandidateInfo,
     ErrorInfo,
     GraspInfo,
@@ -34,7 +34,7 @@ from client.schema import (
     encode_request,
     encode_response,
 )
-from client.synthetic import synthetic_scene
+from fuzzygrasp.client.synthetic import synthetic_scene
 
 GOLDEN_DIR = Path(__file__).resolve().parents[1] / "data" / "golden"
 

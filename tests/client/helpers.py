@@ -3,20 +3,15 @@
 from __future__ import annotations
 
 import select
-import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from fuzzygrasp.client.testing import free_port, wait_for  # noqa: F401 - re-exported for the tests
+
 
 REPO = Path(__file__).resolve().parents[2]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Replica:
@@ -50,10 +45,4 @@ class Replica:
         return self.proc.returncode
 
 
-def wait_for(pred, timeout_s: float = 5.0) -> bool:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.02)
-    return pred()
+

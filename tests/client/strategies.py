@@ -7,7 +7,7 @@ import math
 import numpy as np
 from hypothesis import strategies as st
 
-from client.schema import (
+from fuzzygrasp.client.schema import (
     CandidateInfo,
     ErrorInfo,
     ERROR_CODES,

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from client import GraspClient, InvalidRequest, Intrinsics, build_request, GripperSpec
-from client._client import _parse_url
-from client.schema import decode_request, encode_request
+from fuzzygrasp.client import GraspClient, InvalidRequest, Intrinsics, build_request, GripperSpec
+from fuzzygrasp.client._client import _parse_url
+from fuzzygrasp.client.schema import decode_request, encode_request
 
 
 def test_url_parsing():

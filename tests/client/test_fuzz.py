@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from client.errors import SchemaError
-from client.schema import (
+from fuzzygrasp.client.errors import SchemaError
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     ErrorInfo,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from client.schema import (
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     decode_error,

@@ -9,8 +9,8 @@ import httpx
 import numpy as np
 import pytest
 
-from client import ConnectionError_, GraspClient, AsyncGraspClient, PlanningError, Timeout
-from client.schema import (
+from fuzzygrasp.client import ConnectionError_, GraspClient, AsyncGraspClient, PlanningError, Timeout
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     ErrorInfo,
@@ -107,7 +107,7 @@ def test_error_mapping(small_scene, mode, exc, code):
 
 
 def test_garbage_success_body_is_a_schema_error(small_scene):
-    from client import SchemaError
+    from fuzzygrasp.client import SchemaError
 
     with _client() as gc:
         with pytest.raises(SchemaError):

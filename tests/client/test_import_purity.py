@@ -8,23 +8,25 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-FORBIDDEN = ("cv2", "open3d", "fastapi", "mujoco", "service", "starlette", "uvicorn", "httpx", "zenoh", "tqdm")
+FORBIDDEN = ("cv2", "open3d", "fastapi", "mujoco", "fuzzygrasp.service", "fuzzygrasp.simulator", "starlette", "uvicorn",
+             "httpx", "zenoh", "tqdm", "client", "service")  # the last two: the pre-namespace top-level names
 
 SCRIPT = """
 import json, sys
 import numpy as np
-import client
-from client import Image, Intrinsics, PlanRequest, GraspClient, AsyncGraspClient, build_request
-from client.schema import encode_request, decode_request, encode_response, decode_response, PlanResponse
-from client.synthetic import synthetic_scene
-import client.loadtest
+import fuzzygrasp.client
+from fuzzygrasp.client import Image, Intrinsics, PlanRequest, GraspClient, AsyncGraspClient, build_request
+from fuzzygrasp.client.schema import encode_request, decode_request, encode_response, decode_response, PlanResponse
+from fuzzygrasp.client.synthetic import synthetic_scene
+import fuzzygrasp.client.loadtest
 s = synthetic_scene(64, 48, fx=200.0, fy=200.0)
 req = build_request(s.rgb, s.depth_m, s.intrinsics, background_rgb=s.background_rgb,
                     background_depth_m=s.background_depth_m)
 for b in (True, False):
     assert decode_request(encode_request(req, b)) == req
     assert decode_response(encode_response(PlanResponse("x"), b)).request_id == "x"
-print(json.dumps(sorted({m.split(".")[0] for m in sys.modules})))
+print(json.dumps(sorted({m.split(".")[0] for m in sys.modules}
+                        | {".".join(m.split(".")[:2]) for m in sys.modules if m.startswith("fuzzygrasp.")})))
 """
 
 
@@ -32,7 +34,7 @@ def test_import_client_is_light():
     out = subprocess.run([sys.executable, "-c", SCRIPT], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     loaded = set(json.loads(out.stdout.strip().splitlines()[-1]))
-    assert "client" in loaded and "numpy" in loaded
+    assert "fuzzygrasp.client" in loaded and "numpy" in loaded
     bad = sorted(loaded & set(FORBIDDEN))
     assert not bad, f"import client pulled in {bad}"
 
@@ -42,7 +44,7 @@ def test_no_forbidden_imports_in_source():
     for path in (REPO / "client").rglob("*.py"):
         for line in path.read_text().splitlines():
             s = line.strip()
-            for mod in ("cv2", "open3d", "fastapi", "mujoco", "service"):
+            for mod in ("cv2", "open3d", "fastapi", "mujoco", "fuzzygrasp.service", "fuzzygrasp.simulator"):
                 assert not s.startswith((f"import {mod}", f"from {mod} ", f"from {mod}.")), f"{path}: {s}"
 
 
@@ -51,7 +53,7 @@ def test_missing_transport_library_gives_the_install_hint():
 import sys
 sys.modules['zenoh'] = None   # as if eclipse-zenoh / httpx were not installed
 sys.modules['httpx'] = None
-from client import GraspClient
+from fuzzygrasp.client import GraspClient
 for url in ('zenoh', 'http://127.0.0.1:9'):
     try:
         GraspClient(url)

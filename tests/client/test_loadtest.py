@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from client.loadtest import is_loopback, load_frames, main, run_load
-from client.synthetic import synthetic_scene
+from fuzzygrasp.client.loadtest import is_loopback, load_frames, main, run_load
+from fuzzygrasp.client.synthetic import synthetic_scene
 from tests.client.helpers import REPO
 
 
@@ -77,6 +77,6 @@ def test_synthetic_frames_are_valid_640x480():
 
 
 def test_cli_help_runs():
-    out = subprocess.run([sys.executable, "-m", "client.loadtest", "--help"], cwd=REPO, capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "fuzzygrasp.client.loadtest", "--help"], cwd=REPO, capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0 and "--transport" in out.stdout and "--allow-remote" in out.stdout

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from client.schema import CONTENT_TYPE_BINARY, Image, Intrinsics, PlanRequest, decode_request, encode_request
+from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, Image, Intrinsics, PlanRequest, decode_request, encode_request
 
 
 def _request() -> PlanRequest:
@@ -53,7 +53,7 @@ if __name__ == "__main__":
 
 
 def test_parts_are_the_same_bytes_without_copying_images():
-    from client.schema import encode_request_parts
+    from fuzzygrasp.client.schema import encode_request_parts
 
     req = _request()
     parts = encode_request_parts(req)

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from client.errors import SchemaError
-from client.schema import (
+from fuzzygrasp.client.errors import SchemaError
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     ErrorInfo,

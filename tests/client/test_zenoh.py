@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from client import AsyncGraspClient, ConnectionError_, GraspClient, InvalidRequest, PlanningError, Timeout
+from fuzzygrasp.client import AsyncGraspClient, ConnectionError_, GraspClient, InvalidRequest, PlanningError, Timeout
 from tests.client.helpers import free_port, wait_for
 
 
@@ -169,7 +169,7 @@ def test_shm_payload_gives_the_same_answer(replicas, small_scene):
 
 
 def test_shm_falls_back_to_the_plain_payload(replicas, small_scene):
-    from client._zenoh import ShmWriter
+    from fuzzygrasp.client._zenoh import ShmWriter
 
     a = replicas("A")
     with GraspClient(_url(a), timeout_s=5, zenoh_shm=True) as gc:
@@ -187,7 +187,7 @@ def test_shm_falls_back_to_the_plain_payload(replicas, small_scene):
 
 
 def test_shm_url_option_parsing():
-    from client._client import _parse_url
+    from fuzzygrasp.client._client import _parse_url
 
     assert _parse_url("zenoh://tcp/127.0.0.1:7447?shm=1")[1]["shm"] is True
     assert _parse_url("zenoh://tcp/127.0.0.1:7447?shm=0&mode=client")[1]["shm"] is False

@@ -18,8 +18,8 @@ import time
 
 import zenoh
 
-from client.errors import SchemaError
-from client.schema import (
+from fuzzygrasp.client.errors import SchemaError
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     ErrorInfo,
     GraspInfo,

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from client import PlanRequest
-from client._client import build_request
-from client.synthetic import synthetic_scene
+from fuzzygrasp.client import PlanRequest
+from fuzzygrasp.client._client import build_request
+from fuzzygrasp.client.synthetic import synthetic_scene
 
 ROOT = Path(__file__).resolve().parents[2]
 MAKE_CERTS = ROOT / "deploy" / "zenoh" / "make-certs.sh"

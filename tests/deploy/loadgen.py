@@ -12,7 +12,7 @@ import threading
 import time
 from dataclasses import dataclass
 
-from client import GraspClient, GraspError
+from fuzzygrasp.client import GraspClient, GraspError
 
 from .conftest import make_request
 

@@ -16,8 +16,8 @@ from typing import Iterator
 import pytest
 import zenoh
 
-from client import GraspClient, GraspError
-from deploy.topology import ROOT, Proc, free_port, start_replica
+from fuzzygrasp.client import GraspClient, GraspError
+from fuzzygrasp.deploy.topology import ROOT, Proc, free_port, start_replica
 
 from .conftest import make_request
 
@@ -31,7 +31,7 @@ def _start_router(config: str, extra: list[str], protocol: str) -> tuple[Proc, i
     import sys
 
     port = free_port()
-    argv = [sys.executable, "-m", "deploy.router", "--config", str(ZENOH_DIR / config),
+    argv = [sys.executable, "-m", "fuzzygrasp.deploy.router", "--config", str(ZENOH_DIR / config),
             "--listen", f"{protocol}/127.0.0.1:{port}", *extra]
     return Proc(f"acl-router-{port}", argv).start(20), port
 

@@ -10,9 +10,9 @@ from typing import Iterator
 import httpx
 import pytest
 
-from client import GraspClient
-from client.schema import CONTENT_TYPE_BINARY, encode_request
-from deploy.topology import Proc, free_port
+from fuzzygrasp.client import GraspClient
+from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, encode_request
+from fuzzygrasp.deploy.topology import Proc, free_port
 
 from .conftest import make_request
 
@@ -24,7 +24,7 @@ TOKEN = "s3cret-token-for-tests"
 @pytest.fixture(scope="module")
 def http_replica() -> Iterator[str]:
     port = free_port()
-    argv = [sys.executable, "-m", "service", "--no-zenoh", "--http-host", "127.0.0.1", "--http-port", str(port),
+    argv = [sys.executable, "-m", "fuzzygrasp.service", "--no-zenoh", "--http-host", "127.0.0.1", "--http-port", str(port),
             "--workers", "1", "--replica-id", "tok1", "--log-level", "warning"]
     env = dict(os.environ, GRASP_AUTH_TOKEN=TOKEN)  # the env var, as a container would set it
     proc = Proc("http-token", argv, env=env).start(90)

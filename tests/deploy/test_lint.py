@@ -148,7 +148,7 @@ def test_secrets_are_placeholders_only() -> None:
 
 
 def test_configmap_matches_zenoh_files_and_kustomization_lists_files() -> None:
-    r = subprocess.run([sys.executable, "-m", "deploy.sync_configmap", "--check"], cwd=ROOT,
+    r = subprocess.run([sys.executable, "-m", "fuzzygrasp.deploy.sync_configmap", "--check"], cwd=ROOT,
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     kust = yaml.safe_load((K8S / "kustomization.yaml").read_text())

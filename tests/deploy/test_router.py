@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from deploy.router import RouterConfigError, RouterOptions, build_config
-from deploy.topology import ROOT, free_port, start_router
+from fuzzygrasp.deploy.router import RouterConfigError, RouterOptions, build_config
+from fuzzygrasp.deploy.topology import ROOT, free_port, start_router
 
 
 def _client(port: int) -> zenoh.Session:
@@ -53,7 +53,7 @@ def test_client_mode_without_router_fails_explicitly() -> None:
     (["--certs-dir", "/nonexistent"], "make-certs.sh"),
 ])
 def test_bad_flags_exit_2_naming_the_flag(args: list[str], needle: str) -> None:
-    r = subprocess.run([sys.executable, "-m", "deploy.router", *args], cwd=ROOT, capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "fuzzygrasp.deploy.router", *args], cwd=ROOT, capture_output=True, text=True,
                        timeout=30)
     assert r.returncode == 2 and needle in r.stderr, r.stderr
 

@@ -11,9 +11,9 @@ import time
 
 import pytest
 
-from client import GraspClient, GraspError
-from client.loadtest import run_load
-from deploy.topology import Topology, start_router
+from fuzzygrasp.client import GraspClient, GraspError
+from fuzzygrasp.client.loadtest import run_load
+from fuzzygrasp.deploy.topology import Topology, start_router
 
 from .conftest import FRAME_H, FRAME_W, make_request
 from .loadgen import Load
@@ -114,7 +114,7 @@ def test_simulator_plans_through_the_router(tmp_path) -> None:  # type: ignore[n
 
     out = tmp_path / "sim.json"
     with Topology(2) as t:
-        r = subprocess.run([sys.executable, "-m", "simulator", "trials", "--transport", "zenoh", "--service",
+        r = subprocess.run([sys.executable, "-m", "fuzzygrasp.simulator", "trials", "--transport", "zenoh", "--service",
                             t.client_url, "--trials", "1", "--quiet", "--no-standard-compare", "--json", str(out)],
                            capture_output=True, text=True, timeout=150,
                            env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")})

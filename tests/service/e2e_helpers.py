@@ -10,7 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from client.schema import (
+from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
     ErrorInfo,
@@ -37,7 +37,7 @@ def golden_bytes(ext: str) -> bytes:
 
 
 def golden_request() -> PlanRequest:
-    from client.schema import decode_request
+    from fuzzygrasp.client.schema import decode_request
 
     return decode_request(golden_bytes("bin"), CONTENT_TYPE_BINARY)
 

@@ -1,6 +1,6 @@
 """Simulator tests: pick the headless GL backend before anything imports mujoco."""
 
-import simulator  # noqa: F401  (sets MUJOCO_GL=egl, or osmesa without libEGL)
+import fuzzygrasp.simulator  # noqa: F401  (sets MUJOCO_GL=egl, or osmesa without libEGL)
 
 import pytest
 

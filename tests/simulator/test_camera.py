@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from simulator import world as W
-from simulator.camera import (
+from fuzzygrasp.simulator import world as W
+from fuzzygrasp.simulator.camera import (
     HEIGHT,
     NO_NOISE,
     WIDTH,

@@ -5,8 +5,8 @@ import shutil
 
 import pytest
 
-from simulator.__main__ import main
-from simulator.trial import TrialConfig
+from fuzzygrasp.simulator.__main__ import main
+from fuzzygrasp.simulator.trial import TrialConfig
 
 
 @pytest.mark.slow

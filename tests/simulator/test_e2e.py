@@ -5,22 +5,22 @@ import json
 import numpy as np
 import pytest
 
-from simulator.objects import BUILTIN_DIR
-from simulator.service_proc import ServiceStartError, service_available, start_service
-from simulator.trial import TrialConfig, TrialRunner
-from simulator.world import make_world
+from fuzzygrasp.simulator.objects import BUILTIN_DIR
+from fuzzygrasp.client.testing import ServiceProcess, ServiceStartError, service_available
+from fuzzygrasp.simulator.trial import TrialConfig, TrialRunner
+from fuzzygrasp.simulator.world import make_world
 
 pytestmark = pytest.mark.slow
 
 if not service_available():  # pragma: no cover - only while the service package is missing
-    pytest.skip("the service package (python -m service) is not installed yet; end-to-end trials skipped",
+    pytest.skip("the service extra is not installed; end-to-end trials skipped",
                 allow_module_level=True)
 
 
 @pytest.fixture(scope="module")
 def service():
     try:
-        svc = start_service(timeout_s=90)
+        svc = ServiceProcess(workers=1).start(timeout=90)
     except ServiceStartError as exc:
         pytest.fail(f"python -m service did not start: {exc}")
     yield svc
@@ -37,7 +37,7 @@ def mouse_runner():
 
 @pytest.mark.parametrize("transport", ["zenoh", "http"])
 def test_full_trial_against_real_service(service, mouse_runner, transport):
-    from client import GraspClient
+    from fuzzygrasp.client import GraspClient
 
     url = service.zenoh_url if transport == "zenoh" else service.http_url
     with GraspClient(url, timeout_s=20) as client:
@@ -54,7 +54,7 @@ def test_full_trial_against_real_service(service, mouse_runner, transport):
 def test_trials_cli_over_zenoh_writes_json_and_report(service, tmp_path, box_xml):
     import shutil
 
-    from simulator.__main__ import main
+    from fuzzygrasp.simulator.__main__ import main
 
     objs = tmp_path / "objs"
     objs.mkdir()
@@ -82,9 +82,9 @@ def test_scissors_trials_that_the_old_gripper_model_missed(service):
     """Seed 3's scissors trials 0, 7 and 9 (of ``grasp-sim trials --seed 3``, 5 mm / 2 deg
     calibration error) were 'missed' before issue #4's fixes (force-limited close, declared finger
     footprint): the pads closed short of a loop bar, or a finger bar came down on the loop."""
-    from client import GraspClient
+    from fuzzygrasp.client import GraspClient
 
-    from simulator.objects import discover
+    from fuzzygrasp.simulator.objects import discover
 
     objs = discover("builtin")
     j = [o.name for o in objs].index("scissors")

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from simulator import world as W
-from simulator.objects import place_object
-from simulator.robot import Arm
-from simulator.trial import GraspTarget, execute_topdown
+from fuzzygrasp.simulator import world as W
+from fuzzygrasp.simulator.objects import place_object
+from fuzzygrasp.simulator.robot import Arm
+from fuzzygrasp.simulator.trial import GraspTarget, execute_topdown
 
 
 @pytest.mark.slow

@@ -11,10 +11,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from simulator import world as W
-from simulator.objects import BUILTIN_DIR, place_object
-from simulator.robot import Arm
-from simulator.trial import OPENING_MARGIN_M, GraspTarget, execute_topdown, gripper_spec_kwargs
+from fuzzygrasp.simulator import world as W
+from fuzzygrasp.simulator.objects import BUILTIN_DIR, place_object
+from fuzzygrasp.simulator.robot import Arm
+from fuzzygrasp.simulator.trial import OPENING_MARGIN_M, GraspTarget, execute_topdown, gripper_spec_kwargs
 
 BAR_XML = """<mujoco model="bar">
   <worldbody>
@@ -41,7 +41,7 @@ def test_finger_footprint_is_measured_on_the_model():
 
 
 def test_declared_plate_covers_the_executed_finger():
-    from client import GripperSpec
+    from fuzzygrasp.client import GripperSpec
 
     spec = gripper_spec_kwargs()
     along, across = W.finger_footprint_m(W.make_world())

@@ -5,8 +5,8 @@ import shutil
 import numpy as np
 import pytest
 
-from simulator import world as W
-from simulator.objects import ObjectFileError, add_object, discover, load_object_spec
+from fuzzygrasp.simulator import world as W
+from fuzzygrasp.simulator.objects import ObjectFileError, add_object, discover, load_object_spec
 
 TWO_BODIES = """<mujoco><worldbody>
   <body name="a"><geom type="box" size="0.01 0.01 0.01"/></body>

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from simulator import world as W
-from simulator.robot import Arm, IKError, IKResult, rotation_topdown
+from fuzzygrasp.simulator import world as W
+from fuzzygrasp.simulator.robot import Arm, IKError, IKResult, rotation_topdown
 
 
 @pytest.fixture(scope="module")

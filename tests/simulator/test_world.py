@@ -4,8 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from simulator import world as W
-from simulator.objects import BUILTIN_DIR, PAPER_OBJECTS, discover, place_object
+from fuzzygrasp.simulator import world as W
+from fuzzygrasp.simulator.objects import BUILTIN_DIR, PAPER_OBJECTS, discover, place_object
 
 
 def _step_clean(model, data, seconds=1.0):

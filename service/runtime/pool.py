@@ -1,0 +1,827 @@
+"""Planner worker processes, fed through a shared-memory slot per worker.
+
+Decided here (measured, see the README's benchmark section):
+
+* The transports (uvicorn's event loop, Zenoh's callback threads) live in the
+  main process and do only I/O. Everything CPU-bound -- decoding the wire
+  bytes, base64, PNG/TIFF, conversion, planning, encoding the response --
+  runs in ``workers`` separate processes, so both cores plan in parallel and
+  the GIL of the main process never holds up another request.
+* Each worker owns one :class:`multiprocessing.shared_memory.SharedMemory`
+  slot. The dispatcher copies the *encoded request bytes* into the slot of an
+  idle worker (one ``memcpy``, ~0.1 ms for a 2 MB binary 640×480 frame) and
+  sends a tiny control message over a pipe; the worker decodes straight from
+  the slot (zero-copy ``np.frombuffer`` views for raw encodings). Pickling the
+  frames through a ``ProcessPoolExecutor`` instead cost ~1 ms per request plus
+  a second copy on the far side. Requests bigger than the slot (rare, up to
+  ``max_body_bytes``) travel inline over the pipe instead -- slower, not lost.
+* One job per worker at a time, a central FIFO queue in the dispatcher: a
+  slow request never sits in front of a quick one on a busy worker while the
+  other worker idles. The queue is bounded (``max_queue``); beyond it requests
+  are refused with ``unavailable`` instead of piling up past their deadlines.
+* A worker that dies (segfault in a native library, OOM kill) fails only its
+  in-flight job with ``internal`` and is restarted; the service keeps serving.
+* A watchdog kills a worker whose job runs past ``job_timeout_s`` (the
+  service's ``request_timeout_s``): parameters such as ``n_points``/``k_max``/
+  ``em_max_iters`` can ask for minutes of EM (measured: 35 s for one 640×480
+  request), so without it a few requests could occupy every worker. The job
+  fails with ``deadline_exceeded``, the worker is restarted (~1-2 s).
+* Shutdown: :meth:`WorkerPool.close` refuses new jobs (``unavailable``), lets
+  queued and in-flight ones finish within the grace period, then stops the
+  workers and unlinks the shared memory.
+
+* Thread pools (measured: two workers with OpenCV's and OpenBLAS's pools at
+  their machine-wide default planned 2.3-3.5x slower each than one, and
+  served fewer requests per second than one worker): each worker runs every
+  pool at ``threads`` threads (default: usable cores // workers, at least 1).
+  The ``*_NUM_THREADS`` variables are set in the environment the worker is
+  spawned with, so the libraries size their pools when they load; the worker
+  then applies :func:`cv2.setNumThreads` and ``threadpoolctl`` and reports the
+  sizes it runs at (:attr:`WorkerPool.pool_sizes`).
+
+* glibc's allocator is told to keep freed memory (:func:`tune_malloc`, in
+  the workers and in the I/O process): by default every array above 128 KB
+  is a fresh ``mmap`` and every free a ``munmap``, so each request paid
+  ~130k page faults and ~1.2 ms just freeing the planner's arrays of a
+  640×480 no-background frame (measured; with the tuning: ~14k faults per
+  warm-up, ~0.02 ms to free, the same peak RSS). In the I/O process it keeps
+  the multi-MB buffers of received requests warm. Reusing memory, not
+  holding more: the peak is the largest request's working set.
+* A worker sends its reply *before* the request's memory is released (the
+  views into the slot, the planner's arrays), so that freeing never delays
+  an answer.
+
+* With ``--zenoh-direct`` (the default) each worker also serves its own
+  Zenoh key (:class:`service.zenoh_server.WorkerZenoh`) on a thread of its
+  own. A :class:`_Gate` keeps it to one job at a time whichever way the job
+  came: a pool job that finds the worker taken by a direct query is sent
+  back (``bounce``) and goes to another worker or the head of the queue; a
+  direct query that finds it busy is refused at once. The worker reports
+  ``dbusy``/``ddone`` over its pipe so that the pool's idle list, the
+  in-flight count, the metrics, shutdown and the watchdog cover direct
+  queries too (the worker answers a runaway direct query with
+  ``deadline_exceeded`` itself and exits; the pool restarts it).
+  Earlier this was rejected because Zenoh routes a query on a key several
+  queryables match to one of them (``complete``) or to all (not complete,
+  and the client then waits for every one); hence one key per worker, with
+  the client choosing among them (:mod:`client._zenoh`).
+"""
+
+from __future__ import annotations
+
+import gc
+import importlib
+import itertools
+import logging
+import multiprocessing as mp
+import os
+import threading
+import time
+from collections import deque
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from multiprocessing.shared_memory import SharedMemory
+from typing import Any, Callable
+
+from fuzzygrasp.service.runtime.log import log_event
+
+__all__ = ["WorkerReply", "WorkerPool", "PoolUnavailable", "JobTimeout", "DEFAULT_HANDLER"]
+
+log = logging.getLogger("service.workers")
+
+DEFAULT_HANDLER = "fuzzygrasp.service.request.handler:handle"
+DEFAULT_SLOT_BYTES = 8 * 1024 * 1024  # a 1280×720 rgb8+32FC1 request is ~6.5 MB
+# the variables native thread pools read when their library loads (OpenMP: OpenCV, Open3D; the BLAS)
+THREAD_ENV_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
+                   "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+_SPAWN_ENV_LOCK = threading.Lock()  # workers are (re)started from several threads; the env is process-wide
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def default_threads(workers: int) -> int:
+    """Threads per worker's pools when not set: the usable cores shared out, at least 1."""
+    return max(1, usable_cores() // max(1, workers))
+
+
+def _limit_pools(threads: int) -> dict[str, Any]:
+    """In a worker: run OpenCV's and the BLAS/OpenMP pools at ``threads``; return the sizes in effect."""
+    sizes: dict[str, Any] = {}
+    try:
+        import cv2
+
+        cv2.setNumThreads(threads)
+        sizes["opencv"] = cv2.getNumThreads()
+    except ImportError:  # a handler without the planner
+        pass
+    try:
+        from threadpoolctl import threadpool_info, threadpool_limits
+
+        threadpool_limits(threads)
+        for info in threadpool_info():
+            sizes[f"{info.get('user_api')}:{info.get('internal_api')}"] = info.get("num_threads")
+    except ImportError:  # pragma: no cover - threadpoolctl is a service dependency
+        pass
+    return sizes
+
+
+@dataclass(frozen=True)
+class WorkerReply:
+    """What a worker returns for one request (already encoded for the wire).
+
+    ``ok``: body is an encoded PlanResponse (else an encoded ErrorInfo, JSON).
+    ``code``: "ok" or the ErrorInfo code. ``timings_ms``: stage -> ms
+    (decode, the planner's stages, encode, queue).
+    """
+
+    ok: bool
+    body: bytes
+    content_type: str
+    code: str
+    request_id: str = ""
+    message: str = ""
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    worker: int = -1
+
+
+class JobTimeout(Exception):
+    """A job ran past ``job_timeout_s``; its worker was killed and is being restarted."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__(f"planning took longer than the service's limit of {seconds:g} s; the planner was stopped")
+        self.seconds = seconds
+
+
+class PoolUnavailable(Exception):
+    """The pool refuses the job (shutting down, or queue full). ``reason`` says which."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+Payload = bytes | bytearray | memoryview | list[bytes]
+
+
+def _flat(p: bytes | bytearray | memoryview) -> bytes | bytearray | memoryview:
+    """A 1-D byte view (so that len() counts bytes)."""
+    if isinstance(p, memoryview) and (p.format != "B" or p.ndim != 1):
+        return p.cast("B")
+    return p
+
+
+@dataclass
+class _Job:
+    job_id: int
+    payload: bytes | bytearray | memoryview | list[bytes | bytearray | memoryview]
+    nbytes: int
+    content_type: str
+    want_binary: bool | None
+    submitted: float
+    future: Future
+    dispatched: float = 0.0
+
+
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc mallopt parameters
+MMAP_THRESHOLD_BYTES = 32 * 1024 * 1024  # glibc's ceiling for this setting on 64-bit
+TRIM_THRESHOLD_BYTES = 256 * 1024 * 1024
+
+
+def tune_malloc() -> bool:
+    """Make glibc reuse freed blocks up to 32 MiB instead of unmapping them (True if applied).
+
+    A no-op (False) off glibc. Process-wide: call it only in service processes.
+    """
+    import ctypes
+    import ctypes.util
+    import platform
+
+    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        ok = libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) == 1
+        return libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES) == 1 and ok
+    except (OSError, AttributeError):
+        return False
+
+
+def _resolve(spec: str) -> Callable[..., WorkerReply]:
+    mod, _, name = spec.partition(":")
+    return getattr(importlib.import_module(mod), name)
+
+
+class _Gate:
+    """One job at a time in a worker, whether it came from the pool's pipe or from its own Zenoh key."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.busy = False
+
+
+def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str, context: dict[str, Any]) -> None:
+    """Body of one worker process: warm up, then serve jobs until told to stop."""
+    import signal
+
+    # The parent handles SIGINT/SIGTERM and stops us in order; a Ctrl-C sent to
+    # the process group must not kill a worker in the middle of a request.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    tune_malloc()
+    threads = int(context.get("threads", 1))
+    # The resource tracker is shared with the parent (spawn hands it down), so
+    # attaching here adds nothing to unlink: the parent owns and unlinks the slot.
+    shm = SharedMemory(name=shm_name, create=False)
+    handler = _resolve(handler_spec)
+    module = importlib.import_module(handler_spec.partition(":")[0])
+    warm = getattr(module, "warm_up", None)
+    release = getattr(module, "release", None)  # frees the last request's memory, after its reply is sent
+    if warm is not None:
+        warm(context)
+    pools = _limit_pools(threads)  # after warm-up: every library whose pool matters is loaded
+    # Everything imported and warmed so far lives as long as the process: out of the collector's
+    # sight, a full collection walks only what requests allocate (not OpenCV's, Open3D's and
+    # numpy's module objects), so none lands as a multi-ms pause between a plan and its reply.
+    gc.collect()
+    gc.freeze()
+    send_lock = threading.Lock()
+
+    def send(msg: tuple) -> None:
+        with send_lock:
+            conn.send(msg)
+
+    gate = _Gate()
+    direct: Any = None
+    send(("ready", index, os.getpid(), pools))
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            break
+        if msg[0] == "stop":
+            break
+        if msg[0] == "direct":  # open this worker's own Zenoh session (the I/O process's is up by now)
+            try:
+                from fuzzygrasp.service.transports.zenoh_server import WorkerZenoh
+
+                direct = WorkerZenoh(msg[1], index, gate, send, handler, release, context, msg[2])
+                direct.start()
+                send(("direct_ready", direct.key))
+            except Exception as exc:  # the pool path still serves; say why once
+                direct = None
+                send(("direct_failed", repr(exc)))
+            continue
+        if msg[0] == "closing":
+            if direct is not None:
+                direct.withdraw()
+            continue
+        _, job_id, nbytes, inline, content_type, want_binary, queued_ms = msg
+        with gate.lock:
+            bounce = gate.busy
+            gate.busy = True
+
+        if bounce:  # taken by a direct query a moment ago: the pool gives the job to someone else
+            send(("bounce", job_id))
+            continue
+        view = shm.buf[:nbytes] if inline is None else memoryview(inline)
+        reply = None
+        try:
+            reply = handler(view, content_type, want_binary, context, queued_ms)
+        finally:
+            # Idle again in the same breath as "done": sending first and opening the
+            # gate after lost races (measured: this process descheduled > 1 ms after the
+            # write while the client already had its answer and sent the next query).
+            with gate.lock:
+                gate.busy = False
+                if reply is not None:
+                    send(("done", job_id, reply))
+            if release is not None:
+                release()
+            view.release()
+    if direct is not None:
+        direct.close()
+    try:
+        shm.close()
+    except BufferError:
+        pass
+
+
+class _Worker:
+    def __init__(self, pool: "WorkerPool", index: int) -> None:
+        self.pool = pool
+        self.index = index
+        self.shm = SharedMemory(create=True, size=pool.slot_bytes)
+        self.shm_unlinked = False  # the slot's name is removed once its worker has mapped it (see start)
+        self.conn: Connection | None = None
+        self.proc: mp.process.BaseProcess | None = None
+        self.job: _Job | None = None
+        self.ready = threading.Event()
+        self.reader: threading.Thread | None = None
+        self.pid = 0
+        self.failed = False
+        self.deaths: list[float] = []
+        self.watchdog_kill = False
+        self.direct_since: float | None = None  # planning a query from its own Zenoh key since (perf_counter)
+        self.direct_seq = 0  # the latest direct query it reported busy with
+        self.direct_done_seq = 0  # the latest one it reported answered ("ddone" may overtake "dbusy")
+        self.direct_key = ""
+        self.send_lock = threading.Lock()  # jobs, "direct" and "closing" are sent from different threads
+        self.pools: dict[str, Any] = {}  # the thread-pool sizes the worker reported when ready
+
+    def start(self) -> None:
+        """Spawn the worker process on this slot (a fresh slot if the last one's name is gone).
+
+        The slot's name is unlinked as soon as the worker reports ready, i.e.
+        has mapped it: the memory lives on while the two mappings do, and a
+        service killed with SIGKILL (no ``close``, no resource tracker) leaves
+        nothing in /dev/shm. Before this, every killed service left its slots
+        behind (139 x 8 MB names on the dev box after two days of tests). A
+        restarted worker needs a name to attach to, so it gets a new slot.
+        """
+        if self.shm_unlinked:
+            old = self.shm
+            self.shm = SharedMemory(create=True, size=self.pool.slot_bytes)
+            self.shm_unlinked = False
+            try:
+                old.close()
+            except BufferError:  # a view of it is still alive somewhere: the mapping goes with it
+                pass
+        parent, child = self.pool._ctx.Pipe(duplex=True)
+        self.conn = parent
+        self.ready.clear()
+        self.failed = False
+        self.proc = self.pool._ctx.Process(
+            target=_worker_main,
+            args=(self.index, self.shm.name, child, self.pool.handler_spec, self.pool.context),
+            name=f"grasp-worker-{self.index}",
+            daemon=True,
+        )
+        with _SPAWN_ENV_LOCK:  # the child inherits the environment as it is at this moment
+            saved = {k: os.environ.get(k) for k in self.pool.spawn_env}
+            os.environ.update(self.pool.spawn_env)
+            try:
+                self.proc.start()
+            finally:
+                for k, v in saved.items():
+                    if v is None:
+                        os.environ.pop(k, None)
+                    else:
+                        os.environ[k] = v
+        child.close()
+        self.reader = threading.Thread(target=self._read_loop, name=f"grasp-worker-{self.index}-reader", daemon=True)
+        self.reader.start()
+
+    def _read_loop(self) -> None:
+        conn = self.conn
+        assert conn is not None
+        while True:
+            try:
+                msg = conn.recv()
+            except (EOFError, OSError):
+                self.pool._worker_died(self)
+                return
+            kind = msg[0]
+            if kind == "ready":
+                self._unlink_slot()  # the worker has mapped it: the name is no longer needed (see start)
+                self.pid = msg[2]
+                self.pools = msg[3]
+                self.direct_since, self.direct_key, self.direct_seq, self.direct_done_seq = None, "", 0, 0
+                if self.pool._direct is not None:
+                    self.send(("direct", *self.pool._direct))
+                self.ready.set()
+                self.pool._worker_idle(self)
+            elif kind == "done":
+                self.pool._job_done(self, msg[1], msg[2])
+            elif kind == "dbusy":
+                self.pool._direct_busy(self, msg[1], msg[2])
+            elif kind == "ddone":
+                self.pool._direct_done(self, *msg[1:])
+            elif kind == "bounce":
+                self.pool._bounce(self, msg[1])
+            elif kind == "dtimeout":
+                self.watchdog_kill = True
+                self.pool.timeouts += 1
+            elif kind == "direct_ready":
+                self.direct_key = msg[1]
+            elif kind == "direct_failed":
+                log_event(log, logging.WARNING, "worker could not serve zenoh directly; the pool path still serves",
+                          worker=self.index, error=msg[1])
+
+    def send(self, msg: tuple) -> None:
+        try:
+            if self.conn is not None:
+                with self.send_lock:
+                    self.conn.send(msg)
+        except (OSError, BrokenPipeError, ValueError):
+            pass
+
+    def send_job(self, job: _Job) -> None:
+        n = job.nbytes
+        job.dispatched = time.perf_counter()
+        queued_ms = (job.dispatched - job.submitted) * 1e3
+        if n <= self.pool.slot_bytes:
+            buf = self.shm.buf
+            if isinstance(job.payload, list):  # scatter: the HTTP body as received, chunk by chunk
+                pos = 0
+                for part in job.payload:
+                    m = len(part)
+                    buf[pos:pos + m] = part
+                    pos += m
+            else:
+                buf[:n] = job.payload
+            inline = None
+        else:
+            inline = b"".join(job.payload) if isinstance(job.payload, list) else bytes(job.payload)
+        assert self.conn is not None
+        with self.send_lock:
+            self.conn.send(("job", job.job_id, n, inline, job.content_type, job.want_binary, queued_ms))
+
+    def stop(self, timeout: float) -> None:
+        try:
+            if self.conn is not None:
+                self.conn.send(("stop",))
+        except (OSError, BrokenPipeError):
+            pass
+        if self.proc is not None:
+            self.proc.join(timeout)
+            if self.proc.is_alive():
+                self.proc.terminate()
+                self.proc.join(2.0)
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join(2.0)
+        if self.conn is not None:
+            self.conn.close()
+        if self.reader is not None:
+            self.reader.join(2.0)
+
+    def _unlink_slot(self) -> None:
+        if not self.shm_unlinked:
+            self.shm_unlinked = True
+            try:
+                self.shm.unlink()
+            except FileNotFoundError:
+                pass
+
+    def release(self) -> None:
+        try:
+            self.shm.close()
+        finally:
+            self._unlink_slot()
+
+
+class WorkerPool:
+    """N planner processes behind a bounded FIFO queue.
+
+    :meth:`submit` returns a :class:`concurrent.futures.Future` of
+    :class:`WorkerReply`; it never raises except :class:`PoolUnavailable`.
+    Futures complete on a reader thread: Zenoh replies straight from there,
+    asyncio wraps them with ``asyncio.wrap_future``.
+    """
+
+    def __init__(
+        self,
+        workers: int = 2,
+        *,
+        handler: str = DEFAULT_HANDLER,
+        context: dict[str, Any] | None = None,
+        slot_bytes: int = DEFAULT_SLOT_BYTES,
+        max_queue: int = 64,
+        job_timeout_s: float = 30.0,
+        start_method: str = "spawn",
+        threads: int = 0,
+    ) -> None:
+        self.n = workers
+        self.handler_spec = handler
+        self.threads = threads or default_threads(workers)
+        self.context = {**(context or {}), "threads": self.threads}
+        # What each worker is spawned with: its pools' sizes, and OpenCV's cap on the pixels of an
+        # image it decodes (a second guard behind the header checks of service.imageheader).
+        from fuzzygrasp.service.request.limits import MAX_DECODED_BYTES
+
+        self.spawn_env = {**{k: str(self.threads) for k in THREAD_ENV_VARS},
+                          "OPENCV_IO_MAX_IMAGE_PIXELS": str(MAX_DECODED_BYTES)}
+        self.slot_bytes = slot_bytes
+        self.max_queue = max_queue
+        self._ctx = mp.get_context(start_method)
+        self._lock = threading.Lock()
+        self._idle: deque[_Worker] = deque()
+        self._pending: deque[_Job] = deque()
+        self._ids = itertools.count(1)
+        self._closing = False
+        self._closed = False
+        self._drained = threading.Condition(self._lock)
+        self._workers = [_Worker(self, i) for i in range(workers)]
+        self.restarts = 0
+        self.timeouts = 0
+        self.job_timeout_s = job_timeout_s
+        self.on_reply: Callable[[WorkerReply], None] | None = None
+        # Direct Zenoh queries (see enable_direct): on_direct("start", t0) / on_direct("done", code, seconds,
+        # timings_ms, request_id), called on a reader thread -- metrics of the requests the pool never saw.
+        self.on_direct: Callable[..., None] | None = None
+        self._direct: tuple[Any, float] | None = None
+        self._watchdog = threading.Thread(target=self._watch, name="grasp-worker-watchdog", daemon=True)
+
+    # ----------------------------------------------------------------- life
+    def start(self, timeout: float = 120.0) -> None:
+        """Start the workers and wait until each has imported and warmed the planner."""
+        tune_malloc()  # this (I/O) process too: multi-MB request buffers every request
+        for w in self._workers:
+            w.start()
+        self._watchdog.start()
+        deadline = time.monotonic() + timeout
+        for w in self._workers:
+            while not w.ready.wait(0.05):
+                if w.failed:
+                    raise RuntimeError(f"planner worker {w.index} exited during start-up (exit code {w.proc.exitcode if w.proc else None}); see its stderr")
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"planner worker {w.index} did not start within {timeout} s")
+
+    @property
+    def ready(self) -> bool:
+        return not self._closing and all(w.ready.is_set() for w in self._workers)
+
+    @property
+    def closing(self) -> bool:
+        return self._closing
+
+    def in_flight(self) -> int:
+        with self._lock:
+            return len(self._pending) + sum(1 for w in self._workers if w.job is not None or w.direct_since is not None)
+
+    def enable_direct(self, settings: Any) -> None:
+        """Let every worker (and every restarted one) serve its own Zenoh key (:class:`service.zenoh_server.WorkerZenoh`).
+
+        Call it once the I/O process's Zenoh session is up: a worker's session
+        connects to it so that clients learn the worker's locator by gossip.
+        """
+        self._direct = (settings, self.job_timeout_s)
+        for w in self._workers:
+            if w.ready.is_set():
+                w.send(("direct", *self._direct))
+
+    def direct_keys(self) -> list[str]:
+        """The Zenoh keys the workers serve themselves now (empty until their sessions are up)."""
+        return [w.direct_key for w in self._workers if w.direct_key and w.ready.is_set()]
+
+    def worker_pids(self) -> list[int]:
+        return [w.pid for w in self._workers]
+
+    @property
+    def pool_sizes(self) -> list[dict[str, Any]]:
+        """Per worker, the thread-pool sizes it reported when it became ready (library -> threads)."""
+        return [dict(w.pools) for w in self._workers]
+
+    def begin_shutdown(self) -> None:
+        """Refuse new jobs from now on; queued and running ones still finish."""
+        with self._lock:
+            self._closing = True
+        for w in self._workers:
+            w.send(("closing",))  # a worker's own Zenoh key: token withdrawn, new queries refused
+
+    def close(self, grace_s: float = 20.0) -> None:
+        """Refuse new jobs, let the queued/in-flight ones finish (≤ ``grace_s``), stop the workers."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closing = True
+            end = time.monotonic() + grace_s
+            while self._pending or any(w.job is not None or (w.direct_since is not None and w.ready.is_set())
+                                       for w in self._workers):
+                left = end - time.monotonic()
+                if left <= 0:
+                    break
+                self._drained.wait(min(left, 0.1))
+            self._closed = True
+            leftovers = list(self._pending)
+            self._pending.clear()
+        for job in leftovers:
+            job.future.set_exception(PoolUnavailable("service shut down before this request was planned"))
+        for w in self._workers:
+            w.stop(timeout=5.0)
+        with self._lock:
+            stuck = [w.job for w in self._workers if w.job is not None]
+            for w in self._workers:
+                w.job = None
+        for job in stuck:
+            if job is not None and not job.future.done():
+                job.future.set_exception(PoolUnavailable("service shut down while planning this request"))
+        for w in self._workers:
+            w.release()
+
+    def _watch(self) -> None:
+        """Kill a worker whose job runs past ``job_timeout_s`` (a request can ask for minutes of EM)."""
+        while not self._closed:
+            time.sleep(0.2)
+            now = time.perf_counter()
+            with self._lock:
+                late = [(w, w.job) for w in self._workers
+                        if w.job is not None and w.job.dispatched and now - w.job.dispatched > self.job_timeout_s]
+                # A direct query is stopped by the worker itself at job_timeout_s (it answers first);
+                # this is the backstop for a worker too stuck to do even that.
+                hung = [w for w in self._workers
+                        if w.direct_since is not None and now - w.direct_since > self.job_timeout_s + 5.0]
+            for w in hung:
+                self.timeouts += 1
+                w.watchdog_kill = True
+                log_event(log, logging.WARNING, "worker stuck on a direct query; restarting it", worker=w.index)
+                if w.proc is not None and w.proc.is_alive():
+                    w.proc.kill()
+            for w, job in late:
+                if job.future.done():
+                    continue
+                self.timeouts += 1
+                log_event(log, logging.WARNING, "planning ran past the limit; restarting the worker",
+                          worker=w.index, limit_s=self.job_timeout_s)
+                w.watchdog_kill = True
+                try:
+                    job.future.set_exception(JobTimeout(self.job_timeout_s))
+                except Exception:  # it completed in the meantime
+                    pass
+                if w.proc is not None and w.proc.is_alive():
+                    w.proc.kill()
+
+    # --------------------------------------------------------------- submit
+    def submit(self, payload: Payload, content_type: str, want_binary: bool | None = None) -> Future:
+        """Queue one encoded request; the future yields a :class:`WorkerReply`.
+
+        ``payload``: one bytes-like, or a list of them whose concatenation is
+        the request (written into the worker's slot one after the other, so
+        the caller never joins them).
+        """
+        fut: Future = Future()
+        if isinstance(payload, (list, tuple)):
+            payload = [_flat(p) for p in payload]
+            n = sum(len(p) for p in payload)
+        else:
+            payload = _flat(payload)
+            n = len(payload)
+        job = _Job(next(self._ids), payload, n, content_type, want_binary, time.perf_counter(), fut)
+        with self._lock:
+            if self._closing:
+                raise PoolUnavailable("service is shutting down; retry on another replica")
+            if len(self._pending) >= self.max_queue:
+                raise PoolUnavailable(f"service is overloaded ({len(self._pending)} requests queued); retry later or on another replica")
+            worker = self._idle.popleft() if self._idle else None
+            if worker is None:
+                self._pending.append(job)
+                return fut
+            worker.job = job
+        self._dispatch(worker, job)
+        return fut
+
+    def _dispatch(self, worker: _Worker, job: _Job) -> None:
+        try:
+            worker.send_job(job)
+        except Exception as exc:  # pipe broken: the reader thread will restart the worker
+            log_event(log, logging.WARNING, "worker pipe broken on dispatch", worker=worker.index, error=repr(exc))
+
+    # ------------------------------------------------------------ callbacks
+    def _next_for(self, worker: _Worker) -> _Job | None:
+        """Under the lock: give ``worker`` the next queued job, or mark it idle."""
+        if worker.direct_since is not None:  # planning a direct query: it goes idle on "ddone"
+            worker.job = None
+            self._drained.notify_all()
+            return None
+        if self._pending and not self._closed:
+            job = self._pending.popleft()
+            worker.job = job
+            return job
+        worker.job = None
+        if worker not in self._idle:
+            self._idle.append(worker)
+        self._drained.notify_all()
+        return None
+
+    def _worker_idle(self, worker: _Worker) -> None:
+        with self._lock:
+            job = self._next_for(worker)
+        if job is not None:
+            self._dispatch(worker, job)
+
+    def _job_done(self, worker: _Worker, job_id: int, reply: WorkerReply) -> None:
+        with self._lock:
+            job = worker.job
+        # Complete the future *before* the worker counts as idle, so that when
+        # close() sees no busy worker every reply has been handed to its
+        # transport (Zenoh replies are sent inside this call).
+        if job is not None and job.job_id == job_id and not job.future.done():
+            reply = WorkerReply(**{**reply.__dict__, "worker": worker.index})
+            if self.on_reply is not None:
+                try:
+                    self.on_reply(reply)
+                except Exception:
+                    log.exception("on_reply hook failed")
+            try:
+                job.future.set_result(reply)
+            except Exception:  # a done-callback failing must not kill the reader thread
+                log.exception("completing a request failed")
+        with self._lock:
+            # A worker the watchdog is killing gets no new job (it would die with it).
+            nxt = None if worker.watchdog_kill else self._next_for(worker)
+        if nxt is not None:
+            self._dispatch(worker, nxt)
+
+    def _notify_direct(self, *event: Any) -> None:
+        """``on_direct(*event)`` if set; a failing hook is logged, never raised into a reader thread."""
+        if self.on_direct is not None:
+            try:
+                self.on_direct(*event)
+            except Exception:
+                log.exception("on_direct hook failed")
+
+    def _direct_busy(self, worker: _Worker, t0: float, seq: int) -> None:
+        """A worker took query ``seq`` on its own key (two threads send dbusy/ddone: either may come first)."""
+        self._notify_direct("start", t0)
+        with self._lock:
+            if seq <= worker.direct_done_seq:  # answered already (a quick refusal): nothing to mark
+                return
+            worker.direct_since = t0
+            worker.direct_seq = seq
+            if worker in self._idle:
+                self._idle.remove(worker)
+
+    def _direct_done(self, worker: _Worker, seq: int, code: str, seconds: float, timings: dict[str, float] | None,
+                     request_id: str) -> None:
+        self._notify_direct("done", code, seconds, timings, request_id)
+        with self._lock:
+            worker.direct_done_seq = max(worker.direct_done_seq, seq)
+            if seq != worker.direct_seq:  # its "dbusy" is yet to come, or a later query's came first
+                return
+            worker.direct_since = None
+            nxt = None
+            if worker.job is None and not worker.watchdog_kill and worker.ready.is_set():
+                nxt = self._next_for(worker)
+            else:
+                self._drained.notify_all()
+        if nxt is not None:
+            self._dispatch(worker, nxt)
+
+    def _bounce(self, worker: _Worker, job_id: int) -> None:
+        """The worker had just taken a direct query: give its job to another idle worker (or queue it first)."""
+        with self._lock:
+            job = worker.job
+            if job is None or job.job_id != job_id:
+                return
+            worker.job = None
+            other = self._idle.popleft() if self._idle and not self._closed else None
+            if other is not None:
+                other.job = job
+            else:
+                self._pending.appendleft(job)
+        if other is not None:
+            self._dispatch(other, job)
+
+    def _worker_died(self, worker: _Worker) -> None:
+        was_ready = worker.ready.is_set()
+        worker.ready.clear()
+        if was_ready and not self._closed:
+            self.restarts += 1
+        with self._lock:
+            job = worker.job
+            worker.job = None
+            if worker in self._idle:
+                self._idle.remove(worker)
+            closed = self._closed
+            self._drained.notify_all()
+        if job is not None and not job.future.done():
+            job.future.set_exception(RuntimeError(f"planner worker {worker.index} died while planning this request"))
+        if closed:
+            return
+        if worker.proc is not None:
+            worker.proc.join(1.0)
+        code = worker.proc.exitcode if worker.proc is not None else None
+        if worker.direct_since is not None:  # its direct query died with it (answered first if timed out)
+            dt = time.perf_counter() - worker.direct_since
+            worker.direct_since = None
+            self._notify_direct("done", "deadline_exceeded" if worker.watchdog_kill else "internal", dt, None, "")
+        if not was_ready:
+            # Died before it was ever ready: a broken install, not a bad request.
+            # Restarting would crash-loop; start() reports it instead.
+            worker.failed = True
+            log_event(log, logging.ERROR, "planner worker failed to start", worker=worker.index, exitcode=code)
+            return
+        now = time.monotonic()
+        deliberate = worker.watchdog_kill
+        if deliberate:  # killed on purpose: not a crash, always restart
+            worker.watchdog_kill = False
+        else:
+            worker.deaths = [t for t in worker.deaths if now - t < 60.0] + [now]
+        if len(worker.deaths) > 5:
+            worker.failed = True
+            log_event(log, logging.ERROR, "planner worker keeps dying; not restarting", worker=worker.index, exitcode=code)
+            return
+        log_event(log, logging.WARNING if code == -9 or deliberate else logging.ERROR,
+                  "planner worker stopped by the watchdog; restarting" if deliberate else "planner worker died; restarting",
+                  worker=worker.index, exitcode=code)
+        try:
+            worker.start()
+        except Exception:
+            log.exception("could not restart planner worker %d", worker.index)

@@ -1,0 +1,219 @@
+"""Evaluate the planner on real frames with the rectangle metric.
+
+    python -m service.evaluate cornell DIR --json OUT.json [--overlays DIR2] [--fx 585 ...]
+    python -m service.evaluate jacquard DIR --json OUT.json [--depth perfect|stereo] [--focal 1200]
+
+Fair play: every frame is planned with *no background and no mask* -- only the
+RGB image, the depth image and the intrinsics, as a robot would have them. The
+ground truth is used for scoring only. ``--diagnostic-true-mask`` (Jacquard only,
+it ships masks) plans with the dataset's object mask instead: a *diagnostic*
+that tells segmentation errors from grasp-choice errors, never the headline.
+
+Jacquard depth: the headline uses ``_perfect_depth.tiff`` (what the published
+Jacquard figures use); ``--depth stereo`` (simulated stereo noise, holes) is the
+closer stand-in for a real sensor and is always reported beside it.
+
+Scoring: the top-ranked grasp of :func:`service.planner.plan` (``result.best``,
+viable or not) is correct when some ground-truth rectangle is within 30 degrees
+(modulo 180) and has IoU > 0.25 with it. A frame with no grasp is wrong.
+Image-wise accuracy = correct frames / frames.
+
+Dataset-specific gripper (documented decision): the metric is in pixels, but the
+planner's rules are in metres. These are *dataset-level* scales, fixed once for
+all frames, never read per frame from the labels:
+
+* Cornell is real (Kinect at ~1 m): the Baxter gripper's 85 mm opening is kept
+  (``--max-opening``).
+* Jacquard renders ShapeNet objects rescaled to its simulated gripper, so metric
+  sizes follow the guessed focal length: its widest labelled opening is 207 px
+  at ~1.5 m, 0.26 m at f = 1200 px, so the opening defaults to 0.27 m there.
+* Finger depth (how far the plates reach below an object's top, ``--finger-depth``):
+  the Baxter's 4 cm on Cornell; on Jacquard the gripper is scaled with its
+  opening (0.27 / 0.085), 0.127 m -- the guessed focal length scales every
+  metric size there alike.
+* Plate length 40 mm for both (``--plate-length``): the annotators' jaw size
+  (median 25 px = 4.3 cm on Cornell at f = 585, 37.5 px = 4.7 cm on Jacquard
+  at f = 1200). It sets the plates' footprint for the collision rule.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from fuzzygrasp.service.tools.datasets import (CORNELL_INTRINSICS, JACQUARD_FOCAL_PX, DatasetError, Sample, iter_cornell,
+                              iter_jacquard, rect_correct)
+from fuzzygrasp.service.planner import GripperSpec, PlannerParams, plan
+
+__all__ = ["evaluate", "score_sample", "main"]
+
+DEFAULT_MAX_OPENING_M = {"cornell": 0.085, "jacquard": 0.27}
+DEFAULT_PLATE_LENGTH_M = 0.04
+# finger depth: Baxter's 4 cm on Cornell; on Jacquard the whole gripper is scaled like its opening (0.27 / 0.085)
+DEFAULT_FINGER_DEPTH_M = {"cornell": 0.04, "jacquard": round(0.04 * 0.27 / 0.085, 3)}
+
+
+def score_sample(sample: Sample, gripper: GripperSpec, params: PlannerParams, use_true_mask: bool = False):
+    """Plan one frame and score its top grasp; returns (per-frame record, PlanResult)."""
+    t0 = time.perf_counter()
+    mask = sample.true_mask if use_true_mask else None
+    res = plan(sample.frame, sample.intrinsics, gripper, params, mask=mask)
+    ms = (time.perf_counter() - t0) * 1e3
+    rec = {"name": sample.name, "n_gt": len(sample.gt_corners), "n_objects": res.n_objects, "plan_ms": round(ms, 2),
+           "segment_ms": round(float(res.timings_ms.get("segment", float("nan"))), 2)}
+    best = res.best
+    if best is None:
+        rec.update(correct=False, reason=res.message or "no grasp", iou=0.0, angle_diff_deg=90.0)
+        return rec, res
+    r = best.candidate.rect
+    corners = r.corners_px()
+    ok, iou, da = rect_correct(corners, sample.gt_corners)
+    rec.update(
+        correct=bool(ok), iou=round(float(iou), 3), angle_diff_deg=round(float(da), 1), viable=bool(best.viable),
+        k=int(best.candidate.k), quality=round(float(best.quality), 3),
+        rect={"center_px": [round(c, 1) for c in r.center_px], "angle_deg": round(math.degrees(r.angle_rad), 1),
+              "width_px": round(r.width_px, 1), "height_px": round(r.height_px, 1)},
+        failures=[f.rule for f in best.candidate.failures],
+    )
+    if not ok:
+        rec["reason"] = "angle" if da >= 30 else "iou"
+    return rec, res
+
+
+def _draw_overlay(sample: Sample, res, params: PlannerParams, path: Path) -> None:
+    img = None
+    try:
+        from fuzzygrasp.service.planner.overlay import draw_overlay  # the planner's Fig. 6/8 picture (RGB)
+
+        img = np.ascontiguousarray(draw_overlay(sample.frame, res, params)[:, :, ::-1])
+    except Exception as e:  # noqa: BLE001 - the overlay is a convenience, never fails the evaluation
+        print(f"  (overlay: planner picture unavailable, {type(e).__name__}: {e}; drawing a plain one)", file=sys.stderr)
+        img = None
+    if img is None:
+        img = np.ascontiguousarray(sample.frame.rgb[:, :, ::-1]).copy()
+        for m in res.object_masks:
+            cnts, _ = cv2.findContours(m.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+            cv2.drawContours(img, cnts, -1, (255, 128, 0), 1)
+        if res.best is not None:
+            c = res.best.candidate.rect.corners_px()
+            cv2.polylines(img, [np.round(c).astype(np.int32)], True, (0, 0, 255), 2)
+    for g in sample.gt_corners:  # ground truth: thin magenta outlines, opening edge p0->p1 thicker
+        gi = np.round(g).astype(np.int32)
+        cv2.polylines(img, [gi.reshape(-1, 1, 2)], True, (255, 0, 255), 1)
+        cv2.line(img, (int(gi[0][0]), int(gi[0][1])), (int(gi[1][0]), int(gi[1][1])), (255, 0, 255), 2)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), img)
+
+
+def evaluate(dataset: str, samples, gripper: GripperSpec, params: PlannerParams, use_true_mask: bool = False,
+             overlays: Path | None = None, out="stdout", extra: dict | None = None) -> dict:
+    """Run the metric over an iterable of :class:`Sample`; returns the JSON-able report.
+
+    ``out``: where the progress lines go (``"stdout"``, a file, or ``None`` for silence).
+    """
+    if out == "stdout":
+        out = sys.stdout
+    per = []
+    t0 = time.perf_counter()
+    for i, s in enumerate(samples, 1):
+        rec, res = score_sample(s, gripper, params, use_true_mask)
+        per.append(rec)
+        if overlays is not None:
+            _draw_overlay(s, res, params, Path(overlays) / f"{s.name}.png")
+        n_ok = sum(r["correct"] for r in per)
+        if out is not None:
+            print(f"[{i:3d}] {s.name}: {'OK ' if rec['correct'] else 'BAD'} iou={rec['iou']:.2f} "
+                  f"dang={rec['angle_diff_deg']:.0f} objs={rec['n_objects']} {rec['plan_ms']:.0f} ms "
+                  f"{rec.get('reason', '')}  (running {n_ok}/{i} = {n_ok / i:.1%}, {time.perf_counter() - t0:.0f} s)",
+                  file=out, flush=True)
+    n = len(per)
+    correct = sum(r["correct"] for r in per)
+    rep = {"dataset": dataset, "n": n, "correct": correct, "accuracy": correct / n if n else 0.0,
+           "diagnostic_true_mask": bool(use_true_mask), "per_frame": per}
+    if extra:
+        rep.update(extra)
+    if out is not None:
+        label = " [DIAGNOSTIC: true mask, not a headline figure]" if use_true_mask else ""
+        print(f"{dataset}: image-wise accuracy {correct}/{n} = {rep['accuracy']:.1%}{label}", file=out, flush=True)
+    return rep
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m service.evaluate", description=__doc__.split("\n\n")[0])
+    p.add_argument("dataset", choices=["cornell", "jacquard"])
+    p.add_argument("dir", type=Path, help="folder of the dataset's files")
+    p.add_argument("--json", type=Path, required=True, help="write the report here")
+    p.add_argument("--overlays", type=Path, default=None, help="save one overlay picture per frame here")
+    p.add_argument("--fx", type=float, default=None, help=f"Cornell fx, px (default {CORNELL_INTRINSICS['fx']})")
+    p.add_argument("--fy", type=float, default=None, help="Cornell fy, px (default = fx)")
+    p.add_argument("--cx", type=float, default=CORNELL_INTRINSICS["cx"], help="Cornell cx, px")
+    p.add_argument("--cy", type=float, default=CORNELL_INTRINSICS["cy"], help="Cornell cy, px")
+    p.add_argument("--focal", type=float, default=JACQUARD_FOCAL_PX, help="Jacquard focal length, px")
+    p.add_argument("--depth", choices=["perfect", "stereo"], default="perfect",
+                   help="Jacquard depth map (default perfect, the common benchmark's; report stereo beside it)")
+    p.add_argument("--max-opening", type=float, default=None,
+                   help="gripper max opening, m (default: 0.085 Cornell, 0.27 Jacquard)")
+    p.add_argument("--plate-length", type=float, default=DEFAULT_PLATE_LENGTH_M,
+                   help="gripper plate length, m (default 0.04: the datasets' annotated jaw size)")
+    p.add_argument("--finger-depth", type=float, default=None,
+                   help="gripper finger depth below the object's top, m (default: 0.04 Cornell, 0.127 Jacquard)")
+    p.add_argument("--clearance", type=float, default=0.0,
+                   help="gripper clearance each side of the object, m (default 0: Eq. 21's width)")
+    p.add_argument("--diagnostic-true-mask", action="store_true",
+                   help="Jacquard only: plan with the dataset's mask (a diagnostic, not the headline)")
+    p.add_argument("--limit", type=int, default=None, help="only the first N frames")
+    p.add_argument("--seed", type=int, default=0)
+    return p
+
+
+def main(argv=None) -> int:
+    a = _parser().parse_args(argv)
+    if not a.dir.is_dir():
+        print(f"error: {a.dir} is not a folder", file=sys.stderr)
+        return 2
+    cv2.setNumThreads(1)
+    opening = a.max_opening if a.max_opening is not None else DEFAULT_MAX_OPENING_M[a.dataset]
+    finger = a.finger_depth if a.finger_depth is not None else DEFAULT_FINGER_DEPTH_M[a.dataset]
+    try:
+        gripper = GripperSpec(max_opening_m=opening, plate_length_m=a.plate_length, finger_depth_m=finger,
+                              clearance_m=a.clearance)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    params = PlannerParams(seed=a.seed)
+    if a.dataset == "cornell":
+        if a.diagnostic_true_mask:
+            print("error: Cornell ships no masks; --diagnostic-true-mask is for jacquard", file=sys.stderr)
+            return 2
+        fx = a.fx if a.fx is not None else CORNELL_INTRINSICS["fx"]
+        fy = a.fy if a.fy is not None else fx
+        samples = iter_cornell(a.dir, fx=fx, fy=fy, cx=a.cx, cy=a.cy)
+        extra = {"intrinsics": {"fx": fx, "fy": fy, "cx": a.cx, "cy": a.cy}}
+    else:
+        samples = iter_jacquard(a.dir, depth=a.depth, focal_px=a.focal, with_mask=a.diagnostic_true_mask)
+        extra = {"depth": a.depth, "focal_px": a.focal}
+    extra["max_opening_m"] = opening
+    extra["plate_length_m"] = a.plate_length
+    extra["finger_depth_m"] = finger
+    extra["clearance_m"] = a.clearance
+    if a.limit is not None:
+        samples = (s for i, s in enumerate(samples) if i < a.limit)
+    try:
+        rep = evaluate(a.dataset, samples, gripper, params, a.diagnostic_true_mask, a.overlays, extra=extra)
+    except DatasetError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    a.json.parent.mkdir(parents=True, exist_ok=True)
+    a.json.write_text(json.dumps(rep, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,408 @@
+"""Transport overhead and worker scaling of the service (``python -m service.transport_bench``).
+
+Starts real replicas (subprocesses, loopback, free ports) and measures, for
+640×480 synthetic frames -- ``background``: rgb8 + 32FC1 depth + background
+rgb8 + 32FC1 (4.3 MB, the Eq. 2-3 path; the top-level keys) and ``kinect``:
+rgb8 + 16UC1 depth, no background (1.5 MB, what a Kinect driver sends; under
+``latency.payloads``):
+
+* ``in_process``: :func:`service.handler.plan_bytes` in this process (decode +
+  plan + encode), and the planner's own ``plan`` time;
+* ``zenoh*`` / ``http_binary`` / ``http_json``: sequential round trips with one
+  worker; overhead = round trip − the ``plan`` time the service reported for
+  that same request (paired, then the median);
+* ``zenoh`` / ``zenoh_shm`` go to ``grasp/v1/plan`` (I/O process -> pool ->
+  worker); ``zenoh_direct`` / ``zenoh_direct_shm`` the same bytes to the
+  worker's own key (``--zenoh-direct``: no I/O process, no slot copy, no
+  pipe); ``zenoh_direct_shmref``: the request into a POSIX shared-memory
+  segment and only its name over zenoh (what the SDK does towards a worker
+  key on the same host, its copy into the segment timed). ``*_shm``: the
+  request bytes go into a zenoh SHM buffer first (the SDK's opt-in
+  ``zenoh_shm=True``; its copy is timed too). ``sdk``: the SDK's zenoh
+  transport with its defaults (a worker key, a same-host reference) from
+  encoded request to *decoded* response; ``sdk_paths``: the whole
+  ``GraspClient.plan_request`` (encoding included) with the same-host
+  reference, with zenoh's shared memory, and with plain bytes. All alternate request by request (same session, same service) so they see the same machine load;
+  ``decode_ms_p50`` is the worker's decode + checks, ``transport_ms_p50``
+  the rest of the overhead (encoding the response ~0.15-0.2 ms included),
+  ``loadavg_1m`` the load at the end of the series. Note: plain ``zenoh``
+  already travels over shared memory on loopback (zenoh's default
+  ``transport_optimization``);
+* ``throughput``: requests/s with 1 and 2 workers under 4 concurrent Zenoh
+  clients on ``grasp/v1/plan``, on the heavier no-background frame (plane
+  fit) so that planning, not the load generator, is what is measured; with
+  ``worker_ms_p50`` (the workers' decode+plan+encode per request: it grows
+  when other jobs take a core) and ``main_cpu_ms_per_req`` (CPU of the
+  service's I/O process per request, from /proc: it must stay small next to
+  the plan for 2 workers to scale). ``throughput_sdk``: the same with 4 SDK
+  transports, which try the workers' keys first (``worker_retries``: sent
+  on to the replica key because the worker was busy).
+
+Bounded: fixed request counts, timeouts on everything. Prints JSON.
+Note the machine is shared; re-run for figures to quote.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import threading
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from fuzzygrasp.client.schema import (
+    CONTENT_TYPE_BINARY,
+    CONTENT_TYPE_JSON,
+    Image,
+    PlanRequest,
+    PlanResponse,
+    decode_response,
+    encode_request,
+)
+from fuzzygrasp.client.synthetic import synthetic_scene
+
+from fuzzygrasp.client.testing import ServiceProcess, percentile
+
+
+PAYLOADS = ("background", "kinect")
+
+
+def _request(background: bool = True, rid: str = "bench", payload: str | None = None) -> PlanRequest:
+    """``background``: rgb8 + 32FC1 depth + background rgb8 + 32FC1 (4.3 MB binary).
+    ``kinect``: one frame as a Kinect driver sends it, rgb8 + 16UC1 depth in mm (1.5 MB)."""
+    payload = payload or ("background" if background else "plain")
+    s = synthetic_scene(640, 480)
+    if payload == "kinect":
+        mm = np.nan_to_num(s.depth_m * 1000.0, nan=0.0).round().astype(np.uint16)
+        return PlanRequest(rid, Image.from_array(s.rgb), Image.from_array(mm, "16UC1"), s.intrinsics, depth_scale_m=0.001)
+    kw: dict[str, Any] = {}
+    if payload == "background":
+        kw = {"background_rgb": Image.from_array(s.background_rgb), "background_depth": Image.from_array(s.background_depth_m)}
+    return PlanRequest(rid, Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics, **kw)
+
+
+_FRAMES = {"background": "640x480 rgb8+32FC1 + background", "kinect": "640x480 rgb8+16UC1 (Kinect), no background",
+           "plain": "640x480 rgb8+32FC1"}
+
+
+def _zenoh_session(endpoint: str):
+    import zenoh
+
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    conf.insert_json5("listen/endpoints", "[]")
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    return zenoh.open(conf)
+
+
+def _zenoh_call(session, key: str, body: Any, ct: str) -> tuple[bytes, str]:
+    for r in session.get(key, payload=body, encoding=ct, timeout=10):
+        if r.ok is not None:
+            return r.ok.payload.to_bytes(), str(r.ok.encoding)
+        raise RuntimeError(r.err.payload.to_bytes().decode())
+    raise TimeoutError("no zenoh reply")
+
+
+def _by_reference(session, key: str, refs, body: bytes) -> tuple[bytes, str]:
+    """As the SDK does towards a worker key (``shm_ref=True``, its default): the bytes into a segment,
+    the query names it."""
+    from fuzzygrasp.client.schema import SHM_REF_CONTENT_TYPE
+
+    got = refs.acquire(body, CONTENT_TYPE_BINARY)
+    if got is None:
+        raise RuntimeError(f"no shared-memory segment: {refs.reason}")
+    ref, seg = got
+    try:
+        return _zenoh_call(session, key, ref, SHM_REF_CONTENT_TYPE)
+    finally:
+        refs.release(seg, True)
+
+
+def _series(call: Callable[[], tuple[bytes, str]], n: int) -> dict[str, float]:
+    return _alternating({"x": call}, n)["x"]
+
+
+def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[str, float]]:
+    """``n`` timed round trips of each call (after 3 warm-ups), interleaved request by request.
+
+    The round trip ends when the reply's bytes are in hand (decoding the
+    response is not timed, as before) -- except for a call that returns a
+    decoded :class:`PlanResponse` (the SDK), whose decode is inside; ``loadavg`` is the 1-minute load
+    average at the end of the series (the machine is shared).
+    """
+    acc: dict[str, tuple[list[float], ...]] = {k: ([], [], [], [], []) for k in calls}
+    for i in range(n + 3):
+        for name, call in calls.items():
+            t = time.perf_counter()
+            got = call()
+            dt = (time.perf_counter() - t) * 1e3
+            resp = got if isinstance(got, PlanResponse) else decode_response(*got)
+            if i < 3:
+                continue  # warm-up
+            tm = resp.timings_ms
+            p = tm.get("plan", float("nan"))
+            rtt, plan, over, dec, wire = acc[name]
+            rtt.append(dt)
+            plan.append(p)
+            over.append(dt - p)
+            dec.append(tm.get("decode", float("nan")))
+            wire.append(dt - p - tm.get("decode", 0.0))
+    load = os.getloadavg()[0]
+    # decode: the worker's wire bytes -> planner inputs, checks included (the response carries no "encode":
+    # it is timed after the body is built); transport_ms: the rest of the overhead (copies, zenoh,
+    # hand-offs, encoding the response ~0.15-0.2 ms, the reply's way back).
+    return {k: {"n": n, "rtt_ms_p50": percentile(rtt, 50), "plan_ms_p50": percentile(plan, 50), "overhead_ms_p50": percentile(over, 50),
+                "overhead_ms_p90": percentile(over, 90), "decode_ms_p50": percentile(dec, 50),
+                "transport_ms_p50": percentile(wire, 50), "loadavg_1m": load}
+            for k, (rtt, plan, over, dec, wire) in acc.items()}
+
+
+def _wait_direct(session, replica_id: str, workers: int, timeout: float = 20.0) -> list[str]:
+    """Wait until the workers' liveliness tokens are visible; their keys."""
+    end = time.monotonic() + timeout
+    want = [f"grasp/v1/alive/{replica_id}/w{i}" for i in range(workers)]
+    while time.monotonic() < end:
+        seen = {str(r.ok.key_expr) for r in session.liveliness().get(f"grasp/v1/alive/{replica_id}/*", timeout=1) if r.ok}
+        if all(w in seen for w in want):
+            return [f"grasp/v1/replica/{replica_id}/w{i}/plan" for i in range(workers)]
+        time.sleep(0.05)
+    raise RuntimeError(f"the workers' zenoh keys did not appear within {timeout} s (is --zenoh-direct on?)")
+
+
+def _in_process(body: bytes, n: int) -> dict[str, float]:
+    from fuzzygrasp.service.request.handler import plan_bytes
+
+    tot, pl = [], []
+    for i in range(n + 3):
+        t = time.perf_counter()
+        r = plan_bytes(body, CONTENT_TYPE_BINARY, None, {})
+        if i >= 3:
+            tot.append((time.perf_counter() - t) * 1e3)
+            pl.append(r.timings_ms["plan"])
+    return {"handler_ms_p50": percentile(tot, 50), "plan_ms_p50": percentile(pl, 50)}
+
+
+def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """Per payload: in-process, then the Zenoh paths alternating request by request, then HTTP.
+
+    One replica with one worker and ``--zenoh-direct`` on: ``zenoh`` and
+    ``zenoh_shm`` go to ``grasp/v1/plan`` (I/O process -> pool -> worker),
+    ``zenoh_direct`` / ``zenoh_direct_shm`` to the worker's own key. The first
+    payload's figures sit at the top level (the keys this bench always had);
+    every payload's under ``payloads``.
+    """
+    import httpx
+
+    payloads = payloads or (("background",) if background else ("plain",))
+    bodies = {p: encode_request(_request(payload=p), True) for p in payloads}
+    out: dict[str, Any] = {"payloads": {}}
+    for p, b in bodies.items():
+        out["payloads"][p] = {"frame": _FRAMES[p], "bytes_binary": len(b), "in_process": _in_process(b, n)}
+    with ServiceProcess(workers=1, extra_args=["--zenoh-direct"]) as svc:
+        import zenoh
+
+        from fuzzygrasp.client.transport import ShmRefWriter, ShmWriter, ZenohTransport
+
+        zs = _zenoh_session(svc.zenoh_endpoint)
+        shm = ShmWriter(zenoh)
+        refs = ShmRefWriter()
+        sdk = ZenohTransport([svc.zenoh_endpoint])  # the SDK's defaults: worker keys, same-host references
+        try:
+            wkey = _wait_direct(zs, svc.replica_id, 1)[0]
+            end = time.monotonic() + 10
+            while not sdk.workers(svc.replica_id) and time.monotonic() < end:
+                time.sleep(0.05)
+            time.sleep(0.3)
+            for p, b in bodies.items():
+                res = _alternating({
+                    "zenoh": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", b, CONTENT_TYPE_BINARY),
+                    "zenoh_shm": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", shm.payload(b), CONTENT_TYPE_BINARY),
+                    "zenoh_direct": lambda b=b: _zenoh_call(zs, wkey, b, CONTENT_TYPE_BINARY),
+                    "zenoh_direct_shm": lambda b=b: _zenoh_call(zs, wkey, shm.payload(b), CONTENT_TYPE_BINARY),
+                    "zenoh_direct_shmref": lambda b=b: _by_reference(zs, wkey, refs, b),
+                    "sdk": lambda b=b: sdk.request(b, CONTENT_TYPE_BINARY, time.monotonic() + 10),
+                }, n)
+                res["zenoh_direct_shmref"]["shm_ref_used"] = refs.used
+                res["zenoh_shm"].update(shm_used=shm.used, shm_fallbacks=shm.fallbacks, shm_reason=shm.reason)
+                out["payloads"][p].update(res)
+            for p in bodies:
+                out["payloads"][p]["sdk"]["worker_calls"] = sdk.worker_calls
+            out["sdk_paths"] = _sdk_paths(svc, payloads, n)
+        finally:
+            refs.close()
+            sdk.close()
+            zs.close()
+        with httpx.Client(base_url=svc.http_url, timeout=10) as hc:
+            def http(body: bytes, ct: str) -> Callable[[], tuple[bytes, str]]:
+                def call() -> tuple[bytes, str]:
+                    r = hc.post("/v1/plan", content=body, headers={"content-type": ct})
+                    r.raise_for_status()
+                    return r.content, r.headers["content-type"]
+                return call
+            for p, b in bodies.items():
+                out["payloads"][p]["http_binary"] = _series(http(b, CONTENT_TYPE_BINARY), n)
+            first = payloads[0]
+            b_json = encode_request(_request(payload=first), False)
+            out["bytes_json"] = len(b_json)
+            out["payloads"][first]["http_json"] = _series(http(b_json, CONTENT_TYPE_JSON), max(10, n // 3))
+    out.update(out["payloads"][payloads[0]])
+    return out
+
+
+def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int) -> dict[str, Any]:
+    """The whole SDK call (a PlanRequest to its decoded response) three ways, alternating request by
+    request: its defaults (the same-host reference), zenoh's own shared memory, and plain bytes."""
+    from fuzzygrasp.client import GraspClient
+
+    url = f"zenoh://{svc.zenoh_endpoint}"
+    clients = {"reference": GraspClient(url, timeout_s=10), "zenoh_shm": GraspClient(url + "?shm_ref=0&shm=1", timeout_s=10),
+               "bytes": GraspClient(url + "?shm_ref=0", timeout_s=10)}
+    try:
+        time.sleep(0.5)
+        out: dict[str, Any] = {}
+        for p in payloads:
+            req = _request(payload=p)
+            out[p] = _alternating({k: (lambda c=c: c.plan_request(req)) for k, c in clients.items()}, n)
+        return out
+    finally:
+        for c in clients.values():
+            c.close()
+
+
+def _cpu_s(pid: int) -> float:
+    """utime + stime of one process (all its threads), seconds; 0 when unreadable."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
+def measure_throughput(workers: int, requests: int = 80, clients: int = 4, background: bool = False,
+                       sdk: bool = False) -> dict[str, Any]:
+    """Requests/s under ``clients`` concurrent Zenoh clients, plus where the CPU went.
+
+    ``sdk`` False: raw sessions on ``grasp/v1/plan`` (the I/O process and the
+    pool's central queue). ``sdk`` True: one :class:`client._zenoh.ZenohTransport`
+    per client, which sends to the workers' own keys (``--zenoh-direct``) and
+    falls back to the replica key when the worker it chose is busy;
+    ``worker_calls`` / ``worker_retries`` count those.
+    ``main_cpu_ms_per_req``: CPU of the service's I/O process (Zenoh threads,
+    dispatcher, reply path) per request -- it must stay far below the plan
+    time or it, not the planners, caps the throughput. ``worker_busy``: the
+    fraction of the wall time the workers spent in decode+plan+encode.
+    """
+    from fuzzygrasp.client.testing import _children
+
+    body = encode_request(_request(background), True)
+    with ServiceProcess(workers=workers, http=False) as svc:
+        if sdk:
+            from fuzzygrasp.client.transport import ZenohTransport
+
+            ts = [ZenohTransport([svc.zenoh_endpoint]) for _ in range(clients)]
+            end = time.monotonic() + 20
+            while time.monotonic() < end and not all(len(t.workers(svc.replica_id)) == workers for t in ts):
+                time.sleep(0.05)
+
+            def call(t) -> dict[str, float]:
+                return t.request(body, CONTENT_TYPE_BINARY, time.monotonic() + 30).timings_ms
+
+            sessions: list[Any] = ts
+        else:
+            sessions = [_zenoh_session(svc.zenoh_endpoint) for _ in range(clients)]
+
+            def call(s) -> dict[str, float]:
+                b, ct = _zenoh_call(s, "grasp/v1/plan", body, CONTENT_TYPE_BINARY)
+                return decode_response(b, ct).timings_ms
+        try:
+            time.sleep(0.5)
+            for s in sessions:
+                call(s)
+            left = [requests]
+            lock = threading.Lock()
+            errors = [0]
+            work: list[float] = []
+
+            def run(s) -> None:
+                while True:
+                    with lock:
+                        if left[0] <= 0:
+                            return
+                        left[0] -= 1
+                    try:
+                        tm = call(s)
+                        with lock:
+                            work.append(tm.get("decode", 0.0) + tm.get("plan", 0.0) + tm.get("encode", 0.0))
+                    except Exception:
+                        errors[0] += 1
+
+            pid = svc.proc.pid
+            kids = _children(pid)
+            c_main, c_kids = _cpu_s(pid), sum(_cpu_s(k) for k in kids)
+            t = time.perf_counter()
+            th = [threading.Thread(target=run, args=(s,)) for s in sessions]
+            for x in th:
+                x.start()
+            for x in th:
+                x.join(300)
+            dt = time.perf_counter() - t
+            main_cpu = _cpu_s(pid) - c_main
+            kids_cpu = sum(_cpu_s(k) for k in kids) - c_kids
+            extra: dict[str, Any] = {}
+            if sdk:
+                extra = {"worker_calls": sum(x.worker_calls for x in sessions),
+                         "worker_retries": sum(x.worker_retries for x in sessions)}
+        finally:
+            for s in sessions:
+                s.close()
+    return {"workers": workers, "requests": requests, "clients": clients, "seconds": dt, "throughput_rps": requests / dt,
+            "errors": errors[0], "frame": "640x480 " + ("with" if background else "no") + " background",
+            "path": "sdk (worker keys)" if sdk else "grasp/v1/plan (pool)",
+            "worker_ms_p50": percentile(work, 50), "worker_busy": sum(work) / 1e3 / dt / workers,
+            "main_cpu_ms_per_req": main_cpu * 1e3 / requests, "workers_cpu_ms_per_req": kids_cpu * 1e3 / requests,
+            "loadavg_1m": os.getloadavg()[0], **extra}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m service.transport_bench")
+    ap.add_argument("--n", type=int, default=60, help="sequential requests per path and payload")
+    ap.add_argument("--throughput-requests", type=int, default=60)
+    ap.add_argument("--skip-latency", action="store_true")
+    ap.add_argument("--skip-throughput", action="store_true")
+    ap.add_argument("--payloads", default=",".join(PAYLOADS),
+                    help=f"latency payloads, comma list of {', '.join(PAYLOADS)}, plain (the first one's figures are the top-level keys)")
+    ap.add_argument("--no-background", action="store_true", help="latency: colour + depth only (2.1 MB), same as --payloads plain")
+    ap.add_argument("--json", help="write the results here too")
+    a = ap.parse_args(argv)
+    payloads = ("plain",) if a.no_background else tuple(p.strip() for p in a.payloads.split(",") if p.strip())
+    bad = [p for p in payloads if p not in _FRAMES]
+    if bad:
+        ap.error(f"unknown payload(s) {bad}; use {', '.join(_FRAMES)}")
+    res: dict[str, Any] = {"loadavg_before": list(os.getloadavg())}
+    if not a.skip_latency:
+        res["latency"] = measure_latency(a.n, payloads=payloads)
+    if not a.skip_throughput:
+        one = measure_throughput(1, a.throughput_requests)
+        two = measure_throughput(2, a.throughput_requests)
+        res["throughput"] = {"one": one, "two": two, "speedup": two["throughput_rps"] / one["throughput_rps"]}
+        one_d = measure_throughput(1, a.throughput_requests, sdk=True)
+        two_d = measure_throughput(2, a.throughput_requests, sdk=True)
+        res["throughput_sdk"] = {"one": one_d, "two": two_d, "speedup": two_d["throughput_rps"] / one_d["throughput_rps"]}
+    res["loadavg_after"] = list(os.getloadavg())  # other jobs on the 2 cores: scaling needs a quiet machine
+    text = json.dumps(res, indent=2)
+    print(text)
+    if a.json:
+        with open(a.json, "w") as f:
+            f.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

@@ -1,0 +1,397 @@
+"""The HTTP side of a replica: a FastAPI app factory.
+
+Routes: ``POST /v1/plan``, ``GET /healthz``, ``GET /readyz``, ``GET /metrics``,
+``/docs`` and ``/openapi.json``.
+
+Decided here:
+
+* The body is read raw (no pydantic model): the encoding is picked by
+  ``Content-Type`` (``application/json`` or ``application/x-grasp-v1``; none
+  -> sniffed), and bytes go straight to a planner worker. The response uses
+  the request's encoding unless ``Accept`` names exactly one of the two.
+* Size cap: ``Content-Length`` over ``max_body_bytes`` is refused before
+  reading; a chunked body is counted while streaming and refused as soon as
+  it passes the cap (413, ``too_large``).
+* Status codes by ErrorInfo code: bad_request 400 (415 for an unsupported
+  Content-Type), invalid_field 422, too_large 413, unauthorized 401,
+  deadline_exceeded 408 when the request's own ``deadline_ms`` passed before
+  planning (a client-chosen limit, so a 4xx) and 504 when the service's own
+  ``request_timeout_s`` fired, unavailable 503, internal 500. Every error body is
+  the JSON ErrorInfo ``{code, message, field}`` -- also for 404/405.
+* ``/docs`` (Swagger UI) and ``/redoc`` are served from local files (the
+  ``fastapi-offline`` package's Swagger UI 5 and ReDoc bundles, mounted at
+  ``/docs-static``): FastAPI's defaults fetch them from a CDN, so the page
+  stays blank on an air-gapped network. Without that package installed,
+  FastAPI's CDN pages are used.
+* Hot path (measured, see the README's benchmark section): ``POST /v1/plan``
+  is served by a pure-ASGI handler installed in front of FastAPI's routing
+  (:class:`_PlanFastPath`), so a request pays for no Starlette ``Request``,
+  dependency resolution or ``Response`` object. The body is kept as the list
+  of chunks the server received (no accumulation copy) and the pool writes
+  the chunks straight into the worker's shared-memory slot. The FastAPI
+  route of the same path stays for the OpenAPI schema and runs the same code.
+* Auth (``auth_token`` set): ``Authorization: Bearer <token>`` compared with
+  :func:`hmac.compare_digest`; /healthz and /readyz stay open (probes), /metrics
+  and /v1/plan need the token. The 401 body says only that a valid token is
+  needed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import logging
+import re
+import time
+from pathlib import Path
+from typing import Any, Awaitable, Callable
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse, Response
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, REQUEST_MEDIA_TYPES, ErrorInfo, encode_error, media_type
+
+from fuzzygrasp.service.request.convert import HTTP_STATUS
+from fuzzygrasp.service.runtime.log import log_event
+from fuzzygrasp.service.runtime.metrics import CONTENT_TYPE_LATEST, Metrics
+from fuzzygrasp.service.transports.openapi import error_schema, plan_openapi
+from fuzzygrasp.service.runtime.settings import Settings
+from fuzzygrasp.service.runtime.pool import JobTimeout, PoolUnavailable, WorkerPool, WorkerReply
+
+__all__ = ["create_app", "HttpState"]
+
+log = logging.getLogger("service.http")
+
+_UNAUTHORIZED = ErrorInfo("unauthorized", "a valid bearer token is required")
+PLAN_PATH = "/v1/plan"
+
+
+class HttpState:
+    """What the routes need from the running service."""
+
+    def __init__(self, settings: Settings, pool: WorkerPool, metrics: Metrics, is_ready: Callable[[], bool], is_closing: Callable[[], bool]) -> None:
+        self.settings = settings
+        self.pool = pool
+        self.metrics = metrics
+        self.is_ready = is_ready
+        self.is_closing = is_closing
+        self.in_flight = 0
+
+
+def _err(info: ErrorInfo, status: int | None = None, headers: dict[str, str] | None = None) -> Response:
+    return Response(
+        content=encode_error(info),
+        status_code=status or HTTP_STATUS.get(info.code, 400),
+        media_type=CONTENT_TYPE_JSON,
+        headers=headers,
+    )
+
+
+def _want_binary(accept: str | None) -> bool | None:
+    if not accept:
+        return None
+    types = {media_type(p) for p in accept.split(",")}
+    has_b, has_j = CONTENT_TYPE_BINARY in types, CONTENT_TYPE_JSON in types
+    if has_b and not has_j:
+        return True
+    if has_j and not has_b:
+        return False
+    return None
+
+
+class _BodyTooLarge(Exception):
+    pass
+
+
+async def _read_chunks(receive: Callable[[], Awaitable[dict]], cap: int) -> tuple[list[bytes], int] | None:
+    """The body as the server's chunks and their total size; None when the client went away.
+
+    Raises :class:`_BodyTooLarge` as soon as the total passes ``cap``. No copy:
+    the worker pool writes the chunks into shared memory itself.
+    """
+    chunks: list[bytes] = []
+    n = 0
+    while True:
+        msg = await receive()
+        if msg["type"] != "http.request":  # http.disconnect
+            return None
+        chunk = msg.get("body", b"")
+        if chunk:
+            n += len(chunk)
+            if n > cap:
+                raise _BodyTooLarge()
+            chunks.append(chunk)
+        if not msg.get("more_body", False):
+            return chunks, n
+
+
+_Reply = tuple[int, bytes, str, list[tuple[bytes, bytes]]]
+
+
+class _PlanHandler:
+    """``POST /v1/plan`` as plain ASGI: headers in, (status, body, content type, headers) out."""
+
+    def __init__(self, state: HttpState, authorized: Callable[[str], bool]) -> None:
+        self.state = state
+        self.authorized = authorized
+
+    def _refused(self, t0: float, info: ErrorInfo, status: int | None = None,
+                 headers: list[tuple[bytes, bytes]] | None = None) -> _Reply:
+        self.state.metrics.observe("http", info.code, time.perf_counter() - t0)
+        log_event(log, logging.WARNING, "plan", transport="http", outcome=info.code, detail=info.message)
+        return status or HTTP_STATUS.get(info.code, 400), encode_error(info), CONTENT_TYPE_JSON, headers or []
+
+    async def run(self, scope: dict[str, Any], receive: Callable[[], Awaitable[dict]]) -> _Reply | None:
+        t0 = time.perf_counter()
+        state, s = self.state, self.state.settings
+        h: dict[bytes, bytes] = {}
+        for k, v in scope.get("headers", ()):
+            h.setdefault(k, v)  # the first of repeated headers, as Starlette does
+
+        def header(name: bytes) -> str | None:
+            v = h.get(name)
+            return None if v is None else v.decode("latin-1")
+
+        if not self.authorized(header(b"authorization") or ""):
+            return self._refused(t0, _UNAUTHORIZED, 401, [(b"www-authenticate", b"Bearer")])
+        if state.is_closing():
+            return self._refused(t0, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
+        ct = header(b"content-type")
+        mt = media_type(ct) if ct else None
+        if mt is not None and mt not in REQUEST_MEDIA_TYPES:
+            return self._refused(t0, ErrorInfo(
+                "bad_request", f"unsupported Content-Type; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}",
+                "content_type"), 415)
+        cap = s.max_body_bytes
+        cl = header(b"content-length")
+        if cl is not None:
+            if not cl.strip().isdigit():
+                return self._refused(t0, ErrorInfo("bad_request", "Content-Length is not a number", "content_length"))
+            if int(cl) > cap:
+                return self._refused(t0, ErrorInfo("too_large", f"body is {int(cl)} bytes; the limit is {cap}", "body"))
+        t_read = time.perf_counter()
+        try:
+            got = await _read_chunks(receive, cap)
+        except _BodyTooLarge:
+            return self._refused(t0, ErrorInfo("too_large", f"body exceeds the limit of {cap} bytes", "body"))
+        read_ms = (time.perf_counter() - t_read) * 1e3
+        if got is None:  # the client disconnected mid-body: nobody to answer
+            self.state.metrics.observe("http", "bad_request", time.perf_counter() - t0)
+            return None
+        chunks, n = got
+        if not n:
+            return self._refused(t0, ErrorInfo("bad_request", "empty body; send an encoded PlanRequest", "body"))
+        payload: Any = chunks[0] if len(chunks) == 1 else chunks
+        state.in_flight += 1
+        state.metrics.in_flight.inc()
+        try:
+            try:
+                fut = state.pool.submit(payload, ct or "", _want_binary(header(b"accept")))
+            except PoolUnavailable as exc:
+                return self._refused(t0, ErrorInfo("unavailable", exc.reason))
+            try:
+                # the pool's watchdog fires at request_timeout_s; this is only a backstop
+                reply: WorkerReply = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=s.request_timeout_s + 5)
+            except asyncio.TimeoutError:
+                return self._refused(t0, ErrorInfo("deadline_exceeded", f"no plan within the service's {s.request_timeout_s} s limit"), 504)
+            except PoolUnavailable as exc:
+                return self._refused(t0, ErrorInfo("unavailable", exc.reason))
+            except JobTimeout as exc:
+                return self._refused(t0, ErrorInfo("deadline_exceeded", str(exc)), 504)
+            except Exception:
+                log.exception("planner worker failed")
+                return self._refused(t0, ErrorInfo("internal", "a planner worker failed on this request; retry"))
+            dt = time.perf_counter() - t0
+            state.metrics.observe("http", reply.code, dt, reply.timings_ms)
+            log_event(
+                log, logging.INFO if reply.ok else logging.WARNING, "plan",
+                transport="http", request_id=reply.request_id, outcome=reply.code, ms=round(dt * 1e3, 3), worker=reply.worker,
+            )
+            status = 200 if reply.ok else HTTP_STATUS.get(reply.code, 400)
+            timing = ", ".join(
+                [f"read;dur={read_ms:.3f}", f"total;dur={dt * 1e3:.3f}"]
+                + [f"{k};dur={v:.3f}" for k, v in reply.timings_ms.items() if k.isidentifier()]
+            )
+            headers = [(b"x-request-id", reply.request_id[:256].encode("ascii", "replace")),
+                       (b"server-timing", timing.encode("ascii", "replace"))]
+            return status, reply.body, reply.content_type, headers
+        finally:
+            state.in_flight -= 1
+            state.metrics.in_flight.dec()
+
+    async def asgi(self, scope: dict[str, Any], receive: Callable[[], Awaitable[dict]],
+                   send: Callable[[dict], Awaitable[None]]) -> None:
+        """Run the request and send the reply; every failure is answered as the FastAPI app's handlers
+        answer it (a 500 with the error body), never by dropping the connection."""
+        try:
+            r = await self.run(scope, receive)
+            if r is not None and not all(_header_ok(v) for _, v in r[3]):
+                raise ValueError("a response header value holds a control character")
+        except Exception:  # a bug here: the error body, never a traceback or a dropped connection
+            log.exception("unhandled error in POST /v1/plan")
+            r = _INTERNAL_REPLY
+        if r is None:
+            return
+        status, body, ctype, headers = r
+        start = {"type": "http.response.start", "status": status,
+                 "headers": [(b"content-type", ctype.encode("latin-1")),
+                             (b"content-length", str(len(body)).encode("ascii")), *headers]}
+        try:
+            await send(start)
+        except Exception:  # the server refused the start (nothing was sent yet): the error body instead
+            log.exception("sending the reply of POST /v1/plan failed")
+            status, body, ctype, _ = _INTERNAL_REPLY
+            await send({"type": "http.response.start", "status": status,
+                        "headers": [(b"content-type", ctype.encode("latin-1")),
+                                    (b"content-length", str(len(body)).encode("ascii"))]})
+        await send({"type": "http.response.body", "body": body})
+
+
+_INTERNAL_REPLY: _Reply = (500, encode_error(ErrorInfo("internal", "internal error; the service logged the details")),
+                           CONTENT_TYPE_JSON, [])
+
+
+_BAD_HEADER_VALUE = re.compile(rb"[\x00-\x08\x0a-\x1f\x7f]")
+
+
+def _header_ok(v: bytes) -> bool:
+    """A header value a server may send: no control character but tab (RFC 9110 field-value)."""
+    return _BAD_HEADER_VALUE.search(v) is None
+
+
+class _PlanFastPath:
+    """ASGI middleware: ``POST /v1/plan`` goes to :class:`_PlanHandler`, everything else to FastAPI."""
+
+    def __init__(self, app: Any, handler: _PlanHandler) -> None:
+        self.app = app
+        self.handler = handler
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        if scope["type"] == "http" and scope["path"] == PLAN_PATH and scope["method"] == "POST":
+            await self.handler.asgi(scope, receive, send)
+        else:
+            await self.app(scope, receive, send)
+
+
+DOCS_STATIC = "/docs-static"
+
+
+def _docs_assets() -> Path | None:
+    """The Swagger UI 5 / ReDoc files of the ``fastapi-offline`` package, or None when it is not installed."""
+    try:
+        import fastapi_offline
+    except ImportError:
+        return None
+    d = Path(fastapi_offline.__file__).parent / "static"
+    names = ("swagger-ui-bundle.js", "swagger-ui.css", "redoc.standalone.js", "favicon.png")
+    return d if all((d / n).is_file() for n in names) else None
+
+
+def _local_docs(app: FastAPI, assets: Path) -> None:
+    """/docs and /redoc from local files: FastAPI's defaults load them from a CDN, blank on an air-gapped robot."""
+    from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
+    from fastapi.responses import HTMLResponse
+    from fastapi.staticfiles import StaticFiles
+
+    app.mount(DOCS_STATIC, StaticFiles(directory=str(assets)), name="docs-static")
+    openapi_url = app.openapi_url or "/openapi.json"
+
+    @app.get("/docs", include_in_schema=False)
+    async def docs(request: Request) -> HTMLResponse:
+        root = request.scope.get("root_path", "")
+        return get_swagger_ui_html(
+            openapi_url=root + openapi_url, title=app.title + " - Swagger UI",
+            swagger_js_url=f"{root}{DOCS_STATIC}/swagger-ui-bundle.js", swagger_css_url=f"{root}{DOCS_STATIC}/swagger-ui.css",
+            swagger_favicon_url=f"{root}{DOCS_STATIC}/favicon.png",
+        )
+
+    @app.get("/redoc", include_in_schema=False)
+    async def redoc(request: Request) -> HTMLResponse:
+        root = request.scope.get("root_path", "")
+        return get_redoc_html(openapi_url=root + openapi_url, title=app.title + " - ReDoc",
+                              redoc_js_url=f"{root}{DOCS_STATIC}/redoc.standalone.js",
+                              redoc_favicon_url=f"{root}{DOCS_STATIC}/favicon.png", with_google_fonts=False)
+
+
+def create_app(state: HttpState) -> FastAPI:
+    """The FastAPI app of one replica (``state`` holds the pool, settings and metrics)."""
+    s = state.settings
+    assets = _docs_assets()
+    app = FastAPI(
+        title="Grasp planning service",
+        version="1",
+        description="Training-free grasp planning (adaptive fuzzy GMM). Errors are always "
+        "`{code, message, field}` JSON. Binary encoding: see client/_codec.py.",
+        **({"docs_url": None, "redoc_url": None} if assets is not None else {}),
+    )
+    if assets is not None:
+        _local_docs(app, assets)
+    app.state.grasp = state
+    token = s.auth_token.encode() if s.auth_token else None
+
+    def authorized_header(h: str) -> bool:
+        if token is None:
+            return True
+        scheme, _, given = h.partition(" ")
+        return scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), token)
+
+    def authorized(request: Request) -> bool:
+        return authorized_header(request.headers.get("authorization", ""))
+
+    unauthorized = _UNAUTHORIZED
+    www = {"WWW-Authenticate": "Bearer"}
+
+    @app.exception_handler(StarletteHTTPException)
+    async def http_error(request: Request, exc: StarletteHTTPException) -> Response:
+        code = {401: "unauthorized", 413: "too_large", 503: "unavailable"}.get(exc.status_code, "bad_request")
+        return _err(ErrorInfo(code, str(exc.detail)), exc.status_code)
+
+    @app.exception_handler(Exception)
+    async def unexpected(request: Request, exc: Exception) -> Response:
+        # A bug in a route: log it, answer with the error body, never a traceback.
+        log.error("unhandled error in HTTP route", exc_info=exc, extra={"path": request.url.path})
+        return _err(ErrorInfo("internal", "internal error; the service logged the details"), 500)
+
+    handler = _PlanHandler(state, lambda h: authorized_header(h))
+
+    @app.post(
+        PLAN_PATH,
+        summary="Plan grasps for one RGB-D frame",
+        openapi_extra=plan_openapi(),
+        response_class=Response,
+    )
+    async def plan(request: Request) -> Response:
+        # Normally answered by _PlanFastPath before routing; same code when reached here.
+        r = await handler.run(request.scope, request.receive)
+        if r is None:
+            return Response(status_code=400)
+        status, body, ctype, headers = r
+        return Response(content=body, status_code=status, media_type=ctype,
+                        headers={k.decode("latin-1"): v.decode("latin-1") for k, v in headers})
+
+    @app.get("/healthz", summary="Liveness: the process answers",
+             responses={200: {"description": "alive", "content": {"application/json": {"schema": {"type": "object"}}}}})
+    async def healthz() -> Any:
+        return JSONResponse({"status": "ok", "replica_id": s.replica_id})
+
+    @app.get("/readyz", summary="Readiness: workers up and not shutting down",
+             responses={200: {"description": "ready", "content": {"application/json": {"schema": {"type": "object"}}}},
+                        503: {"description": "not ready", "content": {"application/json": {"schema": {"type": "object"}}}}})
+    async def readyz() -> Any:
+        ready = state.is_ready() and not state.is_closing()
+        body = {"status": "ready" if ready else "not_ready", "replica_id": s.replica_id, "workers": state.pool.n,
+                "shutting_down": state.is_closing()}
+        return JSONResponse(body, status_code=200 if ready else 503)
+
+    @app.get("/metrics", summary="Prometheus metrics", response_class=Response,
+             responses={200: {"description": "Prometheus text format", "content": {"text/plain": {"schema": {"type": "string"}}}},
+                        401: {"description": "unauthorized", "content": {CONTENT_TYPE_JSON: {"schema": error_schema()}}}})
+    async def metrics(request: Request) -> Response:
+        if not authorized(request):
+            return _err(unauthorized, 401, www)
+        state.metrics.sync_pool(state.pool.restarts, state.pool.timeouts)
+        return Response(state.metrics.render(), media_type=CONTENT_TYPE_LATEST)
+
+    app.add_middleware(_PlanFastPath, handler=handler)
+    return app

@@ -1,0 +1,111 @@
+"""Eq. 1 and the rectangle -> 7-D grasp conversion."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fuzzygrasp.service.planner import GraspRectangle, GripperSpec
+from fuzzygrasp.service.planner import pose as ps
+from fuzzygrasp.service.planner import rectangles as rc
+from fuzzygrasp.service.planner.objectview import ObjectView
+from fuzzygrasp.service.planner.synthetic import default_intrinsics
+
+from tests.service.planner._scenes import scene
+
+INTR = default_intrinsics()
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0, 639), st.floats(0, 479), st.floats(0.2, 3.0))
+def test_back_projection_eq1_round_trips(u, v, d):
+    p = ps.back_project(u, v, d, INTR)
+    assert p[2] == pytest.approx(d)
+    assert p[0] == pytest.approx(d * (u - INTR.cx) / INTR.fx)
+    np.testing.assert_allclose(ps.project(p, INTR), [u, v], atol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda q: np.linalg.norm(q) > 0.1))
+def test_quaternion_round_trip(q):
+    q = np.asarray(q) / np.linalg.norm(q)
+    R = ps.quaternion_to_rotation(q)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-9)
+    assert np.linalg.det(R) == pytest.approx(1.0)
+    q2 = np.asarray(ps.rotation_to_quaternion(R))
+    assert abs(abs(float(q2 @ q)) - 1.0) < 1e-9
+
+
+def _bar_grasp(yaw=0.3):
+    sc = scene("bar", yaw=yaw, noise=False)
+    m = sc.object_masks[0]
+    view = ObjectView(m, sc.frame.depth_m)
+    rect = GraspRectangle((320.0, 240.0), yaw + math.pi / 2, 35.0, 17.0)
+    d = rc.object_depth_at(rect, view)
+    return sc, view, rect, d, ps.grasp_pose(rect, d, view, INTR, GripperSpec())
+
+
+def test_pose_axes_and_mid_height():
+    sc, view, rect, d, (pos, quat, width, R) = _bar_grasp()
+    np.testing.assert_allclose(ps.project(np.asarray(pos), INTR), rect.center_px, atol=1e-9)
+    np.testing.assert_allclose(R, ps.quaternion_to_rotation(quat), atol=1e-9)
+    x, y, z = R[:, 0], R[:, 1], R[:, 2]
+    assert z == pytest.approx([0, 0, 1], abs=1e-6)  # top-down: approach along the optical axis, into the table
+    # gripper x (opening) projects onto the rectangle's opening direction
+    assert abs(float(x[:2] @ rect.opening_dir)) == pytest.approx(1.0, abs=1e-6)
+    np.testing.assert_allclose(np.cross(x, y), z, atol=1e-9)
+    # the bar's top is at 0.85 - 0.025 m; mid-height is 0.0125 m lower
+    assert d == pytest.approx(0.825, abs=1e-6)
+    assert pos[2] == pytest.approx(0.8375, abs=1e-3)
+    assert width == pytest.approx(rc.metric_width(rect, d, INTR))
+
+
+def test_width_is_capped_and_support_plane_is_used():
+    sc, view, rect, d, _ = _bar_grasp()
+    wide = GraspRectangle(rect.center_px, rect.angle_rad, 200.0, 40.0)
+    _, _, width, _ = ps.grasp_pose(wide, d, view, INTR, GripperSpec(max_opening_m=0.05))
+    assert width == 0.05
+    pos, _, _, _ = ps.grasp_pose(rect, d, view, INTR, GripperSpec(), support_plane=sc.table_plane)
+    assert pos[2] == pytest.approx(0.8375, abs=1e-6)
+
+
+def test_tilted_surface_normal():
+    # a plane z = 0.8 + 0.2 x seen by the camera: normal (0.2, 0, -1)/|.| towards the camera
+    v, u = np.mgrid[0:480, 0:640].astype(float)
+    rx = (u - INTR.cx) / INTR.fx
+    z = 0.8 / (1 - 0.2 * rx)
+    m = np.zeros((480, 640), bool)
+    m[200:280, 280:360] = True
+    view = ObjectView(m, z.astype(np.float32))
+    rect = GraspRectangle((320.0, 240.0), 0.0, 60.0, 30.0)
+    n = ps.surface_normal(rect, view, INTR, 0.8)
+    expect = np.array([0.2, 0, -1]) / math.sqrt(1.04)
+    np.testing.assert_allclose(n, expect, atol=2e-3)
+
+
+def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
+    """A tall object: mid-height would be out of the fingers' reach, so the grasp is finger_depth_m below the top."""
+    m = np.zeros((480, 640), bool)
+    m[220:260, 300:340] = True
+    depth = np.full(m.shape, 1.0, np.float32)  # the table, 1 m away
+    depth[m] = 0.75  # a 25 cm tall box
+    view = ObjectView(m, depth)
+    rect = GraspRectangle((320.0, 240.0), 0.0, 50.0, 25.0)
+    plane = (0.0, 0.0, -1.0, 1.0)  # z = 1 m, normal toward the camera
+    for fd in (0.03, 0.06):
+        pos, _, _, R = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=fd), support_plane=plane)
+        assert pos[2] == pytest.approx(0.75 + fd, abs=1e-9)
+        np.testing.assert_allclose(ps.project(np.asarray(pos), INTR), rect.center_px, atol=1e-9)
+    # fingers longer than half the height: mid-height again
+    pos, _, _, _ = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=0.2), support_plane=plane)
+    assert pos[2] == pytest.approx(0.875, abs=1e-9)
+    # off the optical axis the reach is measured along the approach (top-down, z), not along the ray
+    off = GraspRectangle((500.0, 240.0), 0.0, 50.0, 25.0)
+    m2 = np.zeros_like(m)
+    m2[220:260, 480:520] = True
+    d2 = np.where(m2, np.float32(0.75), np.float32(1.0))
+    pos, _, _, R = ps.grasp_pose(off, 0.75, ObjectView(m2, d2), INTR, GripperSpec(finger_depth_m=0.04), support_plane=plane)
+    assert R[:, 2] == pytest.approx([0, 0, 1], abs=1e-6)
+    assert pos[2] - 0.75 == pytest.approx(0.04, abs=1e-9)

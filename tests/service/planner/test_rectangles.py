@@ -1,0 +1,103 @@
+"""Eq. 21-22 and the width / plate-collision rules."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fuzzygrasp.service.planner import GraspRectangle, GripperSpec, PlannerParams
+from fuzzygrasp.service.planner import rectangles as rc
+from fuzzygrasp.service.planner.objectview import ObjectView
+from fuzzygrasp.service.planner.synthetic import default_intrinsics
+
+INTR = default_intrinsics()
+
+
+def test_rectangle_is_eq_21_22():
+    p = PlannerParams()
+    r = rc.rectangle_from_gaussian((100.0, 50.0), np.diag([100.0, 25.0]), p)
+    assert r.width_px == pytest.approx(2.5 * 2 * 5.0)  # f * 2 * sqrt(lambda_min)
+    assert r.height_px == pytest.approx(r.width_px / 2)
+    assert abs(math.sin(r.angle_rad)) == pytest.approx(1.0)  # opening along v, the minor axis
+    assert r.center_px == (100.0, 50.0)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_eig2_matches_numpy_and_minor_axis(seed):
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(2, 2))
+    cov = a @ a.T + 0.1 * np.eye(2)
+    lmax, lmin, ang = rc.eig2(cov)
+    ev, vec = np.linalg.eigh(cov)
+    assert (lmin, lmax) == pytest.approx(tuple(ev))
+    r = rc.rectangle_from_gaussian((0, 0), cov, PlannerParams())
+    assert abs(float(r.opening_dir @ vec[:, 0])) == pytest.approx(1.0)  # opening along the smallest eigenvector
+
+
+def test_metric_width_is_px_times_depth_over_f():
+    r = GraspRectangle((320, 240), 0.0, 57.0, 20.0)
+    assert rc.metric_width(r, 1.0, INTR) == pytest.approx(57.0 / 570.0)
+    r2 = GraspRectangle((320, 240), math.pi / 3, 57.0, 20.0)
+    assert rc.metric_width(r2, 0.5, INTR) == pytest.approx(0.5 * 57.0 / 570.0)  # fx == fy: any direction
+
+
+def _bar_view(h=480, w=640):
+    m = np.zeros((h, w), bool)
+    m[230:250, 250:390] = True  # 20 px tall bar along u
+    d = np.full((h, w), 0.85, np.float32)
+    d[m] = 0.82
+    return m, ObjectView(m, d)
+
+
+def test_object_depth_at_is_the_object_median():
+    m, view = _bar_view()
+    r = GraspRectangle((320, 240), math.pi / 2, 30.0, 15.0)
+    assert rc.object_depth_at(r, view) == pytest.approx(0.82)
+    r_off = GraspRectangle((100, 100), 0.0, 10.0, 5.0)
+    assert rc.object_depth_at(r_off, view) is None
+
+
+def test_plates_outside_the_bar_do_not_collide_and_on_it_do():
+    m, view = _bar_view()
+    g = GripperSpec()
+    ok = GraspRectangle((320, 240), math.pi / 2, 30.0, 15.0)  # across the bar, 5 px clearance each side
+    w, frac, fails = rc.check_geometry(ok, 0.82, view, INTR, g)
+    assert frac == 0.0 and not fails
+    assert w == pytest.approx(30.0 * 0.82 / 570.0)
+    bad = GraspRectangle((320, 240), 0.0, 30.0, 15.0)  # along the bar: plates land on it
+    _, frac, fails = rc.check_geometry(bad, 0.82, view, INTR, g)
+    assert frac > 0.9 and [f.rule for f in fails] == ["collision"]
+    fp = rc.plate_footprints(ok, 7.0, 15.0)
+    assert len(fp) == 2 and all(f.shape == (4, 2) for f in fp)
+
+
+def test_width_rule_and_depth_rule():
+    m, view = _bar_view()
+    wide = GraspRectangle((320, 240), math.pi / 2, 300.0, 15.0)
+    w, _, fails = rc.check_geometry(wide, 0.82, view, INTR, GripperSpec(max_opening_m=0.085))
+    assert w > 0.085 and "width" in [f.rule for f in fails]
+    w, frac, fails = rc.check_geometry(wide, None, view, INTR, GripperSpec())
+    assert math.isnan(w) and [f.rule for f in fails] == ["depth"]
+
+
+def test_plates_beyond_the_image_read_the_border():
+    m = np.zeros((100, 100), bool)
+    m[40:60, 0:30] = True  # cut by the left border
+    view = ObjectView(m, np.full((100, 100), 0.8, np.float32))
+    r = GraspRectangle((5, 50), 0.0, 12.0, 10.0)  # left plate beyond the image, on the object's continuation
+    assert rc.plate_overlap(r, view, 6.0, 10.0) > 0.9
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.3, -1.2, math.pi / 2])
+def test_grid_index_picks_the_pixels_of_rect_grid(angle):
+    m, view = _bar_view()
+    r = GraspRectangle((636.2, 3.7), angle, 23.0, 11.5)  # near a corner: clipping into the image matters
+    c, s = math.cos(r.angle_rad), math.sin(r.angle_rad)  # the rectangle normalises its angle
+    for s_rng, t_rng, ns, nt in (((-11.5, 11.5), (-5.75, 5.75), 9, 9), ((11.5, 18.0), (-14.0, 14.0), 8, 29)):
+        u, v = rc.rect_grid(r.center_px, r.opening_dir, r.plate_dir, s_rng, t_rng, ns, nt)
+        assert np.array_equal(view.grid_index(r.center_px, c, s, s_rng, t_rng, ns, nt), view.flat_index(u, v))
+    # both plates at once = one grid per plate
+    both = view.plates_index(r.center_px, c, s, 11.5, 6.5, 28.0, 8, 29)
+    for row, sgn in zip(both, (-1.0, 1.0)):
+        one = view.grid_index(r.center_px, c, s, (sgn * 11.5, sgn * 18.0), (-14.0, 14.0), 8, 29)
+        assert sorted(row.tolist()) == sorted(one.tolist())
