@@ -274,10 +274,3 @@ def run_experiment(cfg: ExperimentConfig, objects: list[ObjectFile], client_fact
                             for p, s in summaries.items() if p != cfg.planners[0]}
     return out, records, summaries
 
-
-def failure_table(summary: dict) -> dict[str, int]:
-    out = {r: 0 for r in FAILURE_REASONS}
-    for po in summary["per_object"].values():
-        for k, v in po["failures"].items():
-            out[k] = out.get(k, 0) + v
-    return out

@@ -321,10 +321,6 @@ def _rect(r: Any) -> RectPx:
     return RectPx(center_px=tuple(r.center_px), angle_rad=float(r.angle_rad), width_px=float(r.width_px), height_px=float(r.height_px))
 
 
-def _fnum(v: float) -> float:
-    return float(v)
-
-
 def result_to_response(
     request_id: str, result: PlanResult, *, replica_id: str = "", extra_timings_ms: dict[str, float] | None = None
 ) -> PlanResponse:

@@ -147,7 +147,11 @@ def result_to_dict(result) -> dict:
 
 
 def _write_cloud(path: str, frame, intr, result) -> None:
-    import open3d as o3d
+    """The segmented objects as a coloured point cloud in the camera frame, written by Open3D (optional)."""
+    try:
+        import open3d as o3d
+    except ImportError:
+        raise _UsageError("--cloud", "needs Open3D: pip install fuzzygrasp[cloud]") from None
 
     if not result.object_masks:
         raise _UsageError("--cloud", "no object was segmented; nothing to export")

@@ -1,6 +1,8 @@
 """grasp-plan: files in, JSON/overlay/point cloud out, clear errors (exit 2 naming the flag)."""
 
 import json
+import subprocess
+import sys
 
 import cv2
 import numpy as np
@@ -36,7 +38,7 @@ def _ok(files, *extra):
 
 
 def test_background_run_writes_json_overlay_and_cloud(files, capsys):
-    import open3d as o3d
+    o3d = pytest.importorskip("open3d", reason="the cloud extra (Open3D) is not installed")
 
     res = _ok(files, "--background-rgb", str(files / "b.png"), "--background-depth", str(files / "bd.png"),
               "--overlay", str(files / "o.png"), "--cloud", str(files / "c.ply"))
@@ -115,3 +117,13 @@ def test_empty_scene_answers_with_a_message(files):
                  "--mask", str(files / "empty.png"), "--out", str(out), "--overlay", str(files / "e.png")]) == 0
     res = json.loads(out.read_text())
     assert res["n_objects"] == 0 and res["grasps"] == [] and res["message"]
+
+
+def test_cloud_without_open3d_says_how_to_install_it(files):
+    code = ("import sys; sys.modules['open3d'] = None\n"
+            "from fuzzygrasp.service.tools.plan import main\n"
+            f"sys.exit(main(['--rgb', {str(files / 'c.png')!r}, '--depth', {str(files / 'd.png')!r}, '--intrinsics', "
+            f"{INTR!r}, '--background-rgb', {str(files / 'b.png')!r}, '--background-depth', {str(files / 'bd.png')!r}, "
+            f"'--out', {str(files / 'r2.json')!r}, '--cloud', {str(files / 'c2.ply')!r}]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "pip install fuzzygrasp[cloud]" in r.stderr, r.stderr
