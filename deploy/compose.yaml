@@ -4,24 +4,38 @@
 #   docker compose -f deploy/compose.yaml up --build --scale service=3
 #   docker compose -f deploy/compose.yaml run --rm simulator   # a trial batch against the replicas
 #
-# The replicas never listen on zenoh; they connect to the router over mutual TLS and the router
-# spreads the robots' queries among them. HTTP: each replica publishes :8000 on a loopback port
-# from 8000-8009 (put an HTTP load balancer in front for more). GRASP_AUTH_TOKEN in the shell
-# (or an .env file) turns the HTTP bearer token on.
+# The router is zenohd from the official eclipse/zenoh image, the release of the eclipse-zenoh
+# in requirements.lock, running deploy/zenoh/router.json5. The replicas never listen on zenoh;
+# they connect to the router over mutual TLS and the router spreads the robots' queries among
+# them. HTTP: each replica publishes :8000 on a loopback port from 8000-8009 (put an HTTP load
+# balancer in front for more). GRASP_AUTH_TOKEN in the shell (or an .env file) turns the HTTP
+# bearer token on.
 name: fuzzygrasp
 
 services:
   zenoh-router:
-    build:
-      context: ..
-      dockerfile: deploy/docker/router.Dockerfile
-    image: fuzzygrasp/zenoh-router:0.1.0
-    command: ["--config", "/etc/zenoh/router.json5"]
+    image: eclipse/zenoh:1.10.2
+    # zenohd itself rather than the image's /entrypoint.sh wrapper (which only echoes and execs it).
+    entrypoint: ["/zenohd"]
+    command: ["-c", "/etc/zenoh/router.json5"]
+    # zenohd handles no signal: as PID 1 it would ignore SIGTERM; docker's init forwards it.
+    init: true
+    user: "10001:10001"
+    read_only: true
+    cap_drop: ["ALL"]
+    security_opt: ["no-new-privileges:true"]
     volumes:
       - ./zenoh/router.json5:/etc/zenoh/router.json5:ro
       - ./zenoh/certs:/etc/zenoh/certs:ro
     ports:
       - "7447:7447"
+    # No Python in the image: busybox nc opens and closes a TCP connection to the listener.
+    healthcheck:
+      test: ["CMD", "nc", "-z", "-w", "2", "127.0.0.1", "7447"]
+      interval: 10s
+      timeout: 3s
+      start_period: 10s
+      retries: 3
     restart: unless-stopped
 
   service:

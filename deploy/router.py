@@ -1,11 +1,13 @@
-"""A Zenoh router in one process: ``python -m deploy.router --listen tcp/127.0.0.1:7447``.
+"""A Zenoh router in one process for local runs and tests: ``python -m fuzzygrasp.deploy.router``.
 
-No zenohd binary is published on PyPI, so the router is a zenoh session opened in router mode by
-the Python bindings (the same routing code zenohd runs, minus the plugin loader). It is what the
-local topology tests and ``deploy.scale_bench`` start, and what the containers run.
+The containers run zenohd from the official eclipse/zenoh image; PyPI ships no zenohd, so the
+tests and ``grasp-scale-bench`` open a session in router mode from the Python bindings instead:
+the same routing, access control and TLS code, minus zenohd's plugin loader (no REST plugin).
 
 Decisions:
 - ``--config`` starts from a zenoh json5 file (deploy/zenoh/router.json5); the flags override it.
+- Whatever the file says, the config gets what zenohd's own command line forces on every config
+  (admin space and plugin loading on), so the fixture runs the configuration the container runs.
 - Multicast scouting is always off: every node names its router explicitly.
 - ``--certs-dir`` rewrites the TLS file paths to ``DIR/{ca,router}.pem`` / ``DIR/router.key`` so the
   container config can be reused on a laptop; ``--usrpwd-dictionary`` does the same for the user file.
@@ -24,6 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import zenoh
+
+# What zenohd's config_from_args sets on every config it loads (zenohd/src/main.rs).
+ZENOHD_FORCED = {"adminspace/enabled": "true", "plugins_loading/enabled": "true"}
 
 
 class RouterConfigError(ValueError):
@@ -59,6 +64,8 @@ class RouterOptions:
 def build_config(opts: RouterOptions) -> zenoh.Config:
     """The zenoh.Config the router opens with (file first, then the flags on top)."""
     cfg = zenoh.Config.from_file(str(opts.config)) if opts.config else zenoh.Config()
+    for key, value in ZENOHD_FORCED.items():
+        cfg.insert_json5(key, value)
     cfg.insert_json5("mode", '"router"')
     cfg.insert_json5("scouting/multicast/enabled", "false")
     if opts.listen:
@@ -76,7 +83,7 @@ def build_config(opts: RouterOptions) -> zenoh.Config:
 
 
 def parse_args(argv: list[str] | None = None) -> RouterOptions:
-    p = argparse.ArgumentParser(prog="python -m deploy.router", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m fuzzygrasp.deploy.router", description=__doc__.split("\n\n")[0])
     p.add_argument("--listen", action="append", default=[],
                    help="endpoint to listen on (repeat or comma list); overrides the config file's")
     p.add_argument("--config", type=Path, help="zenoh json5 config to start from (deploy/zenoh/router.json5)")

@@ -7,9 +7,13 @@
 # - Two stages: the builder makes /opt/venv from requirements.lock used as a *constraints* file with
 #   the `service` extra, so only what the service imports is installed, every version exactly the
 #   lock's; the runtime stage copies that venv and nothing else (no pip cache, no compiler).
-# - Debian packages pinned to bookworm's current versions (bump them when a point release drops one):
-#   libGL/EGL/X11/udev/usb are what open3d's wheel links against even headless, libgomp1 its
-#   OpenMP runtime.
+# - The wheel is the whole fuzzygrasp.* namespace: pyproject's package list names client/, service/,
+#   simulator/ and deploy/, so all four are copied. Of deploy/ only its modules: it also holds the
+#   git-ignored dev certificates (deploy/zenoh/certs), which must never enter a layer.
+# - ENTRYPOINT is the `grasp-service` console script from that wheel.
+# - No Debian packages: every native library the `service` extra's wheels link against ships in
+#   the wheels or the base image (libc, libstdc++, zlib). Open3D, which wanted libGL/EGL/X11, is
+#   the `cloud` extra and is not installed here.
 # - Runs as uid 10001 (non-root, no shell login); HTTP binds 0.0.0.0:8000 inside the container,
 #   zenoh listens on nothing and connects to the router (GRASP_ZENOH_CONFIG).
 # - HEALTHCHECK with python's urllib (no curl in the image); /healthz stays open when the token is on.
@@ -22,20 +26,12 @@ WORKDIR /src
 COPY requirements.lock pyproject.toml README.md ./
 COPY client ./client
 COPY service ./service
-COPY simulator/__init__.py ./simulator/__init__.py
+COPY simulator ./simulator
+COPY deploy/*.py ./deploy/
 RUN pip install --constraint requirements.lock ".[service]"
 
 FROM python:3.11.11-slim-bookworm
-RUN apt-get update \
- && apt-get install -y --no-install-recommends \
-      libgomp1=12.2.0-14+deb12u1 \
-      libgl1=1.6.0-1 \
-      libegl1=1.6.0-1 \
-      libx11-6=2:1.8.4-2+deb12u2 \
-      libusb-1.0-0=2:1.0.26-1 \
-      libudev1=252.39-1~deb12u2 \
- && rm -rf /var/lib/apt/lists/* \
- && useradd --uid 10001 --no-create-home --shell /usr/sbin/nologin grasp
+RUN useradd --uid 10001 --no-create-home --shell /usr/sbin/nologin grasp
 COPY --from=builder /opt/venv /opt/venv
 ENV PATH=/opt/venv/bin:$PATH \
     PYTHONUNBUFFERED=1 \

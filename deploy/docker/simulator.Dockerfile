@@ -3,7 +3,9 @@
 # (build context = the repository root). It is a robot: a Zenoh client of the router, nothing listens.
 #
 # Decisions:
-# - Same pinned base and lock-as-constraints scheme as the service image, with the `sim` extra.
+# - Same pinned base, lock-as-constraints scheme and package folders as the service image (the wheel
+#   is the whole fuzzygrasp.* namespace), with the `sim` extra; ENTRYPOINT is the `grasp-sim`
+#   console script.
 # - Headless rendering with OSMesa (MUJOCO_GL=osmesa): no GPU or display in a container by default;
 #   switch to MUJOCO_GL=egl with libegl-mesa0 / a GPU runtime where one exists.
 # - Runs as uid 10001; writes reports under /home/grasp/out (mount a volume there).
@@ -16,8 +18,9 @@ ENV PATH=/opt/venv/bin:$PATH
 WORKDIR /src
 COPY requirements.lock pyproject.toml README.md ./
 COPY client ./client
+COPY service ./service
 COPY simulator ./simulator
-COPY service/__init__.py ./service/__init__.py
+COPY deploy/*.py ./deploy/
 RUN pip install --constraint requirements.lock ".[sim]"
 
 FROM python:3.11.11-slim-bookworm
@@ -37,5 +40,5 @@ ENV PATH=/opt/venv/bin:$PATH \
 USER 10001:10001
 WORKDIR /home/grasp
 RUN mkdir -p /home/grasp/out
-ENTRYPOINT ["python", "-m", "simulator"]
+ENTRYPOINT ["grasp-sim"]
 CMD ["trials", "--transport", "zenoh", "--service", "zenoh://tls/zenoh-router:7447?mode=client&config=/etc/zenoh/robot-client.json5", "--trials", "10", "--json", "/home/grasp/out/trials.json"]

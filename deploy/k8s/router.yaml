@@ -1,6 +1,9 @@
-# The Zenoh router: one pod (Recreate: two routers with the same clients would split the mesh),
-# reachable in-cluster as zenoh-router:7447 (TLS). Robots outside the cluster reach it through a
-# LoadBalancer / NodePort Service on the same selector, or an ingress that passes TCP through.
+# The Zenoh router: zenohd from the official eclipse/zenoh image (the release of the eclipse-zenoh
+# in requirements.lock), running router.json5 from the ConfigMap with its certificates from the
+# grasp-zenoh-certs Secret. One pod (Recreate: two routers with the same clients would split the
+# mesh), reachable in-cluster as zenoh-router:7447 (TLS). Robots outside the cluster reach it
+# through a LoadBalancer / NodePort Service on the same selector, or an ingress that passes TCP
+# through. zenohd loads no plugin with this config, so the image's REST port 8000 stays closed.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -23,6 +26,11 @@ spec:
         app.kubernetes.io/part-of: fuzzygrasp
     spec:
       automountServiceAccountToken: false
+      # zenohd handles no signal, and as PID 1 it would ignore SIGTERM, so every Recreate rollout
+      # would wait out the grace period. Sharing the process namespace makes the pause container
+      # PID 1, and SIGTERM stops zenohd at once (a router holds no state to drain).
+      shareProcessNamespace: true
+      terminationGracePeriodSeconds: 10
       securityContext:
         runAsNonRoot: true
         runAsUser: 10001
@@ -32,13 +40,16 @@ spec:
           type: RuntimeDefault
       containers:
         - name: router
-          image: fuzzygrasp/zenoh-router:0.1.0
+          image: eclipse/zenoh:1.10.2
           imagePullPolicy: IfNotPresent
-          args: ["--config", "/etc/zenoh/router.json5"]
+          # zenohd itself rather than the image's /entrypoint.sh wrapper (which only echoes and execs it).
+          command: ["/zenohd"]
+          args: ["-c", "/etc/zenoh/router.json5"]
           ports:
             - name: zenoh
               containerPort: 7447
               protocol: TCP
+          # The image has no Python or curl: the kubelet's own TCP connect to the listener.
           readinessProbe:
             tcpSocket:
               port: zenoh

@@ -1,4 +1,5 @@
-"""``python -m deploy.router``: ready line, routing, flag errors, clean stop."""
+"""``python -m fuzzygrasp.deploy.router``, the local stand-in for zenohd: ready line, routing,
+the settings zenohd forces, flag errors, clean stop."""
 
 from __future__ import annotations
 
@@ -31,6 +32,9 @@ def test_router_routes_between_two_clients_and_stops_on_sigterm() -> None:
         time.sleep(0.2)
         assert [r.ok.payload.to_string() for r in b.get("grasp/v1/plan", timeout=2) if r.ok] == ["pong"]
         q.undeclare()
+        # the admin space is on, as zenohd has it (no config file here, so it is readable)
+        zid = proc.lines[0].split()[1].removeprefix("zid=")
+        assert [str(r.ok.key_expr) for r in b.get(f"@/{zid}/router", timeout=2) if r.ok] == [f"@/{zid}/router"]
     finally:
         for s in (a, b):
             if s is not None:
@@ -67,6 +71,17 @@ def test_build_config_rewrites_paths_and_forces_router_mode(certs_dir: Path) -> 
     assert cfg["scouting"]["multicast"]["enabled"] is False
     with pytest.raises(RouterConfigError, match="--usrpwd-dictionary"):
         RouterOptions(listen=(), usrpwd_dictionary=Path("/nonexistent"))
+
+
+def test_build_config_applies_what_zenohd_forces(certs_dir: Path) -> None:
+    """zenohd turns the admin space and plugin loading on for any config; so does the stand-in."""
+    opts = RouterOptions(listen=("tls/127.0.0.1:1",), config=ROOT / "deploy" / "zenoh" / "router.json5",
+                         certs_dir=certs_dir)
+    cfg = json.loads(str(build_config(opts)))
+    assert cfg["adminspace"]["enabled"] is True and cfg["plugins_loading"]["enabled"] is True
+    assert cfg["adminspace"]["permissions"] == {"read": False, "write": False}  # the file's, kept
+    bare = json.loads(str(build_config(RouterOptions(listen=("tcp/127.0.0.1:1",)))))
+    assert bare["adminspace"]["enabled"] is True and bare["plugins_loading"]["enabled"] is True
 
 
 def test_make_certs_outputs_verify_and_stay_private(certs_dir: Path) -> None:
