@@ -1,7 +1,9 @@
-"""``grasp-service`` / ``python -m service``: HTTP and Zenoh in one process.
+"""``grasp-service`` / ``python -m fuzzygrasp.service``: HTTP and Zenoh in one process.
 
 Defaults: HTTP on 127.0.0.1:8000, Zenoh peer listening on tcp/127.0.0.1:7447,
-2 planner workers. Flags override ``GRASP_*`` env vars (``--help``).
+2 planner workers. Flags override ``GRASP_*`` env vars; ``--help`` lists every
+setting with its variable and default (all from
+:class:`fuzzygrasp.service.runtime.settings.Settings`). A bad setting exits 2.
 Prints ``ready replica_id=... http=... zenoh_listen=...`` on stdout once
 serving; logs are JSON lines on stderr. SIGTERM/SIGINT shut down gracefully.
 """
@@ -9,7 +11,7 @@ serving; logs are JSON lines on stderr. SIGTERM/SIGINT shut down gracefully.
 from __future__ import annotations
 
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 
 def main(argv: Sequence[str] | None = None) -> int:

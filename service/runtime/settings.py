@@ -1,14 +1,22 @@
-"""The one settings object of the service, read from ``GRASP_*`` env vars and flags.
+"""The one settings object of the service: each setting is defined once, as a field of :class:`Settings`.
 
-Precedence (decided here): built-in defaults < ``GRASP_*`` environment
-variables < command-line flags. Every value is validated once, at start-up;
-a bad value raises :class:`SettingsError` naming the variable/flag and the fix,
-so a misconfigured replica fails loudly instead of serving on the wrong port.
+A field holds the setting's type, default and validation (pydantic), its ``GRASP_*`` environment
+variable (pydantic-settings: ``GRASP_`` + the field name, or the field's alias) and an :class:`Opt`
+with its command-line flag(s), help line and the fix its error states. The ``grasp-service``
+parser, ``--help`` and the README's settings table (``python -m fuzzygrasp.service.runtime.settings
+--markdown``) are generated from those fields, so the four cannot drift.
 
-Defaults are loopback-only on purpose (robots sit on a private network, and a
-planner that accepts frames from anywhere is an open door): HTTP binds
-127.0.0.1:8000, Zenoh listens on tcp/127.0.0.1:7447 in peer mode, multicast
-scouting stays off unless ``--zenoh-multicast`` / ``GRASP_ZENOH_MULTICAST=1``.
+Precedence (decided here): built-in defaults < ``GRASP_*`` environment variables < flags. Only
+:func:`load_settings` reads the environment; ``Settings(**kw)`` is exactly its arguments plus the
+defaults. Every value is validated once, at start-up; a bad value raises :class:`SettingsError`
+naming the variable and the fix, so a misconfigured replica fails loudly instead of serving on the
+wrong port. The parser is plain argparse built from the fields (pydantic-settings' own CLI cannot
+spell ``--no-zenoh`` for ``GRASP_ZENOH`` or read ``--zenoh-listen ""`` as "no endpoints").
+
+Defaults are loopback-only on purpose (robots sit on a private network, and a planner that accepts
+frames from anywhere is an open door): HTTP binds 127.0.0.1:8000, Zenoh listens on
+tcp/127.0.0.1:7447 in peer mode, multicast scouting stays off unless ``--zenoh-multicast`` /
+``GRASP_ZENOH_MULTICAST=1``.
 """
 
 from __future__ import annotations
@@ -18,111 +26,216 @@ import ipaddress
 import os
 import re
 import secrets
-from dataclasses import dataclass, fields
-from typing import Mapping, Sequence
+import sys
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal
 
-__all__ = ["Settings", "SettingsError", "build_parser", "load_settings"]
+from pydantic import (
+    AfterValidator,
+    BeforeValidator,
+    Field,
+    ValidationError,
+    model_validator,
+)
+from pydantic_settings import (
+    BaseSettings,
+    EnvSettingsSource,
+    PydanticBaseSettingsSource,
+    SettingsConfigDict,
+)
 
-_LOG_LEVELS = ("debug", "info", "warning", "error", "critical")
+__all__ = ["Opt", "Settings", "SettingsError", "build_parser", "env_var", "load_settings", "opt_of",
+           "settings_table_markdown"]
+
 _ENDPOINT_RE = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/\S+$")
-_REPLICA_RE = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+_TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off", "")
 
 
 class SettingsError(ValueError):
-    """A setting is invalid. ``name`` is the env var / flag; the message says the fix."""
+    """A setting is invalid. ``name`` is the env var / flag; the message says the fix.
 
-    def __init__(self, name: str, message: str) -> None:
+    ``field`` is the :class:`Settings` attribute concerned (None when the error is not about one).
+    """
+
+    def __init__(self, name: str, message: str, *, field: str | None = None) -> None:
         super().__init__(f"{name}: {message}")
         self.name = name
         self.message = message
-
-
-def _random_replica_id() -> str:
-    return secrets.token_hex(4)
+        self.field = field
 
 
 @dataclass(frozen=True)
-class Settings:
-    """Everything the service reads from its environment (see the module docstring).
+class Opt:
+    """How one setting shows outside Python: flags, help line, the fix a bad value's error states.
 
-    ``http_port`` 0 disables HTTP; ``zenoh_enabled`` False disables Zenoh.
-    ``zenoh_listen`` / ``zenoh_connect`` are tuples of Zenoh endpoints.
-    ``zenoh_direct``: each planner worker opens its own Zenoh session and
-    answers its own key (see :mod:`service.zenoh_server`); the replica keys
-    stay on the I/O process either way. ``zenoh_shm_ref``: a worker also reads
-    a request that a same-host SDK left in shared memory (the query carries
-    only a reference). ``auth_token`` empty = auth off. ``request_timeout_s`` is the service-side
-    cap on one request (queue + plan) when the request carries no deadline.
-    ``work_budget`` scales the per-request planner work limits of :mod:`service.limits`
-    (1 = the documented defaults). ``worker_threads``: threads of each worker's OpenCV and
-    BLAS/OpenMP pools; 0 = the cores this process may use divided by ``workers`` (at least 1).
+    A bool setting's flag stores False when it starts with ``--no-`` and True otherwise; two flags
+    ``--x`` / ``--no-x`` are one on/off switch. ``default`` is the default as a person writes it
+    (markdown), for a default whose Python value does not say it (None, "", a random value).
     """
 
-    http_host: str = "127.0.0.1"
-    http_port: int = 8000
-    zenoh_enabled: bool = True
-    zenoh_mode: str | None = None
-    zenoh_listen: tuple[str, ...] | None = None
-    zenoh_connect: tuple[str, ...] = ()
-    zenoh_config: str = ""
-    zenoh_multicast: bool = False
-    workers: int = 2
-    replica_id: str = ""
-    auth_token: str = ""
-    max_body_bytes: int = 33_554_432
-    log_level: str = "info"
-    log_format: str = "json"
-    request_timeout_s: float = 30.0
-    max_queue: int = 64
-    shutdown_grace_s: float = 20.0
-    event_loop: str = "auto"
-    zenoh_direct: bool = True
-    zenoh_shm_ref: bool = True
-    work_budget: float = 1.0
-    worker_threads: int = 0
+    flags: tuple[str, ...]
+    help: str
+    fix: str
+    default: str | None = None
 
-    def __post_init__(self) -> None:
-        if not self.replica_id:
-            object.__setattr__(self, "replica_id", _random_replica_id())
-        if not _REPLICA_RE.match(self.replica_id):
-            raise SettingsError("GRASP_REPLICA_ID", f"{self.replica_id!r} must be 1-64 chars of [A-Za-z0-9_.-] (it is a key-expression chunk)")
+
+def _bool(value: Any) -> Any:
+    """The env spelling of a bool (0/1/true/false/yes/no/on/off, empty = false); other values pass on."""
+    if isinstance(value, str):
+        v = value.strip().lower()
+        if v in _TRUE or v in _FALSE:
+            return v in _TRUE
+        raise ValueError("not a boolean")
+    return value
+
+
+def _comma_list(value: Any) -> Any:
+    """``"a, b"`` -> ``("a", "b")``, ``""`` -> ``()``; a sequence passes on."""
+    if isinstance(value, str):
+        return tuple(p.strip() for p in value.split(",") if p.strip())
+    return value
+
+
+def _int(value: Any) -> Any:
+    """An env/flag string as Python's ``int`` reads it (so ``"8.0"`` is no port); other values pass on."""
+    return int(value) if isinstance(value, str) else value
+
+
+def _float(value: Any) -> Any:
+    return float(value) if isinstance(value, str) else value
+
+
+def _lower(value: Any) -> Any:
+    return value.strip().lower() if isinstance(value, str) else value
+
+
+def _endpoint(value: str) -> str:
+    if not _ENDPOINT_RE.match(value):
+        raise ValueError("not a Zenoh endpoint")
+    return value
+
+
+def _ip_or_localhost(value: str) -> str:
+    if value != "localhost":
+        ipaddress.ip_address(value)  # ValueError when it is none
+    return value
+
+
+def _existing_file_or_empty(value: str) -> str:
+    if value and not os.path.isfile(value):
+        raise ValueError("no such file")
+    return value
+
+
+Bool = Annotated[bool, BeforeValidator(_bool)]
+Int = Annotated[int, BeforeValidator(_int)]
+Float = Annotated[float, BeforeValidator(_float)]
+Endpoint = Annotated[str, AfterValidator(_endpoint)]
+_ENDPOINTS_FIX = "must be a comma list of Zenoh endpoints such as tcp/127.0.0.1:7447 ('' = none)"
+
+
+class Settings(BaseSettings):
+    """Everything the service reads from its environment (see the module docstring).
+
+    ``http_port`` 0 disables HTTP; ``zenoh_enabled`` False disables Zenoh. ``zenoh_listen`` /
+    ``zenoh_connect`` are tuples of Zenoh endpoints (``zenoh_listen`` None = the default, or the
+    config file's). ``zenoh_direct``: each planner worker opens its own Zenoh session and answers
+    its own key (see :mod:`fuzzygrasp.service.transports.zenoh_server`); the replica keys stay on
+    the I/O process either way. ``zenoh_shm_ref``: a worker also reads a request that a same-host
+    SDK left in shared memory. ``request_timeout_s`` caps one request (queue + plan) that carries
+    no deadline. ``work_budget`` scales the per-request planner work limits of
+    :mod:`fuzzygrasp.service.request.limits`. ``worker_threads`` 0 = usable cores / ``workers``.
+    """
+
+    model_config = SettingsConfigDict(
+        env_prefix="GRASP_", frozen=True, extra="forbid", enable_decoding=False,
+        validate_by_name=True, validate_by_alias=True,
+    )
+
+    http_host: Annotated[str, AfterValidator(_ip_or_localhost), Opt(
+        ("--http-host",), "HTTP bind address", "must be an IP address or localhost, e.g. 127.0.0.1 or 0.0.0.0")] = "127.0.0.1"
+    http_port: Annotated[Int, Field(ge=0, le=65535), Opt(
+        ("--http-port",), "HTTP port; 0 disables HTTP", "must be an integer 0..65535 (0 disables HTTP)")] = 8000
+    zenoh_enabled: Annotated[Bool, Field(validation_alias="GRASP_ZENOH"), Opt(
+        ("--no-zenoh",), "serve over Zenoh (`--no-zenoh`: HTTP only)", "must be 0/1/true/false")] = True
+    zenoh_mode: Annotated[Literal["peer", "client"] | None, Opt(
+        ("--zenoh-mode",), "Zenoh mode; `client` needs `--zenoh-connect`", "must be 'peer' or 'client'",
+        "`peer`, or the config file's")] = None
+    zenoh_listen: Annotated[tuple[Endpoint, ...] | None, BeforeValidator(_comma_list), Opt(
+        ("--zenoh-listen",), "comma list of endpoints to listen on, `''` = none", _ENDPOINTS_FIX,
+        "`tcp/127.0.0.1:7447`, or the config file's")] = None
+    zenoh_connect: Annotated[tuple[Endpoint, ...], BeforeValidator(_comma_list), Opt(
+        ("--zenoh-connect",), "comma list of endpoints/routers to connect to", _ENDPOINTS_FIX, "none")] = ()
+    zenoh_config: Annotated[str, AfterValidator(_existing_file_or_empty), Opt(
+        ("--zenoh-config",), "zenoh json5 config file to start from; the other Zenoh settings override it",
+        "must be the path of an existing zenoh json5 file", "none")] = ""
+    zenoh_multicast: Annotated[Bool, Opt(
+        ("--zenoh-multicast",), "multicast scouting", "must be 0/1/true/false")] = False
+    workers: Annotated[Int, Field(ge=1, le=64), Opt(
+        ("--workers",), "planner worker processes", "must be an integer 1..64")] = 2
+    replica_id: Annotated[str, BeforeValidator(lambda v: v or secrets.token_hex(4)),
+                          Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$"), Opt(
+        ("--replica-id",), "replica id used in Zenoh keys",
+        "must be 1-64 chars of [A-Za-z0-9_.-] (it is a key-expression chunk)", "random 8 hex chars")] = ""
+    auth_token: Annotated[str, Field(repr=False), Opt(
+        ("--auth-token",), "bearer token required on HTTP; prefer the env var (flags show in ps)",
+        "must be a string", "empty = off")] = ""
+    max_body_bytes: Annotated[Int, Field(ge=1024, le=1 << 30), Opt(
+        ("--max-body-bytes",), "request size cap", f"must be an integer 1024..{1 << 30} bytes")] = 33_554_432
+    log_level: Annotated[Literal["debug", "info", "warning", "error", "critical"], BeforeValidator(_lower), Opt(
+        ("--log-level",), "log level", "must be one of debug, info, warning, error, critical")] = "info"
+    log_format: Annotated[Literal["json", "kv"], BeforeValidator(_lower), Opt(
+        ("--log-format",), "log line format on stderr", "must be 'json' or 'kv'")] = "json"
+    request_timeout_s: Annotated[Float, Field(gt=0, le=3600), Opt(
+        ("--request-timeout-s",), "cap on one request (queue + plan) that carries no deadline",
+        "must be in (0, 3600] seconds")] = 30.0
+    max_queue: Annotated[Int, Field(ge=1, le=100_000), Opt(
+        ("--max-queue",), "requests waiting for a worker before new ones are refused", "must be an integer 1..100000")] = 64
+    shutdown_grace_s: Annotated[Float, Field(gt=0, le=3600), Opt(
+        ("--shutdown-grace-s",), "time in-flight requests get on shutdown", "must be in (0, 3600] seconds")] = 20.0
+    event_loop: Annotated[Literal["auto", "asyncio", "uvloop"], BeforeValidator(_lower), Opt(
+        ("--event-loop",), "asyncio event loop; `auto` = uvloop when installed", "must be auto, asyncio or uvloop")] = "auto"
+    zenoh_direct: Annotated[Bool, Opt(
+        ("--zenoh-direct", "--no-zenoh-direct"),
+        "each planner worker also answers Zenoh queries itself on `grasp/v1/replica/<id>/w<i>/plan`; "
+        "off = only through the I/O process and the worker pool", "must be 0/1/true/false")] = True
+    zenoh_shm_ref: Annotated[Bool, Opt(
+        ("--no-zenoh-shm-ref",), "workers read requests a same-host SDK left in shared memory "
+        "(`--no-zenoh-shm-ref`: request bytes only)", "must be 0/1/true/false")] = True
+    work_budget: Annotated[Float, Field(ge=0.01, le=1000), Opt(
+        ("--work-budget",), "scale of the per-request planner work limits, 1 = the documented ones",
+        "must be in 0.01..1000 (1 = the documented limits)")] = 1.0
+    worker_threads: Annotated[Int, Field(ge=0, le=256), Opt(
+        ("--worker-threads",), "threads of each worker's OpenCV/BLAS/OpenMP pools; 0 = usable cores / workers",
+        "must be an integer 0..256 (0 = cores / workers)")] = 0
+
+    def __init__(self, **values: Any) -> None:
         try:
-            ipaddress.ip_address(self.http_host)
-        except ValueError:
-            if self.http_host != "localhost":
-                raise SettingsError("GRASP_HTTP_HOST", f"{self.http_host!r} is not an IP address; use e.g. 127.0.0.1 or 0.0.0.0") from None
-        if not isinstance(self.http_port, int) or not (0 <= self.http_port <= 65535):
-            raise SettingsError("GRASP_HTTP_PORT", f"must be 0..65535 (0 disables HTTP), got {self.http_port!r}")
-        if self.zenoh_mode is not None and self.zenoh_mode not in ("peer", "client"):
-            raise SettingsError("GRASP_ZENOH_MODE", f"must be 'peer' or 'client', got {self.zenoh_mode!r}")
-        for name, eps in (("GRASP_ZENOH_LISTEN", self.zenoh_listen or ()), ("GRASP_ZENOH_CONNECT", self.zenoh_connect)):
-            for ep in eps:
-                if not _ENDPOINT_RE.match(ep):
-                    raise SettingsError(name, f"{ep!r} is not a Zenoh endpoint; write e.g. tcp/127.0.0.1:7447")
+            super().__init__(**values)
+        except ValidationError as exc:
+            raise _settings_error(exc) from None
+
+    @classmethod
+    def settings_customise_sources(
+        cls,
+        settings_cls: type[BaseSettings],
+        init_settings: PydanticBaseSettingsSource,
+        env_settings: PydanticBaseSettingsSource,
+        dotenv_settings: PydanticBaseSettingsSource,
+        file_secret_settings: PydanticBaseSettingsSource,
+    ) -> tuple[PydanticBaseSettingsSource, ...]:
+        """Only the constructor's arguments: the environment is read by :func:`load_settings` alone."""
+        return (init_settings,)
+
+    @model_validator(mode="after")
+    def _client_mode_needs_a_router(self) -> Settings:
         if self.zenoh_enabled and self.zenoh_mode == "client" and not self.zenoh_connect and not self.zenoh_config:
-            raise SettingsError("GRASP_ZENOH_CONNECT", "client mode needs a router to connect to, e.g. tcp/127.0.0.1:7447")
-        if self.zenoh_config and not os.path.isfile(self.zenoh_config):
-            raise SettingsError("GRASP_ZENOH_CONFIG", f"no such file {self.zenoh_config!r}")
-        if not isinstance(self.workers, int) or not (1 <= self.workers <= 64):
-            raise SettingsError("GRASP_WORKERS", f"must be an integer 1..64, got {self.workers!r}")
-        if not isinstance(self.max_body_bytes, int) or not (1024 <= self.max_body_bytes <= 1 << 30):
-            raise SettingsError("GRASP_MAX_BODY_BYTES", f"must be 1024..{1 << 30} bytes, got {self.max_body_bytes!r}")
-        if self.log_level not in _LOG_LEVELS:
-            raise SettingsError("GRASP_LOG_LEVEL", f"must be one of {', '.join(_LOG_LEVELS)}, got {self.log_level!r}")
-        if self.log_format not in ("json", "kv"):
-            raise SettingsError("GRASP_LOG_FORMAT", f"must be 'json' or 'kv', got {self.log_format!r}")
-        for name in ("request_timeout_s", "shutdown_grace_s"):
-            v = getattr(self, name)
-            if not (0 < v <= 3600):
-                raise SettingsError(f"GRASP_{name.upper()}", f"must be in (0, 3600] seconds, got {v!r}")
-        if self.event_loop not in ("auto", "asyncio", "uvloop"):
-            raise SettingsError("GRASP_EVENT_LOOP", f"must be auto, asyncio or uvloop, got {self.event_loop!r}")
-        if not (0.01 <= self.work_budget <= 1000):
-            raise SettingsError("GRASP_WORK_BUDGET", f"must be in 0.01..1000 (1 = the documented limits), got {self.work_budget!r}")
-        if not isinstance(self.worker_threads, int) or not (0 <= self.worker_threads <= 256):
-            raise SettingsError("GRASP_WORKER_THREADS", f"must be an integer 0..256 (0 = cores / workers), got {self.worker_threads!r}")
-        if not (1 <= self.max_queue <= 100_000):
-            raise SettingsError("GRASP_MAX_QUEUE", f"must be 1..100000, got {self.max_queue!r}")
+            raise SettingsError(env_var("zenoh_connect"), "client mode needs a router to connect to, e.g. tcp/127.0.0.1:7447",
+                                field="zenoh_connect")
+        return self
 
     @property
     def http_enabled(self) -> bool:
@@ -156,113 +269,121 @@ class Settings:
         return " ".join(parts)
 
 
-def _split(value: str) -> tuple[str, ...]:
-    return tuple(p.strip() for p in value.split(",") if p.strip())
+def opt_of(name: str) -> Opt:
+    """The :class:`Opt` of setting ``name`` (its flags, help line and fix)."""
+    return next(m for m in Settings.model_fields[name].metadata if isinstance(m, Opt))
 
 
-def _bool(name: str, value: str) -> bool:
-    v = value.strip().lower()
-    if v in ("1", "true", "yes", "on"):
-        return True
-    if v in ("0", "false", "no", "off", ""):
-        return False
-    raise SettingsError(name, f"must be 0/1/true/false, got {value!r}")
+def env_var(name: str) -> str:
+    """The environment variable of setting ``name``: its alias, else ``GRASP_`` + the name (pydantic-settings' rule)."""
+    alias = Settings.model_fields[name].validation_alias
+    return alias if isinstance(alias, str) else Settings.model_config["env_prefix"] + name.upper()
 
 
-def _int(name: str, value: str) -> int:
-    try:
-        return int(value.strip())
-    except ValueError:
-        raise SettingsError(name, f"must be an integer, got {value!r}") from None
+_FIELD_OF = {**{n: n for n in Settings.model_fields}, **{env_var(n): n for n in Settings.model_fields}}
 
 
-def _float(name: str, value: str) -> float:
-    try:
-        return float(value.strip())
-    except ValueError:
-        raise SettingsError(name, f"must be a number, got {value!r}") from None
+def _settings_error(exc: ValidationError) -> Exception:
+    """The first error of a validation as a :class:`SettingsError` naming the env var and the fix."""
+    err = exc.errors(include_url=False)[0]
+    cause = (err.get("ctx") or {}).get("error")
+    if isinstance(cause, SettingsError):
+        return cause
+    if err["type"] == "extra_forbidden":
+        return TypeError(f"Settings() got an unexpected keyword argument {err['loc'][0]!r}")
+    name = _FIELD_OF[str(err["loc"][0])]
+    return SettingsError(env_var(name), f"{opt_of(name).fix}, got {err['input']!r}", field=name)
 
 
-# field -> (env var, parser)
-_ENV: dict[str, tuple[str, object]] = {
-    "http_host": ("GRASP_HTTP_HOST", lambda n, v: v.strip()),
-    "http_port": ("GRASP_HTTP_PORT", _int),
-    "zenoh_enabled": ("GRASP_ZENOH", _bool),
-    "zenoh_mode": ("GRASP_ZENOH_MODE", lambda n, v: v.strip()),
-    "zenoh_listen": ("GRASP_ZENOH_LISTEN", lambda n, v: _split(v)),
-    "zenoh_connect": ("GRASP_ZENOH_CONNECT", lambda n, v: _split(v)),
-    "zenoh_config": ("GRASP_ZENOH_CONFIG", lambda n, v: v.strip()),
-    "zenoh_multicast": ("GRASP_ZENOH_MULTICAST", _bool),
-    "workers": ("GRASP_WORKERS", _int),
-    "replica_id": ("GRASP_REPLICA_ID", lambda n, v: v.strip()),
-    "auth_token": ("GRASP_AUTH_TOKEN", lambda n, v: v.strip()),
-    "max_body_bytes": ("GRASP_MAX_BODY_BYTES", _int),
-    "log_level": ("GRASP_LOG_LEVEL", lambda n, v: v.strip().lower()),
-    "log_format": ("GRASP_LOG_FORMAT", lambda n, v: v.strip().lower()),
-    "request_timeout_s": ("GRASP_REQUEST_TIMEOUT_S", _float),
-    "max_queue": ("GRASP_MAX_QUEUE", _int),
-    "shutdown_grace_s": ("GRASP_SHUTDOWN_GRACE_S", _float),
-    "event_loop": ("GRASP_EVENT_LOOP", lambda n, v: v.strip().lower()),
-    "zenoh_direct": ("GRASP_ZENOH_DIRECT", _bool),
-    "zenoh_shm_ref": ("GRASP_ZENOH_SHM_REF", _bool),
-    "work_budget": ("GRASP_WORK_BUDGET", _float),
-    "worker_threads": ("GRASP_WORKER_THREADS", _int),
-}
+class _EnvSource(EnvSettingsSource):
+    """pydantic-settings' env source over a given mapping: the exact ``GRASP_*`` names only, values stripped."""
+
+    def __init__(self, env: Mapping[str, str]) -> None:
+        self._env = env
+        super().__init__(Settings)
+
+    def _load_env_vars(self) -> Mapping[str, str | None]:  # the source's one hook for where variables come from
+        names = {env_var(n) for n in Settings.model_fields}
+        return {k.lower(): v.strip() for k, v in self._env.items() if k in names}
+
+
+def _is_bool(name: str) -> bool:
+    return Settings.model_fields[name].annotation is bool
+
+
+def _flag_type(name: str) -> tuple[Any, tuple[str, ...] | None]:
+    """argparse ``type`` and ``choices`` of a valued flag: int/float as such, a Literal as choices, the rest a string."""
+    ann = Settings.model_fields[name].annotation
+    if isinstance(ann, types.UnionType) or typing.get_origin(ann) is typing.Union:
+        ann = next(a for a in typing.get_args(ann) if a is not type(None))
+    if typing.get_origin(ann) is Literal:
+        return str, typing.get_args(ann)
+    return (ann if ann in (int, float) else str), None
+
+
+def _default_md(name: str) -> str:
+    """The default as the README writes it: the Opt's text, else the value in env-var spelling."""
+    opt = opt_of(name)
+    if opt.default is not None:
+        return opt.default
+    v = Settings.model_fields[name].default
+    text = ("1" if v else "0") if isinstance(v, bool) else f"{v:g}" if isinstance(v, float) else str(v)
+    return f"`{text}`"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``grasp-service`` command line (every flag overrides its ``GRASP_*`` variable)."""
+    """The ``grasp-service`` command line, generated from :class:`Settings` (each flag overrides its ``GRASP_*`` variable)."""
     p = argparse.ArgumentParser(
         prog="grasp-service",
         description="Grasp-planning service: HTTP (FastAPI) and Zenoh in one process. "
-        "Every flag overrides the GRASP_* environment variable of the same name.",
+        "Precedence: defaults < GRASP_* environment variables < these flags.",
     )
-    a = p.add_argument
-    a("--http-host", dest="http_host", help="HTTP bind address (GRASP_HTTP_HOST, default 127.0.0.1)")
-    a("--http-port", dest="http_port", type=int, help="HTTP port, 0 disables HTTP (GRASP_HTTP_PORT, default 8000)")
-    a("--no-zenoh", dest="zenoh_enabled", action="store_const", const=False, help="disable Zenoh (GRASP_ZENOH=0)")
-    a("--zenoh-mode", dest="zenoh_mode", choices=("peer", "client"), help="Zenoh mode (GRASP_ZENOH_MODE, default peer)")
-    a("--zenoh-listen", dest="zenoh_listen", help="comma list of endpoints, '' = none (GRASP_ZENOH_LISTEN, default tcp/127.0.0.1:7447)")
-    a("--zenoh-connect", dest="zenoh_connect", help="comma list of endpoints/routers (GRASP_ZENOH_CONNECT)")
-    a("--zenoh-config", dest="zenoh_config", help="zenoh json5 config file to start from (GRASP_ZENOH_CONFIG)")
-    a("--zenoh-multicast", dest="zenoh_multicast", action="store_const", const=True, help="enable multicast scouting (off by default)")
-    a("--workers", dest="workers", type=int, help="planner worker processes (GRASP_WORKERS, default 2)")
-    a("--replica-id", dest="replica_id", help="replica id used in Zenoh keys (GRASP_REPLICA_ID, default random)")
-    a("--auth-token", dest="auth_token", help="bearer token required on HTTP, '' = off (GRASP_AUTH_TOKEN; prefer the env var: flags show in ps)")
-    a("--max-body-bytes", dest="max_body_bytes", type=int, help="request size cap (GRASP_MAX_BODY_BYTES, default 32 MiB)")
-    a("--log-level", dest="log_level", choices=_LOG_LEVELS, help="GRASP_LOG_LEVEL, default info")
-    a("--log-format", dest="log_format", choices=("json", "kv"), help="GRASP_LOG_FORMAT, default json")
-    a("--request-timeout-s", dest="request_timeout_s", type=float, help="cap on one request without deadline (default 30)")
-    a("--shutdown-grace-s", dest="shutdown_grace_s", type=float, help="time in-flight requests get on shutdown (default 20)")
-    a("--event-loop", dest="event_loop", choices=("auto", "asyncio", "uvloop"),
-      help="auto = uvloop when installed (GRASP_EVENT_LOOP)")
-    a("--zenoh-direct", dest="zenoh_direct", action="store_const", const=True,
-      help="each planner worker also serves Zenoh queries itself on grasp/v1/replica/<id>/w<i>/plan (GRASP_ZENOH_DIRECT, default on)")
-    a("--no-zenoh-direct", dest="zenoh_direct", action="store_const", const=False,
-      help="Zenoh queries go only through the replica's I/O process and the worker pool (GRASP_ZENOH_DIRECT=0)")
-    a("--no-zenoh-shm-ref", dest="zenoh_shm_ref", action="store_const", const=False,
-      help="workers refuse same-host shared-memory references and take only request bytes (GRASP_ZENOH_SHM_REF=0)")
-    a("--work-budget", dest="work_budget", type=float,
-      help="scale of the per-request planner work limits, 1 = documented (GRASP_WORK_BUDGET)")
-    a("--worker-threads", dest="worker_threads", type=int,
-      help="threads per worker's OpenCV/BLAS pools, 0 = cores / workers (GRASP_WORKER_THREADS)")
+    for name in Settings.model_fields:
+        opt = opt_of(name)
+        text = f"{opt.help} [{env_var(name)}; default {_default_md(name)}]".replace("`", "").replace("%", "%%")
+        if _is_bool(name) and len(opt.flags) == 2:
+            p.add_argument(opt.flags[0], dest=name, action=argparse.BooleanOptionalAction, help=text)
+        elif _is_bool(name):
+            p.add_argument(opt.flags[0], dest=name, action="store_const", const=not opt.flags[0].startswith("--no-"), help=text)
+        else:
+            kind, choices = _flag_type(name)
+            p.add_argument(*opt.flags, dest=name, type=kind, choices=choices, help=text)
     return p
 
 
 def load_settings(argv: Sequence[str] | None = None, env: Mapping[str, str] | None = None) -> Settings:
-    """Defaults, then ``GRASP_*`` from ``env`` (default ``os.environ``), then flags from ``argv``."""
-    env = os.environ if env is None else env
-    values: dict[str, object] = {}
-    for fname, (var, parse) in _ENV.items():
-        if var in env:
-            values[fname] = parse(var, env[var])  # type: ignore[operator]
+    """Defaults, then ``GRASP_*`` from ``env`` (default ``os.environ``), then flags from ``argv`` (None = no flags)."""
+    from_env = {_FIELD_OF[k]: v for k, v in _EnvSource(os.environ if env is None else env)().items()}
+    from_flags: dict[str, Any] = {}
     if argv is not None:
-        ns = build_parser().parse_args(list(argv))
-        for f in fields(Settings):
-            v = getattr(ns, f.name, None)
-            if v is None:
-                continue
-            if f.name in ("zenoh_listen", "zenoh_connect"):
-                v = _split(v)
-            values[f.name] = v
-    return Settings(**values)  # type: ignore[arg-type]
+        from_flags = {k: v for k, v in vars(build_parser().parse_args(list(argv))).items() if v is not None}
+    try:
+        return Settings(**{**from_env, **from_flags})
+    except SettingsError as exc:
+        if exc.field not in from_flags:
+            raise
+        flag = opt_of(exc.field).flags[0]
+        raise SettingsError(exc.name, f"{exc.message} (from {flag})", field=exc.field) from None
+
+
+def settings_table_markdown() -> str:
+    """The README's settings table: one row per setting, generated from :class:`Settings`."""
+    rows = ["| env var | flag | default | meaning |", "|---|---|---|---|"]
+    for name in Settings.model_fields:
+        opt = opt_of(name)
+        flags = " / ".join(f"`{f}`" for f in opt.flags)
+        rows.append(f"| `{env_var(name)}` | {flags} | {_default_md(name)} | {opt.help.replace('|', '&#124;')} |")
+    return "\n".join(rows) + "\n"
+
+
+def _main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m fuzzygrasp.service.runtime.settings",
+                                 description="Print the settings of grasp-service, generated from the Settings class.")
+    ap.add_argument("--markdown", action="store_true", help="the README's settings table (default: grasp-service --help)")
+    a = ap.parse_args(argv)
+    sys.stdout.write(settings_table_markdown() if a.markdown else build_parser().format_help())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main())
