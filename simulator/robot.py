@@ -1,28 +1,29 @@
-"""Baxter's left arm: inverse kinematics, joint position servos and the gripper.
+"""Baxter's left arm: inverse kinematics (simulator/ik.py), joint position servos and the gripper.
 
-IK is damped least squares on MuJoCo's site Jacobian of the gripper's ``grip_site`` (the point
-midway between the finger pads' bases, on the approach axis), over the 7 left-arm joints, on a
-scratch ``MjData`` so the simulation is never disturbed. Decisions:
-
-* Success = position error <= ``IK_POS_TOL_M`` (0.5 mm, well inside the 2 mm requirement) and
-  orientation error <= ``IK_ROT_TOL_RAD`` (0.5 deg), within joint limits (q is clamped every step).
-* Several seeds are tried (the current pose, a "ready" pose over the table, then seeded random
-  poses); the solution nearest the current pose wins. A target that no seed reaches returns an
-  :class:`IKResult` with ``ok=False`` and the residuals; :func:`solve_or_raise` raises
-  :class:`IKError` instead.
-* Top-down grasps: the approach axis (gripper z) points down, the closing direction is a
-  horizontal unit vector; the gripper is symmetric, so both signs of the closing direction are
-  tried (:func:`solve_topdown`).
+IK tries several seeds (the current pose, ``LEFT_READY``, then seeded random poses) and keeps the
+converged solution nearest the reference pose; a target no seed reaches returns an
+:class:`IKResult` with ``ok=False`` and the residuals (:meth:`Arm.solve_or_raise` raises
+:class:`IKError`). Top-down grasps try both signs of the closing direction: the gripper is
+symmetric.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
 import mujoco
 import numpy as np
 
+from fuzzygrasp.simulator.ik import (
+    IK_POS_TOL_M,
+    IK_ROT_TOL_RAD,
+    LEFT_READY,
+    SELF_CLEARANCE_M,
+    ArmIK,
+    IKError,
+    IKResult,
+    rotation_topdown,
+)
 from fuzzygrasp.simulator.world import (
     CLOSE_OVERDRIVE_M,
     EEF_SITE,
@@ -34,57 +35,7 @@ from fuzzygrasp.simulator.world import (
     World,
 )
 
-IK_POS_TOL_M = 5e-4
-IK_ROT_TOL_RAD = np.deg2rad(0.5)
-#: A solution whose left arm comes nearer than this to the rest of the robot is rejected.
-SELF_CLEARANCE_M = 0.005
-#: A joint configuration of the left arm with the gripper over the table (IK seed).
-LEFT_READY = (0.05, -0.55, -1.3, 1.6, 0.6, 1.25, -0.3)
-
-
-class IKError(RuntimeError):
-    """No joint configuration reaches the target pose (see ``.result``)."""
-
-    def __init__(self, result: "IKResult") -> None:
-        self.result = result
-        super().__init__(result.message)
-
-
-@dataclass(frozen=True)
-class IKResult:
-    ok: bool
-    q: np.ndarray  # 7 left-arm joint angles (rad), best found even when not ok
-    pos_err_m: float
-    rot_err_rad: float
-    iterations: int
-    message: str
-
-
-def rotation_topdown(closing_dir_base: np.ndarray) -> np.ndarray:
-    """Rotation (columns = grip-site axes in the base frame) of a top-down gripper.
-
-    The grip site's z axis is the approach (down); its x axis is the closing direction
-    (the Rethink gripper's fingers slide along -x of ``grip_site``)."""
-    c = np.asarray(closing_dir_base, float).copy()
-    c[2] = 0.0
-    n = np.linalg.norm(c)
-    if n < 1e-9:
-        raise ValueError("closing_dir_base: must have a horizontal component for a top-down grasp")
-    c /= n
-    z = np.array([0.0, 0.0, -1.0])
-    y = np.cross(z, c)
-    return np.column_stack([c, y, z])
-
-
-def _rot_error(R: np.ndarray, R_target: np.ndarray) -> np.ndarray:
-    """Axis-angle vector (base frame) rotating R onto R_target."""
-    q = np.zeros(4)
-    q_t = np.zeros(4)
-    mujoco.mju_mat2Quat(q, R.reshape(-1))
-    mujoco.mju_mat2Quat(q_t, R_target.reshape(-1))
-    err = np.zeros(3)
-    mujoco.mju_subQuat(err, q_t, q)  # in the frame of q: rotate into the base frame
-    return R @ err
+__all__ = ["IK_POS_TOL_M", "IK_ROT_TOL_RAD", "LEFT_READY", "Arm", "IKError", "IKResult", "rotation_topdown"]
 
 
 class Arm:
@@ -94,18 +45,16 @@ class Arm:
         self.world = world
         m = world.model
         self._scratch = mujoco.MjData(m)
+        self.ik = ArmIK(m)
         self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in LEFT_ARM_JOINTS])
-        self.dadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in LEFT_ARM_JOINTS])
         self.act = np.array([m.actuator("pos_" + n).id for n in LEFT_ARM_JOINTS])
-        self.lo = np.array([m.jnt_range[m.joint(n).id][0] for n in LEFT_ARM_JOINTS])
-        self.hi = np.array([m.jnt_range[m.joint(n).id][1] for n in LEFT_ARM_JOINTS])
+        self.lo, self.hi = self.ik.lo, self.ik.hi
         self.site = m.site(EEF_SITE).id
         self.grip_act = (m.actuator(GRIPPER_PREFIX + "gripper_l_finger_joint").id,
                          m.actuator(GRIPPER_PREFIX + "gripper_r_finger_joint").id)
         self.finger_qadr = (m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "l_finger_joint").id],
                             m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "r_finger_joint").id])
         self._rng = np.random.default_rng(seed)
-        self.q_rest = np.array(LEFT_READY)
         names = [m.body(b).name for b in range(m.nbody)]
         self._left_body = np.array([n.startswith(ROBOT_PREFIX + "left_") or n.startswith(GRIPPER_PREFIX) for n in names])
         self._robot_body = np.array([n.startswith(ROBOT_PREFIX) for n in names])
@@ -142,43 +91,19 @@ class Arm:
         return d.site_xpos[self.site].copy(), d.site_xmat[self.site].reshape(3, 3).copy()
 
     def _solve_from(self, q0: np.ndarray, p_t: np.ndarray, R_t: np.ndarray, iters: int) -> IKResult:
-        m, d = self.world.model, self._scratch
-        d.qpos[:] = self.world.data.qpos
-        q = np.clip(q0.astype(float), self.lo, self.hi)
-        jacp = np.zeros((3, m.nv))
-        jacr = np.zeros((3, m.nv))
-        pe = re = np.inf
-        collided = ""
-        for it in range(1, iters + 1):
-            d.qpos[self.qadr] = q
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            p = d.site_xpos[self.site]
-            R = d.site_xmat[self.site].reshape(3, 3)
-            e_p = p_t - p
-            e_r = _rot_error(R, R_t)
-            pe, re = float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r))
-            if pe <= IK_POS_TOL_M and re <= IK_ROT_TOL_RAD:
-                hit = self.self_collision(q)
-                if not hit:
-                    return IKResult(True, q.copy(), pe, re, it, "ok")
-                collided = hit  # keep going: the null-space pull may leave the collision
-            mujoco.mj_jacSite(m, d, jacp, jacr, self.site)
-            J = np.vstack([jacp[:, self.dadr], jacr[:, self.dadr]])
-            e = np.concatenate([e_p, 0.5 * e_r])
-            lam = 0.02 if pe > 0.01 else 0.005
-            J_pinv = J.T @ np.linalg.inv(J @ J.T + lam * lam * np.eye(6))
-            dq = J_pinv @ e
-            # Null-space pull toward the ready posture (elbow up and out, clear of the torso).
-            dq += (np.eye(7) - J_pinv @ J) @ (0.1 * (self.q_rest - q))
-            norm = np.linalg.norm(dq)
-            if norm > 0.3:
-                dq *= 0.3 / norm
-            q = np.clip(q + dq, self.lo, self.hi)
-        if collided and pe <= IK_POS_TOL_M and re <= IK_ROT_TOL_RAD:
-            return IKResult(False, q.copy(), pe, re, iters, f"only self-colliding solutions ({collided})")
-        return IKResult(False, q.copy(), pe, re, iters,
-                        f"IK did not converge: position error {pe * 1000:.1f} mm, rotation error {np.rad2deg(re):.1f} deg")
+        r = self.ik.run(self.world.data.qpos, np.clip(np.asarray(q0, float), self.lo, self.hi), p_t, R_t, iters)
+        if r.converged:
+            if r.table_violation:
+                return IKResult(False, r.q, r.pos_err_m, r.rot_err_rad, r.iterations,
+                                f"only solutions too near the table ({r.table_violation})")
+            hit = self.self_collision(r.q)
+            if hit:
+                return IKResult(False, r.q, r.pos_err_m, r.rot_err_rad, r.iterations,
+                                f"only self-colliding solutions ({hit})")
+            return IKResult(True, r.q, r.pos_err_m, r.rot_err_rad, r.iterations, "ok")
+        return IKResult(False, r.q, r.pos_err_m, r.rot_err_rad, r.iterations,
+                        f"IK did not converge: position error {r.pos_err_m * 1000:.1f} mm, "
+                        f"rotation error {np.rad2deg(r.rot_err_rad):.1f} deg")
 
     def solve(self, p_target: np.ndarray, R_target: np.ndarray, q_seed: np.ndarray | None = None,
               n_random: int = 6, iters: int = 150) -> IKResult:
@@ -186,6 +111,10 @@ class Arm:
         p_target = np.asarray(p_target, float)
         if p_target.shape != (3,) or not np.all(np.isfinite(p_target)):
             raise ValueError("p_target: must be a finite 3-vector (m, base frame)")
+        R_target = np.asarray(R_target, float)
+        if (R_target.shape != (3, 3) or not np.all(np.isfinite(R_target))
+                or not np.allclose(R_target.T @ R_target, np.eye(3), atol=1e-6) or np.linalg.det(R_target) < 0):
+            raise ValueError("R_target: must be a 3x3 rotation matrix (base frame)")
         q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
         seeds = [q_ref, np.array(LEFT_READY)]
         seeds += [self._rng.uniform(self.lo * 0.8, self.hi * 0.8) for _ in range(n_random)]
