@@ -36,7 +36,7 @@ from fuzzygrasp.client.schema import (
 )
 
 from fuzzygrasp.service.request.convert import ServiceError, error_from_exception, request_to_planner, result_to_response
-from fuzzygrasp.service.runtime.pool import WorkerReply
+from fuzzygrasp.service.runtime.protocol import WorkerReply
 
 __all__ = ["handle", "warm_up", "plan_bytes", "release"]
 

@@ -1,76 +1,32 @@
-"""Planner worker processes, fed through a shared-memory slot per worker.
+"""The worker pool, in the I/O process: planner processes behind one bounded FIFO queue.
 
-Decided here (measured, see the README's benchmark section):
+Decided here:
 
-* The transports (uvicorn's event loop, Zenoh's callback threads) live in the
-  main process and do only I/O. Everything CPU-bound -- decoding the wire
-  bytes, base64, PNG/TIFF, conversion, planning, encoding the response --
-  runs in ``workers`` separate processes, so both cores plan in parallel and
-  the GIL of the main process never holds up another request.
-* Each worker owns one :class:`multiprocessing.shared_memory.SharedMemory`
-  slot. The dispatcher copies the *encoded request bytes* into the slot of an
-  idle worker (one ``memcpy``, ~0.1 ms for a 2 MB binary 640×480 frame) and
-  sends a tiny control message over a pipe; the worker decodes straight from
-  the slot (zero-copy ``np.frombuffer`` views for raw encodings). Pickling the
-  frames through a ``ProcessPoolExecutor`` instead cost ~1 ms per request plus
-  a second copy on the far side. Requests bigger than the slot (rare, up to
-  ``max_body_bytes``) travel inline over the pipe instead -- slower, not lost.
-* One job per worker at a time, a central FIFO queue in the dispatcher: a
-  slow request never sits in front of a quick one on a busy worker while the
-  other worker idles. The queue is bounded (``max_queue``); beyond it requests
-  are refused with ``unavailable`` instead of piling up past their deadlines.
-* A worker that dies (segfault in a native library, OOM kill) fails only its
-  in-flight job with ``internal`` and is restarted; the service keeps serving.
-* A watchdog kills a worker whose job runs past ``job_timeout_s`` (the
-  service's ``request_timeout_s``): parameters such as ``n_points``/``k_max``/
-  ``em_max_iters`` can ask for minutes of EM (measured: 35 s for one 640×480
-  request), so without it a few requests could occupy every worker. The job
-  fails with ``deadline_exceeded``, the worker is restarted (~1-2 s).
-* Shutdown: :meth:`WorkerPool.close` refuses new jobs (``unavailable``), lets
-  queued and in-flight ones finish within the grace period, then stops the
-  workers and unlinks the shared memory.
-
-* Thread pools (measured: two workers with OpenCV's and OpenBLAS's pools at
-  their machine-wide default planned 2.3-3.5x slower each than one, and
-  served fewer requests per second than one worker): each worker runs every
-  pool at ``threads`` threads (default: usable cores // workers, at least 1).
-  The ``*_NUM_THREADS`` variables are set in the environment the worker is
-  spawned with, so the libraries size their pools when they load; the worker
-  then applies :func:`cv2.setNumThreads` and ``threadpoolctl`` and reports the
-  sizes it runs at (:attr:`WorkerPool.pool_sizes`).
-
-* glibc's allocator is told to keep freed memory (:func:`tune_malloc`, in
-  the workers and in the I/O process): by default every array above 128 KB
-  is a fresh ``mmap`` and every free a ``munmap``, so each request paid
-  ~130k page faults and ~1.2 ms just freeing the planner's arrays of a
-  640×480 no-background frame (measured; with the tuning: ~14k faults per
-  warm-up, ~0.02 ms to free, the same peak RSS). In the I/O process it keeps
-  the multi-MB buffers of received requests warm. Reusing memory, not
-  holding more: the peak is the largest request's working set.
-* A worker sends its reply *before* the request's memory is released (the
-  views into the slot, the planner's arrays), so that freeing never delays
-  an answer.
-
-* With ``--zenoh-direct`` (the default) each worker also serves its own
-  Zenoh key (:class:`service.zenoh_server.WorkerZenoh`) on a thread of its
-  own. A :class:`_Gate` keeps it to one job at a time whichever way the job
-  came: a pool job that finds the worker taken by a direct query is sent
-  back (``bounce``) and goes to another worker or the head of the queue; a
-  direct query that finds it busy is refused at once. The worker reports
-  ``dbusy``/``ddone`` over its pipe so that the pool's idle list, the
-  in-flight count, the metrics, shutdown and the watchdog cover direct
-  queries too (the worker answers a runaway direct query with
-  ``deadline_exceeded`` itself and exits; the pool restarts it).
-  Earlier this was rejected because Zenoh routes a query on a key several
-  queryables match to one of them (``complete``) or to all (not complete,
-  and the client then waits for every one); hence one key per worker, with
-  the client choosing among them (:mod:`client._zenoh`).
+* The transports do only I/O; everything CPU-bound (decoding, planning,
+  encoding) runs in ``workers`` processes (:mod:`.worker`), so the cores
+  plan in parallel and the I/O process's GIL never holds up a request.
+* Each worker owns a shared-memory slot: a request's bytes are copied into
+  an idle worker's slot and the pipe carries only a :class:`~.protocol.Job`;
+  a request bigger than the slot travels inline over the pipe (slower, not lost).
+* One job per worker at a time, fed from one FIFO queue: a slow request
+  never waits on a busy worker while another idles. Past ``max_queue``
+  queued requests, :class:`PoolUnavailable` instead of work past its deadline.
+* A worker that dies fails only its in-flight job and is restarted; a
+  watchdog kills one whose job runs past ``job_timeout_s`` (:class:`JobTimeout`).
+* Each worker's thread pools get ``threads`` threads (default: usable cores
+  // workers), set in the environment it is spawned with.
+* :meth:`WorkerPool.close` refuses new jobs, lets queued and in-flight ones
+  finish within the grace period, stops the workers, unlinks the slots.
+* Workers that serve their own Zenoh key (:meth:`WorkerPool.enable_direct`)
+  report each direct query, so the idle list, the in-flight count, the
+  metrics, shutdown and the watchdog cover those too.
+* The worker is spawned by name (:data:`WORKER_MAIN`): this module never
+  imports the worker's code, the two share only :mod:`.protocol`.
 """
 
 from __future__ import annotations
 
-import gc
-import importlib
+import dataclasses
 import itertools
 import logging
 import multiprocessing as mp
@@ -78,19 +34,49 @@ import os
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from multiprocessing.shared_memory import SharedMemory
-from typing import Any, Callable
+from typing import Any
 
 from fuzzygrasp.service.runtime.log import log_event
+from fuzzygrasp.service.runtime.malloc import tune_malloc
+from fuzzygrasp.service.runtime.protocol import (
+    Bounce,
+    Closing,
+    DirectBusy,
+    DirectDone,
+    DirectFailed,
+    DirectReady,
+    DirectTimeout,
+    Done,
+    Job,
+    Ready,
+    ServeDirect,
+    Stop,
+    ToWorker,
+    WorkerReply,
+    decode,
+    encode,
+    resolve,
+)
 
-__all__ = ["WorkerReply", "WorkerPool", "PoolUnavailable", "JobTimeout", "DEFAULT_HANDLER"]
+__all__ = [
+    "DEFAULT_HANDLER",
+    "WORKER_MAIN",
+    "JobTimeout",
+    "PoolUnavailable",
+    "WorkerPool",
+    "default_threads",
+    "usable_cores",
+]
 
 log = logging.getLogger("service.workers")
 
 DEFAULT_HANDLER = "fuzzygrasp.service.request.handler:handle"
+WORKER_MAIN = "fuzzygrasp.service.runtime.worker:main"  # (index, shm_name, conn, handler_spec, context)
 DEFAULT_SLOT_BYTES = 8 * 1024 * 1024  # a 1280×720 rgb8+32FC1 request is ~6.5 MB
 # the variables native thread pools read when their library loads (OpenMP: OpenCV, Open3D; the BLAS)
 THREAD_ENV_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
@@ -109,46 +95,6 @@ def usable_cores() -> int:
 def default_threads(workers: int) -> int:
     """Threads per worker's pools when not set: the usable cores shared out, at least 1."""
     return max(1, usable_cores() // max(1, workers))
-
-
-def _limit_pools(threads: int) -> dict[str, Any]:
-    """In a worker: run OpenCV's and the BLAS/OpenMP pools at ``threads``; return the sizes in effect."""
-    sizes: dict[str, Any] = {}
-    try:
-        import cv2
-
-        cv2.setNumThreads(threads)
-        sizes["opencv"] = cv2.getNumThreads()
-    except ImportError:  # a handler without the planner
-        pass
-    try:
-        from threadpoolctl import threadpool_info, threadpool_limits
-
-        threadpool_limits(threads)
-        for info in threadpool_info():
-            sizes[f"{info.get('user_api')}:{info.get('internal_api')}"] = info.get("num_threads")
-    except ImportError:  # pragma: no cover - threadpoolctl is a service dependency
-        pass
-    return sizes
-
-
-@dataclass(frozen=True)
-class WorkerReply:
-    """What a worker returns for one request (already encoded for the wire).
-
-    ``ok``: body is an encoded PlanResponse (else an encoded ErrorInfo, JSON).
-    ``code``: "ok" or the ErrorInfo code. ``timings_ms``: stage -> ms
-    (decode, the planner's stages, encode, queue).
-    """
-
-    ok: bool
-    body: bytes
-    content_type: str
-    code: str
-    request_id: str = ""
-    message: str = ""
-    timings_ms: dict[str, float] = field(default_factory=dict)
-    worker: int = -1
 
 
 class JobTimeout(Exception):
@@ -189,132 +135,8 @@ class _Job:
     dispatched: float = 0.0
 
 
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc mallopt parameters
-MMAP_THRESHOLD_BYTES = 32 * 1024 * 1024  # glibc's ceiling for this setting on 64-bit
-TRIM_THRESHOLD_BYTES = 256 * 1024 * 1024
-
-
-def tune_malloc() -> bool:
-    """Make glibc reuse freed blocks up to 32 MiB instead of unmapping them (True if applied).
-
-    A no-op (False) off glibc. Process-wide: call it only in service processes.
-    """
-    import ctypes
-    import ctypes.util
-    import platform
-
-    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
-        return False
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        ok = libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES) == 1
-        return libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES) == 1 and ok
-    except (OSError, AttributeError):
-        return False
-
-
-def _resolve(spec: str) -> Callable[..., WorkerReply]:
-    mod, _, name = spec.partition(":")
-    return getattr(importlib.import_module(mod), name)
-
-
-class _Gate:
-    """One job at a time in a worker, whether it came from the pool's pipe or from its own Zenoh key."""
-
-    def __init__(self) -> None:
-        self.lock = threading.Lock()
-        self.busy = False
-
-
-def _worker_main(index: int, shm_name: str, conn: Connection, handler_spec: str, context: dict[str, Any]) -> None:
-    """Body of one worker process: warm up, then serve jobs until told to stop."""
-    import signal
-
-    # The parent handles SIGINT/SIGTERM and stops us in order; a Ctrl-C sent to
-    # the process group must not kill a worker in the middle of a request.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    tune_malloc()
-    threads = int(context.get("threads", 1))
-    # The resource tracker is shared with the parent (spawn hands it down), so
-    # attaching here adds nothing to unlink: the parent owns and unlinks the slot.
-    shm = SharedMemory(name=shm_name, create=False)
-    handler = _resolve(handler_spec)
-    module = importlib.import_module(handler_spec.partition(":")[0])
-    warm = getattr(module, "warm_up", None)
-    release = getattr(module, "release", None)  # frees the last request's memory, after its reply is sent
-    if warm is not None:
-        warm(context)
-    pools = _limit_pools(threads)  # after warm-up: every library whose pool matters is loaded
-    # Everything imported and warmed so far lives as long as the process: out of the collector's
-    # sight, a full collection walks only what requests allocate (not OpenCV's, Open3D's and
-    # numpy's module objects), so none lands as a multi-ms pause between a plan and its reply.
-    gc.collect()
-    gc.freeze()
-    send_lock = threading.Lock()
-
-    def send(msg: tuple) -> None:
-        with send_lock:
-            conn.send(msg)
-
-    gate = _Gate()
-    direct: Any = None
-    send(("ready", index, os.getpid(), pools))
-    while True:
-        try:
-            msg = conn.recv()
-        except (EOFError, OSError):
-            break
-        if msg[0] == "stop":
-            break
-        if msg[0] == "direct":  # open this worker's own Zenoh session (the I/O process's is up by now)
-            try:
-                from fuzzygrasp.service.transports.zenoh_server import WorkerZenoh
-
-                direct = WorkerZenoh(msg[1], index, gate, send, handler, release, context, msg[2])
-                direct.start()
-                send(("direct_ready", direct.key))
-            except Exception as exc:  # the pool path still serves; say why once
-                direct = None
-                send(("direct_failed", repr(exc)))
-            continue
-        if msg[0] == "closing":
-            if direct is not None:
-                direct.withdraw()
-            continue
-        _, job_id, nbytes, inline, content_type, want_binary, queued_ms = msg
-        with gate.lock:
-            bounce = gate.busy
-            gate.busy = True
-
-        if bounce:  # taken by a direct query a moment ago: the pool gives the job to someone else
-            send(("bounce", job_id))
-            continue
-        view = shm.buf[:nbytes] if inline is None else memoryview(inline)
-        reply = None
-        try:
-            reply = handler(view, content_type, want_binary, context, queued_ms)
-        finally:
-            # Idle again in the same breath as "done": sending first and opening the
-            # gate after lost races (measured: this process descheduled > 1 ms after the
-            # write while the client already had its answer and sent the next query).
-            with gate.lock:
-                gate.busy = False
-                if reply is not None:
-                    send(("done", job_id, reply))
-            if release is not None:
-                release()
-            view.release()
-    if direct is not None:
-        direct.close()
-    try:
-        shm.close()
-    except BufferError:
-        pass
-
-
 class _Worker:
-    def __init__(self, pool: "WorkerPool", index: int) -> None:
+    def __init__(self, pool: WorkerPool, index: int) -> None:
         self.pool = pool
         self.index = index
         self.shm = SharedMemory(create=True, size=pool.slot_bytes)
@@ -330,9 +152,9 @@ class _Worker:
         self.watchdog_kill = False
         self.direct_since: float | None = None  # planning a query from its own Zenoh key since (perf_counter)
         self.direct_seq = 0  # the latest direct query it reported busy with
-        self.direct_done_seq = 0  # the latest one it reported answered ("ddone" may overtake "dbusy")
+        self.direct_done_seq = 0  # the latest one it reported answered (DirectDone may overtake DirectBusy)
         self.direct_key = ""
-        self.send_lock = threading.Lock()  # jobs, "direct" and "closing" are sent from different threads
+        self.send_lock = threading.Lock()  # jobs, ServeDirect and Closing are sent from different threads
         self.pools: dict[str, Any] = {}  # the thread-pool sizes the worker reported when ready
 
     def start(self) -> None:
@@ -341,9 +163,8 @@ class _Worker:
         The slot's name is unlinked as soon as the worker reports ready, i.e.
         has mapped it: the memory lives on while the two mappings do, and a
         service killed with SIGKILL (no ``close``, no resource tracker) leaves
-        nothing in /dev/shm. Before this, every killed service left its slots
-        behind (139 x 8 MB names on the dev box after two days of tests). A
-        restarted worker needs a name to attach to, so it gets a new slot.
+        nothing in /dev/shm. A restarted worker needs a name to attach to, so
+        it gets a new slot.
         """
         if self.shm_unlinked:
             old = self.shm
@@ -358,7 +179,7 @@ class _Worker:
         self.ready.clear()
         self.failed = False
         self.proc = self.pool._ctx.Process(
-            target=_worker_main,
+            target=resolve(WORKER_MAIN),
             args=(self.index, self.shm.name, child, self.pool.handler_spec, self.pool.context),
             name=f"grasp-worker-{self.index}",
             daemon=True,
@@ -383,42 +204,43 @@ class _Worker:
         assert conn is not None
         while True:
             try:
-                msg = conn.recv()
+                msg = decode(conn.recv())
             except (EOFError, OSError):
                 self.pool._worker_died(self)
                 return
-            kind = msg[0]
-            if kind == "ready":
-                self._unlink_slot()  # the worker has mapped it: the name is no longer needed (see start)
-                self.pid = msg[2]
-                self.pools = msg[3]
-                self.direct_since, self.direct_key, self.direct_seq, self.direct_done_seq = None, "", 0, 0
-                if self.pool._direct is not None:
-                    self.send(("direct", *self.pool._direct))
-                self.ready.set()
-                self.pool._worker_idle(self)
-            elif kind == "done":
-                self.pool._job_done(self, msg[1], msg[2])
-            elif kind == "dbusy":
-                self.pool._direct_busy(self, msg[1], msg[2])
-            elif kind == "ddone":
-                self.pool._direct_done(self, *msg[1:])
-            elif kind == "bounce":
-                self.pool._bounce(self, msg[1])
-            elif kind == "dtimeout":
-                self.watchdog_kill = True
-                self.pool.timeouts += 1
-            elif kind == "direct_ready":
-                self.direct_key = msg[1]
-            elif kind == "direct_failed":
-                log_event(log, logging.WARNING, "worker could not serve zenoh directly; the pool path still serves",
-                          worker=self.index, error=msg[1])
+            match msg:
+                case Done():
+                    self.pool._job_done(self, msg.job_id, msg.reply)
+                case DirectBusy():
+                    self.pool._direct_busy(self, msg.started_s, msg.seq)
+                case DirectDone():
+                    self.pool._direct_done(self, msg.seq, msg.code, msg.elapsed_s, msg.timings_ms, msg.request_id)
+                case Bounce():
+                    self.pool._bounce(self, msg.job_id)
+                case Ready():
+                    self._unlink_slot()  # the worker has mapped it: the name is no longer needed (see start)
+                    self.pid = msg.pid
+                    self.pools = msg.pools
+                    self.direct_since, self.direct_key, self.direct_seq, self.direct_done_seq = None, "", 0, 0
+                    if self.pool._direct is not None:
+                        self.send(self.pool._direct)
+                    self.ready.set()
+                    self.pool._worker_idle(self)
+                case DirectTimeout():
+                    self.watchdog_kill = True
+                    self.pool.timeouts += 1
+                case DirectReady():
+                    self.direct_key = msg.key
+                case DirectFailed():
+                    log_event(log, logging.WARNING, "worker could not serve zenoh directly; the pool path still serves",
+                              worker=self.index, error=msg.error)
 
-    def send(self, msg: tuple) -> None:
+    def send(self, msg: ToWorker) -> None:
         try:
             if self.conn is not None:
+                wire = encode(msg)
                 with self.send_lock:
-                    self.conn.send(msg)
+                    self.conn.send(wire)
         except (OSError, BrokenPipeError, ValueError):
             pass
 
@@ -440,13 +262,14 @@ class _Worker:
         else:
             inline = b"".join(job.payload) if isinstance(job.payload, list) else bytes(job.payload)
         assert self.conn is not None
+        wire = encode(Job(job.job_id, n, inline, job.content_type, job.want_binary, queued_ms))
         with self.send_lock:
-            self.conn.send(("job", job.job_id, n, inline, job.content_type, job.want_binary, queued_ms))
+            self.conn.send(wire)
 
     def stop(self, timeout: float) -> None:
         try:
             if self.conn is not None:
-                self.conn.send(("stop",))
+                self.conn.send(encode(Stop()))
         except (OSError, BrokenPipeError):
             pass
         if self.proc is not None:
@@ -526,7 +349,7 @@ class WorkerPool:
         # Direct Zenoh queries (see enable_direct): on_direct("start", t0) / on_direct("done", code, seconds,
         # timings_ms, request_id), called on a reader thread -- metrics of the requests the pool never saw.
         self.on_direct: Callable[..., None] | None = None
-        self._direct: tuple[Any, float] | None = None
+        self._direct: ServeDirect | None = None  # what every worker is sent once ready (see enable_direct)
         self._watchdog = threading.Thread(target=self._watch, name="grasp-worker-watchdog", daemon=True)
 
     # ----------------------------------------------------------------- life
@@ -557,15 +380,15 @@ class WorkerPool:
             return len(self._pending) + sum(1 for w in self._workers if w.job is not None or w.direct_since is not None)
 
     def enable_direct(self, settings: Any) -> None:
-        """Let every worker (and every restarted one) serve its own Zenoh key (:class:`service.zenoh_server.WorkerZenoh`).
+        """Let every worker (and every restarted one) serve its own Zenoh key (:mod:`.worker_zenoh`).
 
         Call it once the I/O process's Zenoh session is up: a worker's session
         connects to it so that clients learn the worker's locator by gossip.
         """
-        self._direct = (settings, self.job_timeout_s)
+        self._direct = ServeDirect(settings, self.job_timeout_s)
         for w in self._workers:
             if w.ready.is_set():
-                w.send(("direct", *self._direct))
+                w.send(self._direct)
 
     def direct_keys(self) -> list[str]:
         """The Zenoh keys the workers serve themselves now (empty until their sessions are up)."""
@@ -584,7 +407,7 @@ class WorkerPool:
         with self._lock:
             self._closing = True
         for w in self._workers:
-            w.send(("closing",))  # a worker's own Zenoh key: token withdrawn, new queries refused
+            w.send(Closing())  # a worker's own Zenoh key: token withdrawn, new queries refused
 
     def close(self, grace_s: float = 20.0) -> None:
         """Refuse new jobs, let the queued/in-flight ones finish (≤ ``grace_s``), stop the workers."""
@@ -686,7 +509,7 @@ class WorkerPool:
     # ------------------------------------------------------------ callbacks
     def _next_for(self, worker: _Worker) -> _Job | None:
         """Under the lock: give ``worker`` the next queued job, or mark it idle."""
-        if worker.direct_since is not None:  # planning a direct query: it goes idle on "ddone"
+        if worker.direct_since is not None:  # planning a direct query: it goes idle on DirectDone
             worker.job = None
             self._drained.notify_all()
             return None
@@ -713,7 +536,7 @@ class WorkerPool:
         # close() sees no busy worker every reply has been handed to its
         # transport (Zenoh replies are sent inside this call).
         if job is not None and job.job_id == job_id and not job.future.done():
-            reply = WorkerReply(**{**reply.__dict__, "worker": worker.index})
+            reply = dataclasses.replace(reply, worker=worker.index)
             if self.on_reply is not None:
                 try:
                     self.on_reply(reply)
@@ -738,7 +561,7 @@ class WorkerPool:
                 log.exception("on_direct hook failed")
 
     def _direct_busy(self, worker: _Worker, t0: float, seq: int) -> None:
-        """A worker took query ``seq`` on its own key (two threads send dbusy/ddone: either may come first)."""
+        """A worker took query ``seq`` on its own key (two of its threads send DirectBusy/DirectDone: either may come first)."""
         self._notify_direct("start", t0)
         with self._lock:
             if seq <= worker.direct_done_seq:  # answered already (a quick refusal): nothing to mark
@@ -753,7 +576,7 @@ class WorkerPool:
         self._notify_direct("done", code, seconds, timings, request_id)
         with self._lock:
             worker.direct_done_seq = max(worker.direct_done_seq, seq)
-            if seq != worker.direct_seq:  # its "dbusy" is yet to come, or a later query's came first
+            if seq != worker.direct_seq:  # its DirectBusy is yet to come, or a later query's came first
                 return
             worker.direct_since = None
             nxt = None

@@ -2,7 +2,7 @@
 
 Start: workers (each imports and warms the planner) -> Zenoh (queryables,
 then the liveliness token; with ``zenoh_direct`` each worker then opens its
-own session and key, see :mod:`service.zenoh_server`) -> HTTP (a socket bound by us, so port 0 works
+own session and key, see :mod:`.worker_zenoh`) -> HTTP (a socket bound by us, so port 0 works
 and the real port is known) -> the ``ready ...`` line on stdout.
 
 Shutdown (SIGTERM/SIGINT, or :meth:`Service.request_shutdown`), decided here:

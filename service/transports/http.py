@@ -57,7 +57,8 @@ from fuzzygrasp.service.runtime.log import log_event
 from fuzzygrasp.service.runtime.metrics import CONTENT_TYPE_LATEST, Metrics
 from fuzzygrasp.service.transports.openapi import error_schema, plan_openapi
 from fuzzygrasp.service.runtime.settings import Settings
-from fuzzygrasp.service.runtime.pool import JobTimeout, PoolUnavailable, WorkerPool, WorkerReply
+from fuzzygrasp.service.runtime.pool import JobTimeout, PoolUnavailable, WorkerPool
+from fuzzygrasp.service.runtime.protocol import WorkerReply
 
 __all__ = ["create_app", "HttpState"]
 

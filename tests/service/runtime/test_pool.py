@@ -66,9 +66,39 @@ def test_payload_as_a_list_of_chunks_is_the_same_request(pool):
 def test_tune_malloc_applies_on_glibc():
     import platform
 
-    from fuzzygrasp.service.runtime.pool import tune_malloc
+    from fuzzygrasp.service.runtime.malloc import tune_malloc
 
     assert tune_malloc() is (platform.system() == "Linux" and platform.libc_ver()[0] == "glibc")
+
+
+def test_every_pipe_message_kind_survives_a_real_pipe_with_its_fields():
+    import dataclasses
+    import multiprocessing as mp
+
+    from fuzzygrasp.service.runtime import protocol as pr
+    from fuzzygrasp.service.runtime.settings import Settings
+
+    reply = pr.WorkerReply(True, b"\x00body", CONTENT_TYPE_BINARY, "ok", "r-1", "", {"plan": 1.5}, 3)
+    samples = [pr.Job(7, 1 << 20, None, CONTENT_TYPE_BINARY, None, 0.25), pr.Job(8, 3, b"abc", "", True, 0.0),
+               pr.ServeDirect(Settings(), 30.0), pr.Closing(), pr.Stop(), pr.Ready(1, 4242, {"opencv": 2}),
+               pr.Done(7, reply), pr.Bounce(7), pr.DirectBusy(12.5, 3), pr.DirectDone(3, "ok", 0.01, {"plan": 2.0}, "r"),
+               pr.DirectDone(4, "internal", 0.5, None, ""), pr.DirectTimeout(), pr.DirectReady("grasp/v1/replica/x/w0/plan"),
+               pr.DirectFailed("OSError('no')")]
+    kinds = {c for c in vars(pr).values() if isinstance(c, type) and issubclass(c, pr.Message)} - {pr.Message, pr.WorkerReply}
+    assert {type(m) for m in samples} == kinds  # every kind is covered here
+    a, b = mp.Pipe(duplex=True)
+    try:
+        for msg in samples:
+            a.send(pr.encode(msg))
+            got = pr.decode(b.recv())
+            assert type(got) is type(msg) and dataclasses.astuple(got) == dataclasses.astuple(msg), msg
+            for f in dataclasses.fields(got):
+                with pytest.raises(dataclasses.FrozenInstanceError):
+                    setattr(got, f.name, None)
+    finally:
+        a.close()
+        b.close()
+    assert pr.decode(pr.encode(pr.Done(7, reply))).reply == reply
 
 
 def test_payload_bigger_than_slot_goes_inline():

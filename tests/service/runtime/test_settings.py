@@ -105,7 +105,7 @@ def test_zenoh_direct_default_env_and_flags():
 
 
 def test_worker_config_listens_on_a_free_port_next_to_the_replica_and_connects_to_it():
-    from fuzzygrasp.service.transports.zenoh_server import worker_config
+    from fuzzygrasp.service.runtime.worker_zenoh import worker_config
 
     s = Settings(zenoh_listen=("tcp/0.0.0.0:7447", "tcp/127.0.0.1:7448"), zenoh_connect=("tcp/10.0.0.9:7447",))
     conf = worker_config(s)
@@ -120,7 +120,7 @@ def test_worker_config_listens_on_a_free_port_next_to_the_replica_and_connects_t
 def test_worker_config_keeps_a_config_files_mode_and_router():
     from pathlib import Path
 
-    from fuzzygrasp.service.transports.zenoh_server import worker_config
+    from fuzzygrasp.service.runtime.worker_zenoh import worker_config
 
     f = Path(__file__).resolve().parents[3] / "deploy" / "zenoh" / "service-client.json5"
     conf = worker_config(Settings(zenoh_config=str(f)))

@@ -1,0 +1,364 @@
+"""A planner worker's own Zenoh key (``--zenoh-direct``), run inside the worker process.
+
+Decided here: each worker serves ``grasp/v1/replica/<id>/w<i>/plan``
+(``complete``, only this worker matches it, so zenoh never chooses between
+workers: the client does) and its liveliness token, on a session of its own
+that listens next to the replica's. No hop through the I/O process, no slot
+copy, no pipe on a request's path. A same-host SDK may send a reference to
+a shared-memory segment instead of the bytes (:class:`ShmRefReader`).
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import logging
+import mmap
+import os
+import queue
+import stat
+import threading
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import zenoh
+from fuzzygrasp.client.schema import (
+    CONTENT_TYPE_BINARY,
+    CONTENT_TYPE_JSON,
+    REQUEST_MEDIA_TYPES,
+    SHM_REF_CONTENT_TYPE,
+    SHM_REF_NAME_RE,
+    ErrorInfo,
+    encode_error,
+    media_type,
+)
+from fuzzygrasp.service.runtime.protocol import (
+    DirectBusy,
+    DirectDone,
+    DirectTimeout,
+    Message,
+)
+from fuzzygrasp.service.transports.zenoh_common import (
+    answer,
+    build_config,
+    check_query,
+    dispose,
+    replica_key,
+    reply_err,
+    worker_alive_key,
+    worker_key,
+)
+
+if TYPE_CHECKING:
+    from fuzzygrasp.service.runtime.settings import Settings
+
+__all__ = ["ShmRefError", "ShmRefReader", "WorkerZenoh", "worker_config"]
+
+log = logging.getLogger("service.zenoh")
+
+
+def _port_zero(ep: str) -> str | None:
+    """``tcp/HOST:PORT`` -> ``tcp/HOST:0`` (a worker listens next to the replica, on a free port)."""
+    proto, _, addr = ep.partition("/")
+    host, sep, _port = addr.rpartition(":")
+    if proto != "tcp" or not sep:
+        return None
+    return f"tcp/{host}:0"
+
+
+def _endpoints(conf: zenoh.Config, path: str, mode: str) -> list[str]:
+    """A config's endpoint list (zenoh also allows a per-mode object ``{router: [...], peer: [...]}``)."""
+    v = json.loads(conf.get_json(path))
+    if isinstance(v, dict):
+        v = v.get(mode, [])
+    return [e for e in v if isinstance(e, str)] if isinstance(v, list) else []
+
+
+def worker_config(settings: Settings) -> zenoh.Config:
+    """A worker's session: the replica's config (flags or ``--zenoh-config``), with its own listen port.
+
+    Client mode (e.g. behind a router): the same router(s), no listener.
+    Peer mode: listen on port 0 of each of the replica's TCP listen hosts (so
+    a client can connect to the worker directly: zenoh's gossip tells it the
+    worker's locator through the replica) and connect to the replica's own
+    listen endpoints (0.0.0.0/[::] read as loopback) on top of its connect
+    list. A ``router``-mode config makes the worker a peer of that router.
+    """
+    conf = build_config(settings)
+    mode = json.loads(conf.get_json("mode")) or "peer"
+    if mode == "client":
+        conf.insert_json5("listen/endpoints", "[]")
+        return conf
+    listen = _endpoints(conf, "listen/endpoints", mode)
+    connect = _endpoints(conf, "connect/endpoints", mode)
+    conf.insert_json5("mode", '"peer"')
+    own = list(dict.fromkeys(p for p in (_port_zero(ep) for ep in listen) if p)) or ["tcp/127.0.0.1:0"]
+    conf.insert_json5("listen/endpoints", json.dumps(own))
+    local = [ep.replace("/0.0.0.0:", "/127.0.0.1:").replace("/[::]:", "/[::1]:") for ep in listen if _port_zero(ep)]
+    conf.insert_json5("connect/endpoints", json.dumps(list(dict.fromkeys(local + connect))))
+    return conf
+
+
+class ShmRefError(ValueError):
+    """A shared-memory reference that cannot be read (message says why)."""
+
+
+class ShmRefReader:
+    """Read a request that a same-host SDK left in a POSIX shared-memory segment (see :mod:`client._zenoh`).
+
+    The query's payload is then a small JSON reference ``{"name", "offset",
+    "length", "content_type"}`` and its encoding ``application/x-grasp-shmref-v1``;
+    the worker maps ``/dev/shm/<name>`` read-only and decodes straight from
+    the mapping -- no zenoh transfer of the frame, no ``to_bytes`` copy. Same
+    host only. Decided here (hardening, ``docs/decisions.md``):
+
+    * The name must match ``grasp-[A-Za-z0-9_.-]+`` (no path). The file is
+      opened relative to the shm directory with ``O_NOFOLLOW | O_NONBLOCK``
+      (no symlink is followed, a FIFO cannot block the worker), and the open
+      descriptor must be a regular file owned by this service's user with a
+      single link (no hard link to another file), as large as the reference
+      says. Anything else is a typed ``bad_request`` with ``field="shm"``
+      (the SDK then sends the bytes); no message names the file or repeats
+      a byte of it.
+    * Mappings are cached (``cache`` segments, the SDK reuses a few), keyed by
+      name and checked against the open file's device, inode and size on every
+      request, so a re-created segment is re-mapped. Pages stay mapped between
+      requests: a fresh mapping costs a page fault per 4 KiB on first read.
+    * Mapped read-only (``PROT_READ``) with ``os.open``/``mmap``:
+      ``multiprocessing.shared_memory`` would register the client's segment
+      with this service's resource tracker, which unlinks it at exit.
+    * The client owns the segment and must not rewrite it until it has the
+      reply; if it does anyway, the decoder's checks still hold (garbage in is
+      a typed error, never a crash). Only a process of the service's own user
+      can own such a segment, and such a process could stop the worker anyway.
+    """
+
+    def __init__(self, cache: int = 8, shm_dir: str = "/dev/shm") -> None:
+        self.cache = cache
+        self.shm_dir = shm_dir
+        self._dir_fd: int | None = None
+        self._maps: dict[str, tuple[Any, tuple[int, int, int]]] = {}  # name -> (mmap, (dev, ino, size)), oldest first
+
+    def close(self) -> None:
+        self._maps.clear()
+        if self._dir_fd is not None:
+            os.close(self._dir_fd)
+            self._dir_fd = None
+
+    def _open(self, name: str) -> int:
+        if self._dir_fd is None:
+            try:
+                self._dir_fd = os.open(self.shm_dir, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+            except OSError:
+                raise ShmRefError("this host has no shared-memory directory") from None
+        try:
+            return os.open(name, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC, dir_fd=self._dir_fd)
+        except FileNotFoundError:
+            raise ShmRefError("no such segment on this host (is the client on another machine?)") from None
+        except OSError as e:
+            if e.errno == errno.ELOOP:
+                raise ShmRefError("the segment is a symbolic link; only plain segments are read") from None
+            raise ShmRefError("the segment cannot be opened") from None
+
+    def view(self, ref_bytes: bytes, max_bytes: int) -> tuple[memoryview, str]:
+        try:
+            ref = json.loads(ref_bytes)
+            name, off, n, ct = ref["name"], ref["offset"], ref["length"], ref.get("content_type", CONTENT_TYPE_BINARY)
+        except (ValueError, TypeError, KeyError) as e:
+            raise ShmRefError(f"not a JSON object with name/offset/length ({type(e).__name__})") from None
+        if not isinstance(name, str) or not SHM_REF_NAME_RE.match(name):
+            raise ShmRefError("the segment name must match grasp-[A-Za-z0-9_.-]+")
+        if not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in (off, n)):
+            raise ShmRefError("offset and length must be integers >= 0")
+        if not isinstance(ct, str) or media_type(ct) not in (CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON):
+            raise ShmRefError(f"content_type must be {CONTENT_TYPE_BINARY} or {CONTENT_TYPE_JSON}")
+        if n > max_bytes:
+            raise ShmRefError(f"length {n} is over the limit of {max_bytes} bytes")
+        fd = self._open(name)
+        try:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode):
+                raise ShmRefError("the segment is not a regular file")
+            if st.st_uid != os.geteuid():
+                # only a segment of this service's own user: another user's client could shrink its segment
+                # while the worker reads it (SIGBUS), or point at a file it may not read itself
+                raise ShmRefError("the segment belongs to another user; send the bytes")
+            if st.st_nlink != 1:
+                raise ShmRefError("the segment has other links; only plain segments are read")
+            if st.st_size <= 0:
+                raise ShmRefError("the segment is empty")
+            if off + n > st.st_size:
+                raise ShmRefError(f"offset {off} + length {n} is past the end of the segment ({st.st_size} bytes)")
+            key = (st.st_dev, st.st_ino, st.st_size)
+            hit = self._maps.get(name)
+            if hit is None or hit[1] != key:
+                try:
+                    mm = mmap.mmap(fd, st.st_size, prot=mmap.PROT_READ)
+                except (OSError, ValueError):
+                    raise ShmRefError("the segment cannot be mapped") from None
+                self._maps.pop(name, None)
+                while len(self._maps) >= self.cache:  # drop the oldest; views still alive keep it mapped
+                    self._maps.pop(next(iter(self._maps)))
+                hit = self._maps[name] = (mm, key)
+        finally:
+            os.close(fd)
+        return memoryview(hit[0])[off:off + n], ct
+
+
+class WorkerZenoh:
+    """One planner worker's own Zenoh queryable (``--zenoh-direct``), run inside the worker process.
+
+    * Key ``grasp/v1/replica/<id>/w<i>/plan`` (``complete``), liveliness
+      token ``grasp/v1/alive/<id>/w<i>``. Only this worker matches its key,
+      so zenoh routing never has to choose between workers: the client does
+      (the SDK picks a worker it has nothing in flight on, see
+      :mod:`client._zenoh`). The replica's shared and per-replica keys stay
+      on the I/O process (the pool's central queue): old clients, ``z_get``
+      and the SDK's fall-back use them.
+    * One job at a time per worker, shared with the pool (``gate``): a query
+      that finds the worker busy (with another client's query or a pool job)
+      is answered at once, on zenoh's thread, with ``reply_err``
+      ``unavailable`` and ``field="worker"``; the SDK then sends it to the
+      replica key, which queues it centrally. A slow request therefore never
+      holds up another one behind it on this worker.
+    * Planning runs on this object's executor thread, never on zenoh's.
+    * ``send`` reports to the pool (metrics, its idle list, the watchdog):
+      :class:`DirectBusy` as the executor takes a query, :class:`DirectDone`
+      right after its reply, each at once. The gate opens before the reply.
+    * A query still planning after ``timeout_s`` is answered
+      ``deadline_exceeded`` and the process exits (code 70): the pool
+      restarts it, as its watchdog does for pool jobs.
+    """
+
+    EXIT_TIMEOUT = 70
+
+    def __init__(self, settings: Settings, index: int, gate: Any, send: Callable[[Message], None],
+                 handle: Callable[..., Any], release: Callable[[], None] | None, context: dict[str, Any],
+                 timeout_s: float) -> None:
+        self.settings, self.index, self.gate, self.send = settings, index, gate, send
+        self.handle, self.release, self.context, self.timeout_s = handle, release, context, timeout_s
+        self.key = worker_key(settings.replica_id, index)
+        self.session: zenoh.Session | None = None
+        self._queryable: Any = None
+        self._token: Any = None
+        self._jobs: queue.SimpleQueue[tuple[Any, float, int] | None] = queue.SimpleQueue()
+        self.shm_refs = ShmRefReader() if settings.zenoh_shm_ref else None
+        self._seq = 0  # numbers the direct queries, so the pool can match a late DirectDone to its DirectBusy
+        self.closing = False
+        self._current: tuple[Any, float] | None = None
+        self._stop = threading.Event()
+
+    def start(self) -> None:
+        self.session = zenoh.open(worker_config(self.settings))
+        threading.Thread(target=self._run, name=f"grasp-direct-{self.index}", daemon=True).start()
+        threading.Thread(target=self._watch, name=f"grasp-direct-watch-{self.index}", daemon=True).start()
+        self._queryable = self.session.declare_queryable(self.key, _direct(self._on_query), complete=True)
+        self._token = self.session.liveliness().declare_token(worker_alive_key(self.settings.replica_id, self.index))
+
+    def withdraw(self) -> None:
+        """Shutdown has begun: stop advertising; new queries are refused ``unavailable``."""
+        self.closing = True
+        self._token = dispose(self._token, "undeclare")
+
+    def close(self) -> None:
+        self.withdraw()
+        self._stop.set()
+        self._jobs.put(None)
+        self._queryable = dispose(self._queryable, "undeclare")
+        self.session = dispose(self.session, "close")
+
+    # ------------------------------------------------------------ queries
+    def _on_query(self, query: Any) -> None:
+        """On zenoh's thread: take the query if this worker is idle, else refuse it at once."""
+        try:
+            if self.closing:
+                return reply_err(query, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
+            t0 = time.perf_counter()
+            with self.gate.lock:
+                busy = self.gate.busy
+                if not busy:
+                    self.gate.busy = True
+                    self._seq += 1
+                    seq = self._seq
+            if busy:
+                return reply_err(query, ErrorInfo(
+                    "unavailable", f"planner worker {self.index} is busy; send the request to "
+                    f"{replica_key(self.settings.replica_id)} (queued) or to another worker", "worker"))
+            self._jobs.put((query, t0, seq))  # the executor reports it (see _run)
+        except Exception:  # never raise into zenoh
+            log.exception("direct zenoh query handling failed")
+
+    def _run(self) -> None:
+        while True:
+            item = self._jobs.get()
+            if item is None:
+                return
+            query, t0, seq = item
+            self._current = (query, t0)
+            self.send(DirectBusy(t0, seq))  # from this thread, not zenoh's: its pipe write would delay this one
+            try:
+                ok, body, ct, code, timings, rid = self._plan(query)
+            except Exception:
+                log.exception("direct zenoh query failed")
+                info = ErrorInfo("internal", "internal error; the service logged it")
+                ok, body, ct, code, timings, rid = False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
+            self._current = None
+            dt = time.perf_counter() - t0
+            # Idle again *before* the reply goes out: the client may send its next
+            # request the moment it has this answer, and must not find us "busy".
+            # The I/O process hears of it after the reply (off the critical path);
+            # ``seq`` tells it which query a late DirectDone belongs to.
+            with self.gate.lock:
+                self.gate.busy = False
+            answer(query, self.key, ok, body, ct, rid)
+            self.send(DirectDone(seq, code, dt, timings, rid))
+            if self.release is not None:
+                self.release()
+
+    def _plan(self, query: Any) -> tuple[bool, bytes, str, str, dict[str, float] | None, str]:
+        """(ok, body, content type, code, timings_ms, request_id) for one query; never replies itself."""
+        def refuse(info: ErrorInfo) -> tuple[bool, bytes, str, str, None, str]:
+            return False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
+
+        refusal, ct = check_query(query, self.settings.max_body_bytes, REQUEST_MEDIA_TYPES + (SHM_REF_CONTENT_TYPE,))
+        if refusal is not None:
+            return refuse(refusal)
+        payload = query.payload
+        if ct and media_type(ct) == SHM_REF_CONTENT_TYPE:
+            if self.shm_refs is None:
+                return refuse(ErrorInfo("bad_request", "this replica takes no shared-memory references "
+                                                       "(--no-zenoh-shm-ref); send the request bytes", "shm"))
+            try:
+                view, inner = self.shm_refs.view(payload.to_bytes(), self.settings.max_body_bytes)
+            except ShmRefError as e:
+                return refuse(ErrorInfo("bad_request", f"shared-memory reference: {e}; send the request bytes instead", "shm"))
+            r = self.handle(view, inner, None, self.context, 0.0)
+        else:
+            r = self.handle(payload.to_bytes(), ct, None, self.context, 0.0)
+        return r.ok, r.body, r.content_type, r.code, r.timings_ms, r.request_id
+
+    def _watch(self) -> None:
+        while not self._stop.wait(0.1):
+            cur = self._current
+            if cur is not None and time.perf_counter() - cur[1] > self.timeout_s:
+                self.withdraw()
+                reply_err(cur[0], ErrorInfo("deadline_exceeded", f"planning took longer than the service's limit of "
+                                                                 f"{self.timeout_s:g} s; the planner was stopped"))
+                try:
+                    self.send(DirectTimeout())
+                    time.sleep(0.3)  # zenoh sends from its own threads: let the reply leave before we exit
+                finally:
+                    os._exit(self.EXIT_TIMEOUT)
+
+
+def _direct(fn: Callable[[zenoh.Query], None]) -> Any:
+    """Run ``fn`` on zenoh's own thread (no hand-off to a Python thread); fall back where unsupported.
+
+    ``indirect=False`` is marked unstable in eclipse-zenoh 1.x; without it a
+    plain function gets a Python thread fed through a channel.
+    """
+    try:
+        return zenoh.handlers.Callback(fn, None, indirect=False)
+    except (TypeError, AttributeError):  # pragma: no cover - older/newer eclipse-zenoh
+        return fn
