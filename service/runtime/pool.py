@@ -385,7 +385,9 @@ class WorkerPool:
         Call it once the I/O process's Zenoh session is up: a worker's session
         connects to it so that clients learn the worker's locator by gossip.
         """
-        self._direct = ServeDirect(settings, self.job_timeout_s)
+        from fuzzygrasp.service.transports.zenoh_common import ZenohSettings
+
+        self._direct = ServeDirect(ZenohSettings.of(settings), self.job_timeout_s)
         for w in self._workers:
             if w.ready.is_set():
                 w.send(self._direct)

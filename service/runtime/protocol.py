@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from fuzzygrasp.service.runtime.settings import Settings
+    from fuzzygrasp.service.transports.zenoh_common import ZenohSettings
 
 __all__ = [
     "Bounce",
@@ -90,7 +90,7 @@ class Job(Message):
 class ServeDirect(Message):
     """Open this worker's own Zenoh session and key, configured from the service's ``settings``."""
 
-    settings: Settings
+    settings: ZenohSettings
     timeout_s: float
 
 

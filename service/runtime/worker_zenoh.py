@@ -51,7 +51,7 @@ from fuzzygrasp.service.transports.zenoh_common import (
 )
 
 if TYPE_CHECKING:
-    from fuzzygrasp.service.runtime.settings import Settings
+    from fuzzygrasp.service.transports.zenoh_common import ZenohSettings
 
 __all__ = ["ShmRefError", "ShmRefReader", "WorkerZenoh", "worker_config"]
 
@@ -75,7 +75,7 @@ def _endpoints(conf: zenoh.Config, path: str, mode: str) -> list[str]:
     return [e for e in v if isinstance(e, str)] if isinstance(v, list) else []
 
 
-def worker_config(settings: Settings) -> zenoh.Config:
+def worker_config(settings: ZenohSettings) -> zenoh.Config:
     """A worker's session: the replica's config (flags or ``--zenoh-config``), with its own listen port.
 
     Client mode (e.g. behind a router): the same router(s), no listener.
@@ -233,7 +233,7 @@ class WorkerZenoh:
 
     EXIT_TIMEOUT = 70
 
-    def __init__(self, settings: Settings, index: int, gate: Any, send: Callable[[Message], None],
+    def __init__(self, settings: ZenohSettings, index: int, gate: Any, send: Callable[[Message], None],
                  handle: Callable[..., Any], release: Callable[[], None] | None, context: dict[str, Any],
                  timeout_s: float) -> None:
         self.settings, self.index, self.gate, self.send = settings, index, gate, send

@@ -1,39 +1,12 @@
-"""The HTTP side of a replica: a FastAPI app factory.
+"""The HTTP side of a replica: a FastAPI app factory (``POST /v1/plan``, ``/healthz``, ``/readyz``,
+``/metrics``, ``/docs``, ``/openapi.json``).
 
-Routes: ``POST /v1/plan``, ``GET /healthz``, ``GET /readyz``, ``GET /metrics``,
-``/docs`` and ``/openapi.json``.
-
-Decided here:
-
-* The body is read raw (no pydantic model): the encoding is picked by
-  ``Content-Type`` (``application/json`` or ``application/x-grasp-v1``; none
-  -> sniffed), and bytes go straight to a planner worker. The response uses
-  the request's encoding unless ``Accept`` names exactly one of the two.
-* Size cap: ``Content-Length`` over ``max_body_bytes`` is refused before
-  reading; a chunked body is counted while streaming and refused as soon as
-  it passes the cap (413, ``too_large``).
-* Status codes by ErrorInfo code: bad_request 400 (415 for an unsupported
-  Content-Type), invalid_field 422, too_large 413, unauthorized 401,
-  deadline_exceeded 408 when the request's own ``deadline_ms`` passed before
-  planning (a client-chosen limit, so a 4xx) and 504 when the service's own
-  ``request_timeout_s`` fired, unavailable 503, internal 500. Every error body is
-  the JSON ErrorInfo ``{code, message, field}`` -- also for 404/405.
-* ``/docs`` (Swagger UI) and ``/redoc`` are served from local files (the
-  ``fastapi-offline`` package's Swagger UI 5 and ReDoc bundles, mounted at
-  ``/docs-static``): FastAPI's defaults fetch them from a CDN, so the page
-  stays blank on an air-gapped network. Without that package installed,
-  FastAPI's CDN pages are used.
-* Hot path (measured, see the README's benchmark section): ``POST /v1/plan``
-  is served by a pure-ASGI handler installed in front of FastAPI's routing
-  (:class:`_PlanFastPath`), so a request pays for no Starlette ``Request``,
-  dependency resolution or ``Response`` object. The body is kept as the list
-  of chunks the server received (no accumulation copy) and the pool writes
-  the chunks straight into the worker's shared-memory slot. The FastAPI
-  route of the same path stays for the OpenAPI schema and runs the same code.
-* Auth (``auth_token`` set): ``Authorization: Bearer <token>`` compared with
-  :func:`hmac.compare_digest`; /healthz and /readyz stay open (probes), /metrics
-  and /v1/plan need the token. The 401 body says only that a valid token is
-  needed.
+Every route, ``POST /v1/plan`` included, goes through FastAPI's routing and its exception
+handlers: an error is always the JSON ErrorInfo ``{code, message, field}`` with the status of
+:data:`fuzzygrasp.service.request.convert.HTTP_STATUS`, never a traceback or a dropped
+connection. The plan body is read raw, capped while it streams, and handed to a planner worker
+as the chunks received; the reply uses the request's encoding unless ``Accept`` names the other.
+``/docs`` is served from local files (no CDN). Rationale: ``docs/decisions.md`` (HTTP).
 """
 
 from __future__ import annotations
@@ -131,7 +104,7 @@ _Reply = tuple[int, bytes, str, list[tuple[bytes, bytes]]]
 
 
 class _PlanHandler:
-    """``POST /v1/plan`` as plain ASGI: headers in, (status, body, content type, headers) out."""
+    """``POST /v1/plan``: the request's headers and body in, (status, body, content type, headers) out."""
 
     def __init__(self, state: HttpState, authorized: Callable[[str], bool]) -> None:
         self.state = state
@@ -221,58 +194,12 @@ class _PlanHandler:
             state.in_flight -= 1
             state.metrics.in_flight.dec()
 
-    async def asgi(self, scope: dict[str, Any], receive: Callable[[], Awaitable[dict]],
-                   send: Callable[[dict], Awaitable[None]]) -> None:
-        """Run the request and send the reply; every failure is answered as the FastAPI app's handlers
-        answer it (a 500 with the error body), never by dropping the connection."""
-        try:
-            r = await self.run(scope, receive)
-            if r is not None and not all(_header_ok(v) for _, v in r[3]):
-                raise ValueError("a response header value holds a control character")
-        except Exception:  # a bug here: the error body, never a traceback or a dropped connection
-            log.exception("unhandled error in POST /v1/plan")
-            r = _INTERNAL_REPLY
-        if r is None:
-            return
-        status, body, ctype, headers = r
-        start = {"type": "http.response.start", "status": status,
-                 "headers": [(b"content-type", ctype.encode("latin-1")),
-                             (b"content-length", str(len(body)).encode("ascii")), *headers]}
-        try:
-            await send(start)
-        except Exception:  # the server refused the start (nothing was sent yet): the error body instead
-            log.exception("sending the reply of POST /v1/plan failed")
-            status, body, ctype, _ = _INTERNAL_REPLY
-            await send({"type": "http.response.start", "status": status,
-                        "headers": [(b"content-type", ctype.encode("latin-1")),
-                                    (b"content-length", str(len(body)).encode("ascii"))]})
-        await send({"type": "http.response.body", "body": body})
-
-
-_INTERNAL_REPLY: _Reply = (500, encode_error(ErrorInfo("internal", "internal error; the service logged the details")),
-                           CONTENT_TYPE_JSON, [])
-
-
 _BAD_HEADER_VALUE = re.compile(rb"[\x00-\x08\x0a-\x1f\x7f]")
 
 
 def _header_ok(v: bytes) -> bool:
     """A header value a server may send: no control character but tab (RFC 9110 field-value)."""
     return _BAD_HEADER_VALUE.search(v) is None
-
-
-class _PlanFastPath:
-    """ASGI middleware: ``POST /v1/plan`` goes to :class:`_PlanHandler`, everything else to FastAPI."""
-
-    def __init__(self, app: Any, handler: _PlanHandler) -> None:
-        self.app = app
-        self.handler = handler
-
-    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
-        if scope["type"] == "http" and scope["path"] == PLAN_PATH and scope["method"] == "POST":
-            await self.handler.asgi(scope, receive, send)
-        else:
-            await self.app(scope, receive, send)
 
 
 DOCS_STATIC = "/docs-static"
@@ -363,13 +290,15 @@ def create_app(state: HttpState) -> FastAPI:
         response_class=Response,
     )
     async def plan(request: Request) -> Response:
-        # Normally answered by _PlanFastPath before routing; same code when reached here.
         r = await handler.run(request.scope, request.receive)
-        if r is None:
+        if r is None:  # the client went away mid-body: nobody reads this
             return Response(status_code=400)
         status, body, ctype, headers = r
-        return Response(content=body, status_code=status, media_type=ctype,
-                        headers={k.decode("latin-1"): v.decode("latin-1") for k, v in headers})
+        if not all(_header_ok(v) for _, v in headers):  # -> the 500 handler, never a refused response start
+            raise ValueError("a response header value holds a control character")
+        resp = Response(content=body, status_code=status, media_type=ctype)
+        resp.raw_headers.extend(headers)
+        return resp
 
     @app.get("/healthz", summary="Liveness: the process answers",
              responses={200: {"description": "alive", "content": {"application/json": {"schema": {"type": "object"}}}}})
@@ -394,5 +323,4 @@ def create_app(state: HttpState) -> FastAPI:
         state.metrics.sync_pool(state.pool.restarts, state.pool.timeouts)
         return Response(state.metrics.render(), media_type=CONTENT_TYPE_LATEST)
 
-    app.add_middleware(_PlanFastPath, handler=handler)
     return app

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import zenoh
@@ -39,6 +40,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "PLAN_KEY",
+    "ZenohSettings",
     "alive_key",
     "answer",
     "build_config",
@@ -71,7 +73,31 @@ def worker_alive_key(replica_id: str, index: int) -> str:
     return f"grasp/v1/alive/{replica_id}/w{index}"
 
 
-def build_config(settings: Settings) -> zenoh.Config:
+@dataclass(frozen=True)
+class ZenohSettings:
+    """The settings a Zenoh session of this replica needs, as plain values.
+
+    Planner workers get this rather than :class:`~fuzzygrasp.service.runtime.settings.Settings`:
+    unpickling the settings class would load pydantic into every worker (~17 MB, ~0.4 s).
+    Attribute names match ``Settings``' so either can configure a session.
+    """
+
+    replica_id: str
+    zenoh_config: str
+    effective_zenoh_mode: str | None
+    effective_zenoh_listen: tuple[str, ...] | None
+    zenoh_connect: tuple[str, ...]
+    zenoh_multicast: bool
+    max_body_bytes: int
+    zenoh_shm_ref: bool
+
+    @classmethod
+    def of(cls, s: Settings) -> ZenohSettings:
+        return cls(s.replica_id, s.zenoh_config, s.effective_zenoh_mode, s.effective_zenoh_listen,
+                   tuple(s.zenoh_connect), bool(s.zenoh_multicast), int(s.max_body_bytes), bool(s.zenoh_shm_ref))
+
+
+def build_config(settings: Settings | ZenohSettings) -> zenoh.Config:
     """The session config: the config file (if any), then mode/endpoints/scouting from settings."""
     conf = zenoh.Config.from_file(settings.zenoh_config) if settings.zenoh_config else zenoh.Config()
     mode = settings.effective_zenoh_mode

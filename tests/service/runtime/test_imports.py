@@ -67,3 +67,23 @@ def test_the_pool_spawns_the_worker_by_name():
     from fuzzygrasp.service.runtime.protocol import resolve
 
     assert resolve(WORKER_MAIN) is worker.main
+
+
+def test_a_worker_unpickles_its_zenoh_settings_without_pydantic():
+    """Workers get plain ZenohSettings, not the pydantic Settings class (~17 MB and ~0.4 s per worker)."""
+    import pickle
+
+    from fuzzygrasp.service.runtime import protocol
+    from fuzzygrasp.service.runtime.settings import Settings
+    from fuzzygrasp.service.transports.zenoh_common import ZenohSettings
+
+    msg = protocol.encode(protocol.ServeDirect(ZenohSettings.of(Settings(replica_id="r1")), 1.0))
+    blob = pickle.dumps(msg).hex()
+    code = ("import pickle, sys\n"
+            "from fuzzygrasp.service.runtime import protocol\n"
+            f"m = protocol.decode(pickle.loads(bytes.fromhex({blob!r})))\n"
+            "assert m.settings.replica_id == 'r1', m\n"
+            "print(sorted(x for x in sys.modules if x.split('.')[0] in ('pydantic', 'pydantic_settings', 'fastapi')))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]", r.stdout
