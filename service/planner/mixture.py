@@ -1,78 +1,24 @@
 """Gaussian mixtures of an object's 2-D shape (paper Eq. 5-20).
 
-Points
-    :func:`sample_points` draws ``n`` *distinct* pixels of the object mask
-    uniformly (without replacement; ``n = params.n_points``, 400 by default;
-    all pixels when the object has fewer) and adds uniform sub-pixel jitter in
-    [-0.5, 0.5) px, so the data are continuous and a covariance can never
-    collapse onto one row. Coordinates are ``(u, v)`` in pixels.
-    Distinct pixels because with replacement a 1,500-pixel object (the
-    Cornell glasses, a pen) repeats ~12 % of its 400 draws, which weighs those
-    pixels twice and makes the fit vary more from seed to seed. Measured over
-    16 seeds on the real frames (no other change): Cornell 91.0 % vs 90.75 %
-    mean image-wise accuracy, Jacquard 89.4 % vs 87.0 %; ~7 us more per object.
-
-Fits
-    * K = 1: closed form (Eq. 19-20), no iteration.
-    * K >= 2: standard EM (Eq. 9-12) or fuzzy EM (Eq. 13-18), both in the log
-      domain: ``log(w_i p_i(x_t))`` is computed directly and normalised with a
-      log-sum-exp, so nothing underflows. (Speed only: for standard EM and
-      m = 2, whose updates need only the ratios ``e_i / sum_j e_j``, the
-      exponentials are taken unshifted whenever every point's sum is above
-      1e-200, which saves two array passes per iteration; an iteration where
-      a point lies so far from every component that its sum underflows is
-      redone shifted by the column maximum. The same fits to rounding: 290
-      plans of synthetic and Cornell frames gave the same K, iterations and
-      grasps to 1e-7.)
-
-Decisions where the paper is silent (ALGORITHM.md "Open"):
-    * Fuzziness ``m`` = ``params.fuzziness`` = 2, the customary fuzzy
-      c-means exponent. The fuzzy membership is Eq. 14 rewritten as a softmax
-      of ``log(w_i p_i) / (m - 1)`` (equal to Eq. 15, checked in the tests);
-      the updates weigh points by ``u_it^m``. As m -> 1 the membership
-      becomes the hard (k-means-like) assignment; at m = 2 the membership is
-      the standard EM posterior and the updates weigh points by its square.
-      Measured (``python -m service.bench`` points, 50 fits each, mean EM
-      iterations, standard vs m = 2 / 1.5 / 1.25): bar K=2 13.4 vs 12.0 /
-      10.2 / 6.8; T K=2 8.8 vs 8.3 / 8.9 / 9.2; ring K=3 18.4 vs 12.7 / 12.4
-      / 11.5; ring K=2 26.9 vs 13.7 / 14.1 / 12.1. m = 2 is the only value
-      tried that needs fewer iterations than standard EM on all four (the
-      paper's claim), and it planned the real frames as well or better
-      (Cornell 217 vs 218 correct of 250 frame x seed runs, Jacquard 101 vs
-      98 of 115; m = 1.5 was the earlier default).
-    * Initialisation: seeded k-means++ (D^2 sampling) picks K centres from the
-      points, refined by at most 3 Lloyd (k-means) steps; the hard
-      assignment to the nearest centre gives the initial weights, means and
-      covariances (as scikit-learn's default ``init_params="kmeans"``). The
-      same init is used by both variants.
-    * Convergence: stop when the change of the mean log-likelihood per point
-      (of the plain mixture density, computed in every E-step anyway) is below
-      ``tol`` -- the same test as scikit-learn's ``GaussianMixture(tol=...)``,
-      so iteration counts compare like for like -- or after ``max_iters``.
-    * Regularisation: ``reg_px2`` (default 0.25 px^2) is added to the
-      diagonal of every covariance after each M-step.
-    * Speed: the points are centred and scaled once; the E-step is one
-      ``(K, 6) @ (6, n)`` product of quadratic-form coefficients with the
-      feature rows ``[1, x, y, x^2, xy, y^2]`` and the M-step is one
-      ``(K, n) @ (n, 6)`` product giving every sufficient statistic. 2x2
-      inverses and determinants are closed form, in Python floats (K is
-      small). For the default m = 2 the fuzzy weights are the squared
-      posterior, ``(e / sum e)^2``, and for m = 1.5 they need no log/exp either:
-      with ``e = exp(log(w_i p_i) - max_j)`` (each column's largest is 1),
-      ``u = e^2 / sum e^2`` and ``u^m = e^3 / (sum e^2)^1.5`` -- the same
-      numbers as the log-domain softmax to rounding (other m: log domain).
-      Both fast paths are checked against the log domain in the tests.
-      K = 1 inside the planner reuses the prepared features' moments.
+K = 1 is the closed form (Eq. 19-20). K >= 2 runs one EM loop,
+:func:`_fit_em`, with a small strategy for what differs: the standard
+posterior (Eq. 9-12) or the fuzzy weights ``u_it^m`` (Eq. 13-18), both from
+``log(w_i p_i)`` so nothing underflows. Where the paper is silent: the
+fuzziness is ``PlannerParams.fuzziness`` (2), the init is seeded k-means++
+with 3 Lloyd steps, the stop test is scikit-learn's (change of the mean
+log-likelihood below ``tol``) and ``reg_px2`` is added to every covariance.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from .types import PlannerInputError
+from .types import PlannerInputError, PlannerParams
 
 __all__ = [
     "Mixture",
@@ -92,7 +38,10 @@ __all__ = [
 DEFAULT_REG_PX2 = 0.25
 _LLOYD_ITERS = 3
 _LOG_2PI = math.log(2.0 * math.pi)
-_UNSHIFTED_MIN = 1e-200  # smallest column sum of the unshifted densities used as they are (see _run_em)
+_UNSHIFTED_MIN = 1e-200  # smallest column sum of the unshifted densities used as they are (_e_step_unshifted)
+_DEFAULTS = PlannerParams()  # the library's defaults are the shipped planner's
+_dot, _exp, _log = np.dot, np.exp, np.log
+_add, _amax, _amin = np.add.reduce, np.maximum.reduce, np.minimum.reduce
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,7 +68,11 @@ class Mixture:
 
 
 def sample_points(mask: np.ndarray, n_points: int, rng: np.random.Generator) -> np.ndarray:
-    """``n_points`` jittered (u, v) samples of the True pixels of ``mask`` (see module doc)."""
+    """``n_points`` distinct True pixels of ``mask``, drawn uniformly, as jittered (u, v) px (n, 2).
+
+    All pixels when there are fewer. Distinct, so no pixel weighs twice; jitter uniform in [-0.5, 0.5) px, so
+    the data are continuous and no covariance collapses onto a row.
+    """
     if not isinstance(mask, np.ndarray) or mask.ndim != 2:
         raise PlannerInputError("mask", "must be a 2-D boolean array")
     return sample_points_flat(np.flatnonzero(mask), mask.shape[1], n_points, rng)
@@ -130,7 +83,7 @@ def sample_points_flat(flat: np.ndarray, width: int, n_points: int, rng: np.rand
     if flat.size == 0:
         raise PlannerInputError("mask", "the object has no pixels")
     if flat.size > n_points:
-        flat = flat[rng.choice(flat.size, n_points, replace=False)]  # distinct pixels (module doc)
+        flat = flat[rng.choice(flat.size, n_points, replace=False)]  # distinct pixels
     v, u = np.divmod(flat, width)
     pts = np.empty((flat.size, 2))
     pts[:, 0] = u
@@ -307,7 +260,108 @@ def _qrows_from_stats(rows: list, reg: float) -> np.ndarray:
     return np.array(q)
 
 
-def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, features=None) -> Mixture:
+def _e_step_shifted(q: np.ndarray, f: np.ndarray, inv_n: float):
+    """E-step: ``e = exp(log(w_i p_i) - max_i)`` (K, n), its column sums ``s`` (>= 1) and the mean log-likelihood.
+
+    Returns ``(ll, e, s)``; ``e`` is computed in place of the (K, n) product.
+    """
+    lw = _dot(q, f)
+    mx = _amax(lw, 0)
+    lw -= mx
+    e = _exp(lw, out=lw)
+    s = _add(e, 0)
+    return (_add(_log(s)) + _add(mx)) * inv_n, e, s
+
+
+def _e_step_unshifted(q: np.ndarray, f: np.ndarray, inv_n: float):
+    """As :func:`_e_step_shifted` but unshifted: ``e = w_i p_i``, for updates that need only ``e / s``.
+
+    Two array passes fewer; where a point's sum underflows (below ``_UNSHIFTED_MIN``) it redoes the shifted form.
+    """
+    lw = _dot(q, f)
+    e = _exp(lw, out=lw)
+    s = _add(e, 0)
+    if _amin(s) > _UNSHIFTED_MIN:
+        return _add(_log(s)) * inv_n, e, s
+    return _e_step_shifted(q, f, inv_n)
+
+
+def _e_step_log(q: np.ndarray, f: np.ndarray, inv_n: float):
+    """E-step keeping the log domain: ``(ll, log(w_i p_i) - max_i, None)``, for the fuzzy weights of any m."""
+    lw = _dot(q, f)
+    mx = _amax(lw, 0)
+    lw -= mx
+    s = _add(_exp(lw), 0)
+    return (_add(_log(s)) + _add(mx)) * inv_n, lw, None
+
+
+def _posterior(e: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Standard EM (Eq. 9-12): point t weighs ``p(i | x_t) = e_i / s`` in component i's statistics."""
+    e *= 1.0 / s
+    return e
+
+
+def _posterior_squared(e: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Fuzzy EM at m = 2: ``u_it`` (Eq. 15 with ``1 / (m - 1) = 1``) is the posterior; the weights are its square."""
+    e *= 1.0 / s
+    e *= e
+    return e
+
+
+def _fuzzy_m15(e: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Fuzzy EM at m = 1.5 without log/exp: ``u = e^2 / sum e^2``, ``u^m = e^3 / (sum e^2)^1.5`` (shifted ``e``)."""
+    wts = e * e
+    s2 = _add(wts, 0)
+    wts *= e
+    wts *= s2 ** -1.5
+    return wts
+
+
+def _fuzzy_log_domain(m: float):
+    """Fuzzy EM at any m > 1: Eq. 15 as a log-domain softmax of ``log(w_i p_i) / (m - 1)``, weights ``u_it^m``."""
+    inv_m1 = 1.0 / (m - 1.0)
+
+    def weights(lw: np.ndarray, _unused) -> np.ndarray:
+        la = lw * inv_m1
+        la -= np.log(np.exp(la).sum(axis=0))
+        la *= m
+        return np.exp(la, out=la)
+
+    return weights
+
+
+class _Strategy(NamedTuple):
+    """What differs between the EM variants (cf. scikit-learn's ``BaseMixture._e_step`` / ``_m_step`` hooks).
+
+    ``e_step(q, f, inv_n) -> (ll, a, b)``: from the E-step rows ``q`` (K, 6) and the feature rows ``f`` (6, n), the
+    mean log-likelihood and what ``m_weights(a, b)`` turns into the M-step's (K, n) point weights.
+    """
+
+    variant: str
+    e_step: Callable
+    m_weights: Callable
+
+
+_STANDARD = _Strategy("standard", _e_step_unshifted, _posterior)
+_FUZZY_M2 = _Strategy("fuzzy", _e_step_unshifted, _posterior_squared)
+_FUZZY_M15 = _Strategy("fuzzy", _e_step_shifted, _fuzzy_m15)
+
+
+def _fuzzy_strategy(m: float) -> _Strategy:
+    """The fuzzy strategy for ``m``: the shortcuts without log/exp at m = 2 and 1.5, else the log domain."""
+    if m == 2.0:
+        return _FUZZY_M2
+    if m == 1.5:
+        return _FUZZY_M15
+    return _Strategy("fuzzy", _e_step_log, _fuzzy_log_domain(m))
+
+
+def _fit_em(points, k, rng, tol, max_iters, reg_px2, strategy: _Strategy, features=None) -> Mixture:
+    """The EM loop of both variants (cf. scikit-learn's ``BaseMixture.fit_predict``), in centred, scaled units.
+
+    The ``strategy`` gives the E-step and the M-step's point weights; the M-step itself is one ``(K, n) @ (n, 6)``
+    product of sufficient statistics, turned into the next E-step's rows in closed form.
+    """
     if features is None:
         _check_points(points, k)
         feats = _Features(points)
@@ -316,68 +370,28 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
         if points.shape[0] < max(2, k):
             _check_points(points, k)
     reg = reg_px2 / (feats.scale * feats.scale)
-    r = _kmeanspp_init(feats, k, rng)
-    ft = feats.ft
-    rows = np.dot(r, ft).tolist()
+    f, ft = feats.f, feats.ft
+    rows = _dot(_kmeanspp_init(feats, k, rng), ft).tolist()
     q = _qrows_from_stats(rows, reg)
-    f = feats.f
-    prev = -np.inf
-    inv_m1 = 0.0 if fuzzy_m is None else 1.0 / (fuzzy_m - 1.0)
+    e_step, m_weights = strategy.e_step, strategy.m_weights
     inv_n = 1.0 / points.shape[0]
+    prev = ll = -np.inf
     converged = False
     it = 0
-    ll = -np.inf
-    fast15 = fuzzy_m == 1.5
-    fast2 = fuzzy_m == 2.0
-    inplace = fuzzy_m is None or fast15 or fast2  # the general fuzzy path needs lw after the exp
-    ratios = fuzzy_m is None or fast2  # the updates need only e_i / sum_j e_j: no shift by the column max
-    dot, exp, log, add, amax, amin = np.dot, np.exp, np.log, np.add.reduce, np.maximum.reduce, np.minimum.reduce
     while it < max_iters:
-        lw = dot(q, f)  # (K, n) = log(w_i p_i(x_t))
-        shift = not ratios
-        if ratios:
-            e = exp(lw, out=lw)
-            s = add(e, 0)
-            if amin(s) > _UNSHIFTED_MIN:
-                ll = add(log(s)) * inv_n
-            else:  # a point far from every component: its densities underflow, so shift by the column max
-                lw = dot(q, f)
-                shift = True
-        if shift:
-            mx = amax(lw, 0)
-            lw -= mx
-            e = exp(lw, out=lw) if inplace else exp(lw)  # in (0, 1], the largest of each column is 1
-            s = add(e, 0)  # >= 1
-            ll = (add(log(s)) + add(mx)) * inv_n
+        ll, a, b = e_step(q, f, inv_n)
         if abs(ll - prev) < tol:
             converged = True
             break
         prev = ll
-        if fuzzy_m is None:
-            e *= 1.0 / s  # posterior p(i | x_t), Eq. 9
-            wts = e
-        elif fast2:
-            # m = 2: u = e / sum_j e_j (Eq. 15 with 1 / (m - 1) = 1: the posterior), u^m = (e / s)^2
-            e *= 1.0 / s
-            wts = e
-            wts *= e
-        elif fast15:
-            # m = 1.5: u = e^2 / sum_j e_j^2 (Eq. 15), u^m = e^3 / (sum_j e_j^2)^1.5 -- no log/exp needed,
-            # and no underflow trouble: each column's largest e is 1, so the sum is >= 1
-            wts = e * e
-            s2 = add(wts, 0)
-            wts *= e
-            wts *= s2 ** -1.5
-        else:
-            # Eq. 15 in the log domain: log u = a - log(sum_j exp a_j), a = (log w_i p_i - max) / (m - 1)
-            la = lw * inv_m1
-            la -= np.log(np.exp(la).sum(axis=0))
-            la *= fuzzy_m
-            wts = np.exp(la, out=la)  # Eq. 16-18 weights u_it^m
-        rows = dot(wts, ft).tolist()
+        rows = _dot(m_weights(a, b), ft).tolist()  # M-step: Eq. 10-12 / 16-18
         q = _qrows_from_stats(rows, reg)
         it += 1
-    ll = float(ll)
+    return _to_pixels(rows, reg, feats, it, converged, float(ll), strategy.variant)
+
+
+def _to_pixels(rows: list, reg: float, feats: _Features, it: int, converged: bool, ll: float, variant: str) -> Mixture:
+    """The :class:`Mixture` of the last M-step's statistics, back in pixel units."""
     comps = _components(rows, reg)
     s = feats.scale
     s2 = s * s
@@ -385,27 +399,60 @@ def _run_em(points, k, rng, tol, max_iters, reg_px2, fuzzy_m: float | None, feat
     w = np.array([cp[0] for cp in comps])
     means = np.array([(cp[1] * s + c0, cp[2] * s + c1) for cp in comps])
     covs = np.array([((cp[3] * s2, cp[4] * s2), (cp[4] * s2, cp[5] * s2)) for cp in comps])
-    ll_px = ll - 2.0 * math.log(s)  # density in px units
-    return Mixture(w, means, covs, it, converged, ll_px, "standard" if fuzzy_m is None else "fuzzy")
+    return Mixture(w, means, covs, it, converged, ll - 2.0 * math.log(s), variant)  # density in px units
 
 
-def fit_em(points: np.ndarray, k: int, rng: np.random.Generator, tol: float = 1e-4, max_iters: int = 200,
-           reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
-    """Standard EM (Eq. 9-12), log domain, k-means++ init (see module doc)."""
-    return _run_em(points, k, rng, tol, max_iters, reg_px2, None, features)
+def fit_em(points: np.ndarray, k: int, rng: np.random.Generator, tol: float = _DEFAULTS.em_tol,
+           max_iters: int = _DEFAULTS.em_max_iters, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+    """Standard EM (Eq. 9-12) from a seeded k-means++ init.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 2)
+        (u, v) in px; else :class:`PlannerInputError` on ``points``.
+    k : int
+        Number of components.
+    rng : numpy.random.Generator
+        Draws the k-means++ centres.
+    tol, max_iters : float, int
+        Stop when the mean log-likelihood per point changes by less than ``tol``, or after ``max_iters``.
+    reg_px2 : float
+        Added to the diagonal of every covariance (px^2).
+    features : optional
+        From :func:`prepare` on the same points, reused across K.
+    """
+    return _fit_em(points, k, rng, tol, max_iters, reg_px2, _STANDARD, features)
 
 
-def fit_fuzzy_em(points: np.ndarray, k: int, rng: np.random.Generator, m: float = 1.5, tol: float = 1e-4,
-                 max_iters: int = 200, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
-    """Fuzzy EM (Eq. 13-18) with fuzziness ``m`` > 1, log domain, same init and stop test as :func:`fit_em`."""
+def fit_fuzzy_em(points: np.ndarray, k: int, rng: np.random.Generator, m: float = _DEFAULTS.fuzziness,
+                 tol: float = _DEFAULTS.em_tol, max_iters: int = _DEFAULTS.em_max_iters,
+                 reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+    """Fuzzy EM (Eq. 13-18), same init and stop test as :func:`fit_em`.
+
+    Parameters
+    ----------
+    m : float
+        Fuzziness, > 1; else :class:`PlannerInputError` on ``params.fuzziness``.
+    points, k, rng, tol, max_iters, reg_px2, features
+        As :func:`fit_em`.
+    """
     if not m > 1.0:
         raise PlannerInputError("params.fuzziness", f"m must be > 1, got {m}")
-    return _run_em(points, k, rng, tol, max_iters, reg_px2, float(m), features)
+    return _fit_em(points, k, rng, tol, max_iters, reg_px2, _fuzzy_strategy(float(m)), features)
 
 
-def fit_mixture(points: np.ndarray, k: int, rng: np.random.Generator, variant: str = "fuzzy", m: float = 1.5,
-                tol: float = 1e-4, max_iters: int = 200, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
-    """The paper's choice: K = 1 closed form; K >= 2 fuzzy (or standard) EM. ``features``: from :func:`prepare`."""
+def fit_mixture(points: np.ndarray, k: int, rng: np.random.Generator, variant: str = _DEFAULTS.em_variant,
+                m: float = _DEFAULTS.fuzziness, tol: float = _DEFAULTS.em_tol, max_iters: int = _DEFAULTS.em_max_iters,
+                reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+    """The paper's fit: K = 1 closed form (:func:`fit_single`), K >= 2 fuzzy or standard EM.
+
+    Parameters
+    ----------
+    variant : {"fuzzy", "standard"}
+        Else :class:`PlannerInputError` on ``params.em_variant``.
+    points, k, rng, m, tol, max_iters, reg_px2, features
+        As :func:`fit_fuzzy_em`.
+    """
     if k == 1:
         return fit_single(points, reg_px2, features)
     if variant == "fuzzy":

@@ -1,13 +1,13 @@
 """Eq. 5-20: sampling, the closed form, standard and fuzzy EM, checked against direct computations."""
 
+import inspect
 import math
-import time
 import warnings
 
 import numpy as np
 import pytest
 
-from fuzzygrasp.service.planner import PlannerInputError
+from fuzzygrasp.service.planner import PlannerInputError, PlannerParams
 from fuzzygrasp.service.planner import mixture as mx
 
 from tests.service.planner._scenes import scene
@@ -153,10 +153,12 @@ def test_em_log_likelihood_never_decreases():
     assert all(b >= a - 1e-9 for a, b in zip(lls, lls[1:]))
 
 
-def test_deterministic_for_a_seed_and_log_domain_safe():
+@pytest.mark.parametrize("variant,m", [("standard", 2.0), ("fuzzy", 2.0), ("fuzzy", 1.5), ("fuzzy", 3.0)])
+def test_deterministic_for_a_seed_and_log_domain_safe(variant, m):
     x = _blobs(7) * 50.0  # spread over 10^4 px: densities underflow outside the log domain
-    a = mx.fit_fuzzy_em(x, 3, np.random.default_rng(9))
-    b = mx.fit_fuzzy_em(x, 3, np.random.default_rng(9))
+    a = mx.fit_mixture(x, 3, np.random.default_rng(9), variant, m)
+    b = mx.fit_mixture(x, 3, np.random.default_rng(9), variant, m)
+    assert a.variant == variant
     np.testing.assert_array_equal(a.means_px, b.means_px)
     assert np.all(np.isfinite(a.covariances_px2)) and np.all(np.isfinite(a.weights))
     assert a.weights.sum() == pytest.approx(1.0)
@@ -203,31 +205,39 @@ def test_bad_points():
 
 
 def test_fuzzy_needs_fewer_iterations_than_standard_on_the_ring():
+    m = PlannerParams().fuzziness  # the shipped fuzziness
     sc = scene("ring")
     pts = [mx.sample_points(sc.mask, 400, np.random.default_rng(i)) for i in range(12)]
     std = np.mean([mx.fit_em(p, 2, np.random.default_rng(i)).iterations for i, p in enumerate(pts)])
-    fz = np.mean([mx.fit_fuzzy_em(p, 2, np.random.default_rng(i)).iterations for i, p in enumerate(pts)])
+    fz = np.mean([mx.fit_fuzzy_em(p, 2, np.random.default_rng(i), m=m).iterations for i, p in enumerate(pts)])
     assert fz < std
 
 
-def test_at_least_5x_faster_than_sklearn():
+def test_defaults_are_the_shipped_planner_params():
+    p = PlannerParams()
+    for fn in (mx.fit_fuzzy_em, mx.fit_mixture):
+        sig = inspect.signature(fn).parameters
+        assert sig["m"].default == p.fuzziness
+        assert (sig["tol"].default, sig["max_iters"].default) == (p.em_tol, p.em_max_iters)
+    assert inspect.signature(mx.fit_mixture).parameters["variant"].default == p.em_variant
+
+
+def test_standard_em_reaches_sklearns_fit():
+    """Same model, regularisation and stop test as ``sklearn.mixture.GaussianMixture``: the same optimum (the
+    speed ratio is the benchmark's ``sklearn_ratio``, not a test)."""
     sk = pytest.importorskip("sklearn.mixture")
     x = mx.sample_points(scene("T").mask, 400, np.random.default_rng(0))
-
-    def best(fn, n):
-        ts = []
-        for _ in range(n):
-            t0 = time.perf_counter()
-            fn()
-            ts.append(time.perf_counter() - t0)
-        return min(ts)
-
-    ours = best(lambda: mx.fit_em(x, 2, np.random.default_rng(0), tol=1e-4), 20)
+    ours = mx.fit_em(x, 2, np.random.default_rng(0), tol=1e-10, max_iters=2000)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        theirs = best(lambda: sk.GaussianMixture(2, tol=1e-4, reg_covar=mx.DEFAULT_REG_PX2, init_params="k-means++",
-                                                 random_state=0, max_iter=200).fit(x), 8)
-    assert theirs / ours >= 5.0, f"sklearn {theirs * 1e3:.2f} ms vs ours {ours * 1e3:.2f} ms"
+        g = sk.GaussianMixture(2, tol=1e-10, reg_covar=mx.DEFAULT_REG_PX2, init_params="k-means++", random_state=0,
+                               max_iter=2000).fit(x)
+    assert ours.converged and g.converged_
+    a, b = np.argsort(ours.means_px[:, 0]), np.argsort(g.means_[:, 0])
+    np.testing.assert_allclose(ours.weights[a], g.weights_[b], atol=1e-5)
+    np.testing.assert_allclose(ours.means_px[a], g.means_[b], atol=1e-3)
+    np.testing.assert_allclose(ours.covariances_px2[a], g.covariances_[b], rtol=1e-4, atol=1e-3)
+    assert ours.log_likelihood == pytest.approx(g.score(x), abs=1e-8)
 
 
 def test_closed_form_k1_from_prepared_features_equals_plain():
