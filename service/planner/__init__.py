@@ -1,4 +1,4 @@
-"""The paper's grasp planner as a pure library (numpy, OpenCV, Open3D only).
+"""The paper's grasp planner as a pure library (numpy and OpenCV only).
 
 One module per step: segment (Eq. 2-3), mixture (Eq. 5-20), rectangles
 (Eq. 21-22 and the width/collision rules), quality (Eq. 23-24), pose (Eq. 1

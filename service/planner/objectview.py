@@ -1,13 +1,10 @@
 """Per-object precomputation shared by rectangles, quality and pose (speed only, no method decisions).
 
-``ObjectView`` holds one object's full-frame mask (also as a uint8 view for
-``cv2.remap``), the mask the plates must avoid (the union of all objects),
-the depth image, the object's pixel coordinates, and the outward outline
-normals of its mask on a small crop (computed once per object with a
-separable 7x7 filter, so S(R) needs only look-ups at its contacts). Grids
-over a rectangle (:meth:`ObjectView.grid_index`) are one (n, 2) x (2, 2)
-product. All look-ups clip coordinates into the image: a point beyond the
-image reads the border pixel, i.e. an object cut by the
+:class:`ObjectView` holds one object's mask (also as uint8 for ``cv2.remap``),
+the mask the plates must avoid (the union of all objects), the depth image, the
+object's pixel indices and, once built, its outward outline-normal field (one
+separable 7x7 filter over the object's crop). Every look-up clips into the
+image: a point beyond it reads the border pixel, i.e. an object cut by the
 border is assumed to continue beyond it (conservative for the plates).
 """
 

@@ -4,7 +4,7 @@ Drawn on the RGB frame: the sampled points (blue dots), the ellipses of the
 last fit tried per object (cyan; axes ``f * sqrt(lambda)``, so each ellipse's
 minor diameter equals its rectangle's width), every candidate rectangle
 (red when it broke a rule, white when proper but not chosen) with its S(R)
-and K written beside it, and the best grasp of each object with yellow plates
+and K written beside it, and the best viable grasp of each object with yellow plates
 (its short sides) and green opening edges (its long sides).
 """
 

@@ -1,60 +1,13 @@
 """The whole planner: segmentation, then per object the adaptive K loop of Sect. 4.3.
 
 For K = 1, 2, ..., ``params.k_max``: fit (K = 1 closed form; K >= 2 fuzzy or
-standard EM per ``params.em_variant``), one rectangle per component
-(Eq. 21-22), the rules (width <= max opening, plates free of every object,
-S(R) > ``params.quality_threshold``); stop at the first K with a proper
-rectangle. Every candidate of every K tried is returned with its failures.
-
-Decisions where the paper is silent:
-    * Largest K: ``params.k_max`` (6). When no K gives a proper rectangle the
-      result still lists every candidate as a non-viable grasp, ranked by
-      S(R), and ``message`` says why.
-    * Randomness: per object, ``np.random.default_rng([params.seed, object_id])``
-      drives point sampling and EM initialisation, and a second stream,
-      ``default_rng([params.seed, object_id, 1])``, the S(R) draws, so equal
-      inputs give equal outputs and the fits do not depend on how many
-      rectangles were scored (``score_all_candidates`` or a change to the
-      rules leaves every K's mixture as it was).
-    * S(R) is computed only for rectangles that passed the width and
-      collision rules, unless ``params.score_all_candidates``; the others get
-      ``quality = NaN`` and list the rules they broke. The rectangles of one
-      K are scored in one batched call, with the same random draws as one
-      call per rectangle in component order.
-    * Collision is tested against the union of all objects' masks (a plate on
-      a neighbour collides too); contacts use the object's own mask.
-    * Reachable top: when segmentation gives heights above the support
-      (plane mode), each object is planned on the band its fingers reach,
-      ``gripper.finger_depth_m`` below its top (``segment.reachable_top``):
-      sampling, depth, contacts and collision use the band, and only parts
-      of neighbours above the finger tips collide. A flat object is its own
-      band. With a background frame the heights come from the empty table
-      (``segment.SupportModel``): first over the object's own pixels only, and
-      when their spread exceeds the finger depth (the object may be taller
-      than the fingers reach), the band as in plane mode (from the object's
-      pixels alone when it is the only object, else from the whole frame's
-      heights, once per plan). The spread is screened on every 8th object
-      pixel (``_HEIGHT_SCREEN_STEP``; ~25 us instead of ~0.1 ms on the
-      benchmark's hot path): a taller-than-the-reach object shows its lower
-      part in hundreds of pixels, and a band that misses only a few stray
-      low pixels is the mask itself. With a mask there are no heights and the
-      whole mask is used (the paper's behaviour).
-    * Each rectangle is shaped to the gripper before the rules
-      (``rectangles.fit_gripper``): at least the plate length along the
-      plates; with ``gripper.clearance_m`` > 0 an opening of at least the
-      object's extent plus the clearance each side.
-    * An object touching the image border is planned, and ``message`` warns
-      that its shape is incomplete.
-    * ``grasps``: for an object with a proper K, every candidate of that K
-      (viable and not); for an object without, every candidate of every K
-      (all non-viable), so a client always gets the best failed attempts.
-      Ranked viable first, each group by S(R) descending. When an object has
-      no proper K, its candidates that broke a geometric rule (and so were
-      not scored in the loop) get their S(R) after it, in one batched call,
-      so that its non-viable grasps are ranked by S(R) like the rest
-      (measured on the real frames, Cornell 5 seeds: 219 vs 217 of 250; it
-      was K order before). Candidates without depth cannot be placed in 3-D
-      and appear only in ``candidates``.
+standard EM per ``params.em_variant``), one rectangle per component (Eq. 21-22)
+shaped to the gripper, the rules (width <= max opening, plates free of every
+object, S(R) > ``params.quality_threshold``); stop at the first K with a proper
+rectangle. Each object has its own seeded streams, one for the fit and one for
+the S(R) draws; S(R) is computed only where it can matter; an object is planned
+on the band its fingers reach below its top. Grasps rank viable first, each
+group by S(R). See docs/decisions.md, "Planner pipeline".
 """
 
 from __future__ import annotations
@@ -91,8 +44,7 @@ def _validate(frame, intrinsics, gripper, params, background) -> None:
         if background.rgb.shape != frame.rgb.shape:
             raise PlannerInputError("background", f"is {background.width}×{background.height} but the frame is {frame.width}×{frame.height}")
     d = frame.depth_m
-    # fast paths first (same outcome): the middle row (contiguous: ~40 cache lines where the strided
-    # 8x8 grid reads ~4800 of a frame not in cache, ~40 us), then that grid, then every pixel
+    # fast paths first (same outcome): the contiguous middle row, then an 8x8 grid, then every pixel
     if not np.any(d[d.shape[0] // 2] > 0) and not np.any(d[::8, ::8] > 0):  # NaN compares False
         if not np.any(d > 0):
             raise PlannerInputError("depth_m", "has no valid pixel (all 0, negative or NaN); check the depth file and --depth-scale")
@@ -102,9 +54,8 @@ def _score_fallback(candidates: list, obj_id: int, ref_depths: dict, view: Objec
                     rng_q: np.random.Generator, params: PlannerParams, up) -> None:
     """No proper K for ``obj_id``: give S(R) to its candidates that a geometric rule left unscored (in place).
 
-    Its grasps are then all non-viable and ranked by S(R) (module doc); one
-    batched call after the K loop, so the draws of the scores the loop made
-    are unchanged.
+    Its grasps are then all non-viable and ranked by S(R); one batched call
+    after the K loop, so the draws of the scores the loop made are unchanged.
     """
     todo = [j for j, c in enumerate(candidates)
             if c.object_id == obj_id and c.quality != c.quality and id(c) in ref_depths]
@@ -133,7 +84,33 @@ def _touches_border(m: np.ndarray) -> bool:
 def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = GripperSpec(),
          params: PlannerParams = PlannerParams(), background: RGBDFrame | None = None,
          mask: np.ndarray | None = None) -> PlanResult:
-    """Plan grasps for every object in ``frame`` (see the module doc and PLANNER_CONTRACT.md)."""
+    """Plan grasps for every object of one RGB-D frame.
+
+    Parameters
+    ----------
+    frame : RGBDFrame
+        The registered colour and depth images.
+    intrinsics : CameraIntrinsics
+        The camera's pinhole intrinsics, for the frame's size.
+    gripper : GripperSpec, default GripperSpec()
+        The parallel gripper the rules and the 7-D grasps are for.
+    params : PlannerParams, default PlannerParams()
+        The method's parameters (the paper's defaults).
+    background : RGBDFrame or None, default None
+        The empty table, for background subtraction (Eq. 2-3).
+    mask : ndarray of bool or None, default None
+        The objects' pixels, instead of segmentation; wins over ``background``.
+
+    Returns
+    -------
+    PlanResult
+        Every candidate of every K tried, the ranked grasps and why none is viable.
+
+    Raises
+    ------
+    PlannerInputError
+        An input is unusable; ``field`` names it.
+    """
     t_start = time.perf_counter()
     _validate(frame, intrinsics, gripper, params, background)
     seg = _seg.segment(frame, intrinsics, params, background=background, mask=mask)
@@ -156,7 +133,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         up = up / np.linalg.norm(up)
     depth = frame.depth_m
     hgt = getattr(seg, "height_m", None)  # heights above the support (plane mode): grip only the reachable top
-    sup = getattr(seg, "support", None)  # background mode: heights on demand (module doc)
+    sup = getattr(seg, "support", None)  # background mode: heights on demand (docs/decisions.md)
     sup_h = None
     candidates: list[Candidate] = []
     k_chosen: dict[int, int] = {}
@@ -174,7 +151,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         box = boxes[obj_id - 1] if boxes is not None else None
         view = ObjectView(m, depth, collide_mask, box=box) if top is None else ObjectView(top[0], depth, top[1])
         if hgt is None and sup is not None:
-            hs = sup.heights(depth, view.flat[::_HEIGHT_SCREEN_STEP])  # screening: every 8th pixel (module doc)
+            hs = sup.heights(depth, view.flat[::_HEIGHT_SCREEN_STEP])  # screening: every 8th pixel (docs/decisions.md)
             if hs.size and float(np.fmax.reduce(hs)) - float(np.fmin.reduce(hs)) > gripper.finger_depth_m:
                 if collide_mask is m:  # one object: its own pixels suffice
                     top = _seg.reachable_top_pixels(m.shape, view.flat, sup.heights(depth, view.flat),
@@ -260,8 +237,7 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         pos, quat, width_m, _ = _pose.grasp_pose(c.rect, d_at, views[c.object_id - 1], intrinsics, gripper, plane)
         grasps.append(Grasp(pos, quat, width_m, c.quality, c.object_id, c.proper, c))
     # No proper K: every candidate with depth has an S(R) (_score_fallback) and the non-viable are ranked
-    # by it. Ranking them by how much they miss (relative width excess, collision fraction) was measured
-    # worse on Cornell (72.8 % vs 84.4 %, 5 seeds): it prefers small end-pieces of a too-wide object.
+    # by it, not by how much they miss (docs/decisions.md, "Planner pipeline").
     grasps.sort(key=lambda g: (not g.viable, -g.quality if g.quality == g.quality else math.inf))
     tm["pose"] += time.perf_counter() - t0
     t_end = time.perf_counter()

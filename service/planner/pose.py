@@ -1,30 +1,13 @@
 """Eq. 1 back-projection and rectangle -> 7-D gripper configuration.
 
-Frame: the camera optical frame (x right, y down, z forward), metres.
-Quaternion order (x, y, z, w). Gripper axes (columns of its rotation):
-x = opening direction (plate to plate, along the rectangle's width),
-y = along the plates, z = approach, pointing into the object.
-
-Decisions where the paper is silent:
-    * Approach: minus the top-surface normal, the normal of a plane fitted
-      (least squares) to the object's 3-D points on an 11x11 grid over the rectangle
-      whose depth is within ``SURFACE_TOLERANCE_M`` of the rectangle's object
-      depth; when fewer than 6 such points exist or they are collinear, the
-      support-plane normal, else the optical axis (top-down).
-    * Position: on the ray through the rectangle's centre pixel (so it
-      projects exactly onto the centre), at *mid-height*: halfway between the
-      top surface (the object's depth at the rectangle) and the support below
-      it -- the support plane when segmentation gives one, else the median
-      depth of the pixels of no object on a grid over the rectangle doubled. Plates closing at
-      mid-height hold an object better than at its top edge. When no support
-      is found (or it is not at least 2 mm below the top), the position is at
-      the top surface. For a tall object the position is moreover no deeper
-      than ``gripper.finger_depth_m`` below the top, measured along the
-      approach axis: the fingers reach only that far past the top when the
-      gripper comes down (the same reach as ``segment.reachable_top``), so
-      mid-height of a 20 cm box is out of their reach.
-    * Opening to command: the rectangle's width in metres, capped at the
-      gripper's maximum opening.
+Frame: the camera optical frame (x right, y down, z forward), metres; quaternions
+(x, y, z, w). Gripper axes (columns of its rotation): x = opening direction (plate
+to plate), y = along the plates, z = approach, pointing into the object. Where the
+paper is silent: the approach is minus the normal of the object's top under the
+rectangle (else the support's normal, else the optical axis); the position is on
+the centre pixel's ray at mid-height between the top and the support, no deeper
+than ``gripper.finger_depth_m`` below the top; the opening is the rectangle's
+width, capped at the gripper's maximum. See docs/decisions.md, "Grasp pose".
 """
 
 from __future__ import annotations
@@ -146,7 +129,34 @@ def quaternion_to_rotation(q) -> np.ndarray:
 
 def grasp_pose(rect: GraspRectangle, ref_depth_m: float, view: ObjectView, intr: CameraIntrinsics,
                gripper: GripperSpec, support_plane=None):
-    """Rectangle -> (position_m, quaternion_xyzw, width_m, rotation 3x3) per the module doc."""
+    """Rectangle -> 7-D grasp in the camera optical frame (module doc).
+
+    Parameters
+    ----------
+    rect : GraspRectangle
+        The rectangle, in pixels.
+    ref_depth_m : float
+        The object's depth at the rectangle, metres (the top surface).
+    view : ObjectView
+        The object's mask and depth, and the mask of every object.
+    intr : CameraIntrinsics
+        The camera's intrinsics.
+    gripper : GripperSpec
+        For the maximum opening and the fingers' reach.
+    support_plane : sequence of 4 floats or None, default None
+        ``(a, b, c, d)`` of the support ``a x + b y + c z + d = 0``, camera frame.
+
+    Returns
+    -------
+    position_m : tuple of 3 floats
+        The point between the plates' centres.
+    quaternion_xyzw : tuple of 4 floats
+        The gripper's orientation, ``w >= 0``.
+    width_m : float
+        The opening to command.
+    rotation : ndarray of shape (3, 3)
+        The same orientation as a matrix (columns: gripper x, y, z).
+    """
     n = surface_normal(rect, view, intr, ref_depth_m)
     if n is None and support_plane is not None:
         n = np.asarray(support_plane[:3], float)

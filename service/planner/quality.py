@@ -1,82 +1,15 @@
-"""Pose-error-robust grasp quality S(R) (paper Eq. 23-24).
+"""Pose-error-robust grasp quality S(R) (paper Eq. 23-24), with contacts on the outline.
 
-Reading chosen (ALGORITHM.md "Observed"): *contacts on the outline*.
-    The rectangle is split along its width into thirds S1 | S2 | S3. For each
-    of N = ``params.n_pairs`` random lines across the rectangle -- a random
-    offset along the plates over the whole plate length, jittered for pose
-    error by a random rotation of up to +-``ANGLE_JITTER_RAD`` and a shift
-    along the opening of up to +-``SHIFT_FRACTION`` of the width -- the two
-    plates close from the rectangle's short sides; p1 is the first object
-    pixel the S1 plate meets and p2 the first the S3 plate meets, each
-    searched from its short side through its third *and on to the centre
-    line* (S1 or S3 plus the outer half of S2): a Gaussian's mean on a
-    curved part (an arc of the tape ring) sits off the part's midline, so one
-    outline falls in S2 although the grasp is good. Each contact's
-    normal is the outward normal of the mask outline there (away from the
-    centroid of the object pixels in a 7x7 window, see ``objectview``): the
-    sides of an object seen from above are not visible, so the outline is the
-    only evidence of their normals. Contacts and normals go to 3-D in one of
-    two ways:
-
-    * with a support plane (``up`` = its unit normal): the plates come down
-      along ``up`` and close parallel to the support, so both contacts lie in
-      the plane through the object's top parallel to the support -- the
-      plane normal to ``up`` through the rectangle's centre ray at the
-      rectangle's object depth. Each contact is where its pixel's ray meets
-      that plane; its normal is ``up x t``, t the outline's tangent lifted
-      into that plane (the Jacobian of the ray-plane map applied to the image
-      tangent), signed like the lifted outward outline normal. On a support
-      tilted to the camera (Cornell's board is ~52 degrees off the optical
-      axis) this keeps contacts and normals in the same plane: moving the
-      contacts to a camera-facing plane while the normals lie in the tilted
-      one made S(R) of a correct rectangle 0.38 instead of 0.99.
-    * without one: lifted by Eq. 1 at the contact's depth, normals in the
-      image plane (perpendicular to the optical axis); p1, p2 use the
-      organised depth at the contact pixel, replaced by the rectangle's
-      object depth where it is invalid or more than ``DEPTH_TOLERANCE_M``
-      away (edge pixels mix object and table).
-
-    ``s = max(0, -n1.d) * max(0, n2.d)`` with d the unit vector p1 -> p2
-    (Eq. 23, cosines signed so a normal facing away from its plate scores 0).
-
-Why: read literally (random object pixels of S1 and S3, normals of the
-    organised cloud) the normals of a top-down view face the camera, the
-    contact line is horizontal, and S(R) stays near 0.25-0.55 for boxes and
-    cylinders, so the 0.7 threshold of Eq. 25 would never pass. The plates
-    touch an object where they first meet it, i.e. on its outline, and that
-    is what the antipodal score of Eq. 23 is about.
-
-A pair scores 0 when a plate finds no object pixel before the centre line
-    (the rectangle is off the object), when the plate's first
-    sample is already on the object (it lands on it), or when the normal is
-    undefined. So S(R) of an ideal antipodal pair is 1 and an off-centre
-    rectangle scores low.
-
-Stratified draws (variance reduction; the paper draws N pairs at random):
-    the N lines' three random numbers (angle jitter, offset along the plates,
-    shift along the opening) form a Latin hypercube -- line j's offset is
-    uniform in the j-th of N equal strata, its angle and shift in strata
-    permuted by fixed strides (``_strata``) -- instead of N independent draws.
-    Each line is still uniform over the same ranges, so S(R) estimates the
-    same mean, but its spread over seeds is ~5x smaller (on 11 proper Cornell
-    rectangles, 40 seeds: standard deviation 0.011 -> 0.002 at N = 100) at
-    no cost: the draws are the same ``rng.random((3, N))`` per rectangle.
-
-Speed (no method decision): the rectangles of one K that need S(R) are
-    scored in one vectorised call (:func:`quality_batch`) with the random
-    draws of scoring them one by one; every line's samples are read with one
-    nearest-pixel ``cv2.remap`` of the mask (float32 coordinates rounded half
-    to even, clipped into the image); Eq. 23 is evaluated with unnormalised
-    normals divided by their norms (equal to normalising them first).
-
-Normals are cheap: the outline-normal field of an object is one separable
-    7x7 filter over its bounding box (computed once per object, tens of
-    microseconds), then two look-ups per contact. Open3D's full-frame
-    ``estimate_normals`` (radius 1 cm, 30 neighbours) on the 640x480 cloud
-    took ~1 s on the (shared, loaded) development machine, and at our contact
-    pixels its normals lie within a median ~13 degrees of the optical axis:
-    they face the camera, which is why the literal reading fails
-    (``python -m service.bench`` measures both).
+Reading chosen (ALGORITHM.md "Observed"): along N = ``params.n_pairs`` lines
+across the rectangle, jittered for pose error (a rotation of up to
++-``ANGLE_JITTER_RAD``, a shift of up to +-``SHIFT_FRACTION`` of the width) and
+drawn as a Latin hypercube, the plates close from the short sides; p1 and p2 are
+the first object pixels they meet before the centre line, and each normal is the
+outward normal of the mask outline there. Both go to 3-D in the plane through the
+object's top parallel to the support (without a support: Eq. 1 at the contact's
+depth). ``s = max(0, -n1.d) * max(0, n2.d)``, d = unit(p2 - p1) (Eq. 23); a line
+with a missing contact, or whose plate starts on the object, scores 0. See
+docs/decisions.md, "Grasp quality S(R)".
 """
 
 from __future__ import annotations
@@ -234,7 +167,34 @@ def quality(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics, rng:
             n_pairs: int, ref_depth_m: float, up: np.ndarray | None = None,
             angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION,
             detail: bool = False):
-    """S(R) of Eq. 24 in the outline-contact reading (module doc). Returns S, or (S, QualityDetail)."""
+    """S(R) of Eq. 24 in the outline-contact reading (module doc).
+
+    Parameters
+    ----------
+    rect : GraspRectangle
+        The rectangle, in pixels.
+    view : ObjectView
+        The object's mask, depth and outline normals.
+    intr : CameraIntrinsics
+        The camera's intrinsics.
+    rng : numpy.random.Generator
+        Source of the line draws (one ``rng.random((3, n_pairs))``).
+    n_pairs : int
+        N of Eq. 24, the number of lines.
+    ref_depth_m : float
+        The object's depth at the rectangle, metres.
+    up : ndarray of shape (3,) or None, default None
+        The support's unit normal (camera frame); None: no support plane.
+    angle_jitter_rad, shift_fraction : float
+        The pose-error jitter of each line.
+    detail : bool, default False
+        Also return the per-line values.
+
+    Returns
+    -------
+    float or (float, QualityDetail)
+        S(R), the mean of Eq. 23 over the lines; with ``detail`` also the contacts and scores.
+    """
     out = quality_batch([rect], view, intr, rng, n_pairs, [ref_depth_m], up, angle_jitter_rad, shift_fraction, detail)
     if detail:
         S, det = out
@@ -306,7 +266,7 @@ def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k,
     ``rid``: the rectangle of each of the k pairs; ``up``: the support's unit normal.
 
     Worked in 2-D coordinates of that plane (speed only: the same numbers as
-    the 3-D form to rounding, checked in tests/planner/test_quality.py). With
+    the 3-D form to rounding, checked in tests/service/planner/test_quality.py). With
     an orthonormal basis (e1, e2) of the plane and A = [e1; e2; up] K^-1, a
     pixel (u, v) with (p, q, w) = A (u, v, 1) meets the plane ``up . X = c``
     at plane coordinates c (p / w, q / w) (w = up . ray; the contact lies in

@@ -1,28 +1,12 @@
 """Gaussian component -> grasping rectangle (Eq. 21-22) and the geometric rules of Sect. 4.3.
 
-Rectangle
-    centre = mu_i; the opening (the rectangle's *width*) is along the
-    eigenvector of the smallest eigenvalue lambda_min of Sigma_i;
-    ``width_px = f * 2 * sqrt(lambda_min)`` (f = ``params.width_factor``),
-    ``height_px = width_px * params.height_ratio`` (Eq. 22).
-
-Decisions where the paper is silent:
-    * The object's depth at a rectangle is the median of the valid depths of
-      the *object* pixels on a 9x9 grid over the rectangle (falling back to a
-      3x-denser grid, then to no depth -> a ``depth`` rule failure).
-    * Width in metres: ``width_px * depth * |(cos a / fx, sin a / fy)|`` (the
-      pixel footprint along the opening direction at that depth).
-    * Plate footprints: each plate is a rectangle *outside* its short side
-      (its inner face on the short side, since ``width`` is the opening
-      between the plates' inner faces), ``plate_width_m`` thick along the
-      opening and ``max(height_px, plate_length_m)`` long along the plates,
-      converted to pixels at the object's depth. The collision value is the
-      larger of the two plates' fractions of footprint samples (1-px grid)
-      that fall on any object's mask; a sample beyond the image reads the
-      border pixel (an object cut by the border is assumed to continue
-      beyond it). A plate collides when
-      that fraction exceeds ``COLLISION_TOLERANCE`` (0.05: the mask's outline
-      is noisy by about a pixel).
+The rectangle is centred on mu_i, its opening (its *width*) along the eigenvector
+of Sigma_i's smallest eigenvalue: ``width_px = f * 2 * sqrt(lambda_min)`` (f =
+``params.width_factor``), ``height_px = width_px * params.height_ratio``. Where
+the paper is silent: the object's depth at a rectangle is the median valid depth
+of its object pixels under it; each plate is a footprint *outside* its short
+side, and collides when more than ``COLLISION_TOLERANCE`` of it lies on any
+object. See docs/decisions.md, "Rectangles and the geometric rules".
 """
 
 from __future__ import annotations
@@ -90,7 +74,7 @@ def object_depth_at(rect: GraspRectangle, view: ObjectView) -> float | None:
 
 
 def fast_median(x: np.ndarray) -> float:
-    """Median of a small 1-D array (np.median has ~15 us of overhead)."""
+    """Median of a small 1-D array, without ``np.median``'s fixed overhead."""
     x = np.sort(x)
     n = x.size
     return float(x[n // 2]) if n % 2 else 0.5 * (float(x[n // 2 - 1]) + float(x[n // 2]))
@@ -155,24 +139,32 @@ def object_extent_px(rect: GraspRectangle, view: ObjectView, length_px: float, r
 
 def fit_gripper(rect: GraspRectangle, depth_m: float, view: ObjectView, intr: CameraIntrinsics,
                 gripper: GripperSpec) -> GraspRectangle:
-    """The rectangle as the gripper occupies it (plates' length; opening with clearance).
+    """The rectangle as the gripper occupies it: the plates' real length, and the opening with clearance.
 
-    Decisions (the paper is silent):
-        * Height: Eq. 22's ``height = width / 2`` stands for the plates, but a
-          real plate is ``gripper.plate_length_m`` long whatever the object (a
-          1 cm pen is gripped over the whole plate, not over 5 mm of it):
-          ``height_px = max(Eq. 22, plate_length_m at depth_m)``. S(R) then
-          samples contacts over the length the plates really touch; the
-          collision rule already used this length.
-        * Width, when ``gripper.clearance_m > 0``: the plates must come down
-          clear of the object, ``clearance_m`` on each side of the object's
-          extent between them (:func:`object_extent_px`). The opening is
-          Eq. 21's width, raised to that need and capped at the gripper's
-          maximum opening; when the need itself exceeds the maximum, the
-          width is the need and the width rule fails (the object is too wide
-          for this gripper there). Eq. 21's 5 sigma is a stand-in for the
-          object's extent plus a margin (1.44x the width of a uniform bar);
-          the measured extent is the physical quantity.
+    ``height_px`` becomes ``max(Eq. 22, gripper.plate_length_m at depth_m)``. With
+    ``gripper.clearance_m > 0`` the opening is raised to the object's extent between
+    the plates (:func:`object_extent_px`) plus the clearance on each side, capped at
+    the gripper's maximum opening; when that need itself exceeds the maximum, the
+    width is the need and the width rule fails. See docs/decisions.md, "Rectangles
+    and the geometric rules".
+
+    Parameters
+    ----------
+    rect : GraspRectangle
+        The rectangle of Eq. 21-22.
+    depth_m : float
+        The object's depth at the rectangle, metres.
+    view : ObjectView
+        The object, for its extent between the plates.
+    intr : CameraIntrinsics
+        The camera's intrinsics.
+    gripper : GripperSpec
+        The gripper whose plates and clearance apply.
+
+    Returns
+    -------
+    GraspRectangle
+        ``rect`` itself when nothing changes, else the reshaped rectangle (same centre and angle).
     """
     ppm_p = px_per_m(rect.angle_rad + math.pi / 2, depth_m, intr)
     h = max(rect.height_px, gripper.plate_length_m * ppm_p)

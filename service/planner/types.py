@@ -158,25 +158,32 @@ class RGBDFrame:
 
 @dataclass(frozen=True)
 class GripperSpec:
-    """A parallel gripper.
+    """A parallel gripper; every length in metres.
 
-    ``max_opening_m``: the largest distance between the plates.
-    ``plate_width_m``: the plate's extent along the closing line seen from
-    above (its thickness in the image), used for the collision rule.
-    ``plate_length_m``: the plate's extent across the closing line.
-    ``finger_depth_m``: how far the fingers reach down past the object's top
-    when the gripper comes down along the support's normal (finger length
-    below the palm). Only the part of an object within this depth of its top
-    can be gripped or hit by a plate; used when segmentation gives heights
-    above the support (``Segmentation.height_m``, the no-background way).
-    Defaults: the Rethink electric gripper of a Baxter with its wide fingers
-    (finger depth: its standard fingers' ~4 cm reach below the palm).
-    ``clearance_m``: free space wanted between each plate and the object as
-    the gripper comes down (positioning and calibration error): the opening
-    is at least the object's extent between the plates plus twice this, and
-    an object for which that exceeds ``max_opening_m`` is too wide. Default 0
-    (off: Eq. 21's width and rule). Measured with 1 cm: Cornell +3 points,
-    Jacquard -7 to -11 (5 seeds), so it stays an option for a real robot.
+    Parameters
+    ----------
+    max_opening_m : float, default 0.085
+        The largest distance between the plates.
+    plate_width_m : float, default 0.012
+        A plate's extent along the closing line seen from above (its thickness in
+        the image), for the collision rule.
+    plate_length_m : float, default 0.02
+        A plate's extent across the closing line.
+    finger_depth_m : float, default 0.04
+        How far the fingers reach below an object's top when the gripper comes
+        down along the support's normal: only that part of an object can be
+        gripped or hit by a plate. Used when segmentation gives heights above the
+        support (``Segmentation.height_m``).
+    clearance_m : float, default 0.0
+        Free space wanted between each plate and the object as the gripper comes
+        down: the opening is at least the object's extent between the plates plus
+        twice this, and an object for which that exceeds ``max_opening_m`` is too
+        wide. 0 keeps Eq. 21's width and rule.
+
+    Notes
+    -----
+    The defaults are a Baxter's Rethink electric gripper with its wide fingers.
+    See docs/decisions.md, "Planner types".
     """
 
     max_opening_m: float = 0.085
@@ -202,20 +209,47 @@ EMVariant = Literal["fuzzy", "standard"]
 
 @dataclass(frozen=True)
 class PlannerParams:
-    """Parameters of the method, with the paper's defaults.
+    """Parameters of the method, with the paper's defaults; equal inputs give equal outputs.
 
-    * ``weight_color`` / ``weight_depth``: ω of Eq. 3 (0.6 each colour channel, 0.4 depth).
-    * ``seg_threshold``: s of Eq. 3 on the weighted distance (colour in [0, 1],
-      depth difference in units of ``depth_scale_m``, clipped to 1).
-    * ``width_factor``: f of Eq. 21 (2.5). ``height_ratio``: Eq. 22 (0.5).
-    * ``n_pairs``: N of Eq. 24 (100). ``quality_threshold``: s of Eq. 25 (0.7).
-    * ``fuzziness``: m of fuzzy EM (> 1). ``k_max``: the largest K tried.
-    * ``em_variant``: ``"fuzzy"`` (the paper's, for K ≥ 2) or ``"standard"``.
-    * ``n_points``: points sampled from the object's pixels for the fit.
-    * ``seed``: every random draw is seeded from it; equal inputs, equal output.
-    * ``score_all_candidates``: compute S(R) also for rectangles that already
-      broke the width or collision rule (default False: their ``quality`` is
-      NaN and only the rules they broke are listed; it saves time).
+    Parameters
+    ----------
+    weight_color, weight_depth : float, default 0.6, 0.4
+        ω of Eq. 3: the weight of each colour channel and of depth.
+    seg_threshold : float, default 0.12
+        s of Eq. 3, on the weighted distance (colour in [0, 1], depth difference
+        in units of ``depth_scale_m``, clipped to 1).
+    depth_scale_m : float, default 0.02
+        The depth difference that counts as 1 in Eq. 3.
+    width_factor : float, default 2.5
+        f of Eq. 21.
+    height_ratio : float, default 0.5
+        Eq. 22: rectangle height over width.
+    n_pairs : int, default 100
+        N of Eq. 24, the lines S(R) averages over.
+    quality_threshold : float, default 0.7
+        s of Eq. 25: a proper rectangle has S(R) above it.
+    fuzziness : float, default 2.0
+        m of fuzzy EM, in (1, 10].
+    k_max : int, default 6
+        The largest K tried.
+    em_variant : {"fuzzy", "standard"}, default "fuzzy"
+        The EM of K >= 2: the paper's fuzzy EM or standard EM.
+    n_points : int, default 400
+        Object pixels sampled for the fit.
+    em_max_iters : int, default 200
+        EM iterations at most, per fit.
+    em_tol : float, default 1e-4
+        Stop when the mean log-likelihood changes by less.
+    min_object_px : int, default 80
+        Smaller segments are not objects.
+    max_objects : int, default 8
+        At most this many objects are planned, the largest first.
+    seed : int, default 0
+        Every random draw is seeded from it.
+    score_all_candidates : bool, default False
+        Also compute S(R) of rectangles that already broke the width or collision
+        rule (by default their ``quality`` is NaN and only the rules they broke are
+        listed; it saves time).
     """
 
     weight_color: float = 0.6
@@ -321,10 +355,10 @@ RuleName = Literal["width", "collision", "quality", "depth"]
 class RuleFailure:
     """One rule of Sect. 4.3 a candidate broke, and by how much.
 
-    ``rule``: ``width`` (opening wider than the gripper; value/limit in m),
-    ``collision`` (plates overlap the object; value = overlapping fraction of
-    plate area), ``quality`` (S(R) ≤ threshold), ``depth`` (no valid depth to
-    place it in 3-D).
+    ``rule``: ``width`` (opening wider than the gripper; value and limit in m),
+    ``collision`` (a plate's footprint on an object, this one or another; value =
+    the larger plate's overlapping fraction), ``quality`` (S(R) not above the
+    threshold), ``depth`` (no valid depth to place it in 3-D).
     """
 
     rule: RuleName
@@ -358,8 +392,9 @@ class Grasp:
     ``quaternion_xyzw``: the gripper orientation. Gripper axes, as columns of
     its rotation matrix: x = opening direction (plate to plate), y = along
     the plates, z = approach (pointing into the object, from the surface normal).
-    ``width_m``: the opening to command (≥ the object's extent, ≤ max opening).
-    ``viable``: False when the candidate broke a rule (see ``candidate.failures``).
+    ``width_m``: the opening to command, the rectangle's width capped at the
+    gripper's maximum opening. ``viable``: False when the candidate broke a rule
+    (see ``candidate.failures``).
     """
 
     position_m: tuple[float, float, float]
