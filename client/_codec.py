@@ -26,27 +26,34 @@ Every failure raises :class:`client.errors.SchemaError` naming the field.
 
 from __future__ import annotations
 
-import base64
-import binascii
 import json
 import re
 import struct
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
+from fuzzygrasp.client._fields import describe
+from fuzzygrasp.client._plans import (
+    _IMAGE_BINARY_KEYS,
+    _IMAGE_DATA,
+    ImageIn,
+    _encode,
+    _error_from,
+    _image_from_json,
+    _image_json,
+    _image_meta,
+    _make,
+    _obj,
+    _plan,
+    _request_from,
+    _response_from,
+)
 from fuzzygrasp.client._types import (
     PARAM_NAME_RE,
-    SCHEMA_VERSION,
-    CandidateInfo,
     ErrorInfo,
-    GraspInfo,
-    GripperSpec,
     Image,
-    Intrinsics,
     PlanRequest,
     PlanResponse,
-    RectPx,
-    RuleFailureInfo,
-    describe,
 )
 from fuzzygrasp.client.errors import SchemaError
 
@@ -66,58 +73,6 @@ _KIND_NAMES = {KIND_REQUEST: "request", KIND_RESPONSE: "response", KIND_ERROR: "
 _PREFIX = struct.Struct("<4sHBBI")
 _ALIGN = 64
 MAX_HEADER_BYTES = 1 << 20
-
-_IMAGE_FIELDS = ("rgb", "depth", "background_rgb", "background_depth", "mask")
-
-
-# ================================================================= helpers
-def _reprefix(path: str, e: SchemaError) -> SchemaError:
-    """Rewrite a dataclass-local field name ("rect.width_px") under ``path`` ("grasps[2].rect")."""
-    if not path:
-        return e
-    f = e.field
-    new = path + f[f.index("."):] if "." in f else path
-    return SchemaError(new, e.message)
-
-
-def _build(path: str, cls: type, **kw: Any) -> Any:
-    try:
-        return cls(**kw)
-    except SchemaError as e:
-        raise _reprefix(path, e) from None
-    except TypeError as e:  # a positional/keyword mismatch cannot happen with checked keys, but be safe
-        raise SchemaError(path or cls.__name__, f"cannot build {cls.__name__}: {e}") from None
-
-
-_ALLOWED: dict[tuple[tuple[str, ...], tuple[str, ...]], frozenset[str]] = {}
-
-
-def _obj(d: Any, path: str, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> dict[str, Any]:
-    where = path or "body"
-    if not isinstance(d, dict):
-        raise SchemaError(where, f"must be a JSON object, got {type(d).__name__}")
-    for k in required:
-        if k not in d:
-            raise SchemaError(f"{path}.{k}" if path else k, "is missing; it is required")
-    allowed = _ALLOWED.get((required, optional))
-    if allowed is None:
-        allowed = _ALLOWED[(required, optional)] = frozenset(required) | frozenset(optional)
-    if not allowed.issuperset(d):
-        for k in d:
-            if k not in allowed:
-                # the key is named only when it is a plain name (never repeat arbitrary input)
-                name = k if PARAM_NAME_RE.fullmatch(k) else "<a key that is not a plain name>"
-                raise SchemaError(
-                    f"{path}.{name}" if path else name,
-                    f"unknown field; remove it or fix the spelling (known: {', '.join(sorted(allowed))})",
-                )
-    return d
-
-
-def _list(v: Any, path: str) -> list[Any]:
-    if not isinstance(v, list):
-        raise SchemaError(path, f"must be a JSON array, got {type(v).__name__}")
-    return v
 
 
 def _reject_constant(name: str) -> Any:
@@ -194,186 +149,6 @@ def _is_binary(buf: memoryview, content_type: str | None) -> bool:
     raise SchemaError("content_type", f"unsupported content type; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}")
 
 
-# ================================================================= to dicts
-ImageOut = Callable[[str, Image], dict[str, Any]]
-
-
-def _image_json(path: str, img: Image) -> dict[str, Any]:
-    return {
-        "encoding": img.encoding,
-        "width": img.width,
-        "height": img.height,
-        "data": base64.b64encode(img.data).decode("ascii"),
-    }
-
-
-_GRIPPER_FIELDS = ("max_opening_m", "plate_width_m", "plate_length_m", "finger_depth_m", "clearance_m")
-
-
-def _request_dict(req: PlanRequest, image_out: ImageOut) -> dict[str, Any]:
-    i = req.intrinsics
-    d: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "request_id": req.request_id}
-    for name in _IMAGE_FIELDS:
-        img = getattr(req, name)
-        if img is not None:
-            d[name] = image_out(name, img)
-    d["intrinsics"] = {"fx": i.fx, "fy": i.fy, "cx": i.cx, "cy": i.cy, "width": i.width, "height": i.height}
-    if req.gripper is not None:
-        g = req.gripper
-        d["gripper"] = {name: getattr(g, name) for name in _GRIPPER_FIELDS}
-    d["params"] = dict(req.params)
-    d["deadline_ms"] = req.deadline_ms
-    d["depth_scale_m"] = req.depth_scale_m
-    return d
-
-
-def _rect_dict(r: RectPx) -> dict[str, Any]:
-    return {"center_px": list(r.center_px), "angle_rad": r.angle_rad, "width_px": r.width_px, "height_px": r.height_px}
-
-
-def _response_dict(resp: PlanResponse) -> dict[str, Any]:
-    return {
-        "schema_version": resp.schema_version,
-        "request_id": resp.request_id,
-        "grasps": [
-            {
-                "position_m": list(g.position_m),
-                "quaternion_xyzw": list(g.quaternion_xyzw),
-                "width_m": g.width_m,
-                "quality": g.quality,
-                "object_id": g.object_id,
-                "viable": g.viable,
-                "rect": _rect_dict(g.rect),
-                "k": g.k,
-                "component": g.component,
-                "frame_id": g.frame_id,
-            }
-            for g in resp.grasps
-        ],
-        "candidates": [
-            {
-                "rect": _rect_dict(c.rect),
-                "quality": c.quality,
-                "k": c.k,
-                "component": c.component,
-                "object_id": c.object_id,
-                "width_m": c.width_m,
-                "failures": [{"rule": f.rule, "value": f.value, "limit": f.limit, "message": f.message} for f in c.failures],
-            }
-            for c in resp.candidates
-        ],
-        "k_chosen": {str(k): v for k, v in resp.k_chosen.items()},
-        "em_iterations": {str(k): {str(kk): vv for kk, vv in v.items()} for k, v in resp.em_iterations.items()},
-        "timings_ms": dict(resp.timings_ms),
-        "n_objects": resp.n_objects,
-        "message": resp.message,
-        "replica_id": resp.replica_id,
-    }
-
-
-def _error_dict(err: ErrorInfo) -> dict[str, Any]:
-    return {"code": err.code, "message": err.message, "field": err.field}
-
-
-# ================================================================= from dicts
-ImageIn = Callable[[str, Any], Image]
-
-
-def _image_from_json(path: str, d: Any) -> Image:
-    d = _obj(d, path, ("encoding", "width", "height", "data"))
-    s = d["data"]
-    if not isinstance(s, str):
-        raise SchemaError(f"{path}.data", f"must be a base64 string, got {type(s).__name__}")
-    try:
-        raw = base64.b64decode(s, validate=True)
-    except (binascii.Error, ValueError) as e:
-        raise SchemaError(f"{path}.data", f"is not valid base64 ({e}); send standard base64 with padding") from None
-    return _build(path, Image, encoding=d["encoding"], width=d["width"], height=d["height"], data=raw)
-
-
-def _key_int(path: str, k: str) -> int:
-    if not (isinstance(k, str) and k.isascii() and k.isdigit() and len(k) <= 10):
-        raise SchemaError(path, f"keys must be object ids written as decimal strings, got {describe(k)}")
-    return int(k)
-
-
-def _int_map(d: Any, path: str) -> dict[int, Any]:
-    if not isinstance(d, dict):
-        raise SchemaError(path, f"must be a JSON object, got {type(d).__name__}")
-    return {_key_int(path, k): v for k, v in d.items()}
-
-
-def _request_from(d: Any, image_in: ImageIn, extra: tuple[str, ...] = ()) -> PlanRequest:
-    d = _obj(
-        d, "", ("request_id", "rgb", "depth", "intrinsics"),
-        ("schema_version", "background_rgb", "background_depth", "mask", "gripper", "params", "deadline_ms",
-         "depth_scale_m") + extra,
-    )
-    if "schema_version" in d and d["schema_version"] != SCHEMA_VERSION:
-        raise SchemaError("schema_version", f"is not {SCHEMA_VERSION!r} ({describe(d['schema_version'])}); "
-                                            f"this service speaks {SCHEMA_VERSION!r}")
-    kw: dict[str, Any] = {"request_id": d["request_id"]}
-    for name in _IMAGE_FIELDS:
-        v = d.get(name)
-        if v is not None:
-            kw[name] = image_in(name, v)
-    intr = _obj(d["intrinsics"], "intrinsics", ("fx", "fy", "cx", "cy", "width", "height"))
-    kw["intrinsics"] = _build("intrinsics", Intrinsics, **intr)
-    if d.get("gripper") is not None:
-        g = _obj(d["gripper"], "gripper", (), _GRIPPER_FIELDS)
-        kw["gripper"] = _build("gripper", GripperSpec, **g)
-    if d.get("params") is not None:
-        kw["params"] = d["params"]
-    for k in ("deadline_ms", "depth_scale_m"):
-        if d.get(k) is not None:
-            kw[k] = d[k]
-    return _build("", PlanRequest, **kw)
-
-
-def _rect_from(d: Any, path: str) -> RectPx:
-    d = _obj(d, path, ("center_px", "angle_rad", "width_px", "height_px"))
-    return _build(path, RectPx, **d)
-
-
-def _response_from(d: Any) -> PlanResponse:
-    d = _obj(
-        d, "", ("schema_version", "request_id", "grasps", "candidates"),
-        ("k_chosen", "em_iterations", "timings_ms", "n_objects", "message", "replica_id"),
-    )
-    if d["schema_version"] != SCHEMA_VERSION:
-        raise SchemaError("schema_version", f"is not {SCHEMA_VERSION!r} ({describe(d['schema_version'])}); "
-                                            f"this client speaks {SCHEMA_VERSION!r}")
-    grasps = []
-    for i, g in enumerate(_list(d["grasps"], "grasps")):
-        p = f"grasps[{i}]"
-        g = _obj(g, p, ("position_m", "quaternion_xyzw", "width_m", "quality", "object_id", "viable", "rect", "k",
-                        "component"), ("frame_id",))
-        g = dict(g, rect=_rect_from(g["rect"], f"{p}.rect"))
-        grasps.append(_build(p, GraspInfo, **g))
-    cands = []
-    for i, c in enumerate(_list(d["candidates"], "candidates")):
-        p = f"candidates[{i}]"
-        c = _obj(c, p, ("rect", "quality", "k", "component", "object_id", "width_m"), ("failures",))
-        fails = []
-        for j, f in enumerate(_list(c.get("failures", []), f"{p}.failures")):
-            fp = f"{p}.failures[{j}]"
-            fails.append(_build(fp, RuleFailureInfo, **_obj(f, fp, ("rule", "value", "limit", "message"))))
-        c = dict(c, rect=_rect_from(c["rect"], f"{p}.rect"), failures=tuple(fails))
-        cands.append(_build(p, CandidateInfo, **c))
-    kw: dict[str, Any] = {k: d[k] for k in ("request_id", "schema_version", "timings_ms", "n_objects", "message",
-                                            "replica_id") if k in d}
-    if "k_chosen" in d:
-        kw["k_chosen"] = _int_map(d["k_chosen"], "k_chosen")
-    if "em_iterations" in d:
-        kw["em_iterations"] = {k: _int_map(v, f"em_iterations.{k}") for k, v in _int_map(d["em_iterations"], "em_iterations").items()}
-    return _build("", PlanResponse, grasps=tuple(grasps), candidates=tuple(cands), **kw)
-
-
-def _error_from(d: Any) -> ErrorInfo:
-    d = _obj(d, "", ("code", "message"), ("field",))
-    return _build("", ErrorInfo, **d)
-
-
 # ================================================================= binary frame
 def _frame_parts(kind: int, header: dict[str, Any], buffers: list[Any]) -> list[Any]:
     h = _ENCODER.encode(header).encode("utf-8")
@@ -419,15 +194,15 @@ def _unframe(data: Any, want_kind: int) -> tuple[dict[str, Any], memoryview]:
 
 def _image_from_section(section: memoryview) -> ImageIn:
     def image_in(path: str, d: Any) -> Image:
-        d = _obj(d, path, ("encoding", "width", "height", "offset", "length"))
-        off, ln = d["offset"], d["length"]
+        d = _obj(d, path, _IMAGE_BINARY_KEYS)
+        off, ln = d.pop("offset"), d.pop("length")
         for k, v in (("offset", off), ("length", ln)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise SchemaError(f"{path}.{k}", f"must be a non-negative integer, got {describe(v)}")
         if off + ln > len(section):
             raise SchemaError(f"{path}.length", f"bytes {off}..{off + ln} run past the {len(section)}-byte buffer section")
-        return _build(path, Image, encoding=d["encoding"], width=d["width"], height=d["height"],
-                      data=section[off:off + ln])
+        d[_IMAGE_DATA] = section[off:off + ln]
+        return _make(path, _plan(Image), d)
     return image_in
 
 
@@ -454,7 +229,7 @@ def encode_request(req: PlanRequest, binary: bool = True) -> bytes:
     if not isinstance(req, PlanRequest):
         raise SchemaError("request", f"must be a PlanRequest, got {type(req).__name__}")
     if not binary:
-        return _ENCODER.encode(_request_dict(req, _image_json)).encode("utf-8")
+        return _ENCODER.encode(_encode(req, _image_json)).encode("utf-8")
     return b"".join(encode_request_parts(req))
 
 
@@ -475,12 +250,13 @@ def encode_request_parts(req: PlanRequest) -> list[bytes | memoryview]:
         if pad:
             buffers.append(b"\0" * pad)
             pos += pad
-        d = {"encoding": img.encoding, "width": img.width, "height": img.height, "offset": pos, "length": len(img.data)}
+        d = _image_meta(img)
+        d["offset"], d["length"] = pos, len(img.data)
         buffers.append(img.data)
         pos += len(img.data)
         return d
 
-    header = _request_dict(req, image_out)
+    header = _encode(req, image_out)
     header["buffers_length"] = pos
     return _frame_parts(KIND_REQUEST, header, buffers)
 
@@ -498,7 +274,7 @@ def encode_response(resp: PlanResponse, binary: bool = True) -> bytes:
     """Encode a :class:`PlanResponse` (binary: the frame with a JSON header and no buffers)."""
     if not isinstance(resp, PlanResponse):
         raise SchemaError("response", f"must be a PlanResponse, got {type(resp).__name__}")
-    d = _response_dict(resp)
+    d = _encode(resp, _image_json)
     if not binary:
         return _ENCODER.encode(d).encode("utf-8")
     d["buffers_length"] = 0
@@ -518,7 +294,7 @@ def encode_error(err: ErrorInfo, binary: bool = False) -> bytes:
     """Encode an :class:`ErrorInfo`; JSON by default (errors are small; zenoh replies use JSON)."""
     if not isinstance(err, ErrorInfo):
         raise SchemaError("error", f"must be an ErrorInfo, got {type(err).__name__}")
-    d = _error_dict(err)
+    d = _encode(err, _image_json)
     if not binary:
         return _ENCODER.encode(d).encode("utf-8")
     d["buffers_length"] = 0

@@ -1,8 +1,10 @@
-"""Dataclasses of the wire schema (re-exported by :mod:`client.schema`).
+"""Dataclasses of the wire schema (re-exported by :mod:`fuzzygrasp.client.schema`).
 
 Every type is frozen and validated on construction; a bad value raises
-:class:`client.errors.SchemaError` naming the field (dotted path) and the fix.
-Sequences are normalised to tuples, numbers to ``float``/``int``.
+:class:`~fuzzygrasp.client.errors.SchemaError` naming the field (dotted path) and the fix.
+Each field is defined once, by the spec in its metadata (:mod:`._fields`): its validator, its
+keys in both encodings and its JSON Schema all come from it. Sequences are normalised to
+tuples, numbers to ``float``/``int``.
 
 Decisions the paper and the contract leave open, made here:
 
@@ -10,23 +12,43 @@ Decisions the paper and the contract leave open, made here:
   (ROS ``step == width * channels * itemsize``, ``is_bigendian = 0``).
 * ``Image.data`` may be ``bytes`` or a read-only byte ``memoryview`` (the
   binary decoder hands out zero-copy views into the received message).
-* NaN/inf are refused in every scalar except ``RuleFailureInfo.value`` and
-  ``.limit``, where a non-finite number becomes ``None`` (JSON ``null``):
-  "no finite value/limit" is information, not an error.
+* NaN/inf are refused in every scalar except the nullable scores and values
+  (``quality``, ``CandidateInfo.width_m``, ``RuleFailureInfo.value``/``.limit``),
+  where a non-finite number becomes ``None`` (JSON ``null``): "no finite value" is information.
 * Depth pixels may be 0 or NaN (= no reading); :func:`check_request` refuses
   negative depth and a depth image without a single valid pixel.
 """
 
 from __future__ import annotations
 
-import math
 import re
-from dataclasses import dataclass, field
-from collections.abc import Mapping  # not typing.Mapping: its isinstance() goes through typing's hook
-from typing import Any
+from dataclasses import dataclass
+from dataclasses import field as _field  # ErrorInfo has a field named "field"
+from typing import Any, ClassVar
 
 import numpy as np
 
+from fuzzygrasp.client._fields import (
+    Bool,
+    Bytes,
+    Enum,
+    ImageField,
+    Int,
+    IntMap,
+    Limit,
+    Nested,
+    Num,
+    Params,
+    Pattern,
+    Seq,
+    Str,
+    StrMap,
+    Vec,
+    WireType,
+    describe,
+    wire,
+    wire_type,
+)
 from fuzzygrasp.client.errors import SchemaError
 
 SCHEMA_VERSION = "1"
@@ -58,100 +80,24 @@ MAX_SIDE_PX = 16384
 MAX_ID_CHARS = 256
 # A request id travels in HTTP headers and logs: 1..256 visible ASCII characters (0x21-0x7E), no
 # space, no control character. Anything else is refused (422) before any work is done.
-REQUEST_ID_RE = re.compile(r"[\x21-\x7e]{1,%d}" % MAX_ID_CHARS)
+_ID_CHAR = r"[\x21-\x7e]"
+REQUEST_ID_RE = re.compile(f"{_ID_CHAR}{{1,{MAX_ID_CHARS}}}")
 # Parameter names are Python identifiers (the planner's parameter names); only such names are
 # ever repeated back in an error message.
-PARAM_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+_PARAM_NAME = r"[A-Za-z_][A-Za-z0-9_]{0,63}"
+PARAM_NAME_RE = re.compile(_PARAM_NAME)
 MAX_PARAMS = 64
-MAX_STR_CHARS = 4096
+K_MAX = 1024  # the largest number of Gaussian components (K) and component index on the wire
+MAX_OBJECT_ID = 2**31
 
+_set = object.__setattr__  # (obj, name, value): frozen dataclasses normalise their own fields
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 _TIFF_MAGICS = (b"II*\x00", b"MM\x00*")
 
 
-# ----------------------------------------------------------------- validators
-# Each has a fast path for the plain Python type the decoders produce (``type(v) is float``...),
-# and builds the field path of its message only on failure: the response of a plan is decoded
-# (and built) through these on every round trip, where they were most of the time spent.
-_isfinite = math.isfinite
-
-
-def describe(v: Any) -> str:
-    """What an error message may say about an input value: a finite number, or its type and size.
-
-    Decision (hardening): error messages never repeat input bytes or strings. A client's own
-    value is of no use to it in the reply, and a message that echoes it lets whoever can point
-    the service at data (a shared-memory reference, say) read that data back.
-    """
-    if isinstance(v, bool) or v is None:
-        return repr(v)
-    if isinstance(v, (int, np.integer)):
-        i = int(v)
-        return str(i) if abs(i) < 10**18 else f"an integer of {len(str(abs(i)))} digits"
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))
-    if isinstance(v, str):
-        return f"a string of {len(v)} characters"
-    if isinstance(v, (bytes, bytearray, memoryview)):
-        return f"{len(v)} bytes"
-    if isinstance(v, (list, tuple, dict)):
-        return f"a {type(v).__name__} of {len(v)} items"
-    return f"a {type(v).__name__}"
-
-
-def _num(path: str, v: Any) -> float:
-    t = type(v)
-    if t is float:
-        if _isfinite(v):
-            return v
-        raise SchemaError(path, f"must be finite, got {v!r}; NaN/inf are not allowed here")
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise SchemaError(path, f"must be a number, got {type(v).__name__}")
-    f = float(v)
-    if not _isfinite(f):
-        raise SchemaError(path, f"must be finite, got {f!r}; NaN/inf are not allowed here")
-    return f
-
-
-def _pos(path: str, v: Any) -> float:
-    f = _num(path, v)
-    if f <= 0:
-        raise SchemaError(path, f"must be > 0, got {f!r}")
-    return f
-
-
-def _nonneg(path: str, v: Any) -> float:
-    f = v if type(v) is float and _isfinite(v) else _num(path, v)
-    if f < 0:
-        raise SchemaError(path, f"must be >= 0, got {f!r}")
-    return f
-
-
-def _int(path: str, v: Any, lo: int, hi: int) -> int:
-    if type(v) is int:
-        i = v
-    elif isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-        raise SchemaError(path, f"must be an integer in {lo}..{hi}, got {describe(v)}")
-    else:
-        i = int(v)
-    if not lo <= i <= hi:
-        raise SchemaError(path, f"must be an integer in {lo}..{hi}, got {i}")
-    return i
-
-
-def _str(path: str, v: Any, max_chars: int = MAX_STR_CHARS, nonempty: bool = False) -> str:
-    if type(v) is not str and not isinstance(v, str):
-        raise SchemaError(path, f"must be a string, got {type(v).__name__}")
-    if len(v) > max_chars:
-        raise SchemaError(path, f"is {len(v)} characters long; the limit is {max_chars}")
-    if nonempty and not v:
-        raise SchemaError(path, "must not be empty")
-    return v
-
-
 def _request_id(path: str, v: Any, nonempty: bool) -> str:
     """A request id: :data:`REQUEST_ID_RE` (empty allowed in a response to a request that had none)."""
-    if type(v) is not str and not isinstance(v, str):
+    if not isinstance(v, str):
         raise SchemaError(path, f"must be a string, got {describe(v)}")
     if not v and nonempty:
         raise SchemaError(path, "must not be empty; send 1..256 visible ASCII characters")
@@ -163,29 +109,22 @@ def _request_id(path: str, v: Any, nonempty: bool) -> str:
     return v
 
 
-def _bool(path: str, v: Any) -> bool:
-    if v is True or v is False:
-        return v
-    if not isinstance(v, (bool, np.bool_)):
-        raise SchemaError(path, f"must be true or false, got {type(v).__name__}")
-    return bool(v)
+def _request_id_spec(nonempty: bool) -> Pattern:
+    return Pattern(max_chars=MAX_ID_CHARS, nonempty=nonempty, regex=REQUEST_ID_RE, slow=_request_id,
+                   schema_pattern=f"^{_ID_CHAR}*$")
 
 
-def _vec(path: str, v: Any, n: int) -> tuple[float, ...]:
-    if isinstance(v, np.ndarray):
-        v = v.tolist()
-    if not isinstance(v, (tuple, list)) or len(v) != n:
-        raise SchemaError(path, f"must be a sequence of {n} numbers, got {describe(v)}")
-    for x in v:
-        if type(x) is not float or not _isfinite(x):
-            return tuple(_num(f"{path}[{i}]", x) for i, x in enumerate(v))
-    return tuple(v)
+def _version_spec(who: str, required: bool | None = None) -> Enum:
+    return Enum(values=(SCHEMA_VERSION,), required=required,
+                message=f"is not {SCHEMA_VERSION!r} ({{got}}); this {who} speaks {SCHEMA_VERSION!r}")
 
 
-_set = object.__setattr__  # (obj, name, value): frozen dataclasses normalise their own fields
+def _image(encodings: tuple[str, ...], nullable: bool = False) -> ImageField:
+    return ImageField(cls=Image, encodings=encodings, nullable=nullable)
 
 
 # ----------------------------------------------------------------- request
+@wire_type("intrinsics")
 @dataclass(frozen=True)
 class Intrinsics:
     """Pinhole intrinsics in pixels of the (registered) colour/depth camera.
@@ -194,20 +133,17 @@ class Intrinsics:
     image size; all in pixels. Example: ``Intrinsics(615.0, 615.0, 320.0, 240.0, 640, 480)``.
     """
 
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
+    __wire__: ClassVar[WireType]
+
+    fx: float = _field(metadata=wire(Num(gt=0)))
+    fy: float = _field(metadata=wire(Num(gt=0)))
+    cx: float = _field(metadata=wire(Num()))
+    cy: float = _field(metadata=wire(Num()))
+    width: int = _field(metadata=wire(Int(1, MAX_SIDE_PX)))
+    height: int = _field(metadata=wire(Int(1, MAX_SIDE_PX)))
 
     def __post_init__(self) -> None:
-        _set(self, "fx", _pos("intrinsics.fx", self.fx))
-        _set(self, "fy", _pos("intrinsics.fy", self.fy))
-        _set(self, "cx", _num("intrinsics.cx", self.cx))
-        _set(self, "cy", _num("intrinsics.cy", self.cy))
-        _set(self, "width", _int("intrinsics.width", self.width, 1, MAX_SIDE_PX))
-        _set(self, "height", _int("intrinsics.height", self.height, 1, MAX_SIDE_PX))
+        Intrinsics.__wire__.check_all(self)
         w, h = self.width, self.height
         if not -w <= self.cx <= 2 * w:
             raise SchemaError("intrinsics.cx", f"{self.cx} is far outside the image width {w}; pass cx in pixels")
@@ -217,13 +153,11 @@ class Intrinsics:
             raise SchemaError("intrinsics.fx", f"focal length {self.fx}/{self.fy} px is absurd for {w}x{h}; pass pixels")
 
 
+@wire_type("image")
 @dataclass(frozen=True, repr=False)
 class Image:
-    """One image: ``encoding`` plus explicit ``width``/``height`` and the bytes.
-
-    Raw encodings (``rgb8``, ``bgr8``, ``mono8``, ``16UC1``, ``32FC1``) are
-    tightly packed little-endian buffers of ``width*height*channels*itemsize``
-    bytes; ``png``/``tiff`` carry the file bytes (decoded by the service).
+    """One image: ``encoding``, ``width``/``height`` and the bytes: a raw encoding's tightly packed
+    little-endian rows (``width*height*channels*itemsize`` bytes), or a png/tiff file (decoded by the service).
 
     Example::
 
@@ -231,20 +165,19 @@ class Image:
         arr = img.to_array()                                       # read-only view
     """
 
-    encoding: str
-    width: int
-    height: int
-    data: bytes | memoryview = field(compare=True)
+    __wire__: ClassVar[WireType]
+
+    encoding: str = _field(metadata=wire(Enum(values=ENCODINGS, message="unknown encoding ({got}); use one of {allowed}")))
+    width: int = _field(metadata=wire(Int(1, MAX_SIDE_PX)))
+    height: int = _field(metadata=wire(Int(1, MAX_SIDE_PX)))
+    data: bytes | memoryview = _field(metadata=wire(Bytes()))
 
     def __post_init__(self) -> None:
-        self._validate("image")
-
-    def _validate(self, path: str) -> None:
-        enc = self.encoding
-        if enc not in ENCODINGS:
-            raise SchemaError(f"{path}.encoding", f"unknown encoding ({describe(enc)}); use one of {', '.join(ENCODINGS)}")
-        _set(self, "width", _int(f"{path}.width", self.width, 1, MAX_SIDE_PX))
-        _set(self, "height", _int(f"{path}.height", self.height, 1, MAX_SIDE_PX))
+        check = Image.__wire__.check
+        enc = check["encoding"](self.encoding)
+        _set(self, "width", check["width"](self.width))
+        _set(self, "height", check["height"](self.height))
+        path = "image"
         data = self.data
         if isinstance(data, (bytearray, np.ndarray)):
             data = bytes(data)
@@ -255,7 +188,8 @@ class Image:
                 data = data.cast("B")
         elif not isinstance(data, bytes):
             raise SchemaError(f"{path}.data", f"must be bytes, got {type(data).__name__}")
-        _set(self, "data", data)
+        if data is not self.data:
+            _set(self, "data", data)
         n = len(data)
         if enc in RAW_ENCODINGS:
             ch = RAW_ENCODINGS[enc][0]
@@ -283,7 +217,7 @@ class Image:
         return self.encoding in RAW_ENCODINGS
 
     @classmethod
-    def from_array(cls, arr: np.ndarray, encoding: str | None = None, *, copy: bool = True) -> "Image":
+    def from_array(cls, arr: np.ndarray, encoding: str | None = None, *, copy: bool = True) -> Image:
         """Wrap a numpy array as a raw image.
 
         The encoding is picked from dtype and shape when not given: uint8 HxWx3
@@ -344,6 +278,10 @@ class Image:
         return a
 
 
+_CLEARANCE = "must be in 0 .. max_opening_m / 2 (metres), got {}"
+
+
+@wire_type("gripper")
 @dataclass(frozen=True)
 class GripperSpec:
     """A parallel gripper, metres: largest opening, plate width (along the closing line) and length,
@@ -353,36 +291,26 @@ class GripperSpec:
     Defaults: the Baxter electric gripper with wide fingers, as in the paper.
     """
 
-    max_opening_m: float = 0.085
-    plate_width_m: float = 0.012
-    plate_length_m: float = 0.02
-    finger_depth_m: float = 0.04
-    clearance_m: float = 0.0
+    __wire__: ClassVar[WireType]
+
+    max_opening_m: float = _field(
+        metadata=wire(Num(gt=0, limit=Limit(hi=2.0, message="{} m is not a gripper; pass metres"))), default=0.085
+    )
+    plate_width_m: float = _field(metadata=wire(Num(gt=0)), default=0.012)
+    plate_length_m: float = _field(metadata=wire(Num(gt=0)), default=0.02)
+    finger_depth_m: float = _field(metadata=wire(Num(gt=0)), default=0.04)
+    clearance_m: float = _field(metadata=wire(Num(limit=Limit(lo=0.0, message=_CLEARANCE))), default=0.0)
 
     def __post_init__(self) -> None:
-        for name in ("max_opening_m", "plate_width_m", "plate_length_m", "finger_depth_m"):
-            _set(self, name, _pos(f"gripper.{name}", getattr(self, name)))
-        _set(self, "clearance_m", _num("gripper.clearance_m", self.clearance_m))
-        if self.max_opening_m > 2.0:
-            raise SchemaError("gripper.max_opening_m", f"{self.max_opening_m} m is not a gripper; pass metres")
-        if not 0.0 <= self.clearance_m <= 0.5 * self.max_opening_m:
-            raise SchemaError("gripper.clearance_m", f"must be in 0 .. max_opening_m / 2 (metres), got {self.clearance_m}")
+        GripperSpec.__wire__.check_all(self)
+        if self.clearance_m > 0.5 * self.max_opening_m:
+            raise SchemaError("gripper.clearance_m", _CLEARANCE.format(self.clearance_m))
 
 
 ParamValue = float | int | str
 
 
-def _check_image(path: str, img: Any, allowed: tuple[str, ...], intr: Intrinsics) -> None:
-    if not isinstance(img, Image):
-        raise SchemaError(path, f"must be an Image, got {type(img).__name__}; use Image.from_array(arr)")
-    if img.encoding not in allowed:
-        raise SchemaError(f"{path}.encoding", f"{img.encoding} is not allowed for {path}; use one of {', '.join(allowed)}")
-    if (img.width, img.height) != (intr.width, intr.height):
-        raise SchemaError(
-            path, f"is {img.width}x{img.height} but intrinsics say {intr.width}x{intr.height}; register and resize to match"
-        )
-
-
+@wire_type("", envelope={"schema_version": _version_spec("service")}, null_is_default=True)
 @dataclass(frozen=True)
 class PlanRequest:
     """One planning request; it carries everything (the service is stateless).
@@ -395,81 +323,64 @@ class PlanRequest:
     name (``{"k_max": 4}``). ``deadline_ms``: the service gives up after it.
     """
 
-    request_id: str
-    rgb: Image
-    depth: Image
-    intrinsics: Intrinsics
-    background_rgb: Image | None = None
-    background_depth: Image | None = None
-    mask: Image | None = None
-    gripper: GripperSpec | None = None
-    params: dict[str, ParamValue] = field(default_factory=dict)
-    deadline_ms: float | None = None
-    depth_scale_m: float = 0.001
+    __wire__: ClassVar[WireType]
+
+    request_id: str = _field(metadata=wire(_request_id_spec(nonempty=True)))
+    rgb: Image = _field(metadata=wire(_image(RGB_ENCODINGS)))
+    depth: Image = _field(metadata=wire(_image(DEPTH_ENCODINGS)))
+    intrinsics: Intrinsics = _field(metadata=wire(Nested(cls=Intrinsics)))
+    background_rgb: Image | None = _field(metadata=wire(_image(RGB_ENCODINGS, nullable=True)), default=None)
+    background_depth: Image | None = _field(metadata=wire(_image(DEPTH_ENCODINGS, nullable=True)), default=None)
+    mask: Image | None = _field(metadata=wire(_image(MASK_ENCODINGS, nullable=True)), default=None)
+    gripper: GripperSpec | None = _field(metadata=wire(Nested(cls=GripperSpec, nullable=True)), default=None)
+    params: dict[str, ParamValue] = _field(
+        metadata=wire(Params(names=PARAM_NAME_RE, name_pattern=f"^{_PARAM_NAME}$", max_items=MAX_PARAMS)),
+        default_factory=dict,
+    )
+    deadline_ms: float | None = _field(
+        metadata=wire(Num(gt=0, nullable=True, limit=Limit(hi=3_600_000, message="{} ms is over an hour; pass milliseconds"))),
+        default=None,
+    )
+    depth_scale_m: float = _field(
+        metadata=wire(Num(gt=0, limit=Limit(hi=10, message="{} m per unit is absurd; millimetre depth is 0.001"))),
+        default=0.001,
+    )
 
     def __post_init__(self) -> None:
-        _request_id("request_id", self.request_id, nonempty=True)
-        if not isinstance(self.intrinsics, Intrinsics):
-            raise SchemaError("intrinsics", f"must be an Intrinsics, got {type(self.intrinsics).__name__}")
-        intr = self.intrinsics
-        _check_image("rgb", self.rgb, RGB_ENCODINGS, intr)
-        _check_image("depth", self.depth, DEPTH_ENCODINGS, intr)
+        wt = PlanRequest.__wire__
+        check = wt.check
+        check["request_id"](self.request_id)
+        intr = check["intrinsics"](self.intrinsics)
+        self._check_image("rgb", intr)
+        self._check_image("depth", intr)
         if (self.background_rgb is None) != (self.background_depth is None):
             missing = "background_depth" if self.background_depth is None else "background_rgb"
             raise SchemaError(missing, "background_rgb and background_depth go together; send both or neither")
-        if self.background_rgb is not None:
-            _check_image("background_rgb", self.background_rgb, RGB_ENCODINGS, intr)
-            _check_image("background_depth", self.background_depth, DEPTH_ENCODINGS, intr)
-        if self.mask is not None:
-            _check_image("mask", self.mask, MASK_ENCODINGS, intr)
-        if self.gripper is not None and not isinstance(self.gripper, GripperSpec):
-            raise SchemaError("gripper", f"must be a GripperSpec or None, got {type(self.gripper).__name__}")
-        _set(self, "params", _check_params(self.params))
-        if self.deadline_ms is not None:
-            d = _pos("deadline_ms", self.deadline_ms)
-            if d > 3_600_000:
-                raise SchemaError("deadline_ms", f"{d} ms is over an hour; pass milliseconds")
-            _set(self, "deadline_ms", d)
-        s = _pos("depth_scale_m", self.depth_scale_m)
-        if s > 10:
-            raise SchemaError("depth_scale_m", f"{s} m per unit is absurd; millimetre depth is 0.001")
-        _set(self, "depth_scale_m", s)
+        for name in ("background_rgb", "background_depth", "mask"):
+            self._check_image(name, intr)
+        wt.check_each(self, _REQUEST_REST)
+
+    def _check_image(self, name: str, intr: Intrinsics) -> None:
+        img = PlanRequest.__wire__.check[name](getattr(self, name))
+        if img is not None and (img.width, img.height) != (intr.width, intr.height):
+            raise SchemaError(
+                name, f"is {img.width}x{img.height} but intrinsics say {intr.width}x{intr.height}; register and resize to match"
+            )
 
 
-def _check_params(params: Any) -> dict[str, ParamValue]:
-    if not isinstance(params, Mapping):
-        raise SchemaError("params", f"must be a mapping name -> number|string, got {type(params).__name__}")
-    if len(params) > MAX_PARAMS:
-        raise SchemaError("params", f"has {len(params)} entries; the limit is {MAX_PARAMS}")
-    out: dict[str, ParamValue] = {}
-    for k, v in params.items():
-        if not isinstance(k, str) or not PARAM_NAME_RE.fullmatch(k):
-            raise SchemaError("params", f"keys must be non-empty parameter names ([A-Za-z_][A-Za-z0-9_]*, <= 64 chars), "
-                                        f"got {describe(k)}")
-        p = f"params.{k}"
-        if isinstance(v, str):
-            out[k] = _str(p, v, 256)
-        elif isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)):
-            out[k] = int(v)
-        elif isinstance(v, (float, np.floating)):
-            out[k] = _num(p, v)
-        else:
-            raise SchemaError(p, f"must be a number or a string, got {type(v).__name__}")
-    return out
+# the fields checked after the ones __post_init__ names, each with its plausibility limit right after it
+_REQUEST_REST = tuple(n for n in PlanRequest.__wire__.specs if n not in (
+    "request_id", "intrinsics", "rgb", "depth", "background_rgb", "background_depth", "mask"))
 
 
 def check_request(req: PlanRequest) -> None:
     """Deeper (pixel-level) checks, done client-side before sending and by the service.
 
     Raises SchemaError on negative depth (-inf included) or a depth image
-    without a single valid (finite, > 0) pixel.
-
-    Cost, decided here: two NaN-ignoring reductions (``np.fmin``/``np.fmax``)
-    per raw 32FC1 depth image, no temporaries -- about 0.03 ms for 640x480
-    (the earlier comparison masks took 0.15 ms each), so the check stays on
-    both sides: the client refuses before sending, the service never trusts
-    the client. Only an image whose largest value is +inf needs the exact
-    (masked) test for "some pixel is finite and > 0".
+    without a single valid (finite, > 0) pixel. Decision: cheap enough to run on
+    both sides (the service never trusts the client) -- two NaN-ignoring
+    reductions per raw 32FC1 image, no temporaries; only an image whose largest
+    value is +inf needs the exact (masked) test.
     """
     for path in ("depth", "background_depth"):
         img: Image | None = getattr(req, path)
@@ -493,31 +404,23 @@ def _check_depth_f32(path: str, d: np.ndarray) -> None:
 
 
 # ----------------------------------------------------------------- response
+@wire_type("rect")
 @dataclass(frozen=True)
 class RectPx:
     """A grasping rectangle in pixels: centre (u, v), opening angle from +u towards +v, width along the opening."""
 
-    center_px: tuple[float, float]
-    angle_rad: float
-    width_px: float
-    height_px: float
+    __wire__: ClassVar[WireType]
+
+    center_px: tuple[float, float] = _field(metadata=wire(Vec(n=2)))
+    angle_rad: float = _field(metadata=wire(Num()))
+    width_px: float = _field(metadata=wire(Num(ge=0)))
+    height_px: float = _field(metadata=wire(Num(ge=0)))
 
     def __post_init__(self) -> None:
-        _set(self, "center_px", _vec("rect.center_px", self.center_px, 2))
-        _set(self, "angle_rad", _num("rect.angle_rad", self.angle_rad))
-        _set(self, "width_px", _nonneg("rect.width_px", self.width_px))
-        _set(self, "height_px", _nonneg("rect.height_px", self.height_px))
+        RectPx.__wire__.check_all(self)
 
 
-def _opt_num(path: str, v: Any) -> float | None:
-    if v is None:
-        return None
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise SchemaError(path, f"must be a number or null, got {type(v).__name__}")
-    f = float(v)
-    return f if math.isfinite(f) else None
-
-
+@wire_type("failure")
 @dataclass(frozen=True)
 class RuleFailureInfo:
     """A rule a candidate broke: ``rule`` (width|collision|quality|depth), ``value`` vs ``limit``, a message.
@@ -525,18 +428,18 @@ class RuleFailureInfo:
     Non-finite ``value``/``limit`` become ``None`` (JSON null).
     """
 
-    rule: str
-    value: float | None
-    limit: float | None
-    message: str
+    __wire__: ClassVar[WireType]
+
+    rule: str = _field(metadata=wire(Str(max_chars=64, nonempty=True)))
+    value: float | None = _field(metadata=wire(Num(nonfinite_null=True)))
+    limit: float | None = _field(metadata=wire(Num(nonfinite_null=True)))
+    message: str = _field(metadata=wire(Str()))
 
     def __post_init__(self) -> None:
-        _str("failure.rule", self.rule, 64, nonempty=True)
-        _set(self, "value", _opt_num("failure.value", self.value))
-        _set(self, "limit", _opt_num("failure.limit", self.limit))
-        _str("failure.message", self.message)
+        RuleFailureInfo.__wire__.check_all(self)
 
 
+@wire_type("grasp")
 @dataclass(frozen=True)
 class GraspInfo:
     """A 7-D grasp in ``frame_id`` (camera optical: x right, y down, z forward).
@@ -548,34 +451,24 @@ class GraspInfo:
     ``viable``: passed every rule.
     """
 
-    position_m: tuple[float, float, float]
-    quaternion_xyzw: tuple[float, float, float, float]
-    width_m: float
-    quality: float | None
-    object_id: int
-    viable: bool
-    rect: RectPx
-    k: int
-    component: int
-    frame_id: str = "camera_optical"
+    __wire__: ClassVar[WireType]
+
+    position_m: tuple[float, float, float] = _field(metadata=wire(Vec(n=3)))
+    quaternion_xyzw: tuple[float, float, float, float] = _field(metadata=wire(Vec(n=4, unit=True)))
+    width_m: float = _field(metadata=wire(Num(ge=0)))
+    quality: float | None = _field(metadata=wire(Num(nonfinite_null=True)))
+    object_id: int = _field(metadata=wire(Int(0, MAX_OBJECT_ID)))
+    viable: bool = _field(metadata=wire(Bool()))
+    rect: RectPx = _field(metadata=wire(Nested(cls=RectPx)))
+    k: int = _field(metadata=wire(Int(1, K_MAX)))
+    component: int = _field(metadata=wire(Int(0, K_MAX)))
+    frame_id: str = _field(metadata=wire(Str(max_chars=256, nonempty=True)), default="camera_optical")
 
     def __post_init__(self) -> None:
-        _set(self, "position_m", _vec("grasp.position_m", self.position_m, 3))
-        q = _vec("grasp.quaternion_xyzw", self.quaternion_xyzw, 4)
-        if abs(math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0) > 1e-3:
-            raise SchemaError("grasp.quaternion_xyzw", f"must be a unit quaternion (x, y, z, w), norm is {math.hypot(*q):.4f}")
-        _set(self, "quaternion_xyzw", q)
-        _set(self, "width_m", _nonneg("grasp.width_m", self.width_m))
-        _set(self, "quality", _opt_num("grasp.quality", self.quality))
-        _set(self, "object_id", _int("grasp.object_id", self.object_id, 0, 2**31))
-        _set(self, "viable", _bool("grasp.viable", self.viable))
-        if not isinstance(self.rect, RectPx):
-            raise SchemaError("grasp.rect", f"must be a RectPx, got {type(self.rect).__name__}")
-        _set(self, "k", _int("grasp.k", self.k, 1, 1024))
-        _set(self, "component", _int("grasp.component", self.component, 0, 1024))
-        _str("grasp.frame_id", self.frame_id, 256, nonempty=True)
+        GraspInfo.__wire__.check_all(self)
 
 
+@wire_type("candidate")
 @dataclass(frozen=True)
 class CandidateInfo:
     """One rectangle of one Gaussian component of one fit, with the rules it broke (none = proper).
@@ -584,46 +477,25 @@ class CandidateInfo:
     ``width_m`` is ``None`` when there is no valid depth under the rectangle (rule ``depth``).
     """
 
-    rect: RectPx
-    quality: float | None
-    k: int
-    component: int
-    object_id: int
-    width_m: float | None
-    failures: tuple[RuleFailureInfo, ...] = ()
+    __wire__: ClassVar[WireType]
+
+    rect: RectPx = _field(metadata=wire(Nested(cls=RectPx)))
+    quality: float | None = _field(metadata=wire(Num(nonfinite_null=True)))
+    k: int = _field(metadata=wire(Int(1, K_MAX)))
+    component: int = _field(metadata=wire(Int(0, K_MAX)))
+    object_id: int = _field(metadata=wire(Int(0, MAX_OBJECT_ID)))
+    width_m: float | None = _field(metadata=wire(Num(ge=0, nonfinite_null=True)))
+    failures: tuple[RuleFailureInfo, ...] = _field(metadata=wire(Seq(cls=RuleFailureInfo)), default=())
 
     def __post_init__(self) -> None:
-        if not isinstance(self.rect, RectPx):
-            raise SchemaError("candidate.rect", f"must be a RectPx, got {type(self.rect).__name__}")
-        _set(self, "quality", _opt_num("candidate.quality", self.quality))
-        _set(self, "k", _int("candidate.k", self.k, 1, 1024))
-        _set(self, "component", _int("candidate.component", self.component, 0, 1024))
-        _set(self, "object_id", _int("candidate.object_id", self.object_id, 0, 2**31))
-        w = _opt_num("candidate.width_m", self.width_m)
-        if w is not None and w < 0:
-            raise SchemaError("candidate.width_m", f"must be >= 0 or null, got {w!r}")
-        _set(self, "width_m", w)
-        f = tuple(self.failures) if isinstance(self.failures, (list, tuple)) else self.failures
-        if not isinstance(f, tuple) or not all(isinstance(x, RuleFailureInfo) for x in f):
-            raise SchemaError("candidate.failures", "must be a sequence of RuleFailureInfo")
-        _set(self, "failures", f)
+        CandidateInfo.__wire__.check_all(self)
 
     @property
     def proper(self) -> bool:
         return not self.failures
 
 
-def _int_dict(path: str, d: Any, lo: int = 0, hi: int = 2**31) -> dict[int, int]:
-    if not isinstance(d, Mapping):
-        raise SchemaError(path, f"must be a mapping int -> int, got {type(d).__name__}")
-    out: dict[int, int] = {}
-    for k, v in d.items():
-        if type(k) is not int or not 0 <= k <= 2**31:
-            k = _int(f"{path}.key", k, 0, 2**31)
-        out[k] = v if type(v) is int and lo <= v <= hi else _int(f"{path}[{k}]", v, lo, hi)
-    return out
-
-
+@wire_type("")
 @dataclass(frozen=True)
 class PlanResponse:
     """The planner's answer: ranked ``grasps`` (viable first, by S(R)), every candidate,
@@ -632,47 +504,27 @@ class PlanResponse:
     ``n_objects``, a ``message`` ("" when all is well) and the answering ``replica_id``.
     """
 
-    request_id: str
-    schema_version: str = SCHEMA_VERSION
-    grasps: tuple[GraspInfo, ...] = ()
-    candidates: tuple[CandidateInfo, ...] = ()
-    k_chosen: dict[int, int] = field(default_factory=dict)
-    em_iterations: dict[int, dict[int, int]] = field(default_factory=dict)
-    timings_ms: dict[str, float] = field(default_factory=dict)
-    n_objects: int = 0
-    message: str = ""
-    replica_id: str = ""
+    __wire__: ClassVar[WireType]
+
+    request_id: str = _field(metadata=wire(_request_id_spec(nonempty=False)))
+    schema_version: str = _field(metadata=wire(_version_spec("client", required=True)), default=SCHEMA_VERSION)
+    grasps: tuple[GraspInfo, ...] = _field(metadata=wire(Seq(cls=GraspInfo, required=True)), default=())
+    candidates: tuple[CandidateInfo, ...] = _field(metadata=wire(Seq(cls=CandidateInfo, required=True)), default=())
+    k_chosen: dict[int, int] = _field(metadata=wire(IntMap(value=Int(1, K_MAX))), default_factory=dict)
+    em_iterations: dict[int, dict[int, int]] = _field(
+        metadata=wire(IntMap(value=IntMap(value=Int(0, MAX_OBJECT_ID)), message="must be a mapping object id -> {K: iterations}")),
+        default_factory=dict,
+    )
+    timings_ms: dict[str, float] = _field(
+        metadata=wire(StrMap(value=Num(ge=0), key_chars=64, message="must be a mapping stage -> milliseconds")),
+        default_factory=dict,
+    )
+    n_objects: int = _field(metadata=wire(Int(0, MAX_OBJECT_ID)), default=0)
+    message: str = _field(metadata=wire(Str()), default="")
+    replica_id: str = _field(metadata=wire(Str(max_chars=MAX_ID_CHARS)), default="")
 
     def __post_init__(self) -> None:
-        _request_id("request_id", self.request_id, nonempty=False)
-        if self.schema_version != SCHEMA_VERSION:
-            raise SchemaError("schema_version", f"is not {SCHEMA_VERSION!r} ({describe(self.schema_version)}); "
-                                                f"this client speaks {SCHEMA_VERSION!r}")
-        for name, typ in (("grasps", GraspInfo), ("candidates", CandidateInfo)):
-            v = getattr(self, name)
-            v = tuple(v) if isinstance(v, (list, tuple)) else v
-            if not isinstance(v, tuple) or not all(isinstance(x, typ) for x in v):
-                raise SchemaError(name, f"must be a sequence of {typ.__name__}")
-            _set(self, name, v)
-        _set(self, "k_chosen", _int_dict("k_chosen", self.k_chosen, 1, 1024))
-        em = self.em_iterations
-        if not isinstance(em, Mapping):
-            raise SchemaError("em_iterations", "must be a mapping object id -> {K: iterations}")
-        _set(self, "em_iterations", {
-            _int("em_iterations.key", k, 0, 2**31): _int_dict(f"em_iterations[{k}]", v) for k, v in em.items()
-        })
-        t = self.timings_ms
-        if not isinstance(t, Mapping):
-            raise SchemaError("timings_ms", "must be a mapping stage -> milliseconds")
-        tm: dict[str, float] = {}
-        for k, v in t.items():
-            if type(k) is not str or len(k) > 64:
-                _str("timings_ms.key", k, 64)
-            tm[k] = v if type(v) is float and 0.0 <= v < math.inf else _nonneg(f"timings_ms.{k}", v)
-        _set(self, "timings_ms", tm)
-        _set(self, "n_objects", _int("n_objects", self.n_objects, 0, 2**31))
-        _str("message", self.message)
-        _str("replica_id", self.replica_id, MAX_ID_CHARS)
+        PlanResponse.__wire__.check_all(self)
 
     @property
     def best(self) -> GraspInfo | None:
@@ -684,17 +536,16 @@ class PlanResponse:
         return any(g.viable for g in self.grasps)
 
 
+@wire_type("")
 @dataclass(frozen=True)
 class ErrorInfo:
-    """An error body ``{code, message, field}``; ``code`` is one of :data:`ERROR_CODES`."""
+    """An error body ``{code, message, field}``: ``field`` names the culprit (null when no field is to blame)."""
 
-    code: str
-    message: str
-    field: str | None = None
+    __wire__: ClassVar[WireType]
+
+    code: str = _field(metadata=wire(Enum(values=ERROR_CODES, message="unknown error code ({got}); one of {allowed}")))
+    message: str = _field(metadata=wire(Str()))
+    field: str | None = _field(metadata=wire(Str(max_chars=256, nullable=True)), default=None)
 
     def __post_init__(self) -> None:
-        if self.code not in ERROR_CODES:
-            raise SchemaError("code", f"unknown error code ({describe(self.code)}); one of {', '.join(ERROR_CODES)}")
-        _str("message", self.message)
-        if self.field is not None:
-            _str("field", self.field, 256)
+        ErrorInfo.__wire__.check_all(self)

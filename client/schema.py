@@ -1,11 +1,13 @@
 """The one wire schema of the grasp service, shared by client and service.
 
-Types are frozen, validated dataclasses (see :mod:`client._types` for the
-decisions); two encodings (see :mod:`client._codec` for the byte layout):
-JSON (``application/json``, images base64 — easy with curl) and binary
+Types are frozen, validated dataclasses whose every field is defined once, by
+the spec in its metadata (see :mod:`._types` for the decisions, :mod:`._fields`
+for the specs); two encodings (see :mod:`._codec` for the byte layout): JSON
+(``application/json``, images base64 — easy with curl) and binary
 (``application/x-grasp-v1``: prefix + JSON header + raw buffers, no base64).
-Every decoding failure raises :class:`client.errors.SchemaError` naming the
-field and the fix; constructing a type with a bad value raises it too.
+:func:`json_schema` gives a type's JSON Schema (the service's OpenAPI document).
+Every decoding failure raises :class:`~fuzzygrasp.client.errors.SchemaError`
+naming the field and the fix; constructing a type with a bad value raises it too.
 
 Example::
 
@@ -36,6 +38,7 @@ from fuzzygrasp.client._codec import (
     encode_response,
     media_type,
 )
+from fuzzygrasp.client._fields import json_schema
 from fuzzygrasp.client._types import (
     COMPRESSED_ENCODINGS,
     DEPTH_ENCODINGS,
@@ -95,6 +98,7 @@ __all__ = [
     "SchemaError",
     "check_request",
     "describe",
+    "json_schema",
     "encode_request",
     "encode_request_parts",
     "decode_request",
