@@ -1,30 +1,15 @@
-"""Wire schema (:mod:`client.schema`) <-> planner types (:mod:`service.planner.types`).
+"""Wire schema (:mod:`fuzzygrasp.client.schema`) <-> planner types (:mod:`fuzzygrasp.service.planner.types`).
 
-Decisions made here:
-
-* Colour: ``rgb8`` is used as a zero-copy view; ``bgr8`` is swapped to RGB;
-  ``png``/``tiff`` are decoded with ``cv2.imdecode`` (8-bit, 1/3/4 channels;
-  grey is replicated, alpha dropped; OpenCV's BGR order is swapped to RGB).
-* Depth: ``32FC1`` is metres (zero-copy view); ``16UC1`` and 16-bit PNG/TIFF
-  are multiplied by the request's ``depth_scale_m`` (default 0.001 = mm); a
-  float32 TIFF is metres. 0 and NaN mean "no reading" and stay as they are.
-* Mask: non-zero = object, from ``mono8`` or an 8/16-bit PNG/TIFF (any
-  channel non-zero when it has several).
-* The decoded size must equal the declared ``width``/``height`` and the
-  intrinsics; the schema already checks raw buffers, this checks PNG/TIFF --
-  from the file's header, before decoding (:mod:`service.imageheader`), and
-  all images of a request together decode to at most
-  :data:`service.limits.MAX_DECODED_BYTES`.
-* The planner work a request asks for is bounded (:func:`service.limits.check_work`).
-* No error message repeats input strings or bytes (:func:`client.schema.describe`).
-* ``params``: names of :class:`PlannerParams` fields; an unknown name or a
-  wrong type is an ``invalid_field`` error naming ``params.<name>``. An
-  integral float (``4.0``) is accepted for an integer parameter.
-* Errors: :class:`SchemaError` whose field is the body as a whole or the
-  content type -> ``bad_request``; any other SchemaError and every
-  :class:`PlannerInputError` -> ``invalid_field`` with that field; anything
-  unexpected -> ``internal``, logged with the request id and traceback, the
-  client sees only the request id (never a traceback or a path).
+Decided here: raw encodings become zero-copy views where they can (``rgb8``,
+``32FC1``), ``16UC1`` and 16-bit PNG/TIFF depth is scaled by the request's
+``depth_scale_m``; a PNG/TIFF must declare, in its header, the size the request
+states, and a request's images decode to at most
+:data:`~fuzzygrasp.service.request.limits.MAX_DECODED_BYTES`, both checked before
+decoding; the planner work a request asks for is bounded
+(:func:`~fuzzygrasp.service.request.limits.check_work`). Errors map to
+``bad_request`` (the body or its content type), ``invalid_field`` (naming the
+field) or ``internal`` (logged; the client sees only the request id), and no
+message repeats input. See docs/decisions.md, "Request conversion".
 """
 
 from __future__ import annotations
@@ -104,7 +89,7 @@ class ServiceError(Exception):
 
 @dataclass(frozen=True, eq=False)
 class PlannerInputs:
-    """Everything :func:`service.planner.plan` takes, converted from one request."""
+    """Everything :func:`fuzzygrasp.service.planner.plan` takes, converted from one request."""
 
     frame: RGBDFrame
     intrinsics: CameraIntrinsics
@@ -196,8 +181,7 @@ def decode_image_rgb(path: str, img: Image) -> np.ndarray:
 def depth16_to_metres(a: np.ndarray, depth_scale_m: float) -> np.ndarray:
     """uint16 × ``depth_scale_m`` as float32: the same numbers as ``a.astype(float32) * float32(scale)``.
 
-    One pass with OpenCV (~2× numpy's buffered cast-and-multiply: 0.04 against
-    0.10 ms warm for 640×480, ~0.1 ms less right after a long plan). Exact: a
+    One OpenCV pass instead of numpy's buffered cast-and-multiply. Exact: a
     uint16 and the float32 scale are exact in float32, and OpenCV rounds their
     product once, as IEEE float32 multiplication does (a test compares every
     uint16 value). Scales so small that a product could be subnormal (< 1e-30,
@@ -246,7 +230,8 @@ def decode_image_mask(path: str, img: Image) -> np.ndarray:
 # ---------------------------------------------------------------- params
 def params_from_overrides(overrides: dict[str, Any], work_budget: float = 1.0) -> PlannerParams:
     """PlannerParams with ``overrides`` applied; unknown names, wrong types and work past the budget
-    (:func:`service.limits.check_work`, its totals scaled by ``work_budget``) raise PlannerInputError."""
+    (:func:`~fuzzygrasp.service.request.limits.check_work`, its totals scaled by ``work_budget``) raise
+    PlannerInputError. An integral float (``4.0``) is accepted for an integer parameter."""
     if not overrides:
         return _PARAM_DEFAULTS
     kw: dict[str, Any] = {}
@@ -370,7 +355,15 @@ def result_to_response(
 
 # ---------------------------------------------------------------- errors
 def error_from_exception(exc: BaseException, request_id: str = "") -> ErrorInfo:
-    """Map any exception to the ErrorInfo a client sees (see the module docstring)."""
+    """Map any exception to the ErrorInfo a client sees.
+
+    A :class:`SchemaError` whose field is the body as a whole or the content type
+    is ``bad_request``; any other SchemaError and every :class:`PlannerInputError`
+    is ``invalid_field`` with that field; a :class:`ServiceError` is its own
+    code; anything else is ``internal``, logged with the request id and
+    traceback, and the client sees only the request id (never a traceback or a
+    path).
+    """
     if isinstance(exc, ServiceError):
         return exc.info
     if isinstance(exc, SchemaError):

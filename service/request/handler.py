@@ -1,21 +1,13 @@
 """One request, start to end, inside a planner worker: bytes in, bytes out.
 
-``handle`` never raises: every outcome is a :class:`service.workers.WorkerReply`
-carrying either an encoded PlanResponse or an encoded ErrorInfo (JSON).
-
-Decided here:
-
-* The response encoding follows the request's unless the transport says
-  otherwise (HTTP ``Accept``): binary in, binary out.
-* ``deadline_ms`` counts from the moment the service received the request.
-  A request that already waited longer than its deadline in the queue is
-  answered ``deadline_exceeded`` without planning (nobody waits for it); one
-  whose planning overruns still gets its answer (the work is done, the client
-  decides).
-* ``timings_ms`` of the response: the planner's stages plus ``queue``
-  (waiting for a worker), ``decode`` (wire bytes -> planner inputs) and
-  ``plan`` (the in-process :func:`service.planner.plan` call, the figure the
-  transport overhead is measured against).
+:func:`handle` never raises: every outcome is a
+:class:`~fuzzygrasp.service.runtime.protocol.WorkerReply` carrying an encoded
+PlanResponse or an encoded ErrorInfo (JSON). Decided here: the response's
+encoding follows the request's unless the transport says otherwise (HTTP
+``Accept``); ``deadline_ms`` counts from the service's receipt, so a request
+that waited past it in the queue is answered ``deadline_exceeded`` unplanned,
+while one whose planning overruns still gets its answer. See
+docs/decisions.md, "Request handling".
 """
 
 from __future__ import annotations
@@ -55,7 +47,7 @@ def _planner():
 
 
 def warm_up(context: dict[str, Any]) -> None:
-    """Import the planner (OpenCV, Open3D) and set up logging before the worker says ready."""
+    """Import the planner (numpy, OpenCV) and set up logging before the worker says ready."""
     from fuzzygrasp.service.runtime.log import setup_logging
 
     setup_logging(context.get("log_level", "info"), context.get("log_format", "json"))
@@ -84,10 +76,30 @@ def release() -> None:
 
 def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, context: dict[str, Any],
                queued_ms: float = 0.0, *, hold: bool = False) -> WorkerReply:
-    """Decode, validate, convert, plan, encode. Never raises.
+    """Decode, validate, convert, plan, encode; never raises.
 
-    ``hold``: keep the request's objects alive until :func:`release` (the
-    worker sends the reply first; freeing a large plan's arrays took ~1 ms).
+    Parameters
+    ----------
+    data : bytes-like
+        The encoded request (binary or JSON).
+    content_type : str or None
+        Its media type; None: sniffed from the binary magic.
+    want_binary : bool or None
+        The response's encoding; None: the request's.
+    context : dict
+        The worker's context (``replica_id``, ``work_budget``, ...).
+    queued_ms : float, default 0.0
+        How long the request waited for a worker.
+    hold : bool, default False
+        Keep the request's objects alive until :func:`release`, so the worker
+        sends the reply before it frees them.
+
+    Returns
+    -------
+    WorkerReply
+        The encoded response or error; ``timings_ms`` holds ``queue``,
+        ``decode``, ``plan`` and ``encode`` (the response body has all but
+        ``encode``, which is timed after it is built).
     """
     timings: dict[str, float] = {"queue": queued_ms}
     request_id = ""
@@ -133,6 +145,6 @@ def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, co
 
 
 def handle(view: memoryview, content_type: str, want_binary: bool | None, context: dict[str, Any], queued_ms: float) -> WorkerReply:
-    """The worker entry point (see :mod:`service.workers`); the worker calls :func:`release` after replying."""
+    """The worker entry point (:mod:`fuzzygrasp.service.runtime.worker`); it calls :func:`release` after replying."""
     return plan_bytes(view, content_type, want_binary, context, queued_ms, hold=True)
 

@@ -1,11 +1,11 @@
 """The size a PNG or TIFF file declares, read from its header before anything is decoded.
 
-Decision (hardening): a compressed image is checked against the size the
-request states, and against :data:`service.limits.MAX_DECODED_BYTES`, from
-its header alone. A 300 kB PNG can declare 20000 x 20000 pixels; decoding it
-first cost seconds and hundreds of MB in a worker before the size check.
-Only the fields needed are read, with every offset bounds-checked; a header
-that cannot be read is refused as "not a valid PNG/TIFF".
+Decision (hardening): a compressed image is checked against the size the request
+states, and against :data:`~fuzzygrasp.service.request.limits.MAX_DECODED_BYTES`,
+from its header alone, since a small file can declare a huge image. Only the
+fields needed are read, every offset bounds-checked; a header that cannot be
+read is refused as "not a valid PNG/TIFF". See docs/decisions.md, "Compressed
+images: the header first".
 """
 
 from __future__ import annotations

@@ -1,25 +1,13 @@
 """What one request may cost a planner worker: decoded image bytes and planner work.
 
-Decision (hardening): every request's work is bounded before it starts, so a
-few requests cannot take a replica down (the watchdog at
-``request_timeout_s`` stays, as a backstop). Each limit is refused with
-``invalid_field`` (HTTP 422) naming the parameter and the limit. The bounds,
-and why (measured on the 2-core dev VM, see ``docs/decisions.md``):
-
-* **Decoded images**: all images of a request decode to at most
-  :data:`MAX_DECODED_BYTES` (checked from the PNG/TIFF headers before any
-  decoding, :mod:`service.imageheader`).
-* **Single parameters**: ``k_max`` <= 16, ``n_points`` <= 20 000,
-  ``em_max_iters`` <= 2 000, ``n_pairs`` <= 5 000, ``max_objects`` <= 32.
-* **EM work**: ``max_objects * em_max_iters * sum(K for K in 2..k_max) *
-  max(n_points, 1000)`` <= :data:`MAX_EM_POINT_ITERATIONS` (1e9). An EM
-  iteration costs ~12 us plus ~2 ns per point and component, so the
-  ``max(n_points, 1000)`` term counts the fixed cost too; the worst case at
-  the limit is 2-4 s of EM, far below ``request_timeout_s``. The defaults
-  ask for 3.2e7 (~30x headroom: ``k_max`` 12 on 4000 points fits).
-* **S(R) lines**: ``max_objects * n_pairs * sum(K for K in 1..k_max)`` <=
-  :data:`MAX_QUALITY_LINES` (2e5, ~0.15 us and ~0.5 kB each in one batch);
-  the defaults ask for 16 800.
+Decision (hardening): every request's work is bounded before it starts, so a few
+requests cannot take a replica down (the watchdog at ``request_timeout_s`` stays
+as the backstop): single caps (:data:`PARAM_CAPS`), all images decoded at most
+:data:`MAX_DECODED_BYTES`, and two worst-case totals, EM point-iterations
+(:func:`em_point_iterations`, at most :data:`MAX_EM_POINT_ITERATIONS`) and S(R)
+lines (:func:`quality_lines`, at most :data:`MAX_QUALITY_LINES`). A request past
+a limit is refused ``invalid_field`` (HTTP 422) naming the parameter and the
+limit. See docs/decisions.md, "A work budget per request".
 """
 
 from __future__ import annotations
