@@ -3,7 +3,7 @@
 * ``grasp_requests_total{transport, outcome}``: outcome is ``ok`` or the ErrorInfo code.
 * ``grasp_request_seconds{transport}``: time from receipt to the reply being handed back.
 * ``grasp_stage_seconds{stage}``: the worker's stages (queue, decode, plan, encode) and the
-  planner's own stages, from the response's ``timings_ms``.
+  planner's own stages, from the worker's reply (``WorkerReply.timings_ms``).
 * ``grasp_worker_restarts_total``, ``grasp_worker_timeouts_total``: counters (since start).
 * ``grasp_in_flight``, ``grasp_ready``: gauges.
 """
@@ -20,6 +20,8 @@ _MAX_STAGES = 32  # a bound on label cardinality: planner stage names come from 
 
 
 class Metrics:
+    """The replica's counters, histograms and gauges in a registry of their own; :meth:`render` exposes them."""
+
     def __init__(self) -> None:
         self.registry = CollectorRegistry(auto_describe=True)
         r = self.registry

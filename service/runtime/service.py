@@ -1,19 +1,13 @@
 """One replica: the worker pool, the Zenoh server and the HTTP server, started and stopped in order.
 
-Start: workers (each imports and warms the planner) -> Zenoh (queryables,
-then the liveliness token; with ``zenoh_direct`` each worker then opens its
-own session and key, see :mod:`.worker_zenoh`) -> HTTP (a socket bound by us, so port 0 works
-and the real port is known) -> the ``ready ...`` line on stdout.
-
-Shutdown (SIGTERM/SIGINT, or :meth:`Service.request_shutdown`), decided here:
-  1. mark closing: new HTTP requests get 503 ``unavailable``, new Zenoh
-     queries ``reply_err`` ``unavailable``; the liveliness token goes first so
-     clients stop choosing this replica;
-  2. queued and in-flight requests finish (at most ``shutdown_grace_s``) and
-     their replies are sent;
-  3. uvicorn stops (closes its listener and idle keep-alive connections), the
-     Zenoh session closes, the workers stop, shared memory is unlinked;
-  4. exit status 0. A second signal during the drain skips the wait.
+Start: workers (each warms the planner) -> Zenoh (queryables, then the liveliness
+token; with ``zenoh_direct`` each worker's own key, :mod:`.worker_zenoh`) -> HTTP
+(on a socket bound here, so port 0 works and the real port is known) -> the
+``ready ...`` line on stdout. Shutdown (SIGTERM/SIGINT or
+:meth:`Service.request_shutdown`): refuse new requests ``unavailable`` and
+withdraw the liveliness token first, let queued and in-flight requests finish
+within ``shutdown_grace_s``, then stop HTTP, Zenoh and the workers and exit 0;
+a second signal skips the wait. See docs/decisions.md, "Replica start and shutdown".
 """
 
 from __future__ import annotations
@@ -50,6 +44,16 @@ class _Server(uvicorn.Server):
 
 
 class Service:
+    """One replica's pool and transports, run by :meth:`run` until a signal or :meth:`request_shutdown`.
+
+    Parameters
+    ----------
+    settings : Settings
+        The validated settings of the replica.
+    handler : str or None, default None
+        ``"module:function"`` the workers call per request; None: the planner's.
+    """
+
     def __init__(self, settings: Settings, *, handler: str | None = None) -> None:
         self.settings = settings
         self.metrics = Metrics()

@@ -1,27 +1,15 @@
 """Readers for the Cornell and Jacquard grasp datasets, and the rectangle metric.
 
-The files are read as the datasets ship them (see ``../shared/data/README.md``).
-
-Cornell (real Kinect v1, 640x480)
-    ``pcdNNNNr.png`` RGB; ``pcdNNNNd.tiff`` float32 metres, the *range* along the
-    pixel's ray, converted here to z-depth with the intrinsics:
-    ``z = r / sqrt(1 + ((u-cx)/fx)^2 + ((v-cy)/fy)^2)``; ``pcdNNNNcpos.txt`` four
-    corner lines ``x y`` per positive rectangle, p0->p1 along the opening;
-    a rectangle with a NaN corner is skipped. No intrinsics ship: the default is
-    the Kinect v1 colour camera's commonly quoted fx = fy = 585, cx = 320, cy = 240
-    (:data:`CORNELL_INTRINSICS`), a parameter everywhere.
-
-Jacquard (synthetic renders, 1024x1024)
-    per scene ``<i>_<id>_RGB.png``, ``_perfect_depth.tiff`` (z, metres),
-    ``_stereo_depth.tiff`` (z, -1 = missing, read as NaN), ``_mask.png`` and
-    ``_grasps.txt`` lines ``x;y;theta;w;h`` (centre px, angle in degrees, opening
-    width px, jaw size px). The angle is taken as the direction of the opening
-    from +x toward +y (image rows down), the convention of the common loaders
-    (GG-CNN: ``Grasp(center, -theta, w, h)`` with its y-up angle), and checked on
-    the sample: the ground-truth openings cross the masks. No intrinsics ship;
-    the default focal length 1200 px (a ~46 degree field of view over 1024 px,
-    :data:`JACQUARD_FOCAL_PX`) is a parameter. The metric is in pixels, so it only
-    moves metric widths and the gripper-opening rule.
+The files are read as the datasets ship them (``../shared/data/README.md``);
+rectangles become 4x2 corner arrays in the Cornell order (p0->p1 along the
+opening). Cornell (real Kinect v1, 640x480): ``pcdNNNNr.png`` RGB,
+``pcdNNNNd.tiff`` range along the pixel's ray (converted to z-depth),
+``pcdNNNNcpos.txt`` corners; intrinsics :data:`CORNELL_INTRINSICS`. Jacquard
+(synthetic renders, 1024x1024): ``_RGB.png``, ``_perfect_depth.tiff`` /
+``_stereo_depth.tiff`` (z, metres), ``_mask.png``, ``_grasps.txt`` lines
+``x;y;theta;w;h`` (theta: the opening's direction from +x toward +y, degrees);
+focal length :data:`JACQUARD_FOCAL_PX`. Neither dataset ships intrinsics: both
+are parameters. See docs/decisions.md, "Dataset evaluation".
 """
 
 from __future__ import annotations

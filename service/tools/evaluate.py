@@ -1,39 +1,16 @@
 """Evaluate the planner on real frames with the rectangle metric.
 
-    python -m service.evaluate cornell DIR --json OUT.json [--overlays DIR2] [--fx 585 ...]
-    python -m service.evaluate jacquard DIR --json OUT.json [--depth perfect|stereo] [--focal 1200]
+    grasp-eval cornell DIR --json OUT.json [--overlays DIR2] [--fx 585 ...]
+    grasp-eval jacquard DIR --json OUT.json [--depth perfect|stereo] [--focal 1200]
 
-Fair play: every frame is planned with *no background and no mask* -- only the
-RGB image, the depth image and the intrinsics, as a robot would have them. The
-ground truth is used for scoring only. ``--diagnostic-true-mask`` (Jacquard only,
-it ships masks) plans with the dataset's object mask instead: a *diagnostic*
-that tells segmentation errors from grasp-choice errors, never the headline.
-
-Jacquard depth: the headline uses ``_perfect_depth.tiff`` (what the published
-Jacquard figures use); ``--depth stereo`` (simulated stereo noise, holes) is the
-closer stand-in for a real sensor and is always reported beside it.
-
-Scoring: the top-ranked grasp of :func:`service.planner.plan` (``result.best``,
-viable or not) is correct when some ground-truth rectangle is within 30 degrees
-(modulo 180) and has IoU > 0.25 with it. A frame with no grasp is wrong.
-Image-wise accuracy = correct frames / frames.
-
-Dataset-specific gripper (documented decision): the metric is in pixels, but the
-planner's rules are in metres. These are *dataset-level* scales, fixed once for
-all frames, never read per frame from the labels:
-
-* Cornell is real (Kinect at ~1 m): the Baxter gripper's 85 mm opening is kept
-  (``--max-opening``).
-* Jacquard renders ShapeNet objects rescaled to its simulated gripper, so metric
-  sizes follow the guessed focal length: its widest labelled opening is 207 px
-  at ~1.5 m, 0.26 m at f = 1200 px, so the opening defaults to 0.27 m there.
-* Finger depth (how far the plates reach below an object's top, ``--finger-depth``):
-  the Baxter's 4 cm on Cornell; on Jacquard the gripper is scaled with its
-  opening (0.27 / 0.085), 0.127 m -- the guessed focal length scales every
-  metric size there alike.
-* Plate length 40 mm for both (``--plate-length``): the annotators' jaw size
-  (median 25 px = 4.3 cm on Cornell at f = 585, 37.5 px = 4.7 cm on Jacquard
-  at f = 1200). It sets the plates' footprint for the collision rule.
+Every frame is planned from its RGB image, depth image and intrinsics only (no
+background, no mask), as a robot would have them; the ground truth only scores.
+The top-ranked grasp (``result.best``, viable or not) is correct when some
+ground-truth rectangle is within 30 degrees (modulo 180) and has IoU > 0.25 with
+it; accuracy = correct frames / frames. ``--diagnostic-true-mask`` (Jacquard) is
+a diagnostic, never the headline; Jacquard's headline depth is ``perfect``, with
+``stereo`` reported beside it. The gripper is a per-dataset scale fixed once,
+never read from the labels. See docs/decisions.md, "Dataset evaluation".
 """
 
 from __future__ import annotations
@@ -146,7 +123,7 @@ def evaluate(dataset: str, samples, gripper: GripperSpec, params: PlannerParams,
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m service.evaluate", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="grasp-eval", description=__doc__.split("\n\n")[0])
     p.add_argument("dataset", choices=["cornell", "jacquard"])
     p.add_argument("dir", type=Path, help="folder of the dataset's files")
     p.add_argument("--json", type=Path, required=True, help="write the report here")

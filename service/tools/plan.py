@@ -2,7 +2,8 @@
 
     grasp-plan --rgb C.png --depth D.png --intrinsics fx,fy,cx,cy [--depth-scale 0.001]
                [--background-rgb B.png --background-depth BD.png] [--mask M.png]
-               [--em fuzzy|standard] [--seed N] --out result.json [--overlay overlay.png] [--cloud out.ply]
+               [--em fuzzy|standard] [--seed N] [--max-opening-m 0.085]
+               --out result.json [--overlay overlay.png] [--cloud out.ply]
 
 Depth files: ``.png`` (16-bit, times ``--depth-scale``, default 0.001 = mm),
 ``.tif/.tiff`` and ``.npy`` (float: metres unless ``--depth-scale`` is given;

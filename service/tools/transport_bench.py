@@ -1,45 +1,13 @@
-"""Transport overhead and worker scaling of the service (``python -m service.transport_bench``).
+"""``grasp-transport-bench``: transport overhead and worker scaling of the service.
 
-Starts real replicas (subprocesses, loopback, free ports) and measures, for
-640×480 synthetic frames -- ``background``: rgb8 + 32FC1 depth + background
-rgb8 + 32FC1 (4.3 MB, the Eq. 2-3 path; the top-level keys) and ``kinect``:
-rgb8 + 16UC1 depth, no background (1.5 MB, what a Kinect driver sends; under
-``latency.payloads``):
-
-* ``in_process``: :func:`service.handler.plan_bytes` in this process (decode +
-  plan + encode), and the planner's own ``plan`` time;
-* ``zenoh*`` / ``http_binary`` / ``http_json``: sequential round trips with one
-  worker; overhead = round trip − the ``plan`` time the service reported for
-  that same request (paired, then the median);
-* ``zenoh`` / ``zenoh_shm`` go to ``grasp/v1/plan`` (I/O process -> pool ->
-  worker); ``zenoh_direct`` / ``zenoh_direct_shm`` the same bytes to the
-  worker's own key (``--zenoh-direct``: no I/O process, no slot copy, no
-  pipe); ``zenoh_direct_shmref``: the request into a POSIX shared-memory
-  segment and only its name over zenoh (what the SDK does towards a worker
-  key on the same host, its copy into the segment timed). ``*_shm``: the
-  request bytes go into a zenoh SHM buffer first (the SDK's opt-in
-  ``zenoh_shm=True``; its copy is timed too). ``sdk``: the SDK's zenoh
-  transport with its defaults (a worker key, a same-host reference) from
-  encoded request to *decoded* response; ``sdk_paths``: the whole
-  ``GraspClient.plan_request`` (encoding included) with the same-host
-  reference, with zenoh's shared memory, and with plain bytes. All alternate request by request (same session, same service) so they see the same machine load;
-  ``decode_ms_p50`` is the worker's decode + checks, ``transport_ms_p50``
-  the rest of the overhead (encoding the response ~0.15-0.2 ms included),
-  ``loadavg_1m`` the load at the end of the series. Note: plain ``zenoh``
-  already travels over shared memory on loopback (zenoh's default
-  ``transport_optimization``);
-* ``throughput``: requests/s with 1 and 2 workers under 4 concurrent Zenoh
-  clients on ``grasp/v1/plan``, on the heavier no-background frame (plane
-  fit) so that planning, not the load generator, is what is measured; with
-  ``worker_ms_p50`` (the workers' decode+plan+encode per request: it grows
-  when other jobs take a core) and ``main_cpu_ms_per_req`` (CPU of the
-  service's I/O process per request, from /proc: it must stay small next to
-  the plan for 2 workers to scale). ``throughput_sdk``: the same with 4 SDK
-  transports, which try the workers' keys first (``worker_retries``: sent
-  on to the replica key because the worker was busy).
-
-Bounded: fixed request counts, timeouts on everything. Prints JSON.
-Note the machine is shared; re-run for figures to quote.
+Starts real replicas (subprocesses, loopback, free ports) and prints JSON; fixed
+request counts and timeouts on everything. ``latency`` (:func:`measure_latency`):
+per payload, the in-process handler and then sequential round trips with one
+worker over every Zenoh path, the SDK and HTTP, alternating request by request;
+overhead = round trip - the ``plan`` time the service reported for that same
+request. ``throughput`` / ``throughput_sdk`` (:func:`measure_throughput`):
+requests/s with 1 and 2 workers under 4 concurrent clients. The machine may be
+shared: re-run for figures to quote.
 """
 
 from __future__ import annotations
@@ -155,7 +123,7 @@ def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[
     load = os.getloadavg()[0]
     # decode: the worker's wire bytes -> planner inputs, checks included (the response carries no "encode":
     # it is timed after the body is built); transport_ms: the rest of the overhead (copies, zenoh,
-    # hand-offs, encoding the response ~0.15-0.2 ms, the reply's way back).
+    # hand-offs, encoding the response, the reply's way back).
     return {k: {"n": n, "rtt_ms_p50": percentile(rtt, 50), "plan_ms_p50": percentile(plan, 50), "overhead_ms_p50": percentile(over, 50),
                 "overhead_ms_p90": percentile(over, 90), "decode_ms_p50": percentile(dec, 50),
                 "transport_ms_p50": percentile(wire, 50), "loadavg_1m": load}
@@ -190,11 +158,38 @@ def _in_process(body: bytes, n: int) -> dict[str, float]:
 def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Per payload: in-process, then the Zenoh paths alternating request by request, then HTTP.
 
-    One replica with one worker and ``--zenoh-direct`` on: ``zenoh`` and
-    ``zenoh_shm`` go to ``grasp/v1/plan`` (I/O process -> pool -> worker),
-    ``zenoh_direct`` / ``zenoh_direct_shm`` to the worker's own key. The first
-    payload's figures sit at the top level (the keys this bench always had);
-    every payload's under ``payloads``.
+    Parameters
+    ----------
+    n : int, default 60
+        Timed round trips per path and payload (after 3 warm-ups).
+    background : bool, default True
+        Without ``payloads``: the ``background`` payload, else ``plain``.
+    payloads : tuple of str or None
+        Of ``background`` (640x480 rgb8 + 32FC1 and the empty table's rgb8 + 32FC1,
+        4.3 MB: the Eq. 2-3 path), ``kinect`` (rgb8 + 16UC1 in mm, no background,
+        1.5 MB: what a Kinect driver sends) and ``plain`` (rgb8 + 32FC1).
+
+    Returns
+    -------
+    dict
+        Under ``payloads``, per payload: ``in_process`` (:func:`plan_bytes` in this
+        process, and the planner's own ``plan`` time); ``zenoh`` / ``zenoh_shm`` on
+        ``grasp/v1/plan`` (I/O process -> pool -> worker); ``zenoh_direct`` /
+        ``zenoh_direct_shm`` on the worker's own key (``--zenoh-direct``: no I/O
+        process, no slot copy, no pipe); ``zenoh_direct_shmref`` (the request in a
+        POSIX shared-memory segment, only its name over Zenoh, as the SDK sends to a
+        worker key on the same host; the copy is timed); ``*_shm`` put the request
+        into a Zenoh SHM buffer first (the SDK's opt-in ``zenoh_shm=True``; timed
+        too); ``sdk`` (the SDK's Zenoh transport with its defaults, encoded request
+        to *decoded* response); ``http_binary`` and, for the first payload,
+        ``http_json``. Each path: ``rtt_ms_p50``, ``plan_ms_p50``,
+        ``overhead_ms_p50/p90``, ``decode_ms_p50`` (the worker's decode and checks),
+        ``transport_ms_p50`` (the rest of the overhead, encoding the response
+        included) and ``loadavg_1m``. ``sdk_paths``: the whole
+        ``GraspClient.plan_request`` by reference, by Zenoh's shared memory and by
+        plain bytes. The first payload's figures are also at the top level. Plain
+        ``zenoh`` already travels over shared memory on loopback (Zenoh's default
+        ``transport_optimization``).
     """
     import httpx
 
@@ -288,15 +283,17 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
                        sdk: bool = False) -> dict[str, Any]:
     """Requests/s under ``clients`` concurrent Zenoh clients, plus where the CPU went.
 
-    ``sdk`` False: raw sessions on ``grasp/v1/plan`` (the I/O process and the
-    pool's central queue). ``sdk`` True: one :class:`client._zenoh.ZenohTransport`
+    The default frame is the heavier one without background (plane fit), so that
+    planning, not the load generator, is what is measured. ``sdk`` False: raw sessions on ``grasp/v1/plan`` (the I/O process and the
+    pool's central queue). ``sdk`` True: one :class:`fuzzygrasp.client.transport.ZenohTransport`
     per client, which sends to the workers' own keys (``--zenoh-direct``) and
     falls back to the replica key when the worker it chose is busy;
     ``worker_calls`` / ``worker_retries`` count those.
     ``main_cpu_ms_per_req``: CPU of the service's I/O process (Zenoh threads,
     dispatcher, reply path) per request -- it must stay far below the plan
-    time or it, not the planners, caps the throughput. ``worker_busy``: the
-    fraction of the wall time the workers spent in decode+plan+encode.
+    time or it, not the planners, caps the throughput. ``worker_ms_p50``: the
+    workers' decode+plan+encode per request (it grows when other jobs take a
+    core); ``worker_busy``: the fraction of the wall time they spent in it.
     """
     from fuzzygrasp.client.testing import _children
 
@@ -370,7 +367,7 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m service.transport_bench")
+    ap = argparse.ArgumentParser(prog="grasp-transport-bench")
     ap.add_argument("--n", type=int, default=60, help="sequential requests per path and payload")
     ap.add_argument("--throughput-requests", type=int, default=60)
     ap.add_argument("--skip-latency", action="store_true")
