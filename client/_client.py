@@ -1,31 +1,15 @@
-"""GraspClient (sync) and AsyncGraspClient: plan from numpy arrays over zenoh or HTTP.
+"""GraspClient (sync) and AsyncGraspClient: plan from numpy arrays over Zenoh or HTTP.
 
-Example::
+Inputs are checked before anything is sent; one per-call deadline bounds the
+whole call, retries included, and travels in the request as ``deadline_ms`` so
+the service can give up too. Example::
 
-    import numpy as np
     from fuzzygrasp.client import GraspClient, Intrinsics
 
     with GraspClient("zenoh") as gc:                       # or "http://127.0.0.1:8000"
         resp = gc.plan(rgb, depth_m, Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480), deadline_s=2.0)
         if resp.best is not None and resp.best.viable:
             print(resp.best.position_m, resp.best.quaternion_xyzw, resp.best.width_m)
-
-URLs: ``"zenoh"`` (peer session connecting to tcp/127.0.0.1:7447),
-``"zenoh://tcp/127.0.0.1:7447"`` (comma-separate several endpoints; add
-``?mode=client`` or ``?config=/path/zenoh.json5``), ``"http://host:port"``.
-``zenoh_shm=True`` (or ``?shm=1``): put each request straight into a zenoh
-shared-memory buffer (same host; relies on zenoh's *unstable* ``zenoh.shm``;
-falls back to the plain payload on any SHM failure -- see ``client._zenoh``).
-``?direct=0``: send to the replicas' keys only, not to their planner workers'
-own keys; ``?shm_ref=0``: send the bytes to a worker even on the same host
-(default: by a shared-memory reference there -- see ``client._zenoh``).
-
-Errors: bad inputs raise :class:`InvalidRequest` before anything is sent;
-the service's refusals raise :class:`PlanningError` (``.error`` is the body);
-no answer in time raises :class:`Timeout`; nothing reachable raises
-:class:`ConnectionError_`. The per-call deadline (``deadline_s``, default
-``timeout_s``) bounds everything, retries included, and travels in the
-request as ``deadline_ms`` so the service can give up too.
 """
 
 from __future__ import annotations
@@ -129,8 +113,8 @@ def _with_deadline(req: PlanRequest, deadline_ms: float) -> PlanRequest:
     """``dataclasses.replace(req, deadline_ms=...)`` without validating every field again.
 
     Only for a ``deadline_ms`` in (0, 3.6e6) (checked by the caller); the rest of
-    ``req`` was validated when it was built. ``replace`` re-ran ``__post_init__``:
-    ~0.17 ms of each round trip right after a long plan, when every cache is cold.
+    ``req`` was validated when it was built, and ``replace`` would re-run
+    ``__post_init__`` on every call.
     """
     new = object.__new__(PlanRequest)
     new.__dict__.update(req.__dict__)
@@ -234,13 +218,39 @@ class _Base:
 
 
 class GraspClient(_Base):
-    """Blocking client. ``url``: ``"zenoh"``, ``"zenoh://tcp/127.0.0.1:7447"`` or ``"http://127.0.0.1:8000"``.
+    """Blocking client of the grasp-planning service.
 
-    ``binary`` picks the binary encoding (default) over JSON; ``token`` is the
-    HTTP bearer token; ``timeout_s`` the default per-call deadline. Example::
+    Parameters
+    ----------
+    url : str, default "zenoh"
+        ``"zenoh"`` (a peer session connecting to tcp/127.0.0.1:7447),
+        ``"zenoh://tcp/127.0.0.1:7447"`` (comma-separate several endpoints; options
+        ``mode=peer|client``, ``config=PATH`` of a zenoh json5 file, ``shm=0|1``,
+        ``direct=0|1``, ``shm_ref=0|1``) or ``"http://host:port"``.
+    binary : bool, default True
+        The binary encoding; False: JSON.
+    token : str or None, default None
+        The HTTP bearer token.
+    timeout_s : float, default 5.0
+        The default per-call deadline, seconds, in (0, 3600).
+    zenoh_shm : bool, default False
+        Put each request straight into a Zenoh shared-memory buffer (same host;
+        relies on Zenoh's *unstable* ``zenoh.shm`` and falls back to the plain
+        payload on any failure); the same as ``shm=1``.
+    http_transport, http_async_transport : optional
+        httpx transports for the HTTP client (tests pass ``MockTransport``).
 
-        with GraspClient("http://127.0.0.1:8000") as gc:
-            resp = gc.plan(rgb, depth_m, intr)
+    Notes
+    -----
+    Over Zenoh the client sends to a planner worker's own key when it can
+    (``direct=0``: the replicas' keys only), and to a worker on the same host
+    by a shared-memory reference rather than the bytes (``shm_ref=0``: the
+    bytes); :class:`fuzzygrasp.client.transport.ZenohTransport` has the policy.
+
+    Examples
+    --------
+    >>> with GraspClient("http://127.0.0.1:8000") as gc:  # doctest: +SKIP
+    ...     resp = gc.plan(rgb, depth_m, intr)
     """
 
     def plan(self, rgb: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics, *,
@@ -248,7 +258,45 @@ class GraspClient(_Base):
              mask: np.ndarray | None = None, gripper: GripperSpec | None = None,
              params: Mapping[str, ParamValue] | None = None, deadline_s: float | None = None,
              request_id: str | None = None) -> PlanResponse:
-        """Plan grasps for one RGB-D frame (uint8 HxWx3 RGB, float32 HxW metres) and return the typed response."""
+        """Plan grasps for one RGB-D frame.
+
+        Parameters
+        ----------
+        rgb : ndarray of uint8, shape (H, W, 3)
+            Colour, RGB order.
+        depth_m : ndarray of float32, shape (H, W)
+            z-depth in metres; 0 or NaN where there is no reading.
+        intrinsics : Intrinsics
+            The camera's pinhole intrinsics, in pixels.
+        background_rgb, background_depth_m : ndarray, optional
+            The empty table, for background subtraction.
+        mask : ndarray of bool or uint8, shape (H, W), optional
+            Non-zero where the objects are, instead of segmentation.
+        gripper : GripperSpec, optional
+            The gripper to plan for; None: the service's default.
+        params : mapping of str to number or str, optional
+            Planner parameters by name (``PlannerParams`` fields).
+        deadline_s : float, optional
+            This call's deadline in seconds; None: ``timeout_s``.
+        request_id : str, optional
+            None: a random one.
+
+        Returns
+        -------
+        PlanResponse
+            The ranked grasps, in the camera optical frame.
+
+        Raises
+        ------
+        InvalidRequest
+            A bad input; nothing was sent.
+        PlanningError
+            The service refused or failed the request (``.error`` is its body).
+        Timeout
+            No answer within the deadline.
+        ConnectionError_
+            No service reachable.
+        """
         body, deadline, req = self._prepare_arrays(rgb, depth_m, intrinsics, background_rgb, background_depth_m,
                                                    mask, gripper, params, deadline_s, request_id)
         return self._check(req, self._t.request(body, self.content_type, deadline, self._rebuild(req)))

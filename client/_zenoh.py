@@ -1,70 +1,14 @@
 """Zenoh transport: discovery by liveliness, round robin over replicas, retry within the deadline.
 
-Decisions (the contract leaves them open):
-
-* Session config is explicit: ``mode`` (``peer`` default, or ``client``),
-  ``connect/endpoints`` (default ``tcp/127.0.0.1:7447``), no listen
-  endpoints, multicast scouting off. Peer mode is the default because a peer
-  learns the other replicas' endpoints by gossip through the first one and
-  keeps reaching them when that one dies; client mode talks through one node.
-* Replicas announce ``grasp/v1/alive/<id>``; a liveliness subscriber (with
-  history) keeps the live set. Requests go round robin to
-  ``grasp/v1/replica/<id>/plan``; with no replica known, to ``grasp/v1/plan``.
-* The request travels as the query payload; its content type is the query
-  encoding and, for receivers that prefer it, also the attachment (UTF-8).
-* Retry: a replica that vanishes (the query ends with no reply), times out
-  (zenoh's ``Timeout`` error reply) or answers ``unavailable`` is benched for
-  ``bench_s`` and the request goes to another live replica, while the per-call
-  deadline allows. While other replicas remain, one attempt may use at most
-  half of the remaining time, so a hung replica leaves time for a retry.
-  Other error replies (bad input, ...) are final: they would fail anywhere.
-* With nothing answering at all, the transport keeps retrying with a short
-  backoff for ``connect_grace_s`` (session start-up, a replica restarting),
-  then raises ``ConnectionError_``.
-
-Planner workers (a replica started with ``--zenoh-direct``, the default):
-
-* They also announce ``grasp/v1/alive/<id>/w<i>`` and answer
-  ``grasp/v1/replica/<id>/w<i>/plan`` inside the process that plans: no hop
-  through the replica's I/O process. Within the chosen replica the transport
-  sends to a worker it has nothing in flight on (round robin); when it has
-  one in flight on every worker, or knows none, to the replica key (the
-  replica's central queue). A worker busy with someone else's request
-  answers ``unavailable`` with ``field="worker"`` at once; that request, and
-  one whose worker vanished, goes to the replica key of the same replica
-  without benching the replica. ``direct=False`` uses only the replica keys.
-* Same host (``shm_ref=True``, the default): towards a worker key the
-  request goes into a POSIX shared-memory segment of this process
-  (:class:`ShmRefWriter`) and the query carries only its name; the worker maps
-  it and decodes in place. A worker that cannot read it (another host,
-  another user, ``--no-zenoh-shm-ref``) answers ``bad_request`` with
-  ``field="shm"``; the same call is re-sent with the bytes at once and that
-  replica gets bytes from then on. Measured (4.3 MB request, 2-core host):
-  ~0.5-0.9 ms less than sending the bytes to the worker key.
-
-Shared memory (measured with eclipse-zenoh 1.10.2, 2-core host):
-
-* Zenoh's default config already carries a loopback payload over shared
-  memory: ``transport/shared_memory`` is enabled with ``transport_optimization``
-  (payloads > 3 KiB are copied by zenoh into a 16 MiB SHM pool of the sender).
-  With it, a 4.3 MB request costs ~3.1 ms of round-trip overhead; with SHM
-  disabled (plain TCP) ~5.4 ms.
-* ``shm=True`` (``GraspClient(..., zenoh_shm=True)`` or ``?shm=1``) is an
-  opt-in on top: the request bytes go straight into a buffer of this
-  transport's own :class:`zenoh.shm.ShmProvider`, which saves the copy
-  ``ZBytes(bytes)`` makes before zenoh's own SHM copy (~0.15 ms for 4.3 MB).
-  The pool's pages are touched once when the provider is made (~25 ms), so
-  requests do not pay the first-touch page faults (0.24 ms of a 1.5 MB copy).
-  It relies on ``zenoh.shm``, marked *unstable* in this release. Any failure
-  (no ``zenoh.shm`` in the build, too little ``/dev/shm``, pool full, an
-  allocation error) falls back to the plain payload for that request; the
-  results are identical either way. To a peer on another host zenoh sends the
-  buffer's bytes as usual.
-* Not possible with this API: writing a ``memoryview``/ndarray into the SHM
-  buffer (``ZShmMut.__setitem__`` takes only ``bytes``/``bytearray``, so
-  encoding the image parts straight into it costs an extra copy each), and
-  reading one without a copy on the receiving side (``ZShm`` offers only
-  ``bytes()``).
+Replicas announce ``grasp/v1/alive/<id>``, their planner workers
+``grasp/v1/alive/<id>/w<i>``. A request goes round robin to a live replica: to
+one of its workers with nothing of ours in flight, else to the replica's own key;
+with no replica known, to ``grasp/v1/plan``. A replica that vanishes, times out
+or answers ``unavailable`` is benched for ``bench_s`` and the call moves on
+while its deadline allows; other error replies are final. Towards a worker on
+the same host the request goes by a shared-memory reference
+(:class:`ShmRefWriter`); ``shm=True`` puts it into Zenoh's own shared memory
+(:class:`ShmWriter`). See docs/decisions.md, "Client Zenoh transport".
 """
 
 from __future__ import annotations
@@ -131,7 +75,7 @@ def _check_shm_room(shm_dir: str, nbytes: int) -> None:
 
 
 class ShmWriter:
-    """Put request bytes into zenoh shared memory (opt-in; see the module docstring).
+    """Put request bytes into a zenoh shared-memory buffer of this transport (opt-in: ``shm=True``).
 
     :meth:`payload` never raises: it returns a ``ZBytes`` over an SHM buffer,
     or ``body`` itself when SHM is unavailable or the allocation fails.
@@ -168,11 +112,7 @@ class ShmWriter:
         return self._provider
 
     def _prefault(self, provider: Any, policy: Any, chunk: int = 4 << 20) -> None:
-        """Touch every page of the pool once, so that no request pays for the first touch.
-
-        Measured (1.5 MB request): a fresh buffer's copy took 0.33 ms, 0.24 of it
-        page faults; after this ~25 ms one-off pass, 0.12-0.17 ms.
-        """
+        """Touch every page of the pool once, so that no request pays for the first touch (a one-off pass)."""
         zeros = bytes(chunk)
         held = []
         try:
@@ -209,8 +149,8 @@ class ShmRefWriter:
 
     Used only towards a planner worker's own key (``grasp/v1/replica/<id>/w<i>/plan``),
     whose worker maps the segment and decodes from it
-    (:class:`service.zenoh_server.ShmRefReader`): the frame never crosses
-    zenoh and is never copied out of a ``ZBytes``. A few segments
+    (:class:`fuzzygrasp.service.runtime.worker_zenoh.ShmRefReader`): the frame never
+    crosses zenoh and is never copied out of a ``ZBytes``. A few segments
     (``slots``) are reused round the calls; one is busy from the send until
     its reply arrived, and one whose call ended without a reply (the worker may
     still read it) is retired, never rewritten. Segments are sized up in
@@ -236,15 +176,16 @@ class ShmRefWriter:
         cap = -(-size // (4 << 20)) * (4 << 20)
         _check_shm_room(self.shm_dir, cap)
         seg = SharedMemory(name=f"grasp-{os.getpid()}-{secrets.token_hex(6)}", create=True, size=cap)
-        seg.buf[:cap] = bytes(cap)  # touch every page once (first-touch faults cost ~0.16 ms per MB)
+        seg.buf[:cap] = bytes(cap)  # touch every page once, so no request pays the first-touch faults
         return seg
 
     def acquire(self, body: "bytes | list", content_type: str) -> tuple[bytes, Any] | None:
         """(reference payload, segment) with ``body`` written into the segment, or None.
 
-        ``body``: the encoded request, or its parts (:func:`client.schema.encode_request_parts`),
-        which are written one after the other: the image buffers go straight from the caller's
-        arrays into the segment, one copy instead of a join and a copy (~0.4 ms for 4.3 MB).
+        ``body``: the encoded request, or its parts
+        (:func:`fuzzygrasp.client.schema.encode_request_parts`), which are written one
+        after the other: the image buffers go straight from the caller's arrays into
+        the segment, one copy instead of a join and a copy.
         """
         views = [memoryview(x).cast("B") for x in body] if isinstance(body, list) else [memoryview(body).cast("B")]
         n = sum(v.nbytes for v in views)
@@ -364,7 +305,29 @@ class _Retry(Exception):
 
 
 class ZenohTransport:
-    """The zenoh side of :class:`client.GraspClient`; see the module docstring for the policy."""
+    """The Zenoh side of :class:`fuzzygrasp.client.GraspClient` (the policy: module doc).
+
+    Parameters
+    ----------
+    endpoints : sequence of str, default ("tcp/127.0.0.1:7447",)
+        The ``connect/endpoints`` of the session.
+    mode : {"peer", "client"}, default "peer"
+        The session's mode.
+    config_path : str or None, default None
+        A zenoh json5 file to start from; mode, endpoints and scouting are set over it.
+    bench_s : float, default 2.0
+        How long a replica that failed is avoided.
+    connect_grace_s : float, default 1.0
+        How long to keep retrying while nothing answers at all.
+    discover_timeout_s : float, default 0.5
+        The first liveliness query's timeout (the live set is seeded before the first call).
+    shm : bool, default False
+        Put each request into Zenoh's shared memory first (:class:`ShmWriter`).
+    direct : bool, default True
+        Send to the planner workers' own keys when one is free.
+    shm_ref : bool, default True
+        With ``direct``: send to a worker by a shared-memory reference (:class:`ShmRefWriter`).
+    """
 
     def __init__(
         self,
@@ -515,10 +478,10 @@ class ZenohTransport:
         """Block (GIL released) until the first reply, or the end of the query without one.
 
         Zenoh ends every query by its timeout at the latest (with a ``Timeout``
-        error reply), so this returns. Replies through a channel rather than a
-        callback: the caller's thread wakes straight from zenoh's, where a
-        callback on zenoh's thread had to take the GIL, set an Event and hand
-        the GIL over again (~0.15 ms of each round trip, measured).
+        error reply), so this returns. Replies come through a channel rather than
+        a callback: the caller's thread wakes straight from zenoh's, where a
+        callback on zenoh's thread had to take the GIL, set an Event and hand the
+        GIL over again.
         """
         replies, att.replies = att.replies, None
         try:

@@ -10,20 +10,15 @@
     ├── InvalidRequest            caught client-side before sending (``.field``)
     └── SchemaError               bytes that do not decode to the wire schema (``.field``)
 
-``InvalidRequest`` and ``SchemaError`` are also ``ValueError`` so generic
-callers can catch them as bad values. ``ConnectionError_`` has a trailing
-underscore so it does not shadow the builtin ``ConnectionError``; it also
-derives from the builtin so ``except ConnectionError`` keeps working.
-
-Example::
+``InvalidRequest`` and ``SchemaError`` are also ``ValueError``, ``Timeout`` a
+``TimeoutError``; ``ConnectionError_`` derives from the builtin
+``ConnectionError`` without shadowing its name. Example::
 
     from fuzzygrasp.client import GraspClient, PlanningError, Timeout
     try:
         resp = client.plan(rgb, depth_m, intrinsics)
     except PlanningError as e:
         print(e.error.code, e.error.field, e.error.message)
-    except Timeout:
-        ...
 """
 
 from __future__ import annotations

@@ -1,35 +1,18 @@
-"""Load test: ``python -m client.loadtest --transport zenoh|http ...``.
+"""Load test of a running service: ``grasp-loadtest --transport zenoh|http ...``.
 
 ::
 
-    python -m client.loadtest --transport zenoh --clients 4 --duration 10 --json out/zenoh.json
-    python -m client.loadtest --transport http --requests 200 --frames synthetic --json out/http.json
-    python -m client.loadtest --transport zenoh --service tcp/127.0.0.1:7447,tcp/127.0.0.1:7448 --duration 20
+    grasp-loadtest --transport zenoh --clients 4 --duration 10 --json out/zenoh.json
+    grasp-loadtest --transport http --requests 200 --frames synthetic --json out/http.json
+    grasp-loadtest --transport zenoh --service tcp/127.0.0.1:7447,tcp/127.0.0.1:7448 --duration 20
 
 Bounded: it stops after ``--requests`` answers or ``--duration`` seconds
 (whichever comes first; with ``--requests`` alone the time cap is
 ``--max-duration``, 300 s), then lets the in-flight requests finish within
-their deadline. Loopback only unless ``--allow-remote``. With no
-``--service`` it uses the loopback defaults: zenoh ``tcp/127.0.0.1:7447``,
-HTTP ``http://127.0.0.1:8000``.
-
-Frames: ``synthetic`` (640x480 table + bar scenes made in numpy, with their
-background frames, see :mod:`client.synthetic`; ``--size WxH`` changes the
-size) or a directory of ``.npz`` files, each holding ``rgb`` (HxWx3 uint8,
-RGB), ``depth_m`` (HxW float32 metres, 0/NaN invalid), scalars ``fx, fy,
-cx, cy`` (pixels) and optionally ``background_rgb``, ``background_depth_m``,
-``mask`` (HxW bool/uint8).
-
-Concurrency: ``--clients N`` asyncio tasks share one AsyncGraspClient (one
-zenoh session / one HTTP connection pool), each with one request in flight.
-
-Output (``--json``): ``transport``, ``requests`` (answered or failed, warm-up
-excluded), ``errors``, ``throughput_rps`` (successful answers per second),
-``latency_ms`` {p50, p95, p99, mean, max} over successful calls,
-``plan_ms_p50`` (the service's own ``timings_ms["plan"]``, else ``"total"``),
-plus ``overhead_ms_p50`` (per-call latency minus the reported plan time),
-``errors_by_kind``, ``stages_ms_p50``, ``replicas`` (answers per
-``replica_id``), ``viable_rate``, ``deadline_overruns`` and the settings.
+their deadline. Loopback only unless ``--allow-remote``. ``--clients N``
+asyncio tasks share one AsyncGraspClient, each with one request in flight.
+Frames: ``synthetic`` (:mod:`fuzzygrasp.client.synthetic`) or a directory of
+``.npz`` files (:func:`load_frames`). The report: :func:`run_load`.
 """
 
 from __future__ import annotations
@@ -87,7 +70,14 @@ def _hosts(transport: str, service: str) -> list[str]:
 
 
 def load_frames(spec: str, size: tuple[int, int] = (640, 480), use_background: bool = True) -> list[PlanRequest]:
-    """``synthetic`` or a directory of .npz frames → ready requests (ids are replaced per call)."""
+    """``synthetic`` or a directory of .npz frames -> ready requests (ids are replaced per call).
+
+    ``synthetic``: four table + bar scenes of ``size`` made in numpy, with their
+    background frames. A directory: every ``.npz`` file holding ``rgb`` (HxWx3
+    uint8, RGB), ``depth_m`` (HxW float32 metres, 0/NaN invalid), scalars ``fx, fy,
+    cx, cy`` (pixels) and optionally ``background_rgb``, ``background_depth_m``,
+    ``mask`` (HxW bool/uint8).
+    """
     reqs: list[PlanRequest] = []
     if spec == "synthetic":
         w, h = size
@@ -236,7 +226,21 @@ def run_load(transport: str = "zenoh", *, clients: int = 1, duration_s: float | 
              deadline_s: float = 5.0, binary: bool = True, allow_remote: bool = False, warmup: int = 2,
              size: tuple[int, int] = (640, 480), use_background: bool = True, max_duration_s: float = 300.0,
              quiet: bool = True) -> dict[str, Any]:
-    """Run a bounded load test and return the report dict (see the module docstring)."""
+    """Run a bounded load test and return its report.
+
+    Returns
+    -------
+    dict
+        ``transport``, ``encoding``, ``service``, ``clients``, ``frames``,
+        ``frame_size``; ``requests`` (answered or failed, warm-up excluded),
+        ``ok``, ``errors`` and ``errors_by_kind``; ``duration_s`` and
+        ``throughput_rps`` (successful answers per second); ``latency_ms``
+        {p50, p95, p99, mean, max} over successful calls; ``plan_ms_p50`` (the
+        service's own ``timings_ms["plan"]``, else ``"total"``),
+        ``overhead_ms_p50`` (per-call latency minus that plan time),
+        ``stages_ms_p50``; ``replicas`` (answers per ``replica_id``),
+        ``viable_rate``, ``deadline_s`` and ``deadline_overruns``.
+    """
     if transport not in ("zenoh", "http"):
         raise SystemExit(f"--transport must be zenoh or http, got {transport!r}")
     if not 1 <= clients <= 256:
@@ -296,7 +300,7 @@ def _size(s: str) -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m client.loadtest", description=__doc__.split("\n\n")[0],
+    ap = argparse.ArgumentParser(prog="grasp-loadtest", description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--transport", choices=["zenoh", "http"], default="zenoh")
     ap.add_argument("--clients", type=int, default=1, help="concurrent requests in flight (default 1)")
