@@ -1,4 +1,4 @@
-"""``grasp-sim`` (= ``python -m simulator``).
+"""``grasp-sim`` (= ``python -m fuzzygrasp.simulator``).
 
     grasp-sim trials --objects DIR|builtin|paper --trials 10 --seed S --transport zenoh|http
                      --service ADDR --calib-error 0.005,2.0 --json OUT.json --report DIR

@@ -5,8 +5,8 @@ equal placements, calibration errors and sensor noise, so planners compare on th
 
 Report folder: ``report.md`` (Table 2 style success per object + overall; Table 1 style planning
 time and K per object, fuzzy vs standard EM, measured by re-sending each captured frame with
-``params={"em_variant": "standard"}``; baselines when run), ``overlays/<object>_<i>.png`` (the
-returned rectangle on the captured RGB: opening edges green, plates red), and ``success.png``
+``params={"em_variant": "standard"}``; baselines when run), ``overlays/<planner>_<object>_<ii>.png``
+(the rectangle tried on the captured RGB: opening edges green, plates red), and ``success.png``
 (bar chart drawn with OpenCV).
 """
 

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "assets" / "objects"
-#: The paper's objects (Table 1/2) plus the umbrella and stapler of its figures.
+#: The paper's objects (Table 1/2); the built-in set adds the umbrella and stapler of its figures.
 PAPER_OBJECTS = ("screwdriver", "glue_stick", "mouse", "hammer", "pliers", "scissors", "tape")
 OBJECT_PREFIX = "obj_"
 DROP_CLEARANCE_M = 0.001

@@ -1,67 +1,21 @@
 """One grasp trial, as the paper ran it on its Baxter (ALGORITHM.md, Table 2).
 
-1. Hand-eye calibration: the robot believes ``T_base_camera_est`` = the true pose perturbed by a
-   configurable error (translation of exactly ``calib_t_m`` in a random direction, rotation of
-   exactly ``calib_rot_deg`` about a random axis; seeded). **Decision**: the rotation error turns
-   about the calibration target's centre (the workspace centre on the table), not about the
-   camera: a hand-eye calibration fitted on points in the workspace makes its rotation and
-   translation errors compensate there (2 deg about the camera would shift table points by ~4 cm,
-   far beyond a real calibrated Baxter). ``calib_pivot="camera"`` applies it about the camera.
-2. Background RGB-D frame of the empty table (object hidden under the floor, arm out of view).
-3. The object at a random (x, y, yaw) in ``PLACEMENT_REGION``, settled by physics; RGB-D capture.
-4. The frame goes to the planning service through ``client.GraspClient`` — the only way the
-   simulator talks to the planner — or, for the ``random`` baseline, to a client-side random
-   rectangle on the object's pixels (background subtraction in depth, :func:`random_candidates`).
-   **The gripper the simulator declares** (``gripper_spec_kwargs``; the planner sees nothing
-   else of the robot): maximum opening 70.8 mm; plate length 10 mm (the finger across the
-   closing line); plate width = ``OPENING_MARGIN_M / 2 + FINGER_FOOTPRINT_M`` = 6 + 15.5 =
-   21.5 mm. **Decision**: the planner's plate rule checks a band ``plate_width_m`` wide outside
-   each short side of the rectangle, so the client declares what its finger really occupies
-   there as it executes a rectangle: the pads land 6 mm outside the short sides (the opening
-   margin below, there for the calibration error) and a Rethink finger is 15.5 mm thick along
-   the closing line at the height of its tips (the 8 mm tip sits on the inner face of the finger
-   bar, which reaches to 1 mm above the tip's end; ``world.finger_footprint_m`` measures it on
-   the compiled model). Declaring only the 8 mm tip (as before) let the planner pass rectangles
-   whose finger bars came down on a neighbouring part: on the scissors, grasps across a handle
-   loop's bar put the inner finger into the 24 mm hole, where its 15.5 mm bar, 6 mm off the
-   rectangle, landed on the loop's other bar (measured: contacts finger_g0 / loop bar during
-   the descent, the gripper stopped on the loop, the pads closed over the bar's top). Nothing
-   about the object or the calibration error is passed: only the robot's own gripper.
-5. The viable grasps are tried best first; a grasp whose pre-grasp / grasp / lift poses have no
-   IK solution is skipped (fall back down the ranked list).
-6. **Execution** (decided here; the planner's quaternion is logged, not used): grasps are
-   top-down, as Baxter picks from a table. The rectangle's centre ray is intersected with the
-   horizontal plane of the object's top (highest object points inside the rectangle, base frame
-   through the erroneous calibration) to give (x, y); its width axis, back-projected the same
-   way, gives the closing direction; the finger tips go 4 mm above the table as estimated from
-   the background frame (or 25 mm below the top, when higher). Pre-grasp 12 cm above; open to
-   the rectangle's width + 12 mm (the planner checked its plates there, not at full opening);
-   straight descent, the last 2 cm slowly (3 cm/s) and guarded by touch (a finger tip meeting the
-   table stops it; the arm backs off 1.5 mm steps from the height of first touch until the tips
-   are free: Baxter senses end-point force). Thin objects (top < 25 mm above the tips' limit) are
-   picked by touching down: the descent aims 12 mm below the estimated table and the touch
-   guard ends it. Close with the gripper's force limit (20 N per finger whatever the width: the
-   real Rethink gripper holds with a set force; ``world.py`` says why robosuite's position servo
-   does not, and how it was measured to give ~0 N on an 8 mm bar), lift 15 cm, hold 3 s.
-7. Success = after the hold the object is >= 10 cm above its start and touches both fingers.
-   Failure reasons: ``no_grasp`` (no viable grasp), ``ik`` (none reachable), ``collision`` (the
-   arm hit the table/object, or the object was pushed > 2 cm / tipped before closing),
-   ``missed`` (nothing between the fingers, or never lifted), ``slip`` (lifted, then lost),
-   ``service_error`` (the request failed).
+1. Calibration: the robot believes ``T_base_camera_est``, the true pose perturbed
+   by a seeded rigid error of ``calib_t_m`` and ``calib_rot_deg``, turned about the
+   workspace centre (``calib_pivot="camera"``: about the camera).
+2. A background RGB-D frame of the empty table; 3. the object at a random
+   (x, y, yaw) in ``PLACEMENT_REGION``, settled by physics, and its RGB-D frame.
+4. The frame goes to the service through :class:`fuzzygrasp.client.GraspClient`,
+   the simulator's only way to the planner, with the gripper as this robot
+   executes a rectangle (:func:`gripper_spec_kwargs`); or to the ``random``
+   baseline (:func:`random_candidates`).
+5. The viable grasps are tried best first; one without IK solutions is skipped.
+6. Execution from the rectangle alone, top-down: pre-grasp, guarded descent,
+   force-limited close, lift, hold (:func:`execute_topdown`).
+7. Success: after the hold the object is >= 10 cm above its start and touches
+   both fingers; else one of :data:`FAILURE_REASONS`.
 
-**Why the scissors were missed (issue #4), and what was changed.** Seed 0 had 4 "missed" of 10,
-all on the handle loops' 8 mm bars (S(R) 0.97-0.99). Watching each miss (contacts, pad and bar
-positions in the grip-site frame at the end of the descent and after the close), the error along
-the closing line was only 1-4 mm: the fingers did straddle the bar. Two physical causes:
-(a) three misses: the close left a pad gap of 8.2-9.1 mm on the 8 mm bar, one pad not touching:
-robosuite's finger servo (kp 1000 N/m at the closed limit, 1 N friction loss) has no force left in
-its last millimetre: now a force-limited close (``world.py``). (b) one miss (and the rest of the
-residue over seeds 1-3): the finger bar landed on the loop's other bar (the declared plate, point
-4). Re-running the scissors with only one of the two fixes left misses on other seeds, so both
-stay. The built-in scissors also had a 16 mm gap of air between the handle loops and the blades
-(no real pair of scissors has one, and the planner saw two objects); the model now has the pivot
-boss and shanks (``assets/objects/scissors.xml``). Not changed: the calibration error, the
-opening margin, the planner, what the planner is told about the scene.
+See docs/decisions.md, "Simulated grasp trial".
 """
 
 from __future__ import annotations
@@ -428,8 +382,9 @@ def random_candidates(depth: np.ndarray, bg_depth: np.ndarray, K, rng: np.random
 
 
 def gripper_spec_kwargs() -> dict[str, float]:
-    """The gripper as this robot executes a rectangle (module docstring, 5): each plate's footprint
-    beyond the rectangle's short side is the opening margin plus the finger's footprint."""
+    """The gripper as this robot executes a rectangle: each plate's footprint beyond the rectangle's
+    short side is half the opening margin plus the finger's footprint (docs/decisions.md, "Simulated
+    grasp trial")."""
     return {"max_opening_m": round(MAX_OPENING_M, 4), "plate_width_m": round(OPENING_MARGIN_M / 2 + FINGER_FOOTPRINT_M, 4),
             "plate_length_m": PLATE_LENGTH_M}
 

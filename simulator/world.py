@@ -1,34 +1,15 @@
 """The simulated world: robosuite's Baxter + Rethink electric gripper + table + Kinect-like camera.
 
-Composed with ``mujoco.MjSpec`` from the files shipped in robosuite's wheel (robosuite is *not*
-imported: its import pulls opencv-python, which clashes with opencv-python-headless; the files
-are located with ``importlib.util.find_spec``). Decisions where the paper/robosuite are silent:
-
-* The world frame of the composed model **is the Baxter base frame** (robosuite's ``base`` body,
-  moved to the origin): x forward, y left, z up. ``T_base_camera`` is therefore the camera pose in
-  the world frame.
-* robosuite drives Baxter with torque motors; they are replaced by joint **position servos**
-  (kp 1500 N m/rad, joint damping) on both arms, with gravity compensation on every robot body
-  (Baxter's controller compensates gravity too). The right arm is parked down and to the right
-  (RIGHT_TUCK) and never moves.
-* The Rethink gripper's finger geoms ship with zero friction in robosuite (its grippers rely on
-  other tricks); here the finger pads and bodies get rubber-pad friction 1.2, the tips 1.0, all
-  with condim 4 (torsional friction). The fingers are mounted 4 mm further inward (an inner
-  slot), giving a plate gap of 6.1-70.8 mm (``MIN_OPENING_M``..``MAX_OPENING_M``). robosuite's
-  finger actuators carry each other's ranges (capping the opening at 52 mm); each gets its own
-  joint's range. The finger force is limited to 20 N (robosuite's value).
-* **Closing is force-limited, as on the real gripper**: Rethink's electric gripper closes until it
-  is blocked and then holds with its set holding force, whatever the object's width. robosuite's
-  position servo (kp 1000 N/m, targeting the closed limit) does not: on a part thinner than
-  ~8 mm the remaining position error (about 1 mm per finger) times kp is no more than the
-  joint's 1 N friction loss, so the pads stop 1-2 mm short and squeeze an 8 mm scissors loop bar
-  with ~0 N (measured: pad gap 8.2-9.1 mm on 8 mm bars, one pad not touching). ``close`` therefore
-  commands each finger ``CLOSE_OVERDRIVE_M`` past its closed limit (the actuator's ctrlrange is
-  extended on the closing side only), so the servo saturates at its 20 N limit until the object
-  or the joint limit stops the finger: 20 N per finger on every width from 6.1 mm up. Opening
-  commands stay exact positions inside the joint range.
-* The camera is fixed in the world (on Baxter's head, whose pan joint robosuite leaves out).
-* Shadows are off and the offscreen buffer is 640x480 (rendering speed on CPU).
+Composed with ``mujoco.MjSpec`` from the MJCF files shipped in robosuite's wheel,
+found without importing robosuite (its import pulls opencv-python, which clashes
+with opencv-python-headless). The world frame is the Baxter base frame (x
+forward, y left, z up), so ``T_base_camera`` is the camera's pose in the world.
+Where the paper and robosuite are silent: joint position servos with gravity
+compensation replace robosuite's torque motors; the finger pads get rubber
+friction and sit 4 mm further in (``MIN_OPENING_M``..``MAX_OPENING_M``, 6.1-70.8
+mm); closing is force-limited, ``GRIP_FORCE_N`` per finger whatever the width, as
+on the real gripper; the camera is fixed on Baxter's head. See
+docs/decisions.md, "Simulated world".
 """
 
 from __future__ import annotations
