@@ -1,19 +1,13 @@
-"""Scaling benchmark: ``python -m deploy.scale_bench [--duration S] [--json OUT]``.
+"""Scaling benchmark: ``grasp-scale-bench [--duration S] [--counts 1,2,3] [--json OUT]``.
 
-Starts a Zenoh router (``deploy.router``) on loopback, then 1, 2, 3 service replicas in client
-mode behind it, and after each addition runs the load tool (``client.loadtest.run_load``, zenoh
-transport, client mode through the router) for ``--duration`` seconds. Prints one table:
-replicas, answered requests, errors, throughput, latency p50/p99 and the throughput ratio to one
-replica. Everything is torn down at the end, also on Ctrl-C.
-
-Decisions:
-- One router and one growing set of replicas (not a fresh topology per count): the numbers
-  differ only by the replica count, and the run is shorter.
-- Closed loop with a fixed concurrency (``--clients``, default twice the largest count) for every
-  count, so one replica is saturated and more replicas can show what they add.
-- All processes share this machine: on a small box the replicas, the router and the load
-  generator compete for the same cores, so the ratio is a lower bound of what separate machines
-  give; the report prints the core count and load average next to the table.
+Starts a Zenoh router (``python -m fuzzygrasp.deploy.router``) on loopback, then
+1, 2, 3 service replicas in client mode behind it, and after each addition runs
+the load tool (:func:`fuzzygrasp.client.loadtest.run_load`, Zenoh through the
+router) for ``--duration`` seconds, in a closed loop at one concurrency for
+every count. Prints one table: replicas, answered requests, errors, throughput,
+latency p50/p99 and the throughput ratio to one replica, with the core count and
+load average. Everything is torn down at the end, also on Ctrl-C. See
+docs/decisions.md, "Scaling benchmark".
 """
 
 from __future__ import annotations
@@ -113,7 +107,7 @@ def table(result: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m deploy.scale_bench", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="grasp-scale-bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help=f"seconds of load per replica count (max {MAX_DURATION_S:.0f})")
     ap.add_argument("--counts", type=_counts, default=(1, 2, 3), help="replica counts, e.g. 1,2,3")
     ap.add_argument("--clients", type=int, default=None, help="concurrent requests (default 2 x the largest count)")

@@ -1,18 +1,12 @@
 """Local topology on loopback: a router process and N service replicas in client mode.
 
-Used by tests/deploy and ``python -m deploy.scale_bench``. Every process is started with a
-bounded wait for its ``ready`` line, and every process is killed on teardown, also when a test
-fails or the caller is interrupted (``Topology`` is a context manager; ``Proc.stop`` escalates
-SIGTERM -> SIGKILL).
-
-Decisions:
-- Ports come from the OS (bind port 0, read it back, close); a tiny race with other programs is
-  accepted, and ``start_router`` retries once on a port clash.
-- Replicas get ``deploy/zenoh/dev-client.json5`` as their zenoh starting config (short connect
-  retry, the production value) plus the contract's flags
-  ``--zenoh-mode client --zenoh-connect ... --zenoh-listen "" --http-port 0 --workers 1``.
-- stdout is read by a thread into a list so a chatty child never blocks on a full pipe; stderr
-  goes to a file per process (kept for the failure message).
+Used by tests/deploy and ``grasp-scale-bench``. Every process is started with a
+bounded wait for its ``ready`` line and killed on teardown, also when a test
+fails or the caller is interrupted (:class:`Topology` is a context manager;
+:meth:`Proc.stop` escalates SIGTERM -> SIGKILL). Ports come from the OS (a small
+race with other programs is accepted; :func:`start_router` retries once);
+replicas start from ``deploy/zenoh/dev-client.json5``; a child's stdout is read
+by a thread, its stderr goes to a file. See docs/decisions.md, "Local topology".
 """
 
 from __future__ import annotations
@@ -123,7 +117,7 @@ class Proc:
 
 def start_router(port: int | None = None, *, config: Path | None = None, protocol: str = "tcp",
                  extra: Sequence[str] = (), ready_timeout_s: float = 20.0) -> tuple[Proc, int]:
-    """``python -m deploy.router`` on 127.0.0.1:``port`` (a free one when None)."""
+    """``python -m fuzzygrasp.deploy.router`` on 127.0.0.1:``port`` (a free one when None)."""
     last: Exception | None = None
     for _ in range(2):
         p = port or free_port()
