@@ -98,10 +98,10 @@ def _series(call: Callable[[], tuple[bytes, str]], n: int) -> dict[str, float]:
 def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[str, float]]:
     """``n`` timed round trips of each call (after 3 warm-ups), interleaved request by request.
 
-    The round trip ends when the reply's bytes are in hand (decoding the
-    response is not timed, as before) -- except for a call that returns a
-    decoded :class:`PlanResponse` (the SDK), whose decode is inside; ``loadavg`` is the 1-minute load
-    average at the end of the series (the machine is shared).
+    The round trip ends when the reply's bytes are in hand (decoding the response
+    is not timed), except for a call that returns a decoded :class:`PlanResponse`
+    (the SDK), whose decode is inside; ``loadavg_1m`` is the 1-minute load average
+    at the end of the series (the machine may be shared).
     """
     acc: dict[str, tuple[list[float], ...]] = {k: ([], [], [], [], []) for k in calls}
     for i in range(n + 3):
@@ -284,16 +284,17 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
     """Requests/s under ``clients`` concurrent Zenoh clients, plus where the CPU went.
 
     The default frame is the heavier one without background (plane fit), so that
-    planning, not the load generator, is what is measured. ``sdk`` False: raw sessions on ``grasp/v1/plan`` (the I/O process and the
-    pool's central queue). ``sdk`` True: one :class:`fuzzygrasp.client.transport.ZenohTransport`
-    per client, which sends to the workers' own keys (``--zenoh-direct``) and
-    falls back to the replica key when the worker it chose is busy;
-    ``worker_calls`` / ``worker_retries`` count those.
-    ``main_cpu_ms_per_req``: CPU of the service's I/O process (Zenoh threads,
-    dispatcher, reply path) per request -- it must stay far below the plan
-    time or it, not the planners, caps the throughput. ``worker_ms_p50``: the
-    workers' decode+plan+encode per request (it grows when other jobs take a
-    core); ``worker_busy``: the fraction of the wall time they spent in it.
+    planning, not the load generator, is what is measured. ``sdk`` False: raw
+    sessions on ``grasp/v1/plan`` (the I/O process and the pool's central queue).
+    ``sdk`` True: one :class:`fuzzygrasp.client.transport.ZenohTransport` per
+    client, which sends to the workers' own keys (``--zenoh-direct``) and falls
+    back to the replica key when the worker it chose is busy; ``worker_calls`` /
+    ``worker_retries`` count those. ``main_cpu_ms_per_req``: CPU of the service's
+    I/O process (Zenoh threads, dispatcher, reply path) per request; it must stay
+    far below the plan time or it, not the planners, caps the throughput.
+    ``worker_ms_p50``: the workers' decode+plan+encode per request (it grows when
+    other jobs take a core); ``worker_busy``: the fraction of the wall time they
+    spent in it.
     """
     from fuzzygrasp.client.testing import _children
 
