@@ -9,25 +9,18 @@ Conventions (decided here, tested in tests/simulator/test_camera.py):
   ``mujoco.Renderer``); ``0.0`` marks a missing pixel (the Kinect's "no reading").
 * **Optical frame**: x right, y down, z forward. ``T_base_camera`` (4x4) maps points in the optical
   frame to the base (= world) frame.
-* **Kinect v1 depth model** (switchable off): z-dependent Gaussian noise
-  ``sigma_z = 0.0012 + 0.0019 (z - 0.4)^2`` (Nguyen, Izadi & Lovell 2012, axial noise), then
-  quantisation in disparity — the Kinect measures disparity in 1/8 pixel steps with a 7.5 cm
-  baseline and ~580 px focal length, so depth steps grow as ``z^2 / (f b) / 8`` (2.9 mm at 1 m) —
-  then missing pixels: at depth discontinuities (> 1.5 cm within a 3x3 window) each pixel is
-  dropped with probability 0.6, plus 0.1 % random dropouts. Every draw comes from the
-  ``np.random.Generator`` passed in (seeded by the trial).
-* RGB gets a small Gaussian sensor noise (sigma 1.5 grey levels) with the same generator when the
-  noise model is on.
+* **Noise**: the client's one Kinect-like model (:mod:`fuzzygrasp.client.noise`, ``KINECT_V1`` by
+  default), switchable off; every draw comes from the ``np.random.Generator`` passed in (seeded by the trial),
+  and the colour image gets the model's ``rgb_sigma`` Gaussian sensor noise from the same generator.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from fuzzygrasp.client import Intrinsics  # the SDK's validated type: what the service is sent
+from fuzzygrasp.client.noise import NO_NOISE, KinectNoise, apply_kinect_noise
 from fuzzygrasp.simulator.world import CAMERA_NAME, World, setup_gl
 
 WIDTH = 640
@@ -35,33 +28,6 @@ HEIGHT = 480
 
 #: Rotation from MuJoCo's camera frame (x right, y up, looking along -z) to the optical frame.
 _R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
-
-
-@dataclass(frozen=True)
-class KinectNoise:
-    """Parameters of the Kinect v1 depth model (see module docstring)."""
-
-    enabled: bool = True
-    sigma_a_m: float = 0.0012
-    sigma_b: float = 0.0019
-    focal_px: float = 580.0
-    baseline_m: float = 0.075
-    disparity_step_px: float = 0.125
-    edge_jump_m: float = 0.015
-    edge_drop_prob: float = 0.6
-    random_drop_prob: float = 0.001
-    rgb_sigma: float = 1.5
-
-    def __post_init__(self) -> None:
-        for name in ("sigma_a_m", "sigma_b", "edge_jump_m", "rgb_sigma"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)}")
-        for name in ("edge_drop_prob", "random_drop_prob"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name}: must be a probability in [0, 1], got {getattr(self, name)}")
-
-
-NO_NOISE = KinectNoise(enabled=False)
 
 
 def intrinsics_from_model(model: mujoco.MjModel, camera: str = CAMERA_NAME,
@@ -79,30 +45,6 @@ def T_base_camera(model: mujoco.MjModel, data: mujoco.MjData, camera: str = CAME
     T[:3, :3] = data.cam_xmat[cid].reshape(3, 3) @ _R_MJCAM_OPTICAL
     T[:3, 3] = data.cam_xpos[cid]
     return T
-
-
-def apply_kinect_noise(depth_m: np.ndarray, rng: np.random.Generator, noise: KinectNoise) -> np.ndarray:
-    """The Kinect v1 model of the module docstring; returns float32, 0 = missing."""
-    z = depth_m.astype(np.float64)
-    valid = z > 0
-    if not noise.enabled:
-        return depth_m.astype(np.float32)
-    sigma = noise.sigma_a_m + noise.sigma_b * np.square(np.maximum(z - 0.4, 0.0))
-    zn = z + rng.standard_normal(z.shape) * sigma
-    fb = noise.focal_px * noise.baseline_m
-    disparity = fb / np.maximum(zn, 1e-3)
-    disparity = np.round(disparity / noise.disparity_step_px) * noise.disparity_step_px
-    zq = fb / np.maximum(disparity, 1e-6)
-    # Depth discontinuities: max - min in a 3x3 window.
-    import cv2
-
-    kernel = np.ones((3, 3), np.uint8)
-    z32 = z.astype(np.float32)
-    jump = cv2.dilate(z32, kernel) - cv2.erode(z32, kernel)
-    edge = jump > noise.edge_jump_m
-    drop = (edge & (rng.random(z.shape) < noise.edge_drop_prob)) | (rng.random(z.shape) < noise.random_drop_prob)
-    out = np.where(valid & ~drop, zq, 0.0)
-    return out.astype(np.float32)
 
 
 class RGBDCamera:

@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from fuzzygrasp.simulator.camera import KinectNoise, NO_NOISE, RGBDCamera, backproject, transform
+from fuzzygrasp.client.noise import NO_NOISE, KinectNoise
+from fuzzygrasp.simulator.camera import RGBDCamera, backproject, transform
 from fuzzygrasp.simulator.objects import hide_object, place_object
 from fuzzygrasp.simulator.robot import Arm, IKResult
 from fuzzygrasp.simulator.world import (

@@ -3,7 +3,7 @@
 One module per step: segment (Eq. 2-3), mixture (Eq. 5-20), rectangles
 (Eq. 21-22 and the width/collision rules), quality (Eq. 23-24), pose (Eq. 1
 and the 7-D grasp), pipeline (the adaptive K loop of Sect. 4.3 -> ``plan``),
-overlay (the Fig. 6/8 picture), synthetic (test scenes).
+overlay (the Fig. 6/8 picture).
 """
 
 from .pipeline import plan

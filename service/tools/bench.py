@@ -30,6 +30,7 @@ import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
+from types import SimpleNamespace
 
 import numpy as np  # noqa: E402
 
@@ -146,16 +147,26 @@ def _normals_compare(scene, result) -> dict:
     return out
 
 
+def _planner_scene(kind: str, i: int) -> SimpleNamespace:
+    """Scene ``i`` of a case (its own noise, yaw and position), as the planner's frame types."""
+    from fuzzygrasp.client.synthetic import shapes_scene
+    from fuzzygrasp.service.planner import CameraIntrinsics, RGBDFrame
+
+    s = shapes_scene(kind, center_px=(320 + 8 * (i % 3), 240 - 6 * (i % 4)), yaw_rad=0.37 * i, seed=100 + i)
+    k = s.intrinsics
+    intrinsics = CameraIntrinsics(fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, width=k.width, height=k.height)
+    return SimpleNamespace(frame=RGBDFrame(s.rgb, s.depth_m), intrinsics=intrinsics, mask=s.mask,
+                           background=RGBDFrame(s.background_rgb, s.background_depth_m))
+
+
 def run_bench(runs: int = 200, sk_runs: int = 30, fit_samples: int = 50, with_normals: bool = True) -> dict:
     """Run every case; returns the JSON-able report."""
     from fuzzygrasp.service.planner import PlannerParams, plan
     from fuzzygrasp.service.planner import mixture as mx
-    from fuzzygrasp.service.planner.synthetic import make_scene
 
     cases = []
     for name, k_expect in CASES:
-        scenes = [make_scene(name, center_px=(320 + 8 * (i % 3), 240 - 6 * (i % 4)), yaw_rad=0.37 * i, seed=100 + i)
-                  for i in range(10)]
+        scenes = [_planner_scene(name, i) for i in range(10)]
         plan(scenes[0].frame, scenes[0].intrinsics, background=scenes[0].background)  # warm-up (imports)
         stage = {}
         total, ks, cpu = [], [], []

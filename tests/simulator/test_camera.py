@@ -1,16 +1,14 @@
-"""Camera model: intrinsics, T_base_camera, depth in metres, Kinect noise."""
+"""Camera model: intrinsics, T_base_camera, depth in metres, noise from the client's model."""
 
 import numpy as np
 import pytest
 
+from fuzzygrasp.client.noise import NO_NOISE, KinectNoise, apply_kinect_noise
 from fuzzygrasp.simulator import world as W
 from fuzzygrasp.simulator.camera import (
     HEIGHT,
-    NO_NOISE,
     WIDTH,
-    KinectNoise,
     RGBDCamera,
-    apply_kinect_noise,
     backproject,
     intrinsics_from_model,
     transform,
@@ -66,31 +64,6 @@ def test_T_base_camera_is_optical_frame(cam):
     assert R[2, 1] < 0  # image y (down) points down-ish in the base frame
 
 
-def test_kinect_noise_is_seeded_quantised_and_drops_edges():
-    z = np.full((60, 80), 1.0, np.float32)
-    z[:, 40:] = 0.9  # a depth edge
-    noise = KinectNoise()
-    a = apply_kinect_noise(z, np.random.default_rng(1), noise)
-    b = apply_kinect_noise(z, np.random.default_rng(1), noise)
-    c = apply_kinect_noise(z, np.random.default_rng(2), noise)
-    assert np.array_equal(a, b) and not np.array_equal(a, c)
-    valid = a > 0
-    # disparity quantisation: few distinct depth levels, steps ~ z^2/(f b)/8 = 2.9 mm at 1 m
-    levels = np.unique(a[valid][:, None].round(6))
-    assert len(levels) < 40
-    far = np.unique(a[:, :38][a[:, :38] > 0])
-    steps = np.diff(far)
-    assert steps.min() == pytest.approx(1.0**2 / (580 * 0.075) * 0.125, rel=0.1)
-    # noise grows with distance: sigma(1 m) ~ 1.9 mm
-    assert 0.001 < np.std(a[:, :38][a[:, :38] > 0]) < 0.005
-    # missing pixels concentrate at the edge columns
-    edge_missing = (a[:, 39:41] == 0).mean()
-    flat_missing = (a[:, 5:30] == 0).mean()
-    assert edge_missing > 0.3 and flat_missing < 0.01
-    # off = identity
-    assert np.array_equal(apply_kinect_noise(z, np.random.default_rng(0), NO_NOISE), z)
-
-
 def test_noisy_render_needs_a_generator(cam):
     with pytest.raises(ValueError, match="rng"):
         cam.render(rng=None, noise=KinectNoise())
@@ -99,3 +72,9 @@ def test_noisy_render_needs_a_generator(cam):
 def test_intrinsics_module_function_matches(cam):
     K = intrinsics_from_model(cam.world.model)
     assert K == cam.intrinsics
+
+
+def test_noisy_render_is_the_clients_model_on_the_clean_render(cam):
+    _, clean = cam.render(noise=NO_NOISE)
+    _, noisy = cam.render(rng=np.random.default_rng(7), noise=KinectNoise())
+    assert np.array_equal(noisy, apply_kinect_noise(clean, np.random.default_rng(7), KinectNoise()))

@@ -8,8 +8,9 @@ import numpy as np
 
 from fuzzygrasp.service.planner import plan
 from fuzzygrasp.service.planner._cache import BoundedCache
-from fuzzygrasp.service.planner.synthetic import default_intrinsics, make_scene
 from fuzzygrasp.service.planner.types import GripperSpec, PlannerParams
+
+from tests.service.planner._scenes import default_intrinsics, make_scene
 
 PLANNER_MODULES = [m for name, m in sys.modules.items() if name.startswith("fuzzygrasp.service.planner")]
 

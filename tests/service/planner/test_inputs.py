@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 from fuzzygrasp.service.planner import CameraIntrinsics, GripperSpec, PlannerError, PlannerInputError, PlannerParams, RGBDFrame, plan
-from fuzzygrasp.service.planner.synthetic import default_intrinsics, make_scene
 
-from tests.service.planner._scenes import scene
+from tests.service.planner._scenes import default_intrinsics, make_scene, scene
 
 INTR = default_intrinsics()
 

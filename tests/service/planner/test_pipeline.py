@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from fuzzygrasp.client.synthetic import ObjectSpec
 from fuzzygrasp.service.planner import GripperSpec, PlannerParams, PlanResult, plan
-from fuzzygrasp.service.planner.synthetic import ObjectSpec, make_scene
 
-from tests.service.planner._scenes import scene
+from tests.service.planner._scenes import make_scene, scene
 
 
 def _case(kind, i, **kw):

@@ -11,9 +11,8 @@ from fuzzygrasp.service.planner import GraspRectangle, GripperSpec
 from fuzzygrasp.service.planner import pose as ps
 from fuzzygrasp.service.planner import rectangles as rc
 from fuzzygrasp.service.planner.objectview import ObjectView
-from fuzzygrasp.service.planner.synthetic import default_intrinsics
 
-from tests.service.planner._scenes import scene
+from tests.service.planner._scenes import default_intrinsics, scene
 
 INTR = default_intrinsics()
 

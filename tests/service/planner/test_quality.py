@@ -8,7 +8,8 @@ import pytest
 from fuzzygrasp.service.planner import CameraIntrinsics, GraspRectangle
 from fuzzygrasp.service.planner import quality as q
 from fuzzygrasp.service.planner.objectview import ObjectView
-from fuzzygrasp.service.planner.synthetic import default_intrinsics
+
+from tests.service.planner._scenes import default_intrinsics
 
 INTR = default_intrinsics()
 

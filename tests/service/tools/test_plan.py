@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from fuzzygrasp.service.tools.plan import main
-from fuzzygrasp.service.planner.synthetic import make_scene
+
+from tests.service.planner._scenes import make_scene
 
 INTR = "570,570,319.5,239.5"
 

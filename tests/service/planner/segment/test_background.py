@@ -12,13 +12,14 @@ import math
 import numpy as np
 import pytest
 
+from fuzzygrasp.client.synthetic import ObjectSpec
 from fuzzygrasp.service.planner import PlannerParams, RGBDFrame, plan
 from fuzzygrasp.service.planner.objectview import ObjectView, flat_in_box
 from fuzzygrasp.service.planner.segment import background as bgm
 from fuzzygrasp.service.planner.segment import background_support, segment
 from fuzzygrasp.service.planner.segment.components import _cc, _from_stats
-from fuzzygrasp.service.planner.synthetic import ObjectSpec, make_scene
 from fuzzygrasp.service.planner.types import CameraIntrinsics, PlannerInputError
+from tests.service.planner._scenes import make_scene
 from tests.service.planner.segment._frames import BOX, DISC, INTR, TABLE_RGB, check_invariants, iou, render, table_plane
 
 

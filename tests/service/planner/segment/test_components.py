@@ -8,8 +8,8 @@ import pytest
 
 from fuzzygrasp.service.planner.segment import Segmentation, segment
 from fuzzygrasp.service.planner.segment.components import _cc
-from fuzzygrasp.service.planner.synthetic import make_scene
 from fuzzygrasp.service.planner.types import CameraIntrinsics, PlannerInputError, PlannerParams, RGBDFrame
+from tests.service.planner._scenes import make_scene
 from tests.service.planner.segment._frames import BOX, DISC, INTR, H, W, check_invariants, iou, render
 
 

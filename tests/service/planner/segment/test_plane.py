@@ -13,8 +13,8 @@ from fuzzygrasp.service.planner.segment.background import TABLE_FIT, fit_table_p
 from fuzzygrasp.service.planner.segment.plane import (MIN_NORMAL_Z, RansacSpec, back_project, fit_plane, refit_plane,
                                                           sample_grid)
 from fuzzygrasp.service.planner.segment.table import SUPPORT_FIT
-from fuzzygrasp.service.planner.synthetic import make_scene
 from fuzzygrasp.service.planner.types import CameraIntrinsics
+from tests.service.planner._scenes import make_scene
 from tests.service.planner.segment._frames import BOX, DISC, INTR, H, W, render
 
 FEW = settings(max_examples=25, deadline=None)
