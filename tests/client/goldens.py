@@ -68,15 +68,18 @@ def _quat_from_axes(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> tuple[float,
 
 def handmade_response() -> PlanResponse:
     s = synthetic_scene(64, 48, fx=200.0, fy=200.0)
-    a = s.box_angle_rad + math.pi / 2  # opening across the bar's short side
+    box = s.objects[0]
+    top_depth_m = s.table_plane[3] - box.size_m[2]  # the box's top face, centred on the optical axis
+    top_center_px = (s.intrinsics.cx, s.intrinsics.cy)
+    a = box.yaw_rad + math.pi / 2  # opening across the bar's short side
     a = (a + math.pi / 2) % math.pi - math.pi / 2
     x = np.array([math.cos(a), math.sin(a), 0.0])
     z = np.array([0.0, 0.0, 1.0])  # approach along the optical axis, into the table
     q = _quat_from_axes(x, np.cross(z, x), z)
-    width_px = 2.5 * 0.04 / math.sqrt(12) * 200.0 / s.box_top_depth_m
-    rect = RectPx(s.box_center_px, a, round(width_px, 6), round(width_px * 0.5, 6))
-    long_rect = RectPx(s.box_center_px, s.box_angle_rad, round(width_px * 3, 6), round(width_px * 1.5, 6))
-    grasp = GraspInfo((0.0, 0.0, round(s.box_top_depth_m, 6)), q, 0.0433, 0.97, 1, True, rect, 2, 0)
+    width_px = 2.5 * 0.04 / math.sqrt(12) * 200.0 / top_depth_m
+    rect = RectPx(top_center_px, a, round(width_px, 6), round(width_px * 0.5, 6))
+    long_rect = RectPx(top_center_px, box.yaw_rad, round(width_px * 3, 6), round(width_px * 1.5, 6))
+    grasp = GraspInfo((0.0, 0.0, round(top_depth_m, 6)), q, 0.0433, 0.97, 1, True, rect, 2, 0)
     return PlanResponse(
         request_id="golden-64x48",
         grasps=(grasp,),
