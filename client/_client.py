@@ -17,7 +17,8 @@ from __future__ import annotations
 import dataclasses
 import time
 import uuid
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 from urllib.parse import parse_qs
 
 import numpy as np
@@ -55,8 +56,11 @@ def _image(name: str, arr: Any, encoding: str | None, hint: str) -> Image:
 
 def _depth(name: str, arr: Any) -> Image:
     if isinstance(arr, np.ndarray) and arr.dtype.kind in "ui":
-        raise InvalidRequest(name, f"must be float metres, got {arr.dtype}; convert millimetres with depth_mm * 0.001 "
-                                   "(or send a 16UC1 Image with depth_scale_m through plan_request)")
+        raise InvalidRequest(
+            name,
+            f"must be float metres, got {arr.dtype}; convert millimetres with depth_mm * 0.001 "
+            "(or send a 16UC1 Image with depth_scale_m through plan_request)",
+        )
     return _image(name, arr, "32FC1", "pass float32 HxW metres, invalid pixels 0 or NaN")
 
 
@@ -86,8 +90,12 @@ def build_request(
         if isinstance(m, np.ndarray) and m.dtype == np.bool_:
             m = m.view(np.uint8) * np.uint8(255)
         mask_img = _image("mask", m, "mono8", "pass a bool or uint8 HxW mask (nonzero = object)")
-    if deadline_s is not None and (isinstance(deadline_s, bool) or not isinstance(deadline_s, (int, float))
-                                   or not deadline_s > 0 or deadline_s == float("inf")):
+    if deadline_s is not None and (
+        isinstance(deadline_s, bool)
+        or not isinstance(deadline_s, (int, float))
+        or not deadline_s > 0
+        or deadline_s == float("inf")
+    ):
         raise InvalidRequest("deadline_s", f"must be a finite number of seconds > 0, got {deadline_s!r}")
     try:
         req = PlanRequest(
@@ -124,17 +132,22 @@ def _with_deadline(req: PlanRequest, deadline_ms: float) -> PlanRequest:
 
 def _parse_url(url: str) -> tuple[str, dict[str, Any]]:
     if not isinstance(url, str) or not url:
-        raise InvalidRequest("url", f"must be 'zenoh', 'zenoh://<endpoint>[,<endpoint>]' or 'http://host:port', got {url!r}")
+        raise InvalidRequest(
+            "url", f"must be 'zenoh', 'zenoh://<endpoint>[,<endpoint>]' or 'http://host:port', got {url!r}"
+        )
     if url.startswith(("http://", "https://")):
         return "http", {"base_url": url}
     if url == "zenoh" or url.startswith("zenoh:"):
-        rest = url[len("zenoh"):].removeprefix(":").removeprefix("//")
+        rest = url[len("zenoh") :].removeprefix(":").removeprefix("//")
         rest, _, query = rest.partition("?")
         q = {k: v[-1] for k, v in parse_qs(query).items()}
         unknown = set(q) - {"mode", "config", "shm", "direct", "shm_ref"}
         if unknown:
-            raise InvalidRequest("url", f"unknown zenoh URL option(s) {sorted(unknown)}; use mode=peer|client, "
-                                        "config=PATH, shm=0|1, direct=0|1, shm_ref=0|1")
+            raise InvalidRequest(
+                "url",
+                f"unknown zenoh URL option(s) {sorted(unknown)}; use mode=peer|client, "
+                "config=PATH, shm=0|1, direct=0|1, shm_ref=0|1",
+            )
         for flag in ("shm", "direct", "shm_ref"):
             if q.get(flag, "0") not in ("0", "1"):
                 raise InvalidRequest("url", f"zenoh URL option {flag} must be 0 or 1, got {q[flag]!r}")
@@ -147,12 +160,23 @@ def _parse_url(url: str) -> tuple[str, dict[str, Any]]:
             if flag in q:
                 opts[flag] = q[flag] == "1"
         return "zenoh", opts
-    raise InvalidRequest("url", f"unsupported URL {url!r}; use 'zenoh', 'zenoh://tcp/127.0.0.1:7447' or 'http://127.0.0.1:8000'")
+    raise InvalidRequest(
+        "url", f"unsupported URL {url!r}; use 'zenoh', 'zenoh://tcp/127.0.0.1:7447' or 'http://127.0.0.1:8000'"
+    )
 
 
 class _Base:
-    def __init__(self, url: str = "zenoh", binary: bool = True, token: str | None = None, timeout_s: float = 5.0,
-                 *, http_transport: Any = None, http_async_transport: Any = None, zenoh_shm: bool = False) -> None:
+    def __init__(
+        self,
+        url: str = "zenoh",
+        binary: bool = True,
+        token: str | None = None,
+        timeout_s: float = 5.0,
+        *,
+        http_transport: Any = None,
+        http_async_transport: Any = None,
+        zenoh_shm: bool = False,
+    ) -> None:
         if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) or not 0 < timeout_s < 3600:
             raise InvalidRequest("timeout_s", f"must be seconds in (0, 3600), got {timeout_s!r}")
         self.url = url
@@ -164,14 +188,20 @@ class _Base:
         if kind == "http":
             from fuzzygrasp.client._http import HttpTransport  # noqa: PLC0415 - lazy: httpx only when used
 
-            self._t: Any = HttpTransport(opts["base_url"], token=token, transport=http_transport,
-                                         async_transport=http_async_transport)
+            self._t: Any = HttpTransport(
+                opts["base_url"], token=token, transport=http_transport, async_transport=http_async_transport
+            )
         else:
             from fuzzygrasp.client._zenoh import ZenohTransport  # noqa: PLC0415 - lazy: zenoh only when used
 
-            self._t = ZenohTransport(opts["endpoints"], mode=opts["mode"], config_path=opts["config_path"],
-                                     shm=bool(zenoh_shm) or opts.get("shm", False),
-                                     direct=opts.get("direct", True), shm_ref=opts.get("shm_ref", True))
+            self._t = ZenohTransport(
+                opts["endpoints"],
+                mode=opts["mode"],
+                config_path=opts["config_path"],
+                shm=bool(zenoh_shm) or opts.get("shm", False),
+                direct=opts.get("direct", True),
+                shm_ref=opts.get("shm_ref", True),
+            )
 
     def replicas(self) -> list[str]:
         """Replica ids discovered through liveliness (zenoh); [] over HTTP."""
@@ -180,18 +210,40 @@ class _Base:
     def _rebuild(self, req: PlanRequest) -> Callable[[float], bytes]:
         def rebuild(remaining_s: float) -> bytes:
             return encode_request(dataclasses.replace(req, deadline_ms=max(remaining_s, 0.001) * 1000.0), self.binary)
+
         return rebuild
 
-    def _prepare_arrays(self, rgb, depth_m, intrinsics, background_rgb, background_depth_m, mask, gripper, params,
-                        deadline_s, request_id) -> tuple[bytes | list, float, PlanRequest]:
+    def _prepare_arrays(
+        self,
+        rgb,
+        depth_m,
+        intrinsics,
+        background_rgb,
+        background_depth_m,
+        mask,
+        gripper,
+        params,
+        deadline_s,
+        request_id,
+    ) -> tuple[bytes | list, float, PlanRequest]:
         """Build (validating client-side) and encode the request of ``plan()``."""
-        req = build_request(rgb, depth_m, intrinsics, background_rgb=background_rgb,
-                            background_depth_m=background_depth_m, mask=mask, gripper=gripper, params=params,
-                            deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
-                            request_id=request_id)
+        req = build_request(
+            rgb,
+            depth_m,
+            intrinsics,
+            background_rgb=background_rgb,
+            background_depth_m=background_depth_m,
+            mask=mask,
+            gripper=gripper,
+            params=params,
+            deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
+            request_id=request_id,
+        )
         return self._prepare(req, None, check=False)
 
-    def _prepare(self, req: PlanRequest, deadline_s: float | None, check: bool = True) -> tuple[bytes | list, float, PlanRequest]:
+    def _prepare(
+        self, req: PlanRequest, deadline_s: float | None, check: bool = True
+    ) -> tuple[bytes | list, float, PlanRequest]:
         if not isinstance(req, PlanRequest):
             raise InvalidRequest("request", f"must be a PlanRequest, got {type(req).__name__}")
         if deadline_s is None:
@@ -253,11 +305,20 @@ class GraspClient(_Base):
     ...     resp = gc.plan(rgb, depth_m, intr)
     """
 
-    def plan(self, rgb: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics, *,
-             background_rgb: np.ndarray | None = None, background_depth_m: np.ndarray | None = None,
-             mask: np.ndarray | None = None, gripper: GripperSpec | None = None,
-             params: Mapping[str, ParamValue] | None = None, deadline_s: float | None = None,
-             request_id: str | None = None) -> PlanResponse:
+    def plan(
+        self,
+        rgb: np.ndarray,
+        depth_m: np.ndarray,
+        intrinsics: Intrinsics,
+        *,
+        background_rgb: np.ndarray | None = None,
+        background_depth_m: np.ndarray | None = None,
+        mask: np.ndarray | None = None,
+        gripper: GripperSpec | None = None,
+        params: Mapping[str, ParamValue] | None = None,
+        deadline_s: float | None = None,
+        request_id: str | None = None,
+    ) -> PlanResponse:
         """Plan grasps for one RGB-D frame.
 
         Parameters
@@ -297,8 +358,9 @@ class GraspClient(_Base):
         ConnectionError_
             No service reachable.
         """
-        body, deadline, req = self._prepare_arrays(rgb, depth_m, intrinsics, background_rgb, background_depth_m,
-                                                   mask, gripper, params, deadline_s, request_id)
+        body, deadline, req = self._prepare_arrays(
+            rgb, depth_m, intrinsics, background_rgb, background_depth_m, mask, gripper, params, deadline_s, request_id
+        )
         return self._check(req, self._t.request(body, self.content_type, deadline, self._rebuild(req)))
 
     def plan_request(self, req: PlanRequest, *, deadline_s: float | None = None) -> PlanResponse:
@@ -309,7 +371,7 @@ class GraspClient(_Base):
     def close(self) -> None:
         self._t.close()
 
-    def __enter__(self) -> "GraspClient":
+    def __enter__(self) -> GraspClient:
         return self
 
     def __exit__(self, *exc: Any) -> None:
@@ -319,18 +381,28 @@ class GraspClient(_Base):
 class AsyncGraspClient(_Base):
     """asyncio client with the same arguments and methods as :class:`GraspClient`, awaited. Example::
 
-        async with AsyncGraspClient("zenoh") as gc:
-            resp = await gc.plan(rgb, depth_m, intr, deadline_s=1.0)
+    async with AsyncGraspClient("zenoh") as gc:
+        resp = await gc.plan(rgb, depth_m, intr, deadline_s=1.0)
     """
 
-    async def plan(self, rgb: np.ndarray, depth_m: np.ndarray, intrinsics: Intrinsics, *,
-                   background_rgb: np.ndarray | None = None, background_depth_m: np.ndarray | None = None,
-                   mask: np.ndarray | None = None, gripper: GripperSpec | None = None,
-                   params: Mapping[str, ParamValue] | None = None, deadline_s: float | None = None,
-                   request_id: str | None = None) -> PlanResponse:
+    async def plan(
+        self,
+        rgb: np.ndarray,
+        depth_m: np.ndarray,
+        intrinsics: Intrinsics,
+        *,
+        background_rgb: np.ndarray | None = None,
+        background_depth_m: np.ndarray | None = None,
+        mask: np.ndarray | None = None,
+        gripper: GripperSpec | None = None,
+        params: Mapping[str, ParamValue] | None = None,
+        deadline_s: float | None = None,
+        request_id: str | None = None,
+    ) -> PlanResponse:
         """Plan grasps for one RGB-D frame; see :meth:`GraspClient.plan`."""
-        body, deadline, req = self._prepare_arrays(rgb, depth_m, intrinsics, background_rgb, background_depth_m,
-                                                   mask, gripper, params, deadline_s, request_id)
+        body, deadline, req = self._prepare_arrays(
+            rgb, depth_m, intrinsics, background_rgb, background_depth_m, mask, gripper, params, deadline_s, request_id
+        )
         return self._check(req, await self._t.request_async(body, self.content_type, deadline, self._rebuild(req)))
 
     async def plan_request(self, req: PlanRequest, *, deadline_s: float | None = None) -> PlanResponse:
@@ -344,7 +416,7 @@ class AsyncGraspClient(_Base):
         else:
             self._t.close()
 
-    async def __aenter__(self) -> "AsyncGraspClient":
+    async def __aenter__(self) -> AsyncGraspClient:
         return self
 
     async def __aexit__(self, *exc: Any) -> None:

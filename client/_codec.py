@@ -138,13 +138,18 @@ def _is_binary(buf: memoryview, content_type: str | None) -> bool:
         return bytes(buf[:4]) == MAGIC
     if mt == CONTENT_TYPE_BINARY:
         if bytes(buf[:1]) == b"{":
-            raise SchemaError("content_type", f"says {CONTENT_TYPE_BINARY} but the body looks like JSON; "
-                                              f"send Content-Type: {CONTENT_TYPE_JSON}")
+            raise SchemaError(
+                "content_type",
+                f"says {CONTENT_TYPE_BINARY} but the body looks like JSON; send Content-Type: {CONTENT_TYPE_JSON}",
+            )
         return True
     if mt in JSON_MEDIA_TYPES:
         if bytes(buf[:4]) == MAGIC:
-            raise SchemaError("content_type", f"says {mt} but the body is a binary {CONTENT_TYPE_BINARY} message; "
-                                              f"send Content-Type: {CONTENT_TYPE_BINARY}")
+            raise SchemaError(
+                "content_type",
+                f"says {mt} but the body is a binary {CONTENT_TYPE_BINARY} message; "
+                f"send Content-Type: {CONTENT_TYPE_BINARY}",
+            )
         return False
     raise SchemaError("content_type", f"unsupported content type; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}")
 
@@ -179,7 +184,7 @@ def _unframe(data: Any, want_kind: int) -> tuple[dict[str, Any], memoryview]:
     start = _PREFIX.size + hlen
     if start > n:
         raise SchemaError("header_length", f"says {hlen} bytes but only {n - _PREFIX.size} follow (truncated?)")
-    header = _loads(buf[_PREFIX.size:start], "header")
+    header = _loads(buf[_PREFIX.size : start], "header")
     if not isinstance(header, dict):
         raise SchemaError("header", f"must be a JSON object, got {type(header).__name__}")
     section = buf[start:]
@@ -187,8 +192,11 @@ def _unframe(data: Any, want_kind: int) -> tuple[dict[str, Any], memoryview]:
     if isinstance(bl, bool) or not isinstance(bl, int):
         raise SchemaError("buffers_length", "is missing or not an integer; the binary header must say it")
     if bl != len(section):
-        raise SchemaError("buffers_length", f"says {bl} bytes but {len(section)} follow the header "
-                                            f"({'truncated' if bl > len(section) else 'trailing bytes'}?)")
+        raise SchemaError(
+            "buffers_length",
+            f"says {bl} bytes but {len(section)} follow the header "
+            f"({'truncated' if bl > len(section) else 'trailing bytes'}?)",
+        )
     return header, section
 
 
@@ -200,9 +208,12 @@ def _image_from_section(section: memoryview) -> ImageIn:
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise SchemaError(f"{path}.{k}", f"must be a non-negative integer, got {describe(v)}")
         if off + ln > len(section):
-            raise SchemaError(f"{path}.length", f"bytes {off}..{off + ln} run past the {len(section)}-byte buffer section")
-        d[_IMAGE_DATA] = section[off:off + ln]
+            raise SchemaError(
+                f"{path}.length", f"bytes {off}..{off + ln} run past the {len(section)}-byte buffer section"
+            )
+        d[_IMAGE_DATA] = section[off : off + ln]
         return _make(path, _plan(Image), d)
+
     return image_in
 
 

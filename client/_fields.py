@@ -88,6 +88,7 @@ class Limit(_Record):
             if v is not None and not lo <= v <= hi:
                 raise SchemaError(path, message.format(v))
             return v
+
         return check
 
     def schema(self) -> dict[str, Any]:
@@ -138,8 +139,10 @@ class Num(Spec):
         gt, ge = self.gt, self.ge
         if self.nonfinite_null:
             if ge is None:
+
                 def check(v: Any) -> Any:
                     return v if type(v) is float and _isfinite(v) else _opt_num(path, v)
+
                 return check
 
             def check_ge(v: Any) -> Any:
@@ -149,8 +152,10 @@ class Num(Spec):
                 if w is not None and w < ge:
                     raise SchemaError(path, f"must be >= {ge} or null, got {w!r}")
                 return w
+
             return check_ge
         if gt is not None:
+
             def base(v: Any) -> Any:
                 if type(v) is float and gt < v < _INF:
                     return v
@@ -159,6 +164,7 @@ class Num(Spec):
                     raise SchemaError(path, f"must be > {gt}, got {f!r}")
                 return f
         elif ge is not None:
+
             def base(v: Any) -> Any:
                 if type(v) is float and ge <= v < _INF:
                     return v
@@ -167,14 +173,22 @@ class Num(Spec):
                     raise SchemaError(path, f"must be >= {ge}, got {f!r}")
                 return f
         else:
+
             def base(v: Any) -> Any:
                 return v if type(v) is float and _isfinite(v) else _num(path, v)
+
         if not self.nullable:
             return base
         return lambda v: None if v is None else base(v)
 
     def fast(self, v: str, ref: Ref) -> str | None:
-        lo = f"{self.gt!r} < {v}" if self.gt is not None else f"{self.ge!r} <= {v}" if self.ge is not None else f"-_INF < {v}"
+        lo = (
+            f"{self.gt!r} < {v}"
+            if self.gt is not None
+            else f"{self.ge!r} <= {v}"
+            if self.ge is not None
+            else f"-_INF < {v}"
+        )
         e = f"type({v}) is float and {lo} < _INF"
         return f"{v} is None or ({e})" if self.nullable or self.nonfinite_null else e
 
@@ -204,6 +218,7 @@ class Int(Spec):
 
         def check(v: Any) -> Any:
             return v if type(v) is int and lo <= v <= hi else _int(path, v, lo, hi)
+
         return check
 
     def fast(self, v: str, ref: Ref) -> str | None:
@@ -228,6 +243,7 @@ class Str(Spec):
             if v is None and nullable:
                 return None
             return _str(path, v, m, nonempty)
+
         return check
 
     def fast(self, v: str, ref: Ref) -> str | None:
@@ -259,6 +275,7 @@ class Pattern(Str):
             if type(v) is str and (fullmatch(v) or not (v or nonempty)):
                 return v
             return slow(path, v, nonempty)
+
         return check
 
     def fast(self, v: str, ref: Ref) -> str | None:
@@ -299,6 +316,7 @@ class Vec(Spec):
             if abs(math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) - 1.0) > 1e-3:
                 raise SchemaError(path, f"must be a unit quaternion (x, y, z, w), norm is {math.hypot(*q):.4f}")
             return q
+
         return check
 
     def schema(self, sent: bool) -> dict[str, Any]:
@@ -318,6 +336,7 @@ class Enum(Spec):
             if v in values:
                 return v
             raise SchemaError(path, message.format(got=describe(v), allowed=", ".join(values)))
+
         return check
 
     def fast(self, v: str, ref: Ref) -> str | None:
@@ -353,6 +372,7 @@ class Nested(Spec):
             if isinstance(v, cls) or (v is None and nullable):
                 return v
             raise SchemaError(path, msg + type(v).__name__)
+
         return check
 
     def fast(self, v: str, ref: Ref) -> str | None:
@@ -381,6 +401,7 @@ class ImageField(Nested):
             if img.encoding not in allowed:
                 raise SchemaError(f"{path}.encoding", f"{img.encoding} {msg}")
             return img
+
         return check
 
     def fast(self, v: str, ref: Ref) -> str | None:
@@ -406,6 +427,7 @@ class Seq(Spec):
             if not isinstance(t, tuple) or not all(isinstance(x, cls) for x in t):
                 raise SchemaError(path, msg)
             return t
+
         return check
 
     def schema(self, sent: bool) -> dict[str, Any]:
@@ -433,8 +455,11 @@ class IntMap(Spec):
         return {_int(f"{path}.key", k, 0, MAX_KEY): val.check_at(f"{path}[{k}]", v) for k, v in d.items()}
 
     def schema(self, sent: bool) -> dict[str, Any]:
-        return {"type": "object", "propertyNames": {"pattern": "^[0-9]{1,10}$"},
-                "additionalProperties": self.value.json_schema(sent)}
+        return {
+            "type": "object",
+            "propertyNames": {"pattern": "^[0-9]{1,10}$"},
+            "additionalProperties": self.value.json_schema(sent),
+        }
 
 
 class StrMap(Spec):
@@ -456,11 +481,15 @@ class StrMap(Spec):
                     _str(f"{path}.key", k, m)
                 out[k] = val.checker(f"{path}.{k}")(v)
             return out
+
         return check
 
     def schema(self, sent: bool) -> dict[str, Any]:
-        return {"type": "object", "propertyNames": {"maxLength": self.key_chars},
-                "additionalProperties": self.value.json_schema(sent)}
+        return {
+            "type": "object",
+            "propertyNames": {"maxLength": self.key_chars},
+            "additionalProperties": self.value.json_schema(sent),
+        }
 
 
 class Params(Spec):
@@ -482,8 +511,10 @@ class Params(Spec):
         out: dict[str, float | int | str] = {}
         for k, v in params.items():
             if not isinstance(k, str) or not self.names.fullmatch(k):
-                raise SchemaError(path, "keys must be non-empty parameter names ([A-Za-z_][A-Za-z0-9_]*, <= 64 chars), "
-                                        f"got {describe(k)}")
+                raise SchemaError(
+                    path,
+                    f"keys must be non-empty parameter names ([A-Za-z_][A-Za-z0-9_]*, <= 64 chars), got {describe(k)}",
+                )
             p = f"{path}.{k}"
             if isinstance(v, str):
                 out[k] = _str(p, v, self.max_chars)
@@ -496,8 +527,12 @@ class Params(Spec):
         return out
 
     def schema(self, sent: bool) -> dict[str, Any]:
-        return {"type": "object", "maxProperties": self.max_items, "propertyNames": {"pattern": self.name_pattern},
-                "additionalProperties": {"anyOf": [{"type": "number"}, {"type": "string", "maxLength": self.max_chars}]}}
+        return {
+            "type": "object",
+            "maxProperties": self.max_items,
+            "propertyNames": {"pattern": self.name_pattern},
+            "additionalProperties": {"anyOf": [{"type": "number"}, {"type": "string", "maxLength": self.max_chars}]},
+        }
 
 
 def wire(spec: Spec) -> dict[str, Spec]:
@@ -526,14 +561,21 @@ class WireType:
         if missing:
             raise TypeError(f"{cls.__name__}: fields without a wire spec: {missing}")
         self.specs: dict[str, Spec] = {f.name: f.metadata[WIRE] for f in fs}
-        has_default = {f.name for f in fs if f.default is not dataclasses.MISSING
-                       or f.default_factory is not dataclasses.MISSING}
-        self.required = tuple(n for n, s in self.specs.items() if s.required or (s.required is None and n not in has_default))
+        has_default = {
+            f.name for f in fs if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+        }
+        self.required = tuple(
+            n for n, s in self.specs.items() if s.required or (s.required is None and n not in has_default)
+        )
         self.optional = tuple(self.envelope) + tuple(n for n in self.specs if n not in self.required)
         keys = [*self.envelope, *self.specs]
         lead = ("schema_version", "request_id")
-        self.order = tuple(sorted(keys, key=lambda k: (lead.index(k) if k in lead else len(lead),
-                                                       not isinstance(self.spec(k), ImageField))))
+        self.order = tuple(
+            sorted(
+                keys,
+                key=lambda k: (lead.index(k) if k in lead else len(lead), not isinstance(self.spec(k), ImageField)),
+            )
+        )
         self.checks = tuple((n, s.checker(self.path(n))) for n, s in self.specs.items())
         self.limits = tuple((n, s.limit.checker(self.path(n))) for n, s in self.specs.items() if s.limit is not None)
         self.check = dict(self.checks)  # name -> the field's own check
@@ -563,6 +605,7 @@ class WireType:
             name = f"_r{len(ns)}"
             ns[name] = obj
             return name
+
         lines = ["def check_all(obj):"]
         for name, check in self.checks:
             c, f = ref(check), self.specs[name].fast("v", ref)
@@ -585,11 +628,15 @@ class WireType:
                 limit[name](v)
 
 
-def wire_type(prefix: str, *, envelope: dict[str, Spec] | None = None, null_is_default: bool = False) -> Callable[[type], type]:
+def wire_type(
+    prefix: str, *, envelope: dict[str, Spec] | None = None, null_is_default: bool = False
+) -> Callable[[type], type]:
     """Class decorator (above ``@dataclass``): attach the class's :class:`WireType` as ``__wire__``."""
+
     def deco(cls: type) -> type:
         cls.__wire__ = WireType(cls, prefix, envelope, null_is_default)  # type: ignore[attr-defined]
         return cls
+
     return deco
 
 
@@ -619,8 +666,14 @@ def json_schema(cls: type, sent: bool = False) -> dict[str, Any]:
         props[key] = s
         if key in wt.required if not sent else not (spec.nullable and isinstance(spec, Nested)):
             required.append(key)
-    s = {"type": "object", "title": cls.__name__, "description": " ".join(doc.split()),
-         "required": required, "additionalProperties": False, "properties": props}
+    s = {
+        "type": "object",
+        "title": cls.__name__,
+        "description": " ".join(doc.split()),
+        "required": required,
+        "additionalProperties": False,
+        "properties": props,
+    }
     if not required:
         del s["required"]
     return s

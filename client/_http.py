@@ -63,8 +63,14 @@ def _interpret(status: int, body: bytes, content_type: str | None) -> PlanRespon
 class HttpTransport:
     """Sync and async HTTP; ``transport``/``async_transport`` are passed to httpx (tests use MockTransport)."""
 
-    def __init__(self, base_url: str = DEFAULT_URL, *, token: str | None = None,
-                 transport: Any = None, async_transport: Any = None) -> None:
+    def __init__(
+        self,
+        base_url: str = DEFAULT_URL,
+        *,
+        token: str | None = None,
+        transport: Any = None,
+        async_transport: Any = None,
+    ) -> None:
         self._httpx = import_httpx()
         self.base_url = base_url.rstrip("/")
         self.token = token
@@ -80,8 +86,9 @@ class HttpTransport:
 
     def _async(self) -> Any:
         if self._aclient is None:
-            self._aclient = self._httpx.AsyncClient(base_url=self.base_url, trust_env=False,
-                                                    transport=self._async_transport)
+            self._aclient = self._httpx.AsyncClient(
+                base_url=self.base_url, trust_env=False, transport=self._async_transport
+            )
         return self._aclient
 
     def _timeout(self, deadline: float) -> Any:
@@ -94,8 +101,9 @@ class HttpTransport:
         h = self._httpx
         if isinstance(e, h.TimeoutException):
             return Timeout(f"no answer from {self.base_url} within the deadline: {type(e).__name__}")
-        return ConnectionError_(f"cannot reach {self.base_url}{PLAN_PATH}: {type(e).__name__}: {e}; "
-                                "is grasp-service running there?")
+        return ConnectionError_(
+            f"cannot reach {self.base_url}{PLAN_PATH}: {type(e).__name__}: {e}; is grasp-service running there?"
+        )
 
     def request(self, body: bytes, content_type: str, deadline: float, rebuild: Any = None) -> PlanResponse:
         timeout = self._timeout(deadline)
@@ -108,8 +116,9 @@ class HttpTransport:
     async def request_async(self, body: bytes, content_type: str, deadline: float, rebuild: Any = None) -> PlanResponse:
         timeout = self._timeout(deadline)
         try:
-            r = await self._async().post(PLAN_PATH, content=body, headers=_headers(content_type, self.token),
-                                         timeout=timeout)
+            r = await self._async().post(
+                PLAN_PATH, content=body, headers=_headers(content_type, self.token), timeout=timeout
+            )
         except self._httpx.HTTPError as e:
             raise self._map(e) from e
         return _interpret(r.status_code, r.content, r.headers.get("content-type"))

@@ -40,7 +40,7 @@ def _reprefix(path: str, e: SchemaError) -> SchemaError:
     if not path:
         return e
     f = e.field
-    new = path + f[f.index("."):] if "." in f else path
+    new = path + f[f.index(".") :] if "." in f else path
     return SchemaError(new, e.message)
 
 
@@ -114,7 +114,9 @@ def _from_json(spec: Spec) -> Decode | None:
         return lambda v, path, image_in: _decode(cls, v, path, image_in)
     if isinstance(spec, Seq):
         cls = spec.cls
-        return lambda v, path, image_in: [_decode(cls, x, f"{path}[{i}]", image_in) for i, x in enumerate(_list(v, path))]
+        return lambda v, path, image_in: [
+            _decode(cls, x, f"{path}[{i}]", image_in) for i, x in enumerate(_list(v, path))
+        ]
     if isinstance(spec, IntMap):
         return _int_map_in(spec)
     return None
@@ -146,17 +148,24 @@ class _Plan:
         self.cls, self.required, self.optional = cls, wt.required, wt.optional
         self.envelope = tuple(wt.envelope)
         # checked right after the keys, before any conversion: the envelope, and a schema_version field
-        self.first = tuple((n, c) for n, c in (*wt.envelope_checks, *wt.checks) if n in wt.envelope or n == "schema_version")
+        self.first = tuple(
+            (n, c) for n, c in (*wt.envelope_checks, *wt.checks) if n in wt.envelope or n == "schema_version"
+        )
         self.null_optional = tuple(n for n in wt.optional if n not in wt.envelope) if wt.null_is_default else ()
         conv = {n: _from_json(s) for n, s in wt.specs.items()}
         # sequences first, then the rest in wire order: the order in which errors have always been found
         dec = [n for n in wt.order if conv.get(n) is not None]
         self.decode: tuple[tuple[str, Decode], ...] = tuple(
-            (n, dec_n) for n in sorted(dec, key=lambda n: not isinstance(wt.specs[n], Seq)) if (dec_n := conv[n]) is not None
+            (n, dec_n)
+            for n in sorted(dec, key=lambda n: not isinstance(wt.specs[n], Seq))
+            if (dec_n := conv[n]) is not None
         )
         self.n_fields = len(wt.specs)
-        self.defaults = tuple((f.name, f.default, f.default_factory) for f in dataclasses.fields(cls)
-                              if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING)
+        self.defaults = tuple(
+            (f.name, f.default, f.default_factory)
+            for f in dataclasses.fields(cls)
+            if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+        )
         self.encode: Callable[[Any, ImageOut], dict[str, Any]] = self._compile_encode()
 
     def display(self, x: str, ref: Callable[[Any], str], depth: int) -> str | None:
@@ -181,6 +190,7 @@ class _Plan:
             name = f"_r{len(ns)}"
             ns[name] = obj
             return name
+
         items = [f"{k!r}: {ref(_ENVELOPE_VALUES[k])}" for k in self.envelope]
         later: list[str] = []
         for key in self.wt.order:
@@ -188,7 +198,11 @@ class _Plan:
             if spec is None:
                 continue
             if spec.nullable and isinstance(spec, Nested):
-                later += [f"    v = o.{key}", "    if v is not None:", f"        out[{key!r}] = {_to_json(spec, key, 'v', ref)}"]
+                later += [
+                    f"    v = o.{key}",
+                    "    if v is not None:",
+                    f"        out[{key!r}] = {_to_json(spec, key, 'v', ref)}",
+                ]
             elif later:
                 later.append(f"    out[{key!r}] = {_to_json(spec, key, f'o.{key}', ref)}")
             else:
@@ -270,7 +284,9 @@ def _image_from_json(path: str, d: Any) -> Image:
     try:
         d[_IMAGE_DATA] = base64.b64decode(s, validate=True)
     except (binascii.Error, ValueError) as e:
-        raise SchemaError(f"{path}.{_IMAGE_DATA}", f"is not valid base64 ({e}); send standard base64 with padding") from None
+        raise SchemaError(
+            f"{path}.{_IMAGE_DATA}", f"is not valid base64 ({e}); send standard base64 with padding"
+        ) from None
     return _make(path, _plan(Image), d)
 
 

@@ -104,19 +104,30 @@ def _request_id(path: str, v: Any, nonempty: bool) -> str:
     if len(v) > MAX_ID_CHARS:
         raise SchemaError(path, f"is {len(v)} characters long; the limit is {MAX_ID_CHARS}")
     if v and not REQUEST_ID_RE.fullmatch(v):
-        raise SchemaError(path, f"must be 1..{MAX_ID_CHARS} visible ASCII characters (0x21-0x7E: no space, "
-                                f"no control character), got {describe(v)}")
+        raise SchemaError(
+            path,
+            f"must be 1..{MAX_ID_CHARS} visible ASCII characters (0x21-0x7E: no space, "
+            f"no control character), got {describe(v)}",
+        )
     return v
 
 
 def _request_id_spec(nonempty: bool) -> Pattern:
-    return Pattern(max_chars=MAX_ID_CHARS, nonempty=nonempty, regex=REQUEST_ID_RE, slow=_request_id,
-                   schema_pattern=f"^{_ID_CHAR}*$")
+    return Pattern(
+        max_chars=MAX_ID_CHARS,
+        nonempty=nonempty,
+        regex=REQUEST_ID_RE,
+        slow=_request_id,
+        schema_pattern=f"^{_ID_CHAR}*$",
+    )
 
 
 def _version_spec(who: str, required: bool | None = None) -> Enum:
-    return Enum(values=(SCHEMA_VERSION,), required=required,
-                message=f"is not {SCHEMA_VERSION!r} ({{got}}); this {who} speaks {SCHEMA_VERSION!r}")
+    return Enum(
+        values=(SCHEMA_VERSION,),
+        required=required,
+        message=f"is not {SCHEMA_VERSION!r} ({{got}}); this {who} speaks {SCHEMA_VERSION!r}",
+    )
 
 
 def _image(encodings: tuple[str, ...], nullable: bool = False) -> ImageField:
@@ -150,7 +161,9 @@ class Intrinsics:
         if not -h <= self.cy <= 2 * h:
             raise SchemaError("intrinsics.cy", f"{self.cy} is far outside the image height {h}; pass cy in pixels")
         if max(self.fx, self.fy) > 100 * max(w, h):
-            raise SchemaError("intrinsics.fx", f"focal length {self.fx}/{self.fy} px is absurd for {w}x{h}; pass pixels")
+            raise SchemaError(
+                "intrinsics.fx", f"focal length {self.fx}/{self.fy} px is absurd for {w}x{h}; pass pixels"
+            )
 
 
 @wire_type("image")
@@ -167,7 +180,9 @@ class Image:
 
     __wire__: ClassVar[WireType]
 
-    encoding: str = _field(metadata=wire(Enum(values=ENCODINGS, message="unknown encoding ({got}); use one of {allowed}")))
+    encoding: str = _field(
+        metadata=wire(Enum(values=ENCODINGS, message="unknown encoding ({got}); use one of {allowed}"))
+    )
     width: int = _field(metadata=wire(Int(1, MAX_SIDE_PX)))
     height: int = _field(metadata=wire(Int(1, MAX_SIDE_PX)))
     data: bytes | memoryview = _field(metadata=wire(Bytes()))
@@ -245,11 +260,14 @@ class Image:
                 encoding = "32FC1"
             else:
                 raise SchemaError(
-                    "image", f"cannot pick an encoding for dtype {a.dtype} shape {a.shape}; "
-                    "use uint8 HxWx3 (rgb8), uint8 HxW (mono8), uint16 HxW (16UC1) or float32 HxW (32FC1)"
+                    "image",
+                    f"cannot pick an encoding for dtype {a.dtype} shape {a.shape}; "
+                    "use uint8 HxWx3 (rgb8), uint8 HxW (mono8), uint16 HxW (16UC1) or float32 HxW (32FC1)",
                 )
         if encoding not in RAW_ENCODINGS:
-            raise SchemaError("image.encoding", f"from_array needs a raw encoding ({', '.join(RAW_ENCODINGS)}), got {encoding!r}")
+            raise SchemaError(
+                "image.encoding", f"from_array needs a raw encoding ({', '.join(RAW_ENCODINGS)}), got {encoding!r}"
+            )
         ch, dt = RAW_ENCODINGS[encoding]
         want_ndim = 3 if ch == 3 else 2
         if a.ndim != want_ndim or (ch == 3 and a.shape[2] != 3):
@@ -338,7 +356,9 @@ class PlanRequest:
         default_factory=dict,
     )
     deadline_ms: float | None = _field(
-        metadata=wire(Num(gt=0, nullable=True, limit=Limit(hi=3_600_000, message="{} ms is over an hour; pass milliseconds"))),
+        metadata=wire(
+            Num(gt=0, nullable=True, limit=Limit(hi=3_600_000, message="{} ms is over an hour; pass milliseconds"))
+        ),
         default=None,
     )
     depth_scale_m: float = _field(
@@ -364,13 +384,17 @@ class PlanRequest:
         img = PlanRequest.__wire__.check[name](getattr(self, name))
         if img is not None and (img.width, img.height) != (intr.width, intr.height):
             raise SchemaError(
-                name, f"is {img.width}x{img.height} but intrinsics say {intr.width}x{intr.height}; register and resize to match"
+                name,
+                f"is {img.width}x{img.height} but intrinsics say {intr.width}x{intr.height}; register and resize to match",
             )
 
 
 # the fields checked after the ones __post_init__ names, each with its plausibility limit right after it
-_REQUEST_REST = tuple(n for n in PlanRequest.__wire__.specs if n not in (
-    "request_id", "intrinsics", "rgb", "depth", "background_rgb", "background_depth", "mask"))
+_REQUEST_REST = tuple(
+    n
+    for n in PlanRequest.__wire__.specs
+    if n not in ("request_id", "intrinsics", "rgb", "depth", "background_rgb", "background_depth", "mask")
+)
 
 
 def check_request(req: PlanRequest) -> None:
@@ -512,7 +536,9 @@ class PlanResponse:
     candidates: tuple[CandidateInfo, ...] = _field(metadata=wire(Seq(cls=CandidateInfo, required=True)), default=())
     k_chosen: dict[int, int] = _field(metadata=wire(IntMap(value=Int(1, K_MAX))), default_factory=dict)
     em_iterations: dict[int, dict[int, int]] = _field(
-        metadata=wire(IntMap(value=IntMap(value=Int(0, MAX_OBJECT_ID)), message="must be a mapping object id -> {K: iterations}")),
+        metadata=wire(
+            IntMap(value=IntMap(value=Int(0, MAX_OBJECT_ID)), message="must be a mapping object id -> {K: iterations}")
+        ),
         default_factory=dict,
     )
     timings_ms: dict[str, float] = _field(

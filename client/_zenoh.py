@@ -17,13 +17,13 @@ import asyncio
 import itertools
 import json
 import os
-import re
 import secrets
 import shutil
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 from fuzzygrasp.client.errors import ConnectionError_, PlanningError, SchemaError, Timeout
 from fuzzygrasp.client.schema import SHM_REF_CONTENT_TYPE, ErrorInfo, PlanResponse, decode_error, decode_response
@@ -84,8 +84,13 @@ class ShmWriter:
     disables the writer for good (``reason`` says why).
     """
 
-    def __init__(self, zenoh: Any, pool_bytes: int = SHM_POOL_BYTES, min_bytes: int = SHM_MIN_PAYLOAD_BYTES,
-                 shm_dir: str = "/dev/shm") -> None:
+    def __init__(
+        self,
+        zenoh: Any,
+        pool_bytes: int = SHM_POOL_BYTES,
+        min_bytes: int = SHM_MIN_PAYLOAD_BYTES,
+        shm_dir: str = "/dev/shm",
+    ) -> None:
         self._zenoh = zenoh
         self.pool_bytes = int(pool_bytes)
         self.min_bytes = int(min_bytes)
@@ -135,7 +140,7 @@ class ShmWriter:
                     self.fallbacks += 1
                     return body
                 buf = provider.alloc(len(body), self._policy)
-            buf[0:len(body)] = body if isinstance(body, (bytes, bytearray)) else bytes(body)
+            buf[0 : len(body)] = body if isinstance(body, (bytes, bytearray)) else bytes(body)
             zb = self._zenoh.ZBytes(buf)
         except Exception:  # pool full (several requests in flight), allocation error: plain payload
             self.fallbacks += 1
@@ -159,7 +164,9 @@ class ShmRefWriter:
     :meth:`acquire` never raises: None means "send the bytes".
     """
 
-    def __init__(self, slots: int = SHM_REF_SLOTS, min_bytes: int = SHM_MIN_PAYLOAD_BYTES, shm_dir: str = "/dev/shm") -> None:
+    def __init__(
+        self, slots: int = SHM_REF_SLOTS, min_bytes: int = SHM_MIN_PAYLOAD_BYTES, shm_dir: str = "/dev/shm"
+    ) -> None:
         self.slots = slots
         self.min_bytes = min_bytes
         self.shm_dir = shm_dir
@@ -179,7 +186,7 @@ class ShmRefWriter:
         seg.buf[:cap] = bytes(cap)  # touch every page once, so no request pays the first-touch faults
         return seg
 
-    def acquire(self, body: "bytes | list", content_type: str) -> tuple[bytes, Any] | None:
+    def acquire(self, body: bytes | list, content_type: str) -> tuple[bytes, Any] | None:
         """(reference payload, segment) with ``body`` written into the segment, or None.
 
         ``body``: the encoded request, or its parts
@@ -206,7 +213,7 @@ class ShmRefWriter:
                     self._n += 1
             pos = 0
             for v in views:
-                seg.buf[pos:pos + v.nbytes] = v
+                seg.buf[pos : pos + v.nbytes] = v
                 pos += v.nbytes
         except Exception as e:  # no /dev/shm, no space, ...: this transport sends bytes from now on
             self.disabled, self.reason = True, f"{type(e).__name__}: {e}"
@@ -356,7 +363,9 @@ class ZenohTransport:
         try:
             self._session = zenoh.open(make_config(self.endpoints, mode, config_path))
         except Exception as e:  # zenoh.ZError: e.g. client mode and nothing listening
-            raise ConnectionError_(f"cannot open a zenoh session to {', '.join(self.endpoints)} ({mode} mode): {e}") from e
+            raise ConnectionError_(
+                f"cannot open a zenoh session to {', '.join(self.endpoints)} ({mode} mode): {e}"
+            ) from e
         self._lock = threading.Lock()
         self._live: dict[str, float] = {}  # replica id -> when its token appeared
         self._benched: dict[str, float] = {}  # replica id -> until when to avoid it
@@ -385,7 +394,7 @@ class ZenohTransport:
         key = str(sample.key_expr)
         if not key.startswith(KEY_ALIVE_PREFIX):
             return
-        rid = key[len(KEY_ALIVE_PREFIX):]
+        rid = key[len(KEY_ALIVE_PREFIX) :]
         rid, _, worker = rid.partition("/")
         if worker:
             if "/" in worker or not rid:
@@ -431,8 +440,9 @@ class ZenohTransport:
             return any(r not in tried for r in self._live)
 
     # ------------------------------------------------------------ one attempt
-    def _start(self, key: str, body: bytes, content_type: str, timeout_s: float,
-               loop: asyncio.AbstractEventLoop | None = None) -> _Attempt:
+    def _start(
+        self, key: str, body: bytes, content_type: str, timeout_s: float, loop: asyncio.AbstractEventLoop | None = None
+    ) -> _Attempt:
         """Send one query. With ``loop`` the replies come by callback (see :class:`_Attempt`); without,
         ``att.replies`` is zenoh's channel, for :meth:`_wait` (the blocking call)."""
         if self._closed:
@@ -517,8 +527,12 @@ class ZenohTransport:
             raise _Retry(Timeout(f"no answer from {att.key} within {att.timeout_s:.3f} s"))
         if att.worker:  # the worker vanished (killed, restarting): its replica's queue still serves
             raise _Retry(ConnectionError_(f"no planner answered on {att.key}"), worker_only=True)
-        raise _Retry(ConnectionError_(f"no planner answered on {att.key} (it vanished or none is reachable via "
-                                      f"{', '.join(self.endpoints)}); is grasp-service running?"))
+        raise _Retry(
+            ConnectionError_(
+                f"no planner answered on {att.key} (it vanished or none is reachable via "
+                f"{', '.join(self.endpoints)}); is grasp-service running?"
+            )
+        )
 
     def workers(self, replica_id: str) -> list[str]:
         """The planner workers ("w0", ...) of ``replica_id`` whose liveliness tokens are alive now."""
@@ -532,8 +546,11 @@ class ZenohTransport:
         now = time.monotonic()
         with self._lock:
             keys = [KEY_WORKER_PLAN.format(replica_id=rid, worker=w) for w in sorted(self._workers.get(rid, ()))]
-            free = [k for k in keys if k not in tried_keys and not self._inflight.get(k)
-                    and self._wbenched.get(k, 0.0) <= now]
+            free = [
+                k
+                for k in keys
+                if k not in tried_keys and not self._inflight.get(k) and self._wbenched.get(k, 0.0) <= now
+            ]
             return free[next(self._wrr) % len(free)] if free else None
 
     def _plan_next(self, tried: set[str], remaining: float, tried_keys: set[str]) -> tuple[str, str | None, float]:
@@ -547,8 +564,9 @@ class ZenohTransport:
         return key, rid, timeout
 
     # ------------------------------------------------------------ the call, sync and async
-    def request(self, body: bytes, content_type: str, deadline: float,
-                rebuild: Callable[[float], bytes] | None = None) -> PlanResponse:
+    def request(
+        self, body: bytes, content_type: str, deadline: float, rebuild: Callable[[float], bytes] | None = None
+    ) -> PlanResponse:
         """Send ``body`` and return the decoded response, retrying other replicas until ``deadline`` (monotonic).
 
         ``rebuild(remaining_s)``, when given, re-encodes the request for a retry so
@@ -569,8 +587,9 @@ class ZenohTransport:
             if wait_s:
                 time.sleep(wait_s)
 
-    async def request_async(self, body: bytes, content_type: str, deadline: float,
-                            rebuild: Callable[[float], bytes] | None = None) -> PlanResponse:
+    async def request_async(
+        self, body: bytes, content_type: str, deadline: float, rebuild: Callable[[float], bytes] | None = None
+    ) -> PlanResponse:
         """As :meth:`request`, awaiting the reply without blocking the event loop."""
         loop = asyncio.get_running_loop()
         call = _Call(self, body, deadline, rebuild)
@@ -580,7 +599,7 @@ class ZenohTransport:
             assert att.future is not None
             try:
                 await asyncio.wait_for(asyncio.shield(att.future), timeout + 0.5)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 pass
             except BaseException:  # cancelled: the worker no longer counts as ours in flight
                 self._end(att)
@@ -645,8 +664,9 @@ class _Call:
     while no replica is known (the shared key) within ``connect_grace_s``.
     """
 
-    def __init__(self, transport: "ZenohTransport", body: Any, deadline: float,
-                 rebuild: Callable[[float], bytes] | None) -> None:
+    def __init__(
+        self, transport: ZenohTransport, body: Any, deadline: float, rebuild: Callable[[float], bytes] | None
+    ) -> None:
         self.t = transport
         self.body = body
         self.deadline = deadline

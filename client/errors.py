@@ -64,7 +64,7 @@ class PlanningError(GraspError):
     ``unauthorized``, ``deadline_exceeded``, ``unavailable``, ``internal``.
     """
 
-    def __init__(self, error: "ErrorInfo", replica_id: str = "") -> None:
+    def __init__(self, error: ErrorInfo, replica_id: str = "") -> None:
         where = f" [{error.field}]" if error.field else ""
         super().__init__(f"{error.code}{where}: {error.message}")
         self.error = error

@@ -31,12 +31,11 @@ from typing import Any
 
 import numpy as np
 
-from fuzzygrasp.client.testing import percentile
-
 from fuzzygrasp.client._client import AsyncGraspClient, build_request
 from fuzzygrasp.client.errors import GraspError, PlanningError
 from fuzzygrasp.client.schema import Intrinsics, PlanRequest, PlanResponse
 from fuzzygrasp.client.synthetic import synthetic_scene
+from fuzzygrasp.client.testing import percentile
 
 __all__ = ["main", "run_load", "load_frames", "is_loopback"]
 
@@ -81,9 +80,13 @@ def load_frames(spec: str, size: tuple[int, int] = (640, 480), use_background: b
     reqs: list[PlanRequest] = []
     if spec == "synthetic":
         w, h = size
-        for i, (angle, cx_m, cy_m) in enumerate([(0.35, 0.0, 0.0), (-0.6, 0.03, -0.02), (1.2, -0.04, 0.01), (0.0, 0.0, 0.03)]):
+        for i, (angle, cx_m, cy_m) in enumerate(
+            [(0.35, 0.0, 0.0), (-0.6, 0.03, -0.02), (1.2, -0.04, 0.01), (0.0, 0.0, 0.03)]
+        ):
             s = synthetic_scene(w, h, box_angle_rad=angle, box_center_m=(cx_m, cy_m), noise_m=0.0005, seed=i)
-            bg = dict(background_rgb=s.background_rgb, background_depth_m=s.background_depth_m) if use_background else {}
+            bg = (
+                dict(background_rgb=s.background_rgb, background_depth_m=s.background_depth_m) if use_background else {}
+            )
             reqs.append(build_request(s.rgb, s.depth_m, s.intrinsics, request_id=f"synthetic-{i}", **bg))
         return reqs
     d = Path(spec)
@@ -96,14 +99,22 @@ def load_frames(spec: str, size: tuple[int, int] = (640, 480), use_background: b
         try:
             with np.load(f, allow_pickle=False) as z:
                 rgb, depth = z["rgb"], z["depth_m"]
-                intr = Intrinsics(float(z["fx"]), float(z["fy"]), float(z["cx"]), float(z["cy"]),
-                                  int(rgb.shape[1]), int(rgb.shape[0]))
+                intr = Intrinsics(
+                    float(z["fx"]), float(z["fy"]), float(z["cx"]), float(z["cy"]), int(rgb.shape[1]), int(rgb.shape[0])
+                )
                 opt = {k: z[k] for k in ("background_rgb", "background_depth_m", "mask") if k in z.files}
                 if not use_background:
                     opt.pop("background_rgb", None)
                     opt.pop("background_depth_m", None)
-                reqs.append(build_request(rgb, np.ascontiguousarray(depth, np.float32), intr,
-                                          request_id=re.sub(r"[^\x21-\x7e]", "_", f.stem)[:200] or "frame", **opt))
+                reqs.append(
+                    build_request(
+                        rgb,
+                        np.ascontiguousarray(depth, np.float32),
+                        intr,
+                        request_id=re.sub(r"[^\x21-\x7e]", "_", f.stem)[:200] or "frame",
+                        **opt,
+                    )
+                )
         except (KeyError, ValueError, GraspError) as e:
             raise SystemExit(f"--frames: {f}: {e} (need rgb, depth_m, fx, fy, cx, cy)") from None
     return reqs
@@ -171,8 +182,11 @@ class _Progress:
         elif elapsed - self.t_print >= 1.0:
             self.t_print = elapsed
             of = f"/{self.total}" if self.total else ""
-            print(f"[{elapsed:6.1f}s/{self.duration:.1f}s] {n}{of} requests, {sum(st.errors.values())} errors",
-                  file=sys.stderr, flush=True)
+            print(
+                f"[{elapsed:6.1f}s/{self.duration:.1f}s] {n}{of} requests, {sum(st.errors.values())} errors",
+                file=sys.stderr,
+                flush=True,
+            )
         self.last = n
 
     def close(self) -> None:
@@ -180,8 +194,17 @@ class _Progress:
             self.bar.close()
 
 
-async def _run(url: str, binary: bool, clients: int, duration_s: float, requests: int | None,
-               frames: list[PlanRequest], deadline_s: float, warmup: int, quiet: bool) -> tuple[_Stats, float]:
+async def _run(
+    url: str,
+    binary: bool,
+    clients: int,
+    duration_s: float,
+    requests: int | None,
+    frames: list[PlanRequest],
+    deadline_s: float,
+    warmup: int,
+    quiet: bool,
+) -> tuple[_Stats, float]:
     st = _Stats()
     async with AsyncGraspClient(url, binary=binary, timeout_s=deadline_s) as gc:
         for i in range(warmup):  # connections, discovery, planner caches; not counted
@@ -221,11 +244,23 @@ async def _run(url: str, binary: bool, clients: int, duration_s: float, requests
     return st, elapsed
 
 
-def run_load(transport: str = "zenoh", *, clients: int = 1, duration_s: float | None = None,
-             requests: int | None = None, frames: str = "synthetic", service: str | None = None,
-             deadline_s: float = 5.0, binary: bool = True, allow_remote: bool = False, warmup: int = 2,
-             size: tuple[int, int] = (640, 480), use_background: bool = True, max_duration_s: float = 300.0,
-             quiet: bool = True) -> dict[str, Any]:
+def run_load(
+    transport: str = "zenoh",
+    *,
+    clients: int = 1,
+    duration_s: float | None = None,
+    requests: int | None = None,
+    frames: str = "synthetic",
+    service: str | None = None,
+    deadline_s: float = 5.0,
+    binary: bool = True,
+    allow_remote: bool = False,
+    warmup: int = 2,
+    size: tuple[int, int] = (640, 480),
+    use_background: bool = True,
+    max_duration_s: float = 300.0,
+    quiet: bool = True,
+) -> dict[str, Any]:
     """Run a bounded load test and return its report.
 
     Returns
@@ -276,9 +311,13 @@ def run_load(transport: str = "zenoh", *, clients: int = 1, duration_s: float | 
         "errors_by_kind": dict(st.errors),
         "duration_s": round(elapsed, 3),
         "throughput_rps": round(len(lat) / elapsed, 3) if elapsed > 0 else 0.0,
-        "latency_ms": {"p50": _pct(lat, 50), "p95": _pct(lat, 95), "p99": _pct(lat, 99),
-                       "mean": round(float(np.mean(lat)), 3) if lat else None,
-                       "max": round(max(lat), 3) if lat else None},
+        "latency_ms": {
+            "p50": _pct(lat, 50),
+            "p95": _pct(lat, 95),
+            "p99": _pct(lat, 99),
+            "mean": round(float(np.mean(lat)), 3) if lat else None,
+            "max": round(max(lat), 3) if lat else None,
+        },
         "plan_ms_p50": _pct(st.plan_ms, 50),
         "overhead_ms_p50": _pct(st.overhead_ms, 50),
         "stages_ms_p50": {k: _pct(v, 50) for k, v in sorted(st.stages.items())},
@@ -300,18 +339,26 @@ def _size(s: str) -> tuple[int, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="grasp-loadtest", description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="grasp-loadtest",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("--transport", choices=["zenoh", "http"], default="zenoh")
     ap.add_argument("--clients", type=int, default=1, help="concurrent requests in flight (default 1)")
-    ap.add_argument("--duration", type=float, default=None, help="seconds to run (default 10, or the cap with --requests)")
+    ap.add_argument(
+        "--duration", type=float, default=None, help="seconds to run (default 10, or the cap with --requests)"
+    )
     ap.add_argument("--requests", type=int, default=None, help="stop after this many requests")
     ap.add_argument("--max-duration", type=float, default=300.0, help="time cap when only --requests is given")
     ap.add_argument("--frames", default="synthetic", help="'synthetic' or a directory of .npz frames")
     ap.add_argument("--size", type=_size, default=(640, 480), help="synthetic frame size WxH (default 640x480)")
     ap.add_argument("--no-background", action="store_true", help="do not send the background frames")
-    ap.add_argument("--service", default=None,
-                    help=f"zenoh endpoint(s) (comma list, default {DEFAULT_ZENOH}) or HTTP URL (default {DEFAULT_HTTP})")
+    ap.add_argument(
+        "--service",
+        default=None,
+        help=f"zenoh endpoint(s) (comma list, default {DEFAULT_ZENOH}) or HTTP URL (default {DEFAULT_HTTP})",
+    )
     ap.add_argument("--deadline-s", type=float, default=5.0, help="per-call deadline (default 5)")
     ap.add_argument("--encoding", choices=["binary", "json"], default="binary")
     ap.add_argument("--warmup", type=int, default=2, help="uncounted requests first (default 2)")
@@ -319,15 +366,29 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", dest="json_out", default=None, help="write the report here")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
-    report = run_load(a.transport, clients=a.clients, duration_s=a.duration, requests=a.requests, frames=a.frames,
-                      service=a.service, deadline_s=a.deadline_s, binary=a.encoding == "binary",
-                      allow_remote=a.allow_remote, warmup=max(0, a.warmup), size=a.size,
-                      use_background=not a.no_background, max_duration_s=a.max_duration, quiet=a.quiet)
+    report = run_load(
+        a.transport,
+        clients=a.clients,
+        duration_s=a.duration,
+        requests=a.requests,
+        frames=a.frames,
+        service=a.service,
+        deadline_s=a.deadline_s,
+        binary=a.encoding == "binary",
+        allow_remote=a.allow_remote,
+        warmup=max(0, a.warmup),
+        size=a.size,
+        use_background=not a.no_background,
+        max_duration_s=a.max_duration,
+        quiet=a.quiet,
+    )
     lat = report["latency_ms"]
-    print(f"{report['transport']}/{report['encoding']}: {report['ok']}/{report['requests']} ok in "
-          f"{report['duration_s']} s, {report['throughput_rps']} req/s; latency p50 {lat['p50']} p95 {lat['p95']} "
-          f"p99 {lat['p99']} ms; plan p50 {report['plan_ms_p50']} ms; overhead p50 {report['overhead_ms_p50']} ms; "
-          f"errors {report['errors_by_kind'] or 0}; replicas {report['replicas']}")
+    print(
+        f"{report['transport']}/{report['encoding']}: {report['ok']}/{report['requests']} ok in "
+        f"{report['duration_s']} s, {report['throughput_rps']} req/s; latency p50 {lat['p50']} p95 {lat['p95']} "
+        f"p99 {lat['p99']} ms; plan p50 {report['plan_ms_p50']} ms; overhead p50 {report['overhead_ms_p50']} ms; "
+        f"errors {report['errors_by_kind'] or 0}; replicas {report['replicas']}"
+    )
     if a.json_out:
         out = Path(a.json_out)
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -18,8 +18,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["KINECT_V1", "NO_NOISE", "SCENE_NOISE", "EdgeDropout", "KinectNoise", "RandomDropout", "ShadowDropout",
-           "apply_kinect_noise"]
+__all__ = [
+    "KINECT_V1",
+    "NO_NOISE",
+    "SCENE_NOISE",
+    "EdgeDropout",
+    "KinectNoise",
+    "RandomDropout",
+    "ShadowDropout",
+    "apply_kinect_noise",
+]
 
 
 def _check_prob(owner: str, name: str, value: float) -> None:
@@ -123,20 +131,27 @@ class KinectNoise:
                 raise ValueError(f"KinectNoise.{name}: must be > 0, got {getattr(self, name)}")
         for i, m in enumerate(self.missing):
             if not isinstance(m, (EdgeDropout, ShadowDropout, RandomDropout)):
-                raise TypeError(f"KinectNoise.missing[{i}]: must be an EdgeDropout, ShadowDropout or RandomDropout, "
-                                f"got {type(m).__name__}")
+                raise TypeError(
+                    f"KinectNoise.missing[{i}]: must be an EdgeDropout, ShadowDropout or RandomDropout, "
+                    f"got {type(m).__name__}"
+                )
 
 
 #: A Kinect v1: 7.5 cm baseline, ~580 px focal length, 1/8 px disparity steps, float depth.
 KINECT_V1 = KinectNoise()
 NO_NOISE = KinectNoise(enabled=False)
 #: The synthetic scenes' camera: the same axial noise, millimetre depth, 4x4 px dropouts and IR shadows.
-SCENE_NOISE = KinectNoise(disparity_step_px=0.0, depth_unit_m=0.001,
-                          missing=(RandomDropout(prob=0.003, block_px=4), ShadowDropout()), rgb_sigma=3.0)
+SCENE_NOISE = KinectNoise(
+    disparity_step_px=0.0,
+    depth_unit_m=0.001,
+    missing=(RandomDropout(prob=0.003, block_px=4), ShadowDropout()),
+    rgb_sigma=3.0,
+)
 
 
-def apply_kinect_noise(depth_m: np.ndarray, rng: np.random.Generator | None,
-                       noise: KinectNoise = KINECT_V1) -> np.ndarray:
+def apply_kinect_noise(
+    depth_m: np.ndarray, rng: np.random.Generator | None, noise: KinectNoise = KINECT_V1
+) -> np.ndarray:
     """The model of the module docstring applied to noise-free ``depth_m`` (HxW); returns float32, 0 = missing."""
     depth_m = np.asarray(depth_m)
     if depth_m.ndim != 2:

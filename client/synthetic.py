@@ -158,9 +158,16 @@ def _inside(ob: ObjectSpec, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return (r2 <= 0.05**2) & (r2 >= 0.032**2)
 
 
-def shapes_scene(objects="bar", center_px=(320.0, 240.0), yaw_rad: float = 0.0, seed: int = 0,
-                 table_depth_m: float = 0.85, tilt_rad: float = 0.0, noise: bool | KinectNoise = True,
-                 intrinsics: Intrinsics | None = None) -> SyntheticScene:
+def shapes_scene(
+    objects="bar",
+    center_px=(320.0, 240.0),
+    yaw_rad: float = 0.0,
+    seed: int = 0,
+    table_depth_m: float = 0.85,
+    tilt_rad: float = 0.0,
+    noise: bool | KinectNoise = True,
+    intrinsics: Intrinsics | None = None,
+) -> SyntheticScene:
     """``objects``: a kind, an ObjectSpec or a sequence of them (``center_px``/``yaw_rad`` apply to a bare kind);
     the table is tilted by ``tilt_rad`` about the camera's x axis; ``noise``: True = SCENE_NOISE, or a model."""
     if isinstance(objects, str):

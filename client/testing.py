@@ -17,7 +17,7 @@ import sys
 import threading
 import time
 from collections import deque
-from typing import Sequence
+from collections.abc import Sequence
 
 __all__ = ["ServiceProcess", "ServiceStartError", "free_port", "percentile", "service_available", "wait_for"]
 
@@ -31,8 +31,10 @@ def service_available() -> bool:
     import importlib.util
 
     try:
-        return importlib.util.find_spec("fuzzygrasp.service.runtime.service") is not None and \
-            importlib.util.find_spec("fastapi") is not None
+        return (
+            importlib.util.find_spec("fuzzygrasp.service.runtime.service") is not None
+            and importlib.util.find_spec("fastapi") is not None
+        )
     except ModuleNotFoundError:
         return False
 
@@ -84,8 +86,19 @@ class ServiceProcess:
         self.http_port = free_port() if http else 0
         self.zenoh_port = free_port() if zenoh else 0
         self.replica_id = replica_id or f"t{os.getpid()}-{self.http_port or self.zenoh_port}"
-        args = [sys.executable, "-m", "fuzzygrasp.service", "--workers", str(workers), "--replica-id", self.replica_id,
-                "--http-port", str(self.http_port), "--log-level", "warning"]
+        args = [
+            sys.executable,
+            "-m",
+            "fuzzygrasp.service",
+            "--workers",
+            str(workers),
+            "--replica-id",
+            self.replica_id,
+            "--http-port",
+            str(self.http_port),
+            "--log-level",
+            "warning",
+        ]
         if zenoh:
             args += ["--zenoh-listen", f"tcp/127.0.0.1:{self.zenoh_port}"]
             if zenoh_connect:
@@ -121,17 +134,22 @@ class ServiceProcess:
                 self._ready.set()
         stream.close()
 
-    def start(self, timeout: float = 90.0) -> "ServiceProcess":
+    def start(self, timeout: float = 90.0) -> ServiceProcess:
         self.proc = subprocess.Popen(
-            self.args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=self.env,
+            self.args,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=self.env,
         )
         threading.Thread(target=self._pump, args=(self.proc.stdout, self.stdout, True), daemon=True).start()
         threading.Thread(target=self._pump, args=(self.proc.stderr, self.stderr, False), daemon=True).start()
         end = time.monotonic() + timeout
         while not self._ready.wait(0.05):
             if self.proc.poll() is not None:
-                raise ServiceStartError(f"service exited with {self.proc.returncode} before ready:\n"
-                                        + "\n".join(self.stderr))
+                raise ServiceStartError(
+                    f"service exited with {self.proc.returncode} before ready:\n" + "\n".join(self.stderr)
+                )
             if time.monotonic() > end:
                 self.kill()
                 raise ServiceStartError(f"service not ready within {timeout} s:\n" + "\n".join(self.stderr))
@@ -164,7 +182,7 @@ class ServiceProcess:
             except ProcessLookupError:
                 pass
 
-    def __enter__(self) -> "ServiceProcess":
+    def __enter__(self) -> ServiceProcess:
         return self.start()
 
     def __exit__(self, *exc) -> None:

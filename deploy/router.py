@@ -76,16 +76,18 @@ def build_config(opts: RouterOptions) -> zenoh.Config:
         cfg.insert_json5("transport/link/tls/listen_certificate", json.dumps(str(d / "router.pem")))
         cfg.insert_json5("transport/link/tls/listen_private_key", json.dumps(str(d / "router.key")))
     if opts.usrpwd_dictionary is not None:
-        cfg.insert_json5(
-            "transport/auth/usrpwd/dictionary_file", json.dumps(str(opts.usrpwd_dictionary.resolve()))
-        )
+        cfg.insert_json5("transport/auth/usrpwd/dictionary_file", json.dumps(str(opts.usrpwd_dictionary.resolve())))
     return cfg
 
 
 def parse_args(argv: list[str] | None = None) -> RouterOptions:
     p = argparse.ArgumentParser(prog="python -m fuzzygrasp.deploy.router", description=__doc__.split("\n\n")[0])
-    p.add_argument("--listen", action="append", default=[],
-                   help="endpoint to listen on (repeat or comma list); overrides the config file's")
+    p.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        help="endpoint to listen on (repeat or comma list); overrides the config file's",
+    )
     p.add_argument("--config", type=Path, help="zenoh json5 config to start from (deploy/zenoh/router.json5)")
     p.add_argument("--certs-dir", type=Path, help="directory made by deploy/zenoh/make-certs.sh")
     p.add_argument("--usrpwd-dictionary", type=Path, help="file of user:password lines")
@@ -94,8 +96,13 @@ def parse_args(argv: list[str] | None = None) -> RouterOptions:
     listen = tuple(ep.strip() for item in a.listen for ep in item.split(",") if ep.strip())
     if not listen and a.config is None:
         listen = ("tcp/127.0.0.1:7447",)
-    return RouterOptions(listen=listen, config=a.config, certs_dir=a.certs_dir,
-                         usrpwd_dictionary=a.usrpwd_dictionary, log_level=a.log_level)
+    return RouterOptions(
+        listen=listen,
+        config=a.config,
+        certs_dir=a.certs_dir,
+        usrpwd_dictionary=a.usrpwd_dictionary,
+        log_level=a.log_level,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

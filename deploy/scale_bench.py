@@ -58,12 +58,25 @@ def machine() -> dict[str, Any]:
                 break
     except OSError:
         pass
-    return {"cpus": os.cpu_count(), "cpu_model": model or platform.processor(), "platform": platform.platform(),
-            "python": platform.python_version(), "loadavg_before": list(os.getloadavg())}
+    return {
+        "cpus": os.cpu_count(),
+        "cpu_model": model or platform.processor(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "loadavg_before": list(os.getloadavg()),
+    }
 
 
-def run(duration_s: float, counts: tuple[int, ...], clients: int, workers: int, size: tuple[int, int],
-        deadline_s: float, quiet: bool, frames: str = "synthetic") -> dict[str, Any]:
+def run(
+    duration_s: float,
+    counts: tuple[int, ...],
+    clients: int,
+    workers: int,
+    size: tuple[int, int],
+    deadline_s: float,
+    quiet: bool,
+    frames: str = "synthetic",
+) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []
     info = machine()
     frame = load_frames(frames, size=size)[0]
@@ -72,12 +85,28 @@ def run(duration_s: float, counts: tuple[int, ...], clients: int, workers: int, 
         for n in counts:
             while len(topo.replicas) < n:
                 topo.add_replica(f"r{len(topo.replicas) + 1}")
-            rep = run_load("zenoh", clients=clients, duration_s=duration_s, service=topo.client_url, size=size,
-                           frames=frames, deadline_s=deadline_s, warmup=max(2, clients), quiet=True)
-            row = {"replicas": n, "requests": rep["requests"], "errors": rep["errors"],
-                   "throughput_rps": rep["throughput_rps"], "p50_ms": rep["latency_ms"]["p50"],
-                   "p99_ms": rep["latency_ms"]["p99"], "plan_ms_p50": rep.get("plan_ms_p50"),
-                   "answers_by_replica": rep["replicas"], "errors_by_kind": rep["errors_by_kind"]}
+            rep = run_load(
+                "zenoh",
+                clients=clients,
+                duration_s=duration_s,
+                service=topo.client_url,
+                size=size,
+                frames=frames,
+                deadline_s=deadline_s,
+                warmup=max(2, clients),
+                quiet=True,
+            )
+            row = {
+                "replicas": n,
+                "requests": rep["requests"],
+                "errors": rep["errors"],
+                "throughput_rps": rep["throughput_rps"],
+                "p50_ms": rep["latency_ms"]["p50"],
+                "p99_ms": rep["latency_ms"]["p99"],
+                "plan_ms_p50": rep.get("plan_ms_p50"),
+                "answers_by_replica": rep["replicas"],
+                "errors_by_kind": rep["errors_by_kind"],
+            }
             rows.append(row)
             if not quiet:
                 print(f"  {n} replica(s): {row['throughput_rps']:.1f} req/s", file=sys.stderr, flush=True)
@@ -85,36 +114,53 @@ def run(duration_s: float, counts: tuple[int, ...], clients: int, workers: int, 
     for r in rows:
         r["ratio_to_1"] = round(r["throughput_rps"] / base, 3) if base else None
     info["loadavg_after"] = list(os.getloadavg())
-    return {"machine": info, "duration_s": duration_s, "clients": clients, "workers_per_replica": workers,
-            "frame_size": list(size), "frames": frames, "request_bytes": request_bytes, "rows": rows}
+    return {
+        "machine": info,
+        "duration_s": duration_s,
+        "clients": clients,
+        "workers_per_replica": workers,
+        "frame_size": list(size),
+        "frames": frames,
+        "request_bytes": request_bytes,
+        "rows": rows,
+    }
 
 
 def table(result: dict[str, Any]) -> str:
     m = result["machine"]
-    head = (f"machine: {m['cpus']} CPUs ({m['cpu_model']}), load avg before {m['loadavg_before'][0]:.2f}; "
-            f"{result['clients']} clients, {result['workers_per_replica']} worker(s)/replica, "
-            f"{result['frame_size'][0]}x{result['frame_size'][1]} frames ({result['request_bytes'] / 1e6:.2f} MB a request), "
-            f"{result['duration_s']:.0f} s per count\n")
-    lines = ["| replicas | requests | errors | throughput (req/s) | p50 (ms) | p99 (ms) | ratio to 1 |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+    head = (
+        f"machine: {m['cpus']} CPUs ({m['cpu_model']}), load avg before {m['loadavg_before'][0]:.2f}; "
+        f"{result['clients']} clients, {result['workers_per_replica']} worker(s)/replica, "
+        f"{result['frame_size'][0]}x{result['frame_size'][1]} frames ({result['request_bytes'] / 1e6:.2f} MB a request), "
+        f"{result['duration_s']:.0f} s per count\n"
+    )
+    lines = [
+        "| replicas | requests | errors | throughput (req/s) | p50 (ms) | p99 (ms) | ratio to 1 |",
+        "|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for r in result["rows"]:
         p50 = "-" if r["p50_ms"] is None else f"{r['p50_ms']:.1f}"
         p99 = "-" if r["p99_ms"] is None else f"{r['p99_ms']:.1f}"
         ratio = "-" if r["ratio_to_1"] is None else f"{r['ratio_to_1']:.2f}"
-        lines.append(f"| {r['replicas']} | {r['requests']} | {r['errors']} | {r['throughput_rps']:.1f} | "
-                     f"{p50} | {p99} | {ratio} |")
+        lines.append(
+            f"| {r['replicas']} | {r['requests']} | {r['errors']} | {r['throughput_rps']:.1f} | "
+            f"{p50} | {p99} | {ratio} |"
+        )
     return head + "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="grasp-scale-bench", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--duration", type=float, default=10.0, help=f"seconds of load per replica count (max {MAX_DURATION_S:.0f})")
+    ap.add_argument(
+        "--duration", type=float, default=10.0, help=f"seconds of load per replica count (max {MAX_DURATION_S:.0f})"
+    )
     ap.add_argument("--counts", type=_counts, default=(1, 2, 3), help="replica counts, e.g. 1,2,3")
     ap.add_argument("--clients", type=int, default=None, help="concurrent requests (default 2 x the largest count)")
     ap.add_argument("--workers", type=int, default=1, help="planner workers per replica (default 1)")
     ap.add_argument("--size", type=_size, default=(640, 480), help="synthetic frame size WxH (default 640x480)")
-    ap.add_argument("--frames", default="synthetic",
-                    help="'synthetic' or a directory of .npz frames (the load tool's format)")
+    ap.add_argument(
+        "--frames", default="synthetic", help="'synthetic' or a directory of .npz frames (the load tool's format)"
+    )
     ap.add_argument("--deadline-s", type=float, default=5.0, help="per-request deadline (default 5)")
     ap.add_argument("--json", dest="json_out", type=Path, default=None, help="write the result here")
     ap.add_argument("--quiet", action="store_true")

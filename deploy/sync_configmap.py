@@ -42,7 +42,9 @@ def render() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m fuzzygrasp.deploy.sync_configmap", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m fuzzygrasp.deploy.sync_configmap", description=__doc__.split("\n\n")[0]
+    )
     ap.add_argument("--check", action="store_true", help="compare only; exit 1 when the ConfigMap is stale")
     a = ap.parse_args(argv)
     want = render()

@@ -19,9 +19,9 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 from fuzzygrasp.client.testing import free_port
 
@@ -46,23 +46,33 @@ class Proc:
     stderr_path: Path | None = None
     _ready: threading.Event = field(default_factory=threading.Event)
 
-    def start(self, ready_timeout_s: float = 60.0) -> "Proc":
+    def start(self, ready_timeout_s: float = 60.0) -> Proc:
         fd, path = tempfile.mkstemp(prefix=f"{self.name}-", suffix=".stderr")
         self.stderr_path = Path(path)
         err = os.fdopen(fd, "w")
         env = dict(os.environ if self.env is None else self.env)
         env.setdefault("PYTHONUNBUFFERED", "1")
         self.popen = subprocess.Popen(
-            self.argv, cwd=ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-            stderr=err, text=True, bufsize=1, start_new_session=True,
+            self.argv,
+            cwd=ROOT,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+            bufsize=1,
+            start_new_session=True,
         )
         err.close()
         threading.Thread(target=self._read, name=f"{self.name}-stdout", daemon=True).start()
         deadline = time.monotonic() + ready_timeout_s
         while not self._ready.wait(0.05):
             if self.popen.poll() is not None or time.monotonic() > deadline:
-                why = f"exited with {self.popen.returncode}" if self.popen.poll() is not None else \
-                    f"no ready line within {ready_timeout_s:.0f} s"
+                why = (
+                    f"exited with {self.popen.returncode}"
+                    if self.popen.poll() is not None
+                    else f"no ready line within {ready_timeout_s:.0f} s"
+                )
                 tail = self.stderr_tail()
                 self.stop()
                 raise ProcessStartError(f"{self.name} {why}; stderr tail:\n{tail}")
@@ -115,8 +125,14 @@ class Proc:
         return self.popen.returncode
 
 
-def start_router(port: int | None = None, *, config: Path | None = None, protocol: str = "tcp",
-                 extra: Sequence[str] = (), ready_timeout_s: float = 20.0) -> tuple[Proc, int]:
+def start_router(
+    port: int | None = None,
+    *,
+    config: Path | None = None,
+    protocol: str = "tcp",
+    extra: Sequence[str] = (),
+    ready_timeout_s: float = 20.0,
+) -> tuple[Proc, int]:
     """``python -m fuzzygrasp.deploy.router`` on 127.0.0.1:``port`` (a free one when None)."""
     last: Exception | None = None
     for _ in range(2):
@@ -133,19 +149,48 @@ def start_router(port: int | None = None, *, config: Path | None = None, protoco
     raise last  # type: ignore[misc]
 
 
-def replica_argv(router_endpoint: str, replica_id: str, *, workers: int = 1,
-                 zenoh_config: Path | None = DEV_CLIENT_CONFIG, extra: Sequence[str] = ()) -> list[str]:
-    argv = [sys.executable, "-m", "fuzzygrasp.service", "--zenoh-mode", "client", "--zenoh-connect", router_endpoint,
-            "--zenoh-listen", "", "--http-port", "0", "--workers", str(workers), "--replica-id", replica_id,
-            "--log-level", "warning"]
+def replica_argv(
+    router_endpoint: str,
+    replica_id: str,
+    *,
+    workers: int = 1,
+    zenoh_config: Path | None = DEV_CLIENT_CONFIG,
+    extra: Sequence[str] = (),
+) -> list[str]:
+    argv = [
+        sys.executable,
+        "-m",
+        "fuzzygrasp.service",
+        "--zenoh-mode",
+        "client",
+        "--zenoh-connect",
+        router_endpoint,
+        "--zenoh-listen",
+        "",
+        "--http-port",
+        "0",
+        "--workers",
+        str(workers),
+        "--replica-id",
+        replica_id,
+        "--log-level",
+        "warning",
+    ]
     if zenoh_config is not None:
         argv += ["--zenoh-config", str(zenoh_config)]
     return argv + list(extra)
 
 
-def start_replica(router_endpoint: str, replica_id: str, *, workers: int = 1, env: dict[str, str] | None = None,
-                  zenoh_config: Path | None = DEV_CLIENT_CONFIG, extra: Sequence[str] = (),
-                  ready_timeout_s: float = 90.0) -> Proc:
+def start_replica(
+    router_endpoint: str,
+    replica_id: str,
+    *,
+    workers: int = 1,
+    env: dict[str, str] | None = None,
+    zenoh_config: Path | None = DEV_CLIENT_CONFIG,
+    extra: Sequence[str] = (),
+    ready_timeout_s: float = 90.0,
+) -> Proc:
     argv = replica_argv(router_endpoint, replica_id, workers=workers, zenoh_config=zenoh_config, extra=extra)
     return Proc(f"replica-{replica_id}", argv, env=env).start(ready_timeout_s)
 
@@ -169,7 +214,7 @@ class Topology:
         """The SDK URL: client mode through the router, with the dev config's short retry."""
         return f"zenoh://{self.endpoint}?mode=client&config={DEV_CLIENT_CONFIG}"
 
-    def __enter__(self) -> "Topology":
+    def __enter__(self) -> Topology:
         try:
             self.start_router()
             for i in range(1, self.n + 1):

@@ -25,7 +25,7 @@ def _calib(s: str) -> tuple[float, float]:
     try:
         t, r = (float(x) for x in s.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError("--calib-error: give 'TRANSLATION_M,ROTATION_DEG', e.g. 0.005,2.0")
+        raise argparse.ArgumentTypeError("--calib-error: give 'TRANSLATION_M,ROTATION_DEG', e.g. 0.005,2.0") from None
     if t < 0 or r < 0:
         raise argparse.ArgumentTypeError("--calib-error: both values must be >= 0")
     return t, r
@@ -45,7 +45,11 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="grasp-sim", description="MuJoCo Baxter grasp trials against the planning service")
     sub = p.add_subparsers(dest="cmd", required=True)
     t = sub.add_parser("trials", help="run trials against a running service")
-    t.add_argument("--objects", default="builtin", help="'builtin', 'paper' (the 7 objects of the paper's tables) or a directory of object MJCF files")
+    t.add_argument(
+        "--objects",
+        default="builtin",
+        help="'builtin', 'paper' (the 7 objects of the paper's tables) or a directory of object MJCF files",
+    )
     t.add_argument("--trials", type=int, default=10)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--transport", choices=("zenoh", "http"), default="zenoh")
@@ -54,7 +58,9 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--calib-pivot", choices=("workspace", "camera"), default="workspace")
     t.add_argument("--planner", type=_planners, default=("fuzzy",))
     t.add_argument("--no-noise", action="store_true", help="switch the Kinect depth/RGB noise model off")
-    t.add_argument("--no-standard-compare", action="store_true", help="do not re-send frames with standard EM for Table 1")
+    t.add_argument(
+        "--no-standard-compare", action="store_true", help="do not re-send frames with standard EM for Table 1"
+    )
     t.add_argument("--hold-s", type=float, default=3.0)
     t.add_argument("--timeout-s", type=float, default=10.0, help="client timeout per request")
     t.add_argument("--json", type=Path, default=None, help="write the summary here")
@@ -73,17 +79,34 @@ def run_trials(args: argparse.Namespace, service: str | None = None) -> dict:
     from fuzzygrasp.simulator.objects import discover
     from fuzzygrasp.simulator.trial import TrialConfig
 
-    addr = service or args.service or ("zenoh://tcp/127.0.0.1:7447" if args.transport == "zenoh" else "http://127.0.0.1:8000")
+    addr = (
+        service
+        or args.service
+        or ("zenoh://tcp/127.0.0.1:7447" if args.transport == "zenoh" else "http://127.0.0.1:8000")
+    )
     if args.transport == "zenoh" and not addr.startswith("zenoh"):
         raise SystemExit(f"--service: a zenoh address looks like zenoh://tcp/127.0.0.1:7447, got {addr!r}")
     if args.transport == "http" and not addr.startswith("http"):
         raise SystemExit(f"--service: an http address looks like http://127.0.0.1:8000, got {addr!r}")
     objects = discover(args.objects)
-    tcfg = TrialConfig(calib_t_m=args.calib_error[0], calib_rot_deg=args.calib_error[1], calib_pivot=args.calib_pivot,
-                       noise=not args.no_noise, planner=args.planner[0],
-                       compare_standard=not args.no_standard_compare, hold_s=args.hold_s)
-    cfg = ExperimentConfig(objects=str(args.objects), trials=args.trials, seed=args.seed, transport=args.transport,
-                           service=addr, trial=tcfg, planners=tuple(args.planner))
+    tcfg = TrialConfig(
+        calib_t_m=args.calib_error[0],
+        calib_rot_deg=args.calib_error[1],
+        calib_pivot=args.calib_pivot,
+        noise=not args.no_noise,
+        planner=args.planner[0],
+        compare_standard=not args.no_standard_compare,
+        hold_s=args.hold_s,
+    )
+    cfg = ExperimentConfig(
+        objects=str(args.objects),
+        trials=args.trials,
+        seed=args.seed,
+        transport=args.transport,
+        service=addr,
+        trial=tcfg,
+        planners=tuple(args.planner),
+    )
 
     def factory():
         from fuzzygrasp.client import GraspClient
@@ -111,10 +134,23 @@ def demo(args: argparse.Namespace) -> int:
         return 1
     print(svc.ready_line, flush=True)
     try:
-        ns = argparse.Namespace(objects="builtin", trials=args.trials, seed=args.seed, transport="zenoh", service=None,
-                                calib_error=(0.005, 2.0), calib_pivot="workspace", planner=("fuzzy",), no_noise=False,
-                                no_standard_compare=False, hold_s=3.0, timeout_s=20.0, json=args.json,
-                                report=args.report, quiet=False)
+        ns = argparse.Namespace(
+            objects="builtin",
+            trials=args.trials,
+            seed=args.seed,
+            transport="zenoh",
+            service=None,
+            calib_error=(0.005, 2.0),
+            calib_pivot="workspace",
+            planner=("fuzzy",),
+            no_noise=False,
+            no_standard_compare=False,
+            hold_s=3.0,
+            timeout_s=20.0,
+            json=args.json,
+            report=args.report,
+            quiet=False,
+        )
         run_trials(ns, service=svc.zenoh_url)
         print(f"report written to {args.report}/report.md", flush=True)
     finally:

@@ -30,8 +30,9 @@ HEIGHT = 480
 _R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
 
 
-def intrinsics_from_model(model: mujoco.MjModel, camera: str = CAMERA_NAME,
-                          width: int = WIDTH, height: int = HEIGHT) -> Intrinsics:
+def intrinsics_from_model(
+    model: mujoco.MjModel, camera: str = CAMERA_NAME, width: int = WIDTH, height: int = HEIGHT
+) -> Intrinsics:
     """fx = fy = (H/2)/tan(fovy/2), cx = (W-1)/2, cy = (H-1)/2 (pixel centres at integers, as the module doc says)."""
     fovy = np.deg2rad(float(model.cam_fovy[model.camera(camera).id]))
     f = (height / 2.0) / np.tan(fovy / 2.0)
@@ -62,8 +63,9 @@ class RGBDCamera:
     def T_base_camera(self) -> np.ndarray:
         return T_base_camera(self.world.model, self.world.data, self.camera)
 
-    def render(self, rng: np.random.Generator | None = None,
-               noise: KinectNoise = NO_NOISE) -> tuple[np.ndarray, np.ndarray]:
+    def render(
+        self, rng: np.random.Generator | None = None, noise: KinectNoise = NO_NOISE
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(rgb uint8 HxWx3, depth_m float32 HxW) of the current state."""
         r = self._renderer
         r.disable_depth_rendering()
@@ -85,7 +87,7 @@ class RGBDCamera:
     def close(self) -> None:
         self._renderer.close()
 
-    def __enter__(self) -> "RGBDCamera":
+    def __enter__(self) -> RGBDCamera:
         return self
 
     def __exit__(self, *exc: object) -> None:

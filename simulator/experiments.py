@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable, Iterable
 
 import numpy as np
 
 from fuzzygrasp.simulator.objects import ObjectFile
-from fuzzygrasp.simulator.trial import FAILURE_REASONS, TrialConfig, TrialRecord, TrialRunner
+from fuzzygrasp.simulator.trial import TrialConfig, TrialRecord, TrialRunner
 from fuzzygrasp.simulator.world import make_world
 
 
@@ -42,8 +42,14 @@ class ExperimentConfig:
             raise ValueError("transport: must be 'zenoh' or 'http'")
 
 
-def run_object_trials(obj: ObjectFile, j: int, cfg: ExperimentConfig, trial_cfg: TrialConfig, client,
-                      on_trial: Callable[[TrialRecord], None] | None = None) -> list[TrialRecord]:
+def run_object_trials(
+    obj: ObjectFile,
+    j: int,
+    cfg: ExperimentConfig,
+    trial_cfg: TrialConfig,
+    client,
+    on_trial: Callable[[TrialRecord], None] | None = None,
+) -> list[TrialRecord]:
     world = make_world(obj.path)
     runner = TrialRunner(world, obj.name)
     out = []
@@ -99,8 +105,12 @@ def summarize(records: dict[str, list[TrialRecord]]) -> dict:
         }
         total += len(recs)
         succ += s
-    return {"overall_success": round(succ / total, 4) if total else 0.0, "trials": total, "successes": int(succ),
-            "per_object": per}
+    return {
+        "overall_success": round(succ / total, 4) if total else 0.0,
+        "trials": total,
+        "successes": int(succ),
+        "per_object": per,
+    }
 
 
 # --------------------------------------------------------------------------- report
@@ -167,8 +177,14 @@ def markdown_report(summaries: dict[str, dict], config: dict) -> str:
     planners = list(summaries)
     main = summaries[planners[0]]
     objects = list(main["per_object"])
-    lines = [f"# grasp-sim report", "", f"Config: `{json.dumps(config, sort_keys=True)}`", "",
-             "## Table 2 — grasp success (simulated Baxter, one object at a time)", ""]
+    lines = [
+        "# grasp-sim report",
+        "",
+        f"Config: `{json.dumps(config, sort_keys=True)}`",
+        "",
+        "## Table 2 — grasp success (simulated Baxter, one object at a time)",
+        "",
+    ]
     head = "| object | " + " | ".join(f"{p} success" for p in planners) + " | failures (" + planners[0] + ") |"
     lines += [head, "|---|" + "---|" * len(planners) + "---|"]
     for name in objects:
@@ -178,12 +194,19 @@ def markdown_report(summaries: dict[str, dict], config: dict) -> str:
             cells.append(f"{po.get('successes', 0)}/{po.get('trials', 0)} ({_pct(po.get('success_rate', 0.0))})")
         fails = ", ".join(f"{k}: {v}" for k, v in sorted(main["per_object"][name]["failures"].items())) or "—"
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {fails} |")
-    lines.append("| **overall** | " + " | ".join(f"**{_pct(summaries[p]['overall_success'])}**" for p in planners) + " | |")
-    lines += ["", "Paper (real Baxter): 90.00% overall; Lenz et al.: 86.36%.", "",
-              "## Table 1 — planning time (service-reported, p50) and K per object", "",
-              "| object | plan, fuzzy EM (ms) | plan, standard EM (ms) | fit only, fuzzy (ms) | fit only, standard (ms) "
-              "| EM iterations fuzzy / standard | K (fuzzy) | K (standard) | round trip (ms) |",
-              "|---|---|---|---|---|---|---|---|---|"]
+    lines.append(
+        "| **overall** | " + " | ".join(f"**{_pct(summaries[p]['overall_success'])}**" for p in planners) + " | |"
+    )
+    lines += [
+        "",
+        "Paper (real Baxter): 90.00% overall; Lenz et al.: 86.36%.",
+        "",
+        "## Table 1 — planning time (service-reported, p50) and K per object",
+        "",
+        "| object | plan, fuzzy EM (ms) | plan, standard EM (ms) | fit only, fuzzy (ms) | fit only, standard (ms) "
+        "| EM iterations fuzzy / standard | K (fuzzy) | K (standard) | round trip (ms) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     fz = summaries.get("fuzzy", main)["per_object"]
     for name in objects:
         po = fz.get(name, {})
@@ -194,21 +217,29 @@ def markdown_report(summaries: dict[str, dict], config: dict) -> str:
             std_ms = std_ms if std_ms is not None else sp.get("plan_ms_p50")
             std_k = std_k if std_k is not None else sp.get("K")
         f = lambda v: "—" if v is None else f"{v:.2f}" if isinstance(v, float) else str(v)  # noqa: E731
-        lines.append(f"| {name} | {f(po.get('plan_ms_p50'))} | {f(std_ms)} | {f(po.get('fit_ms_p50'))} | "
-                     f"{f(po.get('standard_fit_ms_p50'))} | {f(po.get('em_iterations_p50'))} / "
-                     f"{f(po.get('standard_em_iterations_p50'))} | {f(po.get('K'))} | {f(std_k)} | "
-                     f"{f(po.get('roundtrip_ms_p50'))} |")
-    lines += ["", "Times are the service's timings_ms (plan = the whole planner incl. segmentation; fit = the "
-              "mixture fits of every K tried), p50 over trials. Standard-EM figures come from re-sending each "
-              "captured frame with params em_variant=standard. K = 1 is closed form (no EM iterations).",
-              "Random baseline: a random rectangle on the object's pixels (depth background subtraction), "
-              "uniform angle, 2-7 cm opening, computed in the simulator.", "",
-              "Overlays: `overlays/` (green = opening edges, red = plates). Chart: `success.png`.", ""]
+        lines.append(
+            f"| {name} | {f(po.get('plan_ms_p50'))} | {f(std_ms)} | {f(po.get('fit_ms_p50'))} | "
+            f"{f(po.get('standard_fit_ms_p50'))} | {f(po.get('em_iterations_p50'))} / "
+            f"{f(po.get('standard_em_iterations_p50'))} | {f(po.get('K'))} | {f(std_k)} | "
+            f"{f(po.get('roundtrip_ms_p50'))} |"
+        )
+    lines += [
+        "",
+        "Times are the service's timings_ms (plan = the whole planner incl. segmentation; fit = the "
+        "mixture fits of every K tried), p50 over trials. Standard-EM figures come from re-sending each "
+        "captured frame with params em_variant=standard. K = 1 is closed form (no EM iterations).",
+        "Random baseline: a random rectangle on the object's pixels (depth background subtraction), "
+        "uniform angle, 2-7 cm opening, computed in the simulator.",
+        "",
+        "Overlays: `overlays/` (green = opening edges, red = plates). Chart: `success.png`.",
+        "",
+    ]
     return "\n".join(lines)
 
 
-def write_report(report_dir: Path, records: dict[str, dict[str, list[TrialRecord]]], summaries: dict[str, dict],
-                 config: dict) -> Path:
+def write_report(
+    report_dir: Path, records: dict[str, dict[str, list[TrialRecord]]], summaries: dict[str, dict], config: dict
+) -> Path:
     import cv2
 
     report_dir.mkdir(parents=True, exist_ok=True)
@@ -218,8 +249,10 @@ def write_report(report_dir: Path, records: dict[str, dict[str, list[TrialRecord
         for name, recs in per.items():
             for i, r in enumerate(recs):
                 cv2.imwrite(str(ov / f"{planner}_{name}_{i:02d}.png"), draw_overlay(r))
-    bar_chart({p: {n: s["success_rate"] for n, s in summ["per_object"].items()} for p, summ in summaries.items()},
-              report_dir / "success.png")
+    bar_chart(
+        {p: {n: s["success_rate"] for n, s in summ["per_object"].items()} for p, summ in summaries.items()},
+        report_dir / "success.png",
+    )
     md = report_dir / "report.md"
     md.write_text(markdown_report(summaries, config))
     return md
@@ -231,8 +264,9 @@ def config_dict(cfg: ExperimentConfig) -> dict:
     return d
 
 
-def run_experiment(cfg: ExperimentConfig, objects: list[ObjectFile], client_factory: Callable[[], object] | None,
-                   progress: bool = True) -> tuple[dict, dict[str, dict[str, list[TrialRecord]]], dict[str, dict]]:
+def run_experiment(
+    cfg: ExperimentConfig, objects: list[ObjectFile], client_factory: Callable[[], object] | None, progress: bool = True
+) -> tuple[dict, dict[str, dict[str, list[TrialRecord]]], dict[str, dict]]:
     """Every planner x object x trial. Returns (OUT.json dict, records, per-planner summaries)."""
     from tqdm import tqdm
 
@@ -249,6 +283,7 @@ def run_experiment(cfg: ExperimentConfig, objects: list[ObjectFile], client_fact
             tcfg = TrialConfig(**{**asdict(cfg.trial), "planner": planner})
             per: dict[str, list[TrialRecord]] = {}
             for j, obj in enumerate(objects):
+
                 def tick(rec: TrialRecord, planner=planner) -> None:
                     bar.set_postfix_str(f"{planner}/{rec.object_name}: {'ok' if rec.success else rec.reason}")
                     bar.update(1)
@@ -261,16 +296,36 @@ def run_experiment(cfg: ExperimentConfig, objects: list[ObjectFile], client_fact
         if client is not None:
             client.close()
     main = summaries[cfg.planners[0]]
-    out = {"overall_success": main["overall_success"], "per_object": main["per_object"], "config": config_dict(cfg),
-           "wall_s": round(time.perf_counter() - t0, 2)}
+    out = {
+        "overall_success": main["overall_success"],
+        "per_object": main["per_object"],
+        "config": config_dict(cfg),
+        "wall_s": round(time.perf_counter() - t0, 2),
+    }
     out["trial_log"] = [
-        {"planner": p, "object": r.object_name, "index": i, "success": r.success, "reason": r.reason,
-         "message": r.message, "pose_xy_yaw": [round(v, 4) for v in r.pose_xy_yaw], "plan_ms": r.plan_ms,
-         "roundtrip_ms": r.roundtrip_ms, "k": r.k, "grasps_tried": r.grasps_tried, "wall_s": round(r.wall_s, 3),
-         "mujoco_warnings": r.warnings}
-        for p, per in records.items() for recs in per.values() for i, r in enumerate(recs)]
+        {
+            "planner": p,
+            "object": r.object_name,
+            "index": i,
+            "success": r.success,
+            "reason": r.reason,
+            "message": r.message,
+            "pose_xy_yaw": [round(v, 4) for v in r.pose_xy_yaw],
+            "plan_ms": r.plan_ms,
+            "roundtrip_ms": r.roundtrip_ms,
+            "k": r.k,
+            "grasps_tried": r.grasps_tried,
+            "wall_s": round(r.wall_s, 3),
+            "mujoco_warnings": r.warnings,
+        }
+        for p, per in records.items()
+        for recs in per.values()
+        for i, r in enumerate(recs)
+    ]
     if len(cfg.planners) > 1:
-        out["baselines"] = {p: {"overall_success": s["overall_success"], "per_object": s["per_object"]}
-                            for p, s in summaries.items() if p != cfg.planners[0]}
+        out["baselines"] = {
+            p: {"overall_success": s["overall_success"], "per_object": s["per_object"]}
+            for p, s in summaries.items()
+            if p != cfg.planners[0]
+        }
     return out, records, summaries
-

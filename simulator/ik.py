@@ -61,8 +61,17 @@ _DETECT_M = 0.10
 _PUSH_OUT_M = 1e-3
 _TABLE_LINKS = ("left_lower_forearm", "left_wrist", "left_hand", "gripper0_gripper_base")
 _TABLE_FINGER_GEOMS = ("l_finger_g1", "r_finger_g1")
-_SELF_LINKS = ("left_upper_elbow", "left_lower_elbow", "left_upper_forearm", "left_lower_forearm", "left_wrist",
-               "left_hand", "gripper0_gripper_base", "gripper0_l_finger", "gripper0_r_finger")
+_SELF_LINKS = (
+    "left_upper_elbow",
+    "left_lower_elbow",
+    "left_upper_forearm",
+    "left_lower_forearm",
+    "left_wrist",
+    "left_hand",
+    "gripper0_gripper_base",
+    "gripper0_l_finger",
+    "gripper0_r_finger",
+)
 
 
 class IKError(RuntimeError):
@@ -116,8 +125,12 @@ def _rest_of_robot_geoms(model: mujoco.MjModel) -> list[int]:
     out = []
     for g in range(model.ngeom):
         name = model.body(model.geom_bodyid[g]).name
-        if (name.startswith(ROBOT_PREFIX) and not name.startswith(ROBOT_PREFIX + "left_")
-                and not name.startswith(GRIPPER_PREFIX) and (model.geom_contype[g] or model.geom_conaffinity[g])):
+        if (
+            name.startswith(ROBOT_PREFIX)
+            and not name.startswith(ROBOT_PREFIX + "left_")
+            and not name.startswith(GRIPPER_PREFIX)
+            and (model.geom_contype[g] or model.geom_conaffinity[g])
+        ):
             out.append(g)
     return out
 
@@ -145,27 +158,44 @@ class ArmIK:
         self.lo = np.array([model.jnt_range[model.joint(n).id][0] for n in LEFT_ARM_JOINTS])
         self.hi = np.array([model.jnt_range[model.joint(n).id][1] for n in LEFT_ARM_JOINTS])
         self.site = model.site(EEF_SITE).id
-        self.frame_task = mink.FrameTask(EEF_SITE, "site", position_cost=_FRAME_POSITION_COST,
-                                         orientation_cost=_FRAME_ORIENTATION_COST, lm_damping=1.0)
+        self.frame_task = mink.FrameTask(
+            EEF_SITE,
+            "site",
+            position_cost=_FRAME_POSITION_COST,
+            orientation_cost=_FRAME_ORIENTATION_COST,
+            lm_damping=1.0,
+        )
         posture_cost = np.zeros(model.nv)
         posture_cost[dadr] = _POSTURE_COST
         self.posture_task = mink.PostureTask(model, cost=posture_cost)
         self._freeze = [mink.DofFreezingTask(model, [i for i in range(model.nv) if i not in dadr])]
         hinge_or_slide = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
-        self._limited = np.array([j for j in range(model.njnt) if model.jnt_limited[j]
-                                  and int(model.jnt_type[j]) in hinge_or_slide], dtype=int)
+        self._limited = np.array(
+            [j for j in range(model.njnt) if model.jnt_limited[j] and int(model.jnt_type[j]) in hinge_or_slide],
+            dtype=int,
+        )
         self._table = model.geom(TABLE_GEOM).id
         table = [self._table]
         near_table = _geoms_of(model, _TABLE_LINKS) + [model.geom(GRIPPER_PREFIX + g).id for g in _TABLE_FINGER_GEOMS]
         self.table_limit = mink.CollisionAvoidanceLimit(
-            model, [(near_table, table)], minimum_distance_from_collisions=TABLE_CLEARANCE_M,
-            collision_detection_distance=_DETECT_M, bound_relaxation=-_PUSH_OUT_M)
+            model,
+            [(near_table, table)],
+            minimum_distance_from_collisions=TABLE_CLEARANCE_M,
+            collision_detection_distance=_DETECT_M,
+            bound_relaxation=-_PUSH_OUT_M,
+        )
         self.self_limit = mink.CollisionAvoidanceLimit(
-            model, [(_geoms_of(model, _SELF_LINKS), _rest_of_robot_geoms(model))],
-            minimum_distance_from_collisions=SELF_CLEARANCE_M, collision_detection_distance=_DETECT_M)
-        self.limits = [mink.ConfigurationLimit(model),
-                       mink.VelocityLimit(model, {n: STEP_MAX_RAD for n in LEFT_ARM_JOINTS}),
-                       self.table_limit, self.self_limit]
+            model,
+            [(_geoms_of(model, _SELF_LINKS), _rest_of_robot_geoms(model))],
+            minimum_distance_from_collisions=SELF_CLEARANCE_M,
+            collision_detection_distance=_DETECT_M,
+        )
+        self.limits = [
+            mink.ConfigurationLimit(model),
+            mink.VelocityLimit(model, {n: STEP_MAX_RAD for n in LEFT_ARM_JOINTS}),
+            self.table_limit,
+            self.self_limit,
+        ]
         self._fromto = np.zeros(6)
 
     def table_violation(self) -> str:
@@ -184,8 +214,7 @@ class ArmIK:
         R = d.site_xmat[self.site].reshape(3, 3)
         return float(np.linalg.norm(p_target - p)), rotation_angle_rad(R, R_target)
 
-    def run(self, qpos: np.ndarray, q0: np.ndarray, p_target: np.ndarray, R_target: np.ndarray,
-            iters: int) -> SeedRun:
+    def run(self, qpos: np.ndarray, q0: np.ndarray, p_target: np.ndarray, R_target: np.ndarray, iters: int) -> SeedRun:
         """Iterate from left-arm joints q0; the other joints stay at qpos, clipped into their ranges
         (a frozen joint outside its range would make the QP infeasible)."""
         m = self.model
@@ -207,8 +236,9 @@ class ArmIK:
             tasks = [self.frame_task] if near else [self.frame_task, self.posture_task]
             it += 1
             try:
-                v = mink.solve_ik(self.config, tasks, 1.0, QP_SOLVER, damping=_DAMPING, limits=self.limits,
-                                  constraints=self._freeze)
+                v = mink.solve_ik(
+                    self.config, tasks, 1.0, QP_SOLVER, damping=_DAMPING, limits=self.limits, constraints=self._freeze
+                )
             except mink.NoSolutionFound:
                 break
             self.config.integrate_inplace(v, 1.0)

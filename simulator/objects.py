@@ -72,7 +72,9 @@ def load_object_spec(path: Path | str) -> mujoco.MjSpec:
             "body — merge the geoms into a single <body> (one file per object)",
         )
     if world.geoms:
-        raise ObjectFileError(path, "geoms directly in <worldbody> would be static scenery; move them into the object's <body>")
+        raise ObjectFileError(
+            path, "geoms directly in <worldbody> would be static scenery; move them into the object's <body>"
+        )
     if list(spec.joints):
         names = ", ".join(j.name or "<unnamed>" for j in spec.joints)
         raise ObjectFileError(
@@ -136,15 +138,16 @@ def object_lowest_z(model: mujoco.MjModel, data: mujoco.MjData, body: str) -> fl
     return lowest
 
 
-def place_object(model: mujoco.MjModel, data: mujoco.MjData, body: str, x: float, y: float, yaw: float,
-                 table_z: float) -> None:
+def place_object(
+    model: mujoco.MjModel, data: mujoco.MjData, body: str, x: float, y: float, yaw: float, table_z: float
+) -> None:
     """Set the free joint to (x, y, yaw), resting DROP_CLEARANCE_M above the table top."""
     jid = model.body(body).jntadr[0]
     qadr = model.jnt_qposadr[jid]
     dadr = model.jnt_dofadr[jid]
-    data.qpos[qadr:qadr + 3] = [x, y, 0.0]
-    data.qpos[qadr + 3:qadr + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
-    data.qvel[dadr:dadr + 6] = 0.0
+    data.qpos[qadr : qadr + 3] = [x, y, 0.0]
+    data.qpos[qadr + 3 : qadr + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+    data.qvel[dadr : dadr + 6] = 0.0
     mujoco.mj_forward(model, data)
     dz = table_z + DROP_CLEARANCE_M - object_lowest_z(model, data, body)
     data.qpos[qadr + 2] += dz
@@ -156,6 +159,6 @@ def hide_object(model: mujoco.MjModel, data: mujoco.MjData, body: str) -> None:
     jid = model.body(body).jntadr[0]
     qadr = model.jnt_qposadr[jid]
     dadr = model.jnt_dofadr[jid]
-    data.qpos[qadr:qadr + 7] = [0.0, 0.0, -3.0, 1.0, 0.0, 0.0, 0.0]  # under the opaque floor
-    data.qvel[dadr:dadr + 6] = 0.0
+    data.qpos[qadr : qadr + 7] = [0.0, 0.0, -3.0, 1.0, 0.0, 0.0, 0.0]  # under the opaque floor
+    data.qvel[dadr : dadr + 6] = 0.0
     mujoco.mj_forward(model, data)

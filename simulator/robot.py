@@ -9,7 +9,7 @@ symmetric.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -50,13 +50,19 @@ class Arm:
         self.act = np.array([m.actuator("pos_" + n).id for n in LEFT_ARM_JOINTS])
         self.lo, self.hi = self.ik.lo, self.ik.hi
         self.site = m.site(EEF_SITE).id
-        self.grip_act = (m.actuator(GRIPPER_PREFIX + "gripper_l_finger_joint").id,
-                         m.actuator(GRIPPER_PREFIX + "gripper_r_finger_joint").id)
-        self.finger_qadr = (m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "l_finger_joint").id],
-                            m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "r_finger_joint").id])
+        self.grip_act = (
+            m.actuator(GRIPPER_PREFIX + "gripper_l_finger_joint").id,
+            m.actuator(GRIPPER_PREFIX + "gripper_r_finger_joint").id,
+        )
+        self.finger_qadr = (
+            m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "l_finger_joint").id],
+            m.jnt_qposadr[m.joint(GRIPPER_PREFIX + "r_finger_joint").id],
+        )
         self._rng = np.random.default_rng(seed)
         names = [m.body(b).name for b in range(m.nbody)]
-        self._left_body = np.array([n.startswith(ROBOT_PREFIX + "left_") or n.startswith(GRIPPER_PREFIX) for n in names])
+        self._left_body = np.array(
+            [n.startswith(ROBOT_PREFIX + "left_") or n.startswith(GRIPPER_PREFIX) for n in names]
+        )
         self._robot_body = np.array([n.startswith(ROBOT_PREFIX) for n in names])
 
     def self_collision(self, q: np.ndarray) -> str | None:
@@ -69,7 +75,12 @@ class Arm:
         for i in range(d.ncon):
             c = d.contact[i]
             b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
-            if c.dist < SELF_CLEARANCE_M and self._robot_body[b1] and self._robot_body[b2] and (self._left_body[b1] != self._left_body[b2]):
+            if (
+                c.dist < SELF_CLEARANCE_M
+                and self._robot_body[b1]
+                and self._robot_body[b2]
+                and (self._left_body[b1] != self._left_body[b2])
+            ):
                 return f"{m.geom(c.geom1).name} / {m.geom(c.geom2).name}"
         return None
 
@@ -94,26 +105,49 @@ class Arm:
         r = self.ik.run(self.world.data.qpos, np.clip(np.asarray(q0, float), self.lo, self.hi), p_t, R_t, iters)
         if r.converged:
             if r.table_violation:
-                return IKResult(False, r.q, r.pos_err_m, r.rot_err_rad, r.iterations,
-                                f"only solutions too near the table ({r.table_violation})")
+                return IKResult(
+                    False,
+                    r.q,
+                    r.pos_err_m,
+                    r.rot_err_rad,
+                    r.iterations,
+                    f"only solutions too near the table ({r.table_violation})",
+                )
             hit = self.self_collision(r.q)
             if hit:
-                return IKResult(False, r.q, r.pos_err_m, r.rot_err_rad, r.iterations,
-                                f"only self-colliding solutions ({hit})")
+                return IKResult(
+                    False, r.q, r.pos_err_m, r.rot_err_rad, r.iterations, f"only self-colliding solutions ({hit})"
+                )
             return IKResult(True, r.q, r.pos_err_m, r.rot_err_rad, r.iterations, "ok")
-        return IKResult(False, r.q, r.pos_err_m, r.rot_err_rad, r.iterations,
-                        f"IK did not converge: position error {r.pos_err_m * 1000:.1f} mm, "
-                        f"rotation error {np.rad2deg(r.rot_err_rad):.1f} deg")
+        return IKResult(
+            False,
+            r.q,
+            r.pos_err_m,
+            r.rot_err_rad,
+            r.iterations,
+            f"IK did not converge: position error {r.pos_err_m * 1000:.1f} mm, "
+            f"rotation error {np.rad2deg(r.rot_err_rad):.1f} deg",
+        )
 
-    def solve(self, p_target: np.ndarray, R_target: np.ndarray, q_seed: np.ndarray | None = None,
-              n_random: int = 6, iters: int = 150) -> IKResult:
+    def solve(
+        self,
+        p_target: np.ndarray,
+        R_target: np.ndarray,
+        q_seed: np.ndarray | None = None,
+        n_random: int = 6,
+        iters: int = 150,
+    ) -> IKResult:
         """IK for the grip site; tries seeds until one converges (nearest to q_seed wins)."""
         p_target = np.asarray(p_target, float)
         if p_target.shape != (3,) or not np.all(np.isfinite(p_target)):
             raise ValueError("p_target: must be a finite 3-vector (m, base frame)")
         R_target = np.asarray(R_target, float)
-        if (R_target.shape != (3, 3) or not np.all(np.isfinite(R_target))
-                or not np.allclose(R_target.T @ R_target, np.eye(3), atol=1e-6) or np.linalg.det(R_target) < 0):
+        if (
+            R_target.shape != (3, 3)
+            or not np.all(np.isfinite(R_target))
+            or not np.allclose(R_target.T @ R_target, np.eye(3), atol=1e-6)
+            or np.linalg.det(R_target) < 0
+        ):
             raise ValueError("R_target: must be a 3x3 rotation matrix (base frame)")
         q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
         seeds = [q_ref, np.array(LEFT_READY)]
@@ -131,12 +165,19 @@ class Arm:
         if oks:
             return min(oks, key=lambda r: float(np.linalg.norm(r.q - q_ref)))
         assert best_fail is not None
-        return IKResult(False, best_fail.q, best_fail.pos_err_m, best_fail.rot_err_rad, best_fail.iterations,
-                        f"unreachable: target {np.round(p_target, 3).tolist()} m — best of {len(seeds)} seeds left "
-                        f"{best_fail.pos_err_m * 1000:.1f} mm / {np.rad2deg(best_fail.rot_err_rad):.1f} deg ({best_fail.message})")
+        return IKResult(
+            False,
+            best_fail.q,
+            best_fail.pos_err_m,
+            best_fail.rot_err_rad,
+            best_fail.iterations,
+            f"unreachable: target {np.round(p_target, 3).tolist()} m — best of {len(seeds)} seeds left "
+            f"{best_fail.pos_err_m * 1000:.1f} mm / {np.rad2deg(best_fail.rot_err_rad):.1f} deg ({best_fail.message})",
+        )
 
-    def solve_topdown(self, p_target: np.ndarray, closing_dir_base: np.ndarray,
-                      q_seed: np.ndarray | None = None) -> IKResult:
+    def solve_topdown(
+        self, p_target: np.ndarray, closing_dir_base: np.ndarray, q_seed: np.ndarray | None = None
+    ) -> IKResult:
         """Top-down IK; tries both signs of the (symmetric) closing direction."""
         c = np.asarray(closing_dir_base, float)
         q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
@@ -153,8 +194,13 @@ class Arm:
         return r.q
 
     # ---------------------------------------------------------------- motion
-    def move_joints(self, q_target: np.ndarray, duration_s: float,
-                    monitor: Callable[[], bool | None] | None = None, settle_s: float = 0.15) -> bool:
+    def move_joints(
+        self,
+        q_target: np.ndarray,
+        duration_s: float,
+        monitor: Callable[[], bool | None] | None = None,
+        settle_s: float = 0.15,
+    ) -> bool:
         """Servo the arm along a minimum-jerk joint path to q_target, stepping physics.
 
         ``monitor`` runs after every step; if it returns True the motion stops where the arm is
@@ -181,8 +227,13 @@ class Arm:
             if monitor is not None:
                 monitor()
 
-    def move_cartesian(self, waypoints: list[np.ndarray], R_target: np.ndarray, duration_s: float,
-                       monitor: Callable[[], bool | None] | None = None) -> IKResult:
+    def move_cartesian(
+        self,
+        waypoints: list[np.ndarray],
+        R_target: np.ndarray,
+        duration_s: float,
+        monitor: Callable[[], bool | None] | None = None,
+    ) -> IKResult:
         """Straight-ish line: IK at each waypoint (warm-started), servo through them.
 
         A monitor returning True stops the motion (guarded move); the result is still ok, with

@@ -31,6 +31,7 @@ from fuzzygrasp.simulator.camera import RGBDCamera, backproject, transform
 from fuzzygrasp.simulator.objects import hide_object, place_object
 from fuzzygrasp.simulator.robot import Arm, IKResult
 from fuzzygrasp.simulator.world import (
+    FINGER_FOOTPRINT_M,
     FINGERTIP_BELOW_EEF_M,
     GRIPPER_PREFIX,
     LEFT_HOME,
@@ -38,7 +39,6 @@ from fuzzygrasp.simulator.world import (
     MIN_OPENING_M,
     PLACEMENT_REGION,
     PLATE_LENGTH_M,
-    FINGER_FOOTPRINT_M,
     ROBOT_PREFIX,
     TABLE_TOP_Z,
     World,
@@ -46,7 +46,11 @@ from fuzzygrasp.simulator.world import (
 
 FAILURE_REASONS = ("no_grasp", "ik", "collision", "slip", "missed", "service_error")
 PLANNERS = ("fuzzy", "standard", "k1", "random")
-PLANNER_PARAMS: dict[str, dict[str, str | int]] = {"fuzzy": {}, "standard": {"em_variant": "standard"}, "k1": {"k_max": 1}}
+PLANNER_PARAMS: dict[str, dict[str, str | int]] = {
+    "fuzzy": {},
+    "standard": {"em_variant": "standard"},
+    "k1": {"k_max": 1},
+}
 WORKSPACE_CENTER = np.array([0.68, 0.17, TABLE_TOP_Z])
 
 PREGRASP_HEIGHT_M = 0.12
@@ -133,8 +137,9 @@ def _unit(rng: np.random.Generator) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def perturb_calibration(T_true: np.ndarray, t_m: float, rot_deg: float, rng: np.random.Generator,
-                        pivot: str = "workspace") -> np.ndarray:
+def perturb_calibration(
+    T_true: np.ndarray, t_m: float, rot_deg: float, rng: np.random.Generator, pivot: str = "workspace"
+) -> np.ndarray:
     """T_base_camera_est = E @ T_true, E a rigid error (see module docstring)."""
     R = _rotvec_to_matrix(_unit(rng) * np.deg2rad(rot_deg))
     t = _unit(rng) * t_m
@@ -168,14 +173,18 @@ class GraspTarget:
     touch_down: bool = False  # thin object: descend until a tip touches the table (guarded)
 
 
-def candidate_to_target(c: Candidate, depth: np.ndarray, bg_depth: np.ndarray, K, T_est: np.ndarray) -> GraspTarget | None:
+def candidate_to_target(
+    c: Candidate, depth: np.ndarray, bg_depth: np.ndarray, K, T_est: np.ndarray
+) -> GraspTarget | None:
     H, W = depth.shape
     v, u = np.mgrid[0:H, 0:W]
     a = np.array([np.cos(c.angle_rad), np.sin(c.angle_rad)])
     b = np.array([-a[1], a[0]])
     du = u - c.center_px[0]
     dv = v - c.center_px[1]
-    inside = (np.abs(du * a[0] + dv * a[1]) <= c.width_px / 2) & (np.abs(du * b[0] + dv * b[1]) <= max(c.height_px, 6) / 2)
+    inside = (np.abs(du * a[0] + dv * a[1]) <= c.width_px / 2) & (
+        np.abs(du * b[0] + dv * b[1]) <= max(c.height_px, 6) / 2
+    )
     bgv = inside & (bg_depth > 0)
     if not bgv.any():
         return None
@@ -217,8 +226,9 @@ class _Monitor:
         self.obj_id = m.body(obj_body).id
         self.table_id = m.body("table").id
         self.robot_body = np.array([m.body(b).name.startswith(ROBOT_PREFIX) for b in range(m.nbody)])
-        self.finger_body = np.array(["finger" in m.body(b).name and m.body(b).name.startswith(GRIPPER_PREFIX)
-                                     for b in range(m.nbody)])
+        self.finger_body = np.array(
+            ["finger" in m.body(b).name and m.body(b).name.startswith(GRIPPER_PREFIX) for b in range(m.nbody)]
+        )
         self.active = True
         self.guard_table = False
         self.arm_hit: str | None = None
@@ -291,8 +301,14 @@ def plan_motion(arm: Arm, target: GraspTarget) -> tuple[IKResult, IKResult, IKRe
     return r_pre, r_grasp, r_lift
 
 
-def execute_topdown(world: World, arm: Arm, obj_body: str, target: GraspTarget, hold_s: float = HOLD_S,
-                    motion: tuple[IKResult, IKResult, IKResult] | None = None) -> ExecOutcome:
+def execute_topdown(
+    world: World,
+    arm: Arm,
+    obj_body: str,
+    target: GraspTarget,
+    hold_s: float = HOLD_S,
+    motion: tuple[IKResult, IKResult, IKResult] | None = None,
+) -> ExecOutcome:
     """Pre-grasp, descend, close, lift, hold; classify the outcome (module docstring, 6-7)."""
     m, d = world.model, world.data
     r_pre, r_grasp, r_lift = motion or plan_motion(arm, target)
@@ -365,7 +381,9 @@ def execute_topdown(world: World, arm: Arm, obj_body: str, target: GraspTarget, 
 
 
 # --------------------------------------------------------------------------- planners
-def random_candidates(depth: np.ndarray, bg_depth: np.ndarray, K, rng: np.random.Generator, n: int = 5) -> list[Candidate]:
+def random_candidates(
+    depth: np.ndarray, bg_depth: np.ndarray, K, rng: np.random.Generator, n: int = 5
+) -> list[Candidate]:
     """The random-rectangle baseline: centre on a random object pixel (depth background
     subtraction, > 4 mm above the table), uniform random angle, random opening 2-7 cm."""
     mask = object_mask(depth, bg_depth)
@@ -378,7 +396,11 @@ def random_candidates(depth: np.ndarray, bg_depth: np.ndarray, K, rng: np.random
         z = float(depth[vs[i], us[i]])
         width_m = float(rng.uniform(0.02, 0.07))
         w = width_m * K.fx / z
-        out.append(Candidate((float(us[i]), float(vs[i])), float(rng.uniform(-np.pi / 2, np.pi / 2)), w, w / 2, 0.0, 0, "random"))
+        out.append(
+            Candidate(
+                (float(us[i]), float(vs[i])), float(rng.uniform(-np.pi / 2, np.pi / 2)), w, w / 2, 0.0, 0, "random"
+            )
+        )
     return out
 
 
@@ -386,20 +408,35 @@ def gripper_spec_kwargs() -> dict[str, float]:
     """The gripper as this robot executes a rectangle: each plate's footprint beyond the rectangle's
     short side is half the opening margin plus the finger's footprint (docs/decisions.md, "Simulated
     grasp trial")."""
-    return {"max_opening_m": round(MAX_OPENING_M, 4), "plate_width_m": round(OPENING_MARGIN_M / 2 + FINGER_FOOTPRINT_M, 4),
-            "plate_length_m": PLATE_LENGTH_M}
+    return {
+        "max_opening_m": round(MAX_OPENING_M, 4),
+        "plate_width_m": round(OPENING_MARGIN_M / 2 + FINGER_FOOTPRINT_M, 4),
+        "plate_length_m": PLATE_LENGTH_M,
+    }
 
 
 def _service_candidates(client, rgb, depth, bg_rgb, bg_depth, K, planner: str, deadline_s: float | None):
     from fuzzygrasp.client import GripperSpec
 
     t0 = time.perf_counter()
-    resp = client.plan(rgb, depth, K, background_rgb=bg_rgb, background_depth_m=bg_depth,
-                       gripper=GripperSpec(**gripper_spec_kwargs()), params=dict(PLANNER_PARAMS[planner]),
-                       deadline_s=deadline_s)
+    resp = client.plan(
+        rgb,
+        depth,
+        K,
+        background_rgb=bg_rgb,
+        background_depth_m=bg_depth,
+        gripper=GripperSpec(**gripper_spec_kwargs()),
+        params=dict(PLANNER_PARAMS[planner]),
+        deadline_s=deadline_s,
+    )
     rt = (time.perf_counter() - t0) * 1000
-    cands = [Candidate(tuple(g.rect.center_px), g.rect.angle_rad, g.rect.width_px, g.rect.height_px,
-                       g.quality, g.k, "service") for g in resp.grasps if g.viable]
+    cands = [
+        Candidate(
+            tuple(g.rect.center_px), g.rect.angle_rad, g.rect.width_px, g.rect.height_px, g.quality, g.k, "service"
+        )
+        for g in resp.grasps
+        if g.viable
+    ]
     return cands, resp, rt
 
 
@@ -469,13 +506,15 @@ class TrialRunner:
                 cands = random_candidates(depth, bg_depth, self.camera.intrinsics, rng)
                 rec.plan_ms = (time.perf_counter() - t0) * 1000
             else:
-                cands, resp, rt = _service_candidates(client, rgb, depth, bg_rgb, bg_depth, self.camera.intrinsics,
-                                                      config.planner, config.deadline_s)
+                cands, resp, rt = _service_candidates(
+                    client, rgb, depth, bg_rgb, bg_depth, self.camera.intrinsics, config.planner, config.deadline_s
+                )
                 rec.roundtrip_ms, rec.plan_ms, rec.k = rt, _plan_ms(resp), _k_of(resp)
                 rec.fit_ms, rec.em_iterations = _fit_ms(resp), _em_iters(resp)
                 if config.compare_standard and config.planner == "fuzzy":
-                    _, resp_s, _ = _service_candidates(client, rgb, depth, bg_rgb, bg_depth, self.camera.intrinsics,
-                                                       "standard", config.deadline_s)
+                    _, resp_s, _ = _service_candidates(
+                        client, rgb, depth, bg_rgb, bg_depth, self.camera.intrinsics, "standard", config.deadline_s
+                    )
                     rec.standard_plan_ms, rec.standard_k = _plan_ms(resp_s), _k_of(resp_s)
                     rec.standard_fit_ms, rec.standard_em_iterations = _fit_ms(resp_s), _em_iters(resp_s)
                 if not cands:
@@ -514,6 +553,18 @@ class TrialRunner:
         return rec
 
 
-__all__ = ["TrialConfig", "TrialRecord", "TrialRunner", "Candidate", "GraspTarget", "perturb_calibration",
-           "candidate_to_target", "execute_topdown", "plan_motion", "random_candidates", "FAILURE_REASONS",
-           "PLANNERS", "LEFT_HOME"]
+__all__ = [
+    "TrialConfig",
+    "TrialRecord",
+    "TrialRunner",
+    "Candidate",
+    "GraspTarget",
+    "perturb_calibration",
+    "candidate_to_target",
+    "execute_topdown",
+    "plan_motion",
+    "random_candidates",
+    "FAILURE_REASONS",
+    "PLANNERS",
+    "LEFT_HOME",
+]

@@ -107,7 +107,7 @@ def _baxter_spec() -> mujoco.MjSpec:
     for body in robot.bodies:
         body.gravcomp = 1.0
     for name in LEFT_ARM_JOINTS + RIGHT_ARM_JOINTS:
-        joint = robot.joint(name[len(ROBOT_PREFIX):])
+        joint = robot.joint(name[len(ROBOT_PREFIX) :])
         joint.damping = [ARM_DAMPING, 0.0, 0.0]
         joint.armature = 0.05
     return robot
@@ -125,7 +125,9 @@ def _gripper_spec() -> mujoco.MjSpec:
         act.ctrlrange = [lo - CLOSE_OVERDRIVE_M, hi] if act.target.startswith("l_") else [lo, hi + CLOSE_OVERDRIVE_M]
         act.forcerange = [-GRIP_FORCE_N, GRIP_FORCE_N]
         if abs(act.gainprm[0] - GRIPPER_KP) > 1e-9 or GRIPPER_KP * CLOSE_OVERDRIVE_M <= GRIP_FORCE_N:
-            raise WorldError(f"gripper actuator {act.name}: kp {act.gainprm[0]} x overdrive must exceed the force limit")
+            raise WorldError(
+                f"gripper actuator {act.name}: kp {act.gainprm[0]} x overdrive must exceed the force limit"
+            )
     for body in grip.bodies:
         body.gravcomp = 1.0
     grip.body("l_finger").pos = [0.0, 0.01 - FINGER_SLOT_SHIFT_M, 0.0444]
@@ -229,7 +231,7 @@ def make_world(object_path: Path | str | None = None, pose: tuple[float, float, 
     return compile_world(spec, object_body=name)
 
 
-def finger_footprint_m(world: "World", reach_m: float = 0.02) -> tuple[float, float]:
+def finger_footprint_m(world: World, reach_m: float = 0.02) -> tuple[float, float]:
     """(along, across) the closing line: the extent of one finger's collision geoms that come
     within ``reach_m`` of its tip's lowest point, from the pad's face outward (along) and across,
     with the gripper fully open and pointing down (grip-site frame, any arm pose)."""

@@ -7,8 +7,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
-FOLDERS = {"client": "fuzzygrasp.client", "service": "fuzzygrasp.service", "simulator": "fuzzygrasp.simulator",
-           "deploy": "fuzzygrasp.deploy"}
+FOLDERS = {
+    "client": "fuzzygrasp.client",
+    "service": "fuzzygrasp.service",
+    "simulator": "fuzzygrasp.simulator",
+    "deploy": "fuzzygrasp.deploy",
+}
 
 
 def test_every_package_folder_is_in_the_wheel_and_nothing_else():
@@ -25,7 +29,15 @@ def test_every_package_folder_is_in_the_wheel_and_nothing_else():
 
 def test_every_tool_has_a_console_script():
     scripts = PYPROJECT["project"]["scripts"]
-    want = {"grasp-service", "grasp-plan", "grasp-eval", "grasp-bench", "grasp-transport-bench", "grasp-loadtest",
-            "grasp-sim", "grasp-scale-bench"}
+    want = {
+        "grasp-service",
+        "grasp-plan",
+        "grasp-eval",
+        "grasp-bench",
+        "grasp-transport-bench",
+        "grasp-loadtest",
+        "grasp-sim",
+        "grasp-scale-bench",
+    }
     assert want <= set(scripts)
     assert all(v.startswith("fuzzygrasp.") and v.endswith(":main") for v in scripts.values())

@@ -7,8 +7,21 @@ overlay (the Fig. 6/8 picture).
 """
 
 from .pipeline import plan
-from .types import (Candidate, CameraIntrinsics, FitTrace, Grasp, GraspRectangle, GripperSpec, ObjectTrace,
-                    PlannerError, PlannerInputError, PlannerParams, PlanResult, RGBDFrame, RuleFailure)
+from .types import (
+    CameraIntrinsics,
+    Candidate,
+    FitTrace,
+    Grasp,
+    GraspRectangle,
+    GripperSpec,
+    ObjectTrace,
+    PlannerError,
+    PlannerInputError,
+    PlannerParams,
+    PlanResult,
+    RGBDFrame,
+    RuleFailure,
+)
 
 __all__ = [
     "plan",

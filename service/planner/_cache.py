@@ -9,7 +9,8 @@ Values are treated as read-only by their users.
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import Generic, Hashable, TypeVar
+from collections.abc import Hashable
+from typing import Generic, TypeVar
 
 __all__ = ["BoundedCache"]
 

@@ -114,14 +114,23 @@ def fit_single(points: np.ndarray, reg_px2: float = DEFAULT_REG_PX2, features=No
         sxx, sxy, syy = float(s[0, 0]), float(s[0, 1]), float(s[1, 1])
     else:
         mu = features.centre
-        m3, m4, m5 = (np.add.reduce(features.f[3:6], 1) * (features.scale * features.scale / features.f.shape[1])).tolist()
+        m3, m4, m5 = (
+            np.add.reduce(features.f[3:6], 1) * (features.scale * features.scale / features.f.shape[1])
+        ).tolist()
         sxx, sxy, syy = m3, m4, m5
     a, b, c = sxx + reg_px2, sxy, syy + reg_px2
     det = a * c - b * b
     tr = (c * sxx - 2 * b * sxy + a * syy) / det  # trace(cov^-1 s)
     ll = -_LOG_2PI - 0.5 * math.log(det) - 0.5 * tr
-    return Mixture(np.ones(1), np.array([[float(mu[0]), float(mu[1])]]), np.array([[[a, b], [b, c]]]), 0, True,
-                   float(ll), "closed_form")
+    return Mixture(
+        np.ones(1),
+        np.array([[float(mu[0]), float(mu[1])]]),
+        np.array([[[a, b], [b, c]]]),
+        0,
+        True,
+        float(ll),
+        "closed_form",
+    )
 
 
 def mean_log_likelihood(points: np.ndarray, mixture: Mixture) -> float:
@@ -150,7 +159,7 @@ def fuzzy_memberships(log_wp: np.ndarray, m: float) -> np.ndarray:
     return e / e.sum(axis=0)
 
 
-def _kmeanspp_init(feats: "_Features", k: int, rng: np.random.Generator) -> np.ndarray:
+def _kmeanspp_init(feats: _Features, k: int, rng: np.random.Generator) -> np.ndarray:
     """Seeded k-means++ centres refined by Lloyd steps -> one-hot assignment (K, n).
 
     Squared distances to all centres are one product ``(K, 6) @ (6, n)`` of
@@ -313,7 +322,7 @@ def _fuzzy_m15(e: np.ndarray, s: np.ndarray) -> np.ndarray:
     wts = e * e
     s2 = _add(wts, 0)
     wts *= e
-    wts *= s2 ** -1.5
+    wts *= s2**-1.5
     return wts
 
 
@@ -402,8 +411,15 @@ def _to_pixels(rows: list, reg: float, feats: _Features, it: int, converged: boo
     return Mixture(w, means, covs, it, converged, ll - 2.0 * math.log(s), variant)  # density in px units
 
 
-def fit_em(points: np.ndarray, k: int, rng: np.random.Generator, tol: float = _DEFAULTS.em_tol,
-           max_iters: int = _DEFAULTS.em_max_iters, reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+def fit_em(
+    points: np.ndarray,
+    k: int,
+    rng: np.random.Generator,
+    tol: float = _DEFAULTS.em_tol,
+    max_iters: int = _DEFAULTS.em_max_iters,
+    reg_px2: float = DEFAULT_REG_PX2,
+    features=None,
+) -> Mixture:
     """Standard EM (Eq. 9-12) from a seeded k-means++ init.
 
     Parameters
@@ -424,9 +440,16 @@ def fit_em(points: np.ndarray, k: int, rng: np.random.Generator, tol: float = _D
     return _fit_em(points, k, rng, tol, max_iters, reg_px2, _STANDARD, features)
 
 
-def fit_fuzzy_em(points: np.ndarray, k: int, rng: np.random.Generator, m: float = _DEFAULTS.fuzziness,
-                 tol: float = _DEFAULTS.em_tol, max_iters: int = _DEFAULTS.em_max_iters,
-                 reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+def fit_fuzzy_em(
+    points: np.ndarray,
+    k: int,
+    rng: np.random.Generator,
+    m: float = _DEFAULTS.fuzziness,
+    tol: float = _DEFAULTS.em_tol,
+    max_iters: int = _DEFAULTS.em_max_iters,
+    reg_px2: float = DEFAULT_REG_PX2,
+    features=None,
+) -> Mixture:
     """Fuzzy EM (Eq. 13-18), same init and stop test as :func:`fit_em`.
 
     Parameters
@@ -441,9 +464,17 @@ def fit_fuzzy_em(points: np.ndarray, k: int, rng: np.random.Generator, m: float 
     return _fit_em(points, k, rng, tol, max_iters, reg_px2, _fuzzy_strategy(float(m)), features)
 
 
-def fit_mixture(points: np.ndarray, k: int, rng: np.random.Generator, variant: str = _DEFAULTS.em_variant,
-                m: float = _DEFAULTS.fuzziness, tol: float = _DEFAULTS.em_tol, max_iters: int = _DEFAULTS.em_max_iters,
-                reg_px2: float = DEFAULT_REG_PX2, features=None) -> Mixture:
+def fit_mixture(
+    points: np.ndarray,
+    k: int,
+    rng: np.random.Generator,
+    variant: str = _DEFAULTS.em_variant,
+    m: float = _DEFAULTS.fuzziness,
+    tol: float = _DEFAULTS.em_tol,
+    max_iters: int = _DEFAULTS.em_max_iters,
+    reg_px2: float = DEFAULT_REG_PX2,
+    features=None,
+) -> Mixture:
     """The paper's fit: K = 1 closed form (:func:`fit_single`), K >= 2 fuzzy or standard EM.
 
     Parameters

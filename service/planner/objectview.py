@@ -22,7 +22,9 @@ _KONE = np.ones(2 * NORMAL_RADIUS_PX + 1, np.float32)
 _GRIDS: BoundedCache[tuple[int, int], tuple[np.ndarray, np.ndarray]] = BoundedCache(256)
 _GRIDS2: BoundedCache[tuple[int, int], np.ndarray] = BoundedCache(256)
 _PLATE_GRIDS: BoundedCache[tuple[int, int], np.ndarray] = BoundedCache(256)
-_WDY, _WDX = (a.reshape(-1) for a in np.mgrid[-NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1, -NORMAL_RADIUS_PX:NORMAL_RADIUS_PX + 1])
+_WDY, _WDX = (
+    a.reshape(-1) for a in np.mgrid[-NORMAL_RADIUS_PX : NORMAL_RADIUS_PX + 1, -NORMAL_RADIUS_PX : NORMAL_RADIUS_PX + 1]
+)
 _DIRECT_MAX = 256  # up to this many pixels, windows are summed directly (one rectangle's contacts)
 _WXY = np.stack([_WDX, _WDY], axis=1).astype(np.float64)  # window offsets (dx, dy) as the weights of gx, gy
 
@@ -65,8 +67,14 @@ def unit_grid2(ns: int, nt: int) -> np.ndarray:
 class ObjectView:
     """One object of one frame, ready for fast look-ups (see module doc)."""
 
-    def __init__(self, mask: np.ndarray, depth_m: np.ndarray, collide_mask: np.ndarray | None = None,
-                 flat: np.ndarray | None = None, box: tuple[int, int, int, int] | None = None):
+    def __init__(
+        self,
+        mask: np.ndarray,
+        depth_m: np.ndarray,
+        collide_mask: np.ndarray | None = None,
+        flat: np.ndarray | None = None,
+        box: tuple[int, int, int, int] | None = None,
+    ):
         """``flat``: the mask's sorted row-major pixel indices when the caller has them (else computed);
         ``box``: (y0, y1, x0, x1), half-open, a box holding every mask pixel: ``flat`` is then found in it."""
         self.mask = mask
@@ -133,8 +141,9 @@ class ObjectView:
         np.minimum(uv, self._wh_max64, out=uv)
         return np.dot(uv, self._flat_w).astype(np.intp)
 
-    def plates_index(self, center, c: float, s: float, half_width: float, thickness: float, length: float,
-                     ns: int, nt: int) -> np.ndarray:
+    def plates_index(
+        self, center, c: float, s: float, half_width: float, thickness: float, length: float, ns: int, nt: int
+    ) -> np.ndarray:
         """:meth:`grid_index` of both plates' footprints at once, shape (2, ns * nt): the -opening plate, then +.
 
         Plate ``sgn``: s over ``sgn * (half_width .. half_width + thickness)``,
@@ -207,7 +216,10 @@ class ObjectView:
         u = self.flat % self.w
         r = NORMAL_RADIUS_PX + 1
         x0, x1 = max(int(u.min()) - r, 0), min(int(u.max()) + r + 1, self.w)
-        y0, y1 = max(int(self.flat[0]) // self.w - r, 0), min(int(self.flat[-1]) // self.w + r + 1, self.h)  # flat is sorted
+        y0, y1 = (
+            max(int(self.flat[0]) // self.w - r, 0),
+            min(int(self.flat[-1]) // self.w + r + 1, self.h),
+        )  # flat is sorted
         crop = self.mask_u8[y0:y1, x0:x1]  # 0/1; the filters output float32
         gx = cv2.sepFilter2D(crop, cv2.CV_32F, _KX, _KONE, borderType=cv2.BORDER_REPLICATE)
         gy = cv2.sepFilter2D(crop, cv2.CV_32F, _KONE, _KX, borderType=cv2.BORDER_REPLICATE)

@@ -39,8 +39,13 @@ def draw_overlay(frame: RGBDFrame, result: PlanResult, params: PlannerParams = P
             fit = ob.fits[-1]
             for mu, cov in zip(fit.means_px, fit.covariances_px2):
                 lmax, lmin, ang = eig2(cov)
-                axes = (int(round(params.width_factor * math.sqrt(lmax))), int(round(params.width_factor * math.sqrt(lmin))))
-                cv2.ellipse(img, (int(round(mu[0])), int(round(mu[1]))), axes, math.degrees(ang), 0, 360, _CYAN, 1, cv2.LINE_AA)
+                axes = (
+                    int(round(params.width_factor * math.sqrt(lmax))),
+                    int(round(params.width_factor * math.sqrt(lmin))),
+                )
+                cv2.ellipse(
+                    img, (int(round(mu[0])), int(round(mu[1]))), axes, math.degrees(ang), 0, 360, _CYAN, 1, cv2.LINE_AA
+                )
     best = {}
     for g in result.grasps:
         if g.viable and g.object_id not in best:
@@ -52,15 +57,35 @@ def draw_overlay(frame: RGBDFrame, result: PlanResult, params: PlannerParams = P
         cv2.polylines(img, [_pts(c.rect.corners_px())], True, _RED if c.failures else _WHITE, 1, cv2.LINE_AA)
         cu, cv_ = c.rect.center_px
         qtxt = "-" if c.quality != c.quality else f"{c.quality:.2f}"
-        cv2.putText(img, f"K{c.k} {qtxt}", (int(cu) + 4, int(cv_) - 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
-                    _RED if c.failures else _WHITE, 1, cv2.LINE_AA)
+        cv2.putText(
+            img,
+            f"K{c.k} {qtxt}",
+            (int(cu) + 4, int(cv_) - 4),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.35,
+            _RED if c.failures else _WHITE,
+            1,
+            cv2.LINE_AA,
+        )
     for c in best.values():
         p = c.rect.corners_px()  # p0->p1 along the opening, p1->p2 along the plates
         for a, b, col in ((0, 1, _GREEN), (2, 3, _GREEN), (1, 2, _YELLOW), (3, 0, _YELLOW)):
-            cv2.line(img, tuple(int(x) for x in np.rint(p[a])), tuple(int(x) for x in np.rint(p[b])), col, 2, cv2.LINE_AA)
+            cv2.line(
+                img, tuple(int(x) for x in np.rint(p[a])), tuple(int(x) for x in np.rint(p[b])), col, 2, cv2.LINE_AA
+            )
         cu, cv_ = c.rect.center_px
-        cv2.putText(img, f"S={c.quality:.2f} K={c.k}", (int(cu) + 6, int(cv_) + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                    _YELLOW, 1, cv2.LINE_AA)
+        cv2.putText(
+            img,
+            f"S={c.quality:.2f} K={c.k}",
+            (int(cu) + 6, int(cv_) + 14),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.45,
+            _YELLOW,
+            1,
+            cv2.LINE_AA,
+        )
     if result.message:
-        cv2.putText(img, result.message[:90], (6, img.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.4, _WHITE, 1, cv2.LINE_AA)
+        cv2.putText(
+            img, result.message[:90], (6, img.shape[0] - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.4, _WHITE, 1, cv2.LINE_AA
+        )
     return img

@@ -24,8 +24,19 @@ from . import quality as _q
 from . import rectangles as _rect
 from . import segment as _seg
 from .objectview import ObjectView
-from .types import (Candidate, CameraIntrinsics, FitTrace, Grasp, GripperSpec, ObjectTrace,
-                    PlannerInputError, PlannerParams, PlanResult, RGBDFrame, RuleFailure)
+from .types import (
+    CameraIntrinsics,
+    Candidate,
+    FitTrace,
+    Grasp,
+    GripperSpec,
+    ObjectTrace,
+    PlannerInputError,
+    PlannerParams,
+    PlanResult,
+    RGBDFrame,
+    RuleFailure,
+)
 
 __all__ = ["plan"]
 
@@ -33,8 +44,12 @@ _HEIGHT_SCREEN_STEP = 8
 
 
 def _validate(frame, intrinsics, gripper, params, background) -> None:
-    for name, obj, typ in (("frame", frame, RGBDFrame), ("intrinsics", intrinsics, CameraIntrinsics),
-                           ("gripper", gripper, GripperSpec), ("params", params, PlannerParams)):
+    for name, obj, typ in (
+        ("frame", frame, RGBDFrame),
+        ("intrinsics", intrinsics, CameraIntrinsics),
+        ("gripper", gripper, GripperSpec),
+        ("params", params, PlannerParams),
+    ):
         if not isinstance(obj, typ):
             raise PlannerInputError(name, f"must be a {typ.__name__}, got {type(obj).__name__}")
     frame.check_matches(intrinsics)
@@ -42,23 +57,36 @@ def _validate(frame, intrinsics, gripper, params, background) -> None:
         if not isinstance(background, RGBDFrame):
             raise PlannerInputError("background", f"must be an RGBDFrame, got {type(background).__name__}")
         if background.rgb.shape != frame.rgb.shape:
-            raise PlannerInputError("background", f"is {background.width}×{background.height} but the frame is {frame.width}×{frame.height}")
+            raise PlannerInputError(
+                "background", f"is {background.width}×{background.height} but the frame is {frame.width}×{frame.height}"
+            )
     d = frame.depth_m
     # fast paths first (same outcome): the contiguous middle row, then an 8x8 grid, then every pixel
     if not np.any(d[d.shape[0] // 2] > 0) and not np.any(d[::8, ::8] > 0):  # NaN compares False
         if not np.any(d > 0):
-            raise PlannerInputError("depth_m", "has no valid pixel (all 0, negative or NaN); check the depth file and --depth-scale")
+            raise PlannerInputError(
+                "depth_m", "has no valid pixel (all 0, negative or NaN); check the depth file and --depth-scale"
+            )
 
 
-def _score_fallback(candidates: list, obj_id: int, ref_depths: dict, view: ObjectView, intrinsics: CameraIntrinsics,
-                    rng_q: np.random.Generator, params: PlannerParams, up) -> None:
+def _score_fallback(
+    candidates: list,
+    obj_id: int,
+    ref_depths: dict,
+    view: ObjectView,
+    intrinsics: CameraIntrinsics,
+    rng_q: np.random.Generator,
+    params: PlannerParams,
+    up,
+) -> None:
     """No proper K for ``obj_id``: give S(R) to its candidates that a geometric rule left unscored (in place).
 
     Its grasps are then all non-viable and ranked by S(R); one batched call
     after the K loop, so the draws of the scores the loop made are unchanged.
     """
-    todo = [j for j, c in enumerate(candidates)
-            if c.object_id == obj_id and c.quality != c.quality and id(c) in ref_depths]
+    todo = [
+        j for j, c in enumerate(candidates) if c.object_id == obj_id and c.quality != c.quality and id(c) in ref_depths
+    ]
     if not todo:
         return
     rects = [candidates[j].rect for j in todo]
@@ -69,8 +97,14 @@ def _score_fallback(candidates: list, obj_id: int, ref_depths: dict, view: Objec
         s = float(s)
         fails = c.failures
         if not s > params.quality_threshold:
-            fails = fails + (RuleFailure("quality", s, params.quality_threshold,
-                                         f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}"),)
+            fails = fails + (
+                RuleFailure(
+                    "quality",
+                    s,
+                    params.quality_threshold,
+                    f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}",
+                ),
+            )
         del ref_depths[id(c)]
         c = dataclasses.replace(c, quality=s, failures=fails)
         ref_depths[id(c)] = d_at
@@ -81,9 +115,14 @@ def _touches_border(m: np.ndarray) -> bool:
     return bool(m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any())
 
 
-def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = GripperSpec(),
-         params: PlannerParams = PlannerParams(), background: RGBDFrame | None = None,
-         mask: np.ndarray | None = None) -> PlanResult:
+def plan(
+    frame: RGBDFrame,
+    intrinsics: CameraIntrinsics,
+    gripper: GripperSpec = GripperSpec(),
+    params: PlannerParams = PlannerParams(),
+    background: RGBDFrame | None = None,
+    mask: np.ndarray | None = None,
+) -> PlanResult:
     """Plan grasps for every object of one RGB-D frame.
 
     Parameters
@@ -146,31 +185,37 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         t0 = time.perf_counter()
         rng = np.random.default_rng([params.seed, obj_id])
         rng_q = np.random.default_rng([params.seed, obj_id, 1])  # S(R) draws: their own stream (module doc)
-        top = _seg.reachable_top(m, hgt, gripper.finger_depth_m, params.min_object_px, collide_mask) \
-            if hgt is not None else None
+        top = (
+            _seg.reachable_top(m, hgt, gripper.finger_depth_m, params.min_object_px, collide_mask)
+            if hgt is not None
+            else None
+        )
         box = boxes[obj_id - 1] if boxes is not None else None
         view = ObjectView(m, depth, collide_mask, box=box) if top is None else ObjectView(top[0], depth, top[1])
         if hgt is None and sup is not None:
             hs = sup.heights(depth, view.flat[::_HEIGHT_SCREEN_STEP])  # screening: every 8th pixel (docs/decisions.md)
             if hs.size and float(np.fmax.reduce(hs)) - float(np.fmin.reduce(hs)) > gripper.finger_depth_m:
                 if collide_mask is m:  # one object: its own pixels suffice
-                    top = _seg.reachable_top_pixels(m.shape, view.flat, sup.heights(depth, view.flat),
-                                                          gripper.finger_depth_m, params.min_object_px)
+                    top = _seg.reachable_top_pixels(
+                        m.shape, view.flat, sup.heights(depth, view.flat), gripper.finger_depth_m, params.min_object_px
+                    )
                     if top is not None:
                         view = ObjectView(top[0], depth, None, flat=top[1])
                 else:  # neighbours' heights matter too: the whole frame, once per plan
                     if sup_h is None:
                         sup_h = sup.heights(depth)
-                    top = _seg.reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px,
-                                                   collide_mask)
+                    top = _seg.reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px, collide_mask)
                     if top is not None:
                         view = ObjectView(top[0], depth, top[1])
         views.append(view)
         pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
         feats = _mx.prepare(pts)
         tm["fit"] += time.perf_counter() - t0
-        border = _touches_border(m) if box is None else (box[0] == 0 or box[2] == 0 or box[1] == m.shape[0]
-                                                         or box[3] == m.shape[1])
+        border = (
+            _touches_border(m)
+            if box is None
+            else (box[0] == 0 or box[2] == 0 or box[1] == m.shape[0] or box[3] == m.shape[1])
+        )
         if border:
             notes.append(f"object {obj_id} touches the image border; its shape is incomplete")
         fits: list[FitTrace] = []
@@ -181,12 +226,15 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
                 notes.append(f"object {obj_id}: too few points ({pts.shape[0]}) for K={k}")
                 break
             t0 = time.perf_counter()
-            mix = _mx.fit_mixture(pts, k, rng, params.em_variant, params.fuzziness, params.em_tol, params.em_max_iters,
-                                  features=feats)
+            mix = _mx.fit_mixture(
+                pts, k, rng, params.em_variant, params.fuzziness, params.em_tol, params.em_max_iters, features=feats
+            )
             t1 = time.perf_counter()
             tm["fit"] += t1 - t0
             em_iters[obj_id][k] = mix.iterations
-            fits.append(FitTrace(k, mix.weights, mix.means_px, mix.covariances_px2, mix.variant, mix.iterations, mix.converged))
+            fits.append(
+                FitTrace(k, mix.weights, mix.means_px, mix.covariances_px2, mix.variant, mix.iterations, mix.converged)
+            )
             t0 = time.perf_counter()
             rects, d_ats, widths, fails_k = [], [], [], []
             for i in range(k):
@@ -203,15 +251,37 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
             tm["rectangles"] += t1 - t0
             # S(R) only where it can matter (params.score_all_candidates); one batched call per K, same draws
             need = [i for i in range(k) if d_ats[i] is not None and (not fails_k[i] or params.score_all_candidates)]
-            scores = dict(zip(need, _q.quality_batch([rects[i] for i in need], view, intrinsics, rng_q, params.n_pairs,
-                                                     [d_ats[i] for i in need], up))) if need else {}
+            scores = (
+                dict(
+                    zip(
+                        need,
+                        _q.quality_batch(
+                            [rects[i] for i in need],
+                            view,
+                            intrinsics,
+                            rng_q,
+                            params.n_pairs,
+                            [d_ats[i] for i in need],
+                            up,
+                        ),
+                    )
+                )
+                if need
+                else {}
+            )
             any_proper = False
             for i in range(k):
                 fails = fails_k[i]
                 s = 0.0 if d_ats[i] is None else scores.get(i, float("nan"))
                 if not s > params.quality_threshold and not (s != s):
-                    fails.append(RuleFailure("quality", s, params.quality_threshold,
-                                             f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}"))
+                    fails.append(
+                        RuleFailure(
+                            "quality",
+                            s,
+                            params.quality_threshold,
+                            f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}",
+                        )
+                    )
                 c = Candidate(rects[i], s, k, i, obj_id, widths[i], tuple(fails))
                 if d_ats[i] is not None:
                     ref_depths[id(c)] = d_ats[i]
@@ -250,5 +320,15 @@ def plan(frame: RGBDFrame, intrinsics: CameraIntrinsics, gripper: GripperSpec = 
         message = "no viable grasp: " + "; ".join(notes)
     else:
         message = "; ".join(notes)
-    return PlanResult(tuple(grasps), tuple(candidates), k_chosen, em_iters, timings, len(masks), message,
-                      masks, tuple(traces), seg.method)
+    return PlanResult(
+        tuple(grasps),
+        tuple(candidates),
+        k_chosen,
+        em_iters,
+        timings,
+        len(masks),
+        message,
+        masks,
+        tuple(traces),
+        seg.method,
+    )

@@ -20,8 +20,16 @@ from .objectview import ObjectView
 from .rectangles import fast_median, metric_width
 from .types import CameraIntrinsics, GraspRectangle, GripperSpec
 
-__all__ = ["SURFACE_TOLERANCE_M", "back_project", "project", "surface_normal", "support_depth",
-           "rotation_to_quaternion", "quaternion_to_rotation", "grasp_pose"]
+__all__ = [
+    "SURFACE_TOLERANCE_M",
+    "back_project",
+    "project",
+    "surface_normal",
+    "support_depth",
+    "rotation_to_quaternion",
+    "quaternion_to_rotation",
+    "grasp_pose",
+]
 
 SURFACE_TOLERANCE_M = 0.01
 
@@ -38,8 +46,9 @@ def project(p, intr: CameraIntrinsics) -> np.ndarray:
     return np.stack([intr.fx * p[..., 0] / p[..., 2] + intr.cx, intr.fy * p[..., 1] / p[..., 2] + intr.cy], axis=-1)
 
 
-def surface_normal(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics,
-                   ref_depth_m: float) -> np.ndarray | None:
+def surface_normal(
+    rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics, ref_depth_m: float
+) -> np.ndarray | None:
     """Unit normal (towards the camera) of the object's top under the rectangle, or None.
 
     Least-squares plane ``z = a x + b y + c`` through the back-projected
@@ -47,8 +56,9 @@ def surface_normal(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsic
     function of x, y there); normal ``(a, b, -1)`` normalised.
     """
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
-    fi = view.grid_index(rect.center_px, c, s, (-rect.width_px / 2, rect.width_px / 2),
-                         (-rect.height_px / 2, rect.height_px / 2), 11, 11)
+    fi = view.grid_index(
+        rect.center_px, c, s, (-rect.width_px / 2, rect.width_px / 2), (-rect.height_px / 2, rect.height_px / 2), 11, 11
+    )
     d = view.depth_flat[fi]
     sel = view.mask_flat[fi] & (np.abs(d - ref_depth_m) <= SURFACE_TOLERANCE_M)
     n = int(np.count_nonzero(sel))
@@ -71,8 +81,7 @@ def surface_normal(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsic
     return np.array([a * k, b * k, -k])
 
 
-def support_depth(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics,
-                  support_plane=None) -> float | None:
+def support_depth(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics, support_plane=None) -> float | None:
     """z-depth of the support under the rectangle's centre ray (plane if given, else surrounding pixels)."""
     u, v = rect.center_px
     if support_plane is not None:
@@ -84,7 +93,9 @@ def support_depth(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics
             if t > 0:
                 return float(t)
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
-    fi = view.grid_index(rect.center_px, c, s, (-rect.width_px, rect.width_px), (-rect.height_px, rect.height_px), 13, 13)
+    fi = view.grid_index(
+        rect.center_px, c, s, (-rect.width_px, rect.width_px), (-rect.height_px, rect.height_px), 13, 13
+    )
     free = ~view.collide_flat[fi]
     if view.collide is not view.mask:  # the pipeline's collide mask contains the object; another caller's may not
         free &= ~view.mask_flat[fi]
@@ -120,15 +131,23 @@ def rotation_to_quaternion(R) -> tuple[float, float, float, float]:
 def quaternion_to_rotation(q) -> np.ndarray:
     """Unit quaternion (x, y, z, w) -> 3x3 rotation matrix."""
     x, y, z, w = (float(c) for c in q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
-def grasp_pose(rect: GraspRectangle, ref_depth_m: float, view: ObjectView, intr: CameraIntrinsics,
-               gripper: GripperSpec, support_plane=None):
+def grasp_pose(
+    rect: GraspRectangle,
+    ref_depth_m: float,
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    gripper: GripperSpec,
+    support_plane=None,
+):
     """Rectangle -> 7-D grasp in the camera optical frame (module doc).
 
     Parameters

@@ -19,18 +19,28 @@ import math
 import numpy as np
 
 from ._cache import BoundedCache
-
 from .objectview import NORMAL_RADIUS_PX, ObjectView
 from .types import CameraIntrinsics, GraspRectangle
 
-__all__ = ["ANGLE_JITTER_RAD", "SHIFT_FRACTION", "NORMAL_RADIUS_PX", "DEPTH_TOLERANCE_M",
-           "antipodal_score", "find_contacts", "find_contacts_batch", "quality", "quality_batch", "QualityDetail"]
+__all__ = [
+    "ANGLE_JITTER_RAD",
+    "SHIFT_FRACTION",
+    "NORMAL_RADIUS_PX",
+    "DEPTH_TOLERANCE_M",
+    "antipodal_score",
+    "find_contacts",
+    "find_contacts_batch",
+    "quality",
+    "quality_batch",
+    "QualityDetail",
+]
 
 ANGLE_JITTER_RAD = math.radians(5.0)
 SHIFT_FRACTION = 0.05
 DEPTH_TOLERANCE_M = 0.01
 _REMAP_MAX_ROWS = 32767  # cv2.remap's limit on a map's rows (SHRT_MAX)
 MAX_STEPS = 32  # samples per half-line: 1 px steps up to a 64 px wide rectangle, coarser beyond (the 7x7 normal window spans the step)
+
 
 def antipodal_score(p1: np.ndarray, p2: np.ndarray, n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
     """Eq. 23 for arrays of pairs (..., 3): ``max(0, -n1.d) * max(0, n2.d)``, d = unit(p2 - p1), n outward unit normals."""
@@ -90,8 +100,14 @@ def _steps_matrix(widths: list[float]) -> np.ndarray:
     return out
 
 
-def find_contacts(rect: GraspRectangle, view: ObjectView, rng: np.random.Generator, n_pairs: int,
-                  angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION):
+def find_contacts(
+    rect: GraspRectangle,
+    view: ObjectView,
+    rng: np.random.Generator,
+    n_pairs: int,
+    angle_jitter_rad: float = ANGLE_JITTER_RAD,
+    shift_fraction: float = SHIFT_FRACTION,
+):
     """Where the plates first meet the object along ``n_pairs`` jittered lines.
 
     Returns (c1, c2, ok): integer pixel (u, v) arrays (n, 2) of the S1-side and
@@ -102,8 +118,14 @@ def find_contacts(rect: GraspRectangle, view: ObjectView, rng: np.random.Generat
     return c1[0], c2[0], ok[0]
 
 
-def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pairs: int,
-                        angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION):
+def find_contacts_batch(
+    rects,
+    view: ObjectView,
+    rng: np.random.Generator,
+    n_pairs: int,
+    angle_jitter_rad: float = ANGLE_JITTER_RAD,
+    shift_fraction: float = SHIFT_FRACTION,
+):
     """:func:`find_contacts` for several rectangles of one object at once: (c1, c2, ok) of shapes (R, n, 2), (R, n).
 
     The random draws are those of calling :func:`find_contacts` on each
@@ -140,10 +162,18 @@ def find_contacts_batch(rects, view: ObjectView, rng: np.random.Generator, n_pai
     if uv.shape[0] < _REMAP_MAX_ROWS:
         m = cv2.remap(view.mask_u8, uv, None, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE).view(np.bool_)
     else:  # cv2.remap takes maps of fewer than 2^15 rows: look the lines up in blocks (same pixels)
-        m = np.concatenate([
-            cv2.remap(view.mask_u8, uv[i:i + _REMAP_MAX_ROWS - 1], None, cv2.INTER_NEAREST,
-                      borderMode=cv2.BORDER_REPLICATE).view(np.bool_)
-            for i in range(0, uv.shape[0], _REMAP_MAX_ROWS - 1)])
+        m = np.concatenate(
+            [
+                cv2.remap(
+                    view.mask_u8,
+                    uv[i : i + _REMAP_MAX_ROWS - 1],
+                    None,
+                    cv2.INTER_NEAREST,
+                    borderMode=cv2.BORDER_REPLICATE,
+                ).view(np.bool_)
+                for i in range(0, uv.shape[0], _REMAP_MAX_ROWS - 1)
+            ]
+        )
     first = m.argmax(axis=1)  # the first object sample, or 0 when there is none
     hit = first > 0  # found, and not already on the object at the plate's first sample
     c = np.rint(uv[np.arange(m.shape[0]), first])  # the pixel remap read: rounded half to even, clipped into the image
@@ -163,10 +193,18 @@ class QualityDetail:
         self.c1, self.c2, self.ok, self.scores = c1, c2, ok, scores
 
 
-def quality(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics, rng: np.random.Generator,
-            n_pairs: int, ref_depth_m: float, up: np.ndarray | None = None,
-            angle_jitter_rad: float = ANGLE_JITTER_RAD, shift_fraction: float = SHIFT_FRACTION,
-            detail: bool = False):
+def quality(
+    rect: GraspRectangle,
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    rng: np.random.Generator,
+    n_pairs: int,
+    ref_depth_m: float,
+    up: np.ndarray | None = None,
+    angle_jitter_rad: float = ANGLE_JITTER_RAD,
+    shift_fraction: float = SHIFT_FRACTION,
+    detail: bool = False,
+):
     """S(R) of Eq. 24 in the outline-contact reading (module doc).
 
     Parameters
@@ -202,9 +240,18 @@ def quality(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics, rng:
     return out[0]
 
 
-def quality_batch(rects, view: ObjectView, intr: CameraIntrinsics, rng: np.random.Generator, n_pairs: int,
-                  ref_depths_m, up: np.ndarray | None = None, angle_jitter_rad: float = ANGLE_JITTER_RAD,
-                  shift_fraction: float = SHIFT_FRACTION, detail: bool = False):
+def quality_batch(
+    rects,
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    rng: np.random.Generator,
+    n_pairs: int,
+    ref_depths_m,
+    up: np.ndarray | None = None,
+    angle_jitter_rad: float = ANGLE_JITTER_RAD,
+    shift_fraction: float = SHIFT_FRACTION,
+    detail: bool = False,
+):
     """S(R) of several rectangles of one object: a list of floats (and a batched QualityDetail when ``detail``).
 
     Equal to calling :func:`quality` on each rectangle in turn with the same
@@ -222,8 +269,9 @@ def quality_batch(rects, view: ObjectView, intr: CameraIntrinsics, rng: np.rando
         if up is None:
             sc = _scores_camera(cc, gx, gy, view, intr, np.asarray(ref_depths_m, np.float64)[idx // n], k)
         else:
-            sc = _scores_plane(cc, gx, gy, rects, intr, np.asarray(ref_depths_m, np.float64), idx // n, k,
-                               np.asarray(up, np.float64))
+            sc = _scores_plane(
+                cc, gx, gy, rects, intr, np.asarray(ref_depths_m, np.float64), idx // n, k, np.asarray(up, np.float64)
+            )
         scores.reshape(-1)[idx] = sc
     S = scores.mean(axis=1).tolist()
     if detail:
@@ -291,7 +339,9 @@ def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k,
     bx, by, bz = uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax
     ifx, ify = 1.0 / intr.fx, 1.0 / intr.fy
     ox_, oy_ = -intr.cx * ifx, -intr.cy * ify
-    A = np.array([[ex * ifx, ey * ify, ex * ox_ + ey * oy_ + ez] for ex, ey, ez in ((ax, ay, az), (bx, by, bz), (ux, uy, uz))])
+    A = np.array(
+        [[ex * ifx, ey * ify, ex * ox_ + ey * oy_ + ez] for ex, ey, ez in ((ax, ay, az), (bx, by, bz), (ux, uy, uz))]
+    )
     pqw = np.dot(A[:, :2], cc.T.astype(np.float64))  # (3, 2k)
     pqw += A[:, 2:]
     p, q, w = pqw

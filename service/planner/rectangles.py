@@ -49,7 +49,9 @@ def rectangle_from_gaussian(mean_px, cov_px2: np.ndarray, params: PlannerParams)
     """Eq. 21-22: the rectangle of one Gaussian component."""
     _, lmin, major = eig2(cov_px2)
     width = params.width_factor * 2.0 * math.sqrt(max(lmin, 1e-6))
-    return GraspRectangle((float(mean_px[0]), float(mean_px[1])), major + math.pi / 2, width, width * params.height_ratio)
+    return GraspRectangle(
+        (float(mean_px[0]), float(mean_px[1])), major + math.pi / 2, width, width * params.height_ratio
+    )
 
 
 def rect_grid(center, opening_dir, plate_dir, s_range, t_range, ns: int, nt: int) -> tuple[np.ndarray, np.ndarray]:
@@ -64,8 +66,15 @@ def object_depth_at(rect: GraspRectangle, view: ObjectView) -> float | None:
     """Median valid depth (m) of the object pixels under the rectangle, or None."""
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
     for n in (9, 27):
-        fi = view.grid_index(rect.center_px, c, s, (-rect.width_px / 2, rect.width_px / 2),
-                             (-rect.height_px / 2, rect.height_px / 2), n, n)
+        fi = view.grid_index(
+            rect.center_px,
+            c,
+            s,
+            (-rect.width_px / 2, rect.width_px / 2),
+            (-rect.height_px / 2, rect.height_px / 2),
+            n,
+            n,
+        )
         d = view.depth_flat[fi[view.mask_flat[fi]]]
         d = d[d > 0]  # NaN compares False
         if d.size:
@@ -97,8 +106,16 @@ def plate_footprints(rect: GraspRectangle, thickness_px: float, length_px: float
     out = []
     for sgn in (-1.0, 1.0):
         s0, s1 = sgn * rect.width_px / 2, sgn * (rect.width_px / 2 + thickness_px)
-        out.append(np.array([c + s0 * o - length_px / 2 * p, c + s1 * o - length_px / 2 * p,
-                             c + s1 * o + length_px / 2 * p, c + s0 * o + length_px / 2 * p]))
+        out.append(
+            np.array(
+                [
+                    c + s0 * o - length_px / 2 * p,
+                    c + s1 * o - length_px / 2 * p,
+                    c + s1 * o + length_px / 2 * p,
+                    c + s0 * o + length_px / 2 * p,
+                ]
+            )
+        )
     return out
 
 
@@ -137,8 +154,9 @@ def object_extent_px(rect: GraspRectangle, view: ObjectView, length_px: float, r
     return float(idx[ends[r]] - idx[starts[r]] + 1)
 
 
-def fit_gripper(rect: GraspRectangle, depth_m: float, view: ObjectView, intr: CameraIntrinsics,
-                gripper: GripperSpec) -> GraspRectangle:
+def fit_gripper(
+    rect: GraspRectangle, depth_m: float, view: ObjectView, intr: CameraIntrinsics, gripper: GripperSpec
+) -> GraspRectangle:
     """The rectangle as the gripper occupies it: the plates' real length, and the opening with clearance.
 
     ``height_px`` becomes ``max(Eq. 22, gripper.plate_length_m at depth_m)``. With
@@ -182,8 +200,9 @@ def fit_gripper(rect: GraspRectangle, depth_m: float, view: ObjectView, intr: Ca
     return GraspRectangle(rect.center_px, rect.angle_rad, w, h)
 
 
-def check_geometry(rect: GraspRectangle, depth_at: float | None, view: ObjectView, intr: CameraIntrinsics,
-                   gripper: GripperSpec) -> tuple[float, float, list[RuleFailure]]:
+def check_geometry(
+    rect: GraspRectangle, depth_at: float | None, view: ObjectView, intr: CameraIntrinsics, gripper: GripperSpec
+) -> tuple[float, float, list[RuleFailure]]:
     """Rules 1-2 of Sect. 4.3 (width, plate collision) and the depth precondition.
 
     Returns (width_m, collision_fraction, failures). ``width_m`` is NaN when
@@ -195,14 +214,23 @@ def check_geometry(rect: GraspRectangle, depth_at: float | None, view: ObjectVie
         return float("nan"), float("nan"), failures
     width_m = metric_width(rect, depth_at, intr)
     if width_m > gripper.max_opening_m:
-        failures.append(RuleFailure("width", width_m, gripper.max_opening_m,
-                                    f"opening {width_m * 1000:.1f} mm exceeds the gripper's {gripper.max_opening_m * 1000:.1f} mm"))
+        failures.append(
+            RuleFailure(
+                "width",
+                width_m,
+                gripper.max_opening_m,
+                f"opening {width_m * 1000:.1f} mm exceeds the gripper's {gripper.max_opening_m * 1000:.1f} mm",
+            )
+        )
     ppm_open = px_per_m(rect.angle_rad, depth_at, intr)
     ppm_plate = px_per_m(rect.angle_rad + math.pi / 2, depth_at, intr)
     thickness = gripper.plate_width_m * ppm_open
     length = max(rect.height_px, gripper.plate_length_m * ppm_plate)
     frac = plate_overlap(rect, view, thickness, length)
     if frac > COLLISION_TOLERANCE:
-        failures.append(RuleFailure("collision", frac, COLLISION_TOLERANCE,
-                                    f"{frac * 100:.0f}% of a plate's footprint lies on the object"))
+        failures.append(
+            RuleFailure(
+                "collision", frac, COLLISION_TOLERANCE, f"{frac * 100:.0f}% of a plate's footprint lies on the object"
+            )
+        )
     return width_m, frac, failures

@@ -92,11 +92,18 @@ class CameraIntrinsics:
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v <= 0 or v > 16384:
                 raise PlannerInputError(f"intrinsics.{name}", f"must be an integer in 1..16384, got {v!r}")
         if not (-self.width <= self.cx <= 2 * self.width):
-            raise PlannerInputError("intrinsics.cx", f"{self.cx} is far outside the image width {self.width}; pass cx in pixels")
+            raise PlannerInputError(
+                "intrinsics.cx", f"{self.cx} is far outside the image width {self.width}; pass cx in pixels"
+            )
         if not (-self.height <= self.cy <= 2 * self.height):
-            raise PlannerInputError("intrinsics.cy", f"{self.cy} is far outside the image height {self.height}; pass cy in pixels")
+            raise PlannerInputError(
+                "intrinsics.cy", f"{self.cy} is far outside the image height {self.height}; pass cy in pixels"
+            )
         if self.fx > 100 * max(self.width, self.height) or self.fy > 100 * max(self.width, self.height):
-            raise PlannerInputError("intrinsics.fx", f"focal length {self.fx}/{self.fy} px is absurd for a {self.width}x{self.height} image; pass it in pixels")
+            raise PlannerInputError(
+                "intrinsics.fx",
+                f"focal length {self.fx}/{self.fy} px is absurd for a {self.width}x{self.height} image; pass it in pixels",
+            )
 
     def as_matrix(self) -> np.ndarray:
         """The 3×3 camera matrix K."""
@@ -127,9 +134,13 @@ class RGBDFrame:
         if depth.ndim != 2:
             raise PlannerInputError("depth_m", f"must be H×W, got shape {depth.shape}")
         if depth.dtype not in (np.float32, np.float64):
-            raise PlannerInputError("depth_m", f"must be float32 metres, got {depth.dtype}; convert millimetres with depth * 0.001")
+            raise PlannerInputError(
+                "depth_m", f"must be float32 metres, got {depth.dtype}; convert millimetres with depth * 0.001"
+            )
         if depth.shape != rgb.shape[:2]:
-            raise PlannerInputError("depth_m", f"shape {depth.shape} differs from rgb {rgb.shape[:2]}; register depth to colour first")
+            raise PlannerInputError(
+                "depth_m", f"shape {depth.shape} differs from rgb {rgb.shape[:2]}; register depth to colour first"
+            )
         if rgb.shape[0] < 8 or rgb.shape[1] < 8:
             raise PlannerInputError("rgb", f"image {rgb.shape[1]}×{rgb.shape[0]} is too small (min 8×8)")
         if depth.dtype != np.float32:
@@ -199,7 +210,9 @@ class GripperSpec:
         _finite_positive("gripper.finger_depth_m", self.finger_depth_m)
         _finite("gripper.clearance_m", self.clearance_m)
         if not 0.0 <= self.clearance_m <= 0.5 * self.max_opening_m:
-            raise PlannerInputError("gripper.clearance_m", f"must be in 0 .. max_opening_m / 2 (metres), got {self.clearance_m}")
+            raise PlannerInputError(
+                "gripper.clearance_m", f"must be in 0 .. max_opening_m / 2 (metres), got {self.clearance_m}"
+            )
         if self.max_opening_m > 2.0:
             raise PlannerInputError("gripper.max_opening_m", f"{self.max_opening_m} m is not a gripper; pass metres")
 
@@ -291,7 +304,9 @@ class PlannerParams:
             raise PlannerInputError("params.em_variant", f"must be 'fuzzy' or 'standard', got {self.em_variant!r}")
         _finite_positive("params.em_tol", self.em_tol)
         if not isinstance(self.score_all_candidates, bool):
-            raise PlannerInputError("params.score_all_candidates", f"must be True or False, got {self.score_all_candidates!r}")
+            raise PlannerInputError(
+                "params.score_all_candidates", f"must be True or False, got {self.score_all_candidates!r}"
+            )
         for name, lo, hi in (
             ("n_pairs", 1, 100_000),
             ("k_max", 1, 32),

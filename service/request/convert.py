@@ -37,8 +37,6 @@ from fuzzygrasp.client.schema import (
     describe,
 )
 from fuzzygrasp.client.schema import GripperSpec as WireGripper
-from fuzzygrasp.service.request import limits
-from fuzzygrasp.service.request.imageheader import HeaderError, declared_size
 from fuzzygrasp.service.planner.types import (
     CameraIntrinsics,
     GripperSpec,
@@ -47,6 +45,8 @@ from fuzzygrasp.service.planner.types import (
     PlanResult,
     RGBDFrame,
 )
+from fuzzygrasp.service.request import limits
+from fuzzygrasp.service.request.imageheader import HeaderError, declared_size
 
 __all__ = [
     "PlannerInputs",
@@ -132,8 +132,11 @@ def check_decoded_size(req: PlanRequest, max_bytes: int = limits.MAX_DECODED_BYT
         except HeaderError as e:
             raise SchemaError(f"{path}.data", f"{e}; send a valid .{img.encoding} file") from None
         if (size.width, size.height) != (img.width, img.height):
-            raise SchemaError(path, f"the {img.encoding} header says {size.width}x{size.height} but the image says "
-                                    f"{img.width}x{img.height}")
+            raise SchemaError(
+                path,
+                f"the {img.encoding} header says {size.width}x{size.height} but the image says "
+                f"{img.width}x{img.height}",
+            )
         total += size.decoded_bytes
     if total > max_bytes:
         raise SchemaError("body", f"the images decode to {total} bytes; the limit is {max_bytes}")
@@ -148,10 +151,13 @@ def _imdecode(path: str, img: Image) -> np.ndarray:
     except cv2.error:
         arr = None
     if arr is None:
-        raise SchemaError(f"{path}.data", f"could not decode the {img.encoding} bytes; send a valid .{img.encoding} file")
+        raise SchemaError(
+            f"{path}.data", f"could not decode the {img.encoding} bytes; send a valid .{img.encoding} file"
+        )
     if arr.shape[:2] != (img.height, img.width):
         raise SchemaError(
-            path, f"the {img.encoding} decodes to {arr.shape[1]}x{arr.shape[0]} but the image says {img.width}x{img.height}"
+            path,
+            f"the {img.encoding} decodes to {arr.shape[1]}x{arr.shape[0]} but the image says {img.width}x{img.height}",
         )
     return arr
 
@@ -167,7 +173,9 @@ def decode_image_rgb(path: str, img: Image) -> np.ndarray:
 
         arr = _imdecode(path, img)
         if arr.dtype != np.uint8:
-            raise SchemaError(f"{path}.data", f"colour {img.encoding} must be 8-bit, got {arr.dtype}; save it as 8-bit RGB")
+            raise SchemaError(
+                f"{path}.data", f"colour {img.encoding} must be 8-bit, got {arr.dtype}; save it as 8-bit RGB"
+            )
         if arr.ndim == 2:
             return cv2.cvtColor(arr, cv2.COLOR_GRAY2RGB)
         if arr.shape[2] == 3:
@@ -212,7 +220,8 @@ def decode_image_depth(path: str, img: Image, depth_scale_m: float) -> np.ndarra
         if arr.dtype == np.float32:
             return arr
         raise SchemaError(
-            f"{path}.data", f"depth {img.encoding} must be 16-bit (units of depth_scale_m) or float32 metres, got {arr.dtype}"
+            f"{path}.data",
+            f"depth {img.encoding} must be 16-bit (units of depth_scale_m) or float32 metres, got {arr.dtype}",
         )
     raise SchemaError(f"{path}.encoding", f"{img.encoding} is not a depth encoding; use 32FC1, 16UC1, png or tiff")
 
@@ -238,7 +247,9 @@ def params_from_overrides(overrides: dict[str, Any], work_budget: float = 1.0) -
     for name, value in overrides.items():
         f = _PARAM_FIELDS.get(name)
         if f is None:
-            raise PlannerInputError(f"params.{name}", f"unknown planner parameter; known: {', '.join(sorted(_PARAM_FIELDS))}")
+            raise PlannerInputError(
+                f"params.{name}", f"unknown planner parameter; known: {', '.join(sorted(_PARAM_FIELDS))}"
+            )
         default = getattr(_PARAM_DEFAULTS, name)
         if isinstance(default, bool):  # pragma: no cover - no bool params today
             raise PlannerInputError(f"params.{name}", "boolean parameters are not supported over the wire")
@@ -264,8 +275,13 @@ def params_from_overrides(overrides: dict[str, Any], work_budget: float = 1.0) -
 def _gripper(g: WireGripper | None) -> GripperSpec:
     if g is None:
         return GripperSpec()
-    return GripperSpec(max_opening_m=g.max_opening_m, plate_width_m=g.plate_width_m, plate_length_m=g.plate_length_m,
-                       finger_depth_m=g.finger_depth_m, clearance_m=g.clearance_m)
+    return GripperSpec(
+        max_opening_m=g.max_opening_m,
+        plate_width_m=g.plate_width_m,
+        plate_length_m=g.plate_length_m,
+        finger_depth_m=g.finger_depth_m,
+        clearance_m=g.clearance_m,
+    )
 
 
 def request_to_planner(req: PlanRequest, work_budget: float = 1.0) -> PlannerInputs:
@@ -290,7 +306,9 @@ def request_to_planner(req: PlanRequest, work_budget: float = 1.0) -> PlannerInp
         background.check_matches(intr, "background_rgb")
     mask = decode_image_mask("mask", req.mask) if req.mask is not None else None
     if mask is not None and not mask.any():
-        raise PlannerInputError("mask", "has no object pixel (all zero); send non-zero where the objects are, or no mask")
+        raise PlannerInputError(
+            "mask", "has no object pixel (all zero); send non-zero where the objects are, or no mask"
+        )
     return PlannerInputs(
         frame=frame,
         intrinsics=intr,
@@ -303,7 +321,12 @@ def request_to_planner(req: PlanRequest, work_budget: float = 1.0) -> PlannerInp
 
 # ---------------------------------------------------------------- response
 def _rect(r: Any) -> RectPx:
-    return RectPx(center_px=tuple(r.center_px), angle_rad=float(r.angle_rad), width_px=float(r.width_px), height_px=float(r.height_px))
+    return RectPx(
+        center_px=tuple(r.center_px),
+        angle_rad=float(r.angle_rad),
+        width_px=float(r.width_px),
+        height_px=float(r.height_px),
+    )
 
 
 def result_to_response(

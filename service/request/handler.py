@@ -26,8 +26,12 @@ from fuzzygrasp.client.schema import (
     encode_response,
     media_type,
 )
-
-from fuzzygrasp.service.request.convert import ServiceError, error_from_exception, request_to_planner, result_to_response
+from fuzzygrasp.service.request.convert import (
+    ServiceError,
+    error_from_exception,
+    request_to_planner,
+    result_to_response,
+)
 from fuzzygrasp.service.runtime.protocol import WorkerReply
 
 __all__ = ["handle", "warm_up", "plan_bytes", "release"]
@@ -74,8 +78,15 @@ def release() -> None:
     _held.clear()
 
 
-def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, context: dict[str, Any],
-               queued_ms: float = 0.0, *, hold: bool = False) -> WorkerReply:
+def plan_bytes(
+    data: Any,
+    content_type: str | None,
+    want_binary: bool | None,
+    context: dict[str, Any],
+    queued_ms: float = 0.0,
+    *,
+    hold: bool = False,
+) -> WorkerReply:
     """Decode, validate, convert, plan, encode; never raises.
 
     Parameters
@@ -124,7 +135,9 @@ def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, co
         result = _planner()(**inputs.as_kwargs())
         t2 = time.perf_counter()
         timings["plan"] = (t2 - t1) * 1e3
-        resp = result_to_response(request_id, result, replica_id=context.get("replica_id", ""), extra_timings_ms=timings)
+        resp = result_to_response(
+            request_id, result, replica_id=context.get("replica_id", ""), extra_timings_ms=timings
+        )
         body = encode_response(resp, binary=binary_out)
         timings["encode"] = (time.perf_counter() - t2) * 1e3
         if hold:
@@ -144,7 +157,8 @@ def plan_bytes(data: Any, content_type: str | None, want_binary: bool | None, co
         return _error(info, request_id, timings)
 
 
-def handle(view: memoryview, content_type: str, want_binary: bool | None, context: dict[str, Any], queued_ms: float) -> WorkerReply:
+def handle(
+    view: memoryview, content_type: str, want_binary: bool | None, context: dict[str, Any], queued_ms: float
+) -> WorkerReply:
     """The worker entry point (:mod:`fuzzygrasp.service.runtime.worker`); it calls :func:`release` after replying."""
     return plan_bytes(view, content_type, want_binary, context, queued_ms, hold=True)
-

@@ -48,18 +48,23 @@ def check_work(p: PlannerParams, scale: float = 1.0) -> None:
     for name, cap in PARAM_CAPS.items():
         v = getattr(p, name)
         if v > cap:
-            raise PlannerInputError(f"params.{name}", f"is {v}; this service plans with at most {cap} "
-                                                      f"(a bound on one request's work)")
+            raise PlannerInputError(
+                f"params.{name}", f"is {v}; this service plans with at most {cap} (a bound on one request's work)"
+            )
     em = em_point_iterations(p)
     em_cap = MAX_EM_POINT_ITERATIONS * scale
     if em > em_cap:
         raise PlannerInputError(
-            "params", f"asks for up to {em:.3g} EM point-iterations (max_objects x em_max_iters x "
-                      f"sum of K over 2..k_max x max(n_points, 1000)); the limit is {em_cap:.3g}: "
-                      "lower k_max, n_points, em_max_iters or max_objects")
+            "params",
+            f"asks for up to {em:.3g} EM point-iterations (max_objects x em_max_iters x "
+            f"sum of K over 2..k_max x max(n_points, 1000)); the limit is {em_cap:.3g}: "
+            "lower k_max, n_points, em_max_iters or max_objects",
+        )
     lines = quality_lines(p)
     lines_cap = int(MAX_QUALITY_LINES * scale)
     if lines > lines_cap:
         raise PlannerInputError(
-            "params", f"asks for up to {lines} S(R) lines (max_objects x n_pairs x sum of K over 1..k_max); "
-                      f"the limit is {lines_cap}: lower n_pairs, k_max or max_objects")
+            "params",
+            f"asks for up to {lines} S(R) lines (max_objects x n_pairs x sum of K over 1..k_max); "
+            f"the limit is {lines_cap}: lower n_pairs, k_max or max_objects",
+        )

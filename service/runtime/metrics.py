@@ -25,12 +25,24 @@ class Metrics:
     def __init__(self) -> None:
         self.registry = CollectorRegistry(auto_describe=True)
         r = self.registry
-        self.requests = Counter("grasp_requests", "Plan requests by transport and outcome", ("transport", "outcome"), registry=r)
-        self.latency = Histogram("grasp_request_seconds", "Service-side latency of a plan request", ("transport",), buckets=_BUCKETS, registry=r)
-        self.stage = Histogram("grasp_stage_seconds", "Per-stage time inside a planner worker", ("stage",), buckets=_BUCKETS, registry=r)
+        self.requests = Counter(
+            "grasp_requests", "Plan requests by transport and outcome", ("transport", "outcome"), registry=r
+        )
+        self.latency = Histogram(
+            "grasp_request_seconds",
+            "Service-side latency of a plan request",
+            ("transport",),
+            buckets=_BUCKETS,
+            registry=r,
+        )
+        self.stage = Histogram(
+            "grasp_stage_seconds", "Per-stage time inside a planner worker", ("stage",), buckets=_BUCKETS, registry=r
+        )
         self.in_flight = Gauge("grasp_in_flight", "Plan requests received and not yet answered", registry=r)
         self.restarts = Counter("grasp_worker_restarts", "Planner worker processes restarted after dying", registry=r)
-        self.timeouts = Counter("grasp_worker_timeouts", "Plans stopped by the watchdog at request_timeout_s", registry=r)
+        self.timeouts = Counter(
+            "grasp_worker_timeouts", "Plans stopped by the watchdog at request_timeout_s", registry=r
+        )
         self._pool_seen = [0, 0]  # the pool's restart and timeout counts already added to the counters
         self.ready = Gauge("grasp_ready", "1 when the replica accepts requests", registry=r)
         self._stages: set[str] = set()

@@ -79,8 +79,14 @@ DEFAULT_HANDLER = "fuzzygrasp.service.request.handler:handle"
 WORKER_MAIN = "fuzzygrasp.service.runtime.worker:main"  # (index, shm_name, conn, handler_spec, context)
 DEFAULT_SLOT_BYTES = 8 * 1024 * 1024  # a 1280×720 rgb8+32FC1 request is ~6.5 MB
 # the variables native thread pools read when their library loads (OpenMP: OpenCV, Open3D; the BLAS)
-THREAD_ENV_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
-                   "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+THREAD_ENV_VARS = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "BLIS_NUM_THREADS",
+    "VECLIB_MAXIMUM_THREADS",
+    "NUMEXPR_NUM_THREADS",
+)
 _SPAWN_ENV_LOCK = threading.Lock()  # workers are (re)started from several threads; the env is process-wide
 
 
@@ -232,8 +238,13 @@ class _Worker:
                 case DirectReady():
                     self.direct_key = msg.key
                 case DirectFailed():
-                    log_event(log, logging.WARNING, "worker could not serve zenoh directly; the pool path still serves",
-                              worker=self.index, error=msg.error)
+                    log_event(
+                        log,
+                        logging.WARNING,
+                        "worker could not serve zenoh directly; the pool path still serves",
+                        worker=self.index,
+                        error=msg.error,
+                    )
 
     def send(self, msg: ToWorker) -> None:
         try:
@@ -254,7 +265,7 @@ class _Worker:
                 pos = 0
                 for part in job.payload:
                     m = len(part)
-                    buf[pos:pos + m] = part
+                    buf[pos : pos + m] = part
                     pos += m
             else:
                 buf[:n] = job.payload
@@ -329,8 +340,10 @@ class WorkerPool:
         # image it decodes (a second guard behind the header checks of service.imageheader).
         from fuzzygrasp.service.request.limits import MAX_DECODED_BYTES
 
-        self.spawn_env = {**{k: str(self.threads) for k in THREAD_ENV_VARS},
-                          "OPENCV_IO_MAX_IMAGE_PIXELS": str(MAX_DECODED_BYTES)}
+        self.spawn_env = {
+            **{k: str(self.threads) for k in THREAD_ENV_VARS},
+            "OPENCV_IO_MAX_IMAGE_PIXELS": str(MAX_DECODED_BYTES),
+        }
         self.slot_bytes = slot_bytes
         self.max_queue = max_queue
         self._ctx = mp.get_context(start_method)
@@ -363,7 +376,9 @@ class WorkerPool:
         for w in self._workers:
             while not w.ready.wait(0.05):
                 if w.failed:
-                    raise RuntimeError(f"planner worker {w.index} exited during start-up (exit code {w.proc.exitcode if w.proc else None}); see its stderr")
+                    raise RuntimeError(
+                        f"planner worker {w.index} exited during start-up (exit code {w.proc.exitcode if w.proc else None}); see its stderr"
+                    )
                 if time.monotonic() > deadline:
                     raise RuntimeError(f"planner worker {w.index} did not start within {timeout} s")
 
@@ -418,8 +433,9 @@ class WorkerPool:
                 return
             self._closing = True
             end = time.monotonic() + grace_s
-            while self._pending or any(w.job is not None or (w.direct_since is not None and w.ready.is_set())
-                                       for w in self._workers):
+            while self._pending or any(
+                w.job is not None or (w.direct_since is not None and w.ready.is_set()) for w in self._workers
+            ):
                 left = end - time.monotonic()
                 if left <= 0:
                     break
@@ -447,12 +463,18 @@ class WorkerPool:
             time.sleep(0.2)
             now = time.perf_counter()
             with self._lock:
-                late = [(w, w.job) for w in self._workers
-                        if w.job is not None and w.job.dispatched and now - w.job.dispatched > self.job_timeout_s]
+                late = [
+                    (w, w.job)
+                    for w in self._workers
+                    if w.job is not None and w.job.dispatched and now - w.job.dispatched > self.job_timeout_s
+                ]
                 # A direct query is stopped by the worker itself at job_timeout_s (it answers first);
                 # this is the backstop for a worker too stuck to do even that.
-                hung = [w for w in self._workers
-                        if w.direct_since is not None and now - w.direct_since > self.job_timeout_s + 5.0]
+                hung = [
+                    w
+                    for w in self._workers
+                    if w.direct_since is not None and now - w.direct_since > self.job_timeout_s + 5.0
+                ]
             for w in hung:
                 self.timeouts += 1
                 w.watchdog_kill = True
@@ -463,8 +485,13 @@ class WorkerPool:
                 if job.future.done():
                     continue
                 self.timeouts += 1
-                log_event(log, logging.WARNING, "planning ran past the limit; restarting the worker",
-                          worker=w.index, limit_s=self.job_timeout_s)
+                log_event(
+                    log,
+                    logging.WARNING,
+                    "planning ran past the limit; restarting the worker",
+                    worker=w.index,
+                    limit_s=self.job_timeout_s,
+                )
                 w.watchdog_kill = True
                 try:
                     job.future.set_exception(JobTimeout(self.job_timeout_s))
@@ -493,7 +520,9 @@ class WorkerPool:
             if self._closing:
                 raise PoolUnavailable("service is shutting down; retry on another replica")
             if len(self._pending) >= self.max_queue:
-                raise PoolUnavailable(f"service is overloaded ({len(self._pending)} requests queued); retry later or on another replica")
+                raise PoolUnavailable(
+                    f"service is overloaded ({len(self._pending)} requests queued); retry later or on another replica"
+                )
             worker = self._idle.popleft() if self._idle else None
             if worker is None:
                 self._pending.append(job)
@@ -573,8 +602,9 @@ class WorkerPool:
             if worker in self._idle:
                 self._idle.remove(worker)
 
-    def _direct_done(self, worker: _Worker, seq: int, code: str, seconds: float, timings: dict[str, float] | None,
-                     request_id: str) -> None:
+    def _direct_done(
+        self, worker: _Worker, seq: int, code: str, seconds: float, timings: dict[str, float] | None, request_id: str
+    ) -> None:
         self._notify_direct("done", code, seconds, timings, request_id)
         with self._lock:
             worker.direct_done_seq = max(worker.direct_done_seq, seq)
@@ -641,11 +671,17 @@ class WorkerPool:
             worker.deaths = [t for t in worker.deaths if now - t < 60.0] + [now]
         if len(worker.deaths) > 5:
             worker.failed = True
-            log_event(log, logging.ERROR, "planner worker keeps dying; not restarting", worker=worker.index, exitcode=code)
+            log_event(
+                log, logging.ERROR, "planner worker keeps dying; not restarting", worker=worker.index, exitcode=code
+            )
             return
-        log_event(log, logging.WARNING if code == -9 or deliberate else logging.ERROR,
-                  "planner worker stopped by the watchdog; restarting" if deliberate else "planner worker died; restarting",
-                  worker=worker.index, exitcode=code)
+        log_event(
+            log,
+            logging.WARNING if code == -9 or deliberate else logging.ERROR,
+            "planner worker stopped by the watchdog; restarting" if deliberate else "planner worker died; restarting",
+            worker=worker.index,
+            exitcode=code,
+        )
         try:
             worker.start()
         except Exception:

@@ -179,8 +179,20 @@ class DirectFailed(Message):
 
 FromWorker = Ready | Done | Bounce | DirectBusy | DirectDone | DirectTimeout | DirectReady | DirectFailed
 
-_KINDS: tuple[type[Message], ...] = (Job, Done, ServeDirect, Closing, Stop, Ready, Bounce, DirectBusy, DirectDone,
-                                     DirectTimeout, DirectReady, DirectFailed)
+_KINDS: tuple[type[Message], ...] = (
+    Job,
+    Done,
+    ServeDirect,
+    Closing,
+    Stop,
+    Ready,
+    Bounce,
+    DirectBusy,
+    DirectDone,
+    DirectTimeout,
+    DirectReady,
+    DirectFailed,
+)
 _NUMBER = {kind: i for i, kind in enumerate(_KINDS)}
 
 

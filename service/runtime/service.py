@@ -24,11 +24,11 @@ from typing import Any
 
 import uvicorn
 
-from fuzzygrasp.service.transports.http import HttpState, create_app
 from fuzzygrasp.service.runtime.log import log_event, setup_logging
 from fuzzygrasp.service.runtime.metrics import Metrics
-from fuzzygrasp.service.runtime.settings import Settings
 from fuzzygrasp.service.runtime.pool import WorkerPool
+from fuzzygrasp.service.runtime.settings import Settings
+from fuzzygrasp.service.transports.http import HttpState, create_app
 
 __all__ = ["Service"]
 
@@ -57,11 +57,21 @@ class Service:
     def __init__(self, settings: Settings, *, handler: str | None = None) -> None:
         self.settings = settings
         self.metrics = Metrics()
-        ctx: dict[str, Any] = {"replica_id": settings.replica_id, "log_level": settings.log_level,
-                               "log_format": settings.log_format, "work_budget": settings.work_budget}
+        ctx: dict[str, Any] = {
+            "replica_id": settings.replica_id,
+            "log_level": settings.log_level,
+            "log_format": settings.log_format,
+            "work_budget": settings.work_budget,
+        }
         kw = {"handler": handler} if handler else {}
-        self.pool = WorkerPool(settings.workers, context=ctx, max_queue=settings.max_queue,
-                               job_timeout_s=settings.request_timeout_s, threads=settings.worker_threads, **kw)
+        self.pool = WorkerPool(
+            settings.workers,
+            context=ctx,
+            max_queue=settings.max_queue,
+            job_timeout_s=settings.request_timeout_s,
+            threads=settings.worker_threads,
+            **kw,
+        )
         self.pool.on_reply = None
         self.zenoh: Any = None
         self.server: _Server | None = None
@@ -80,8 +90,16 @@ class Service:
         code, seconds, timings, request_id = args
         self.metrics.in_flight.dec()
         self.metrics.observe("zenoh", code, seconds, timings)
-        log_event(log, logging.INFO if code == "ok" else logging.WARNING, "plan", transport="zenoh", direct=True,
-                  request_id=request_id, outcome=code, ms=round(seconds * 1e3, 3))
+        log_event(
+            log,
+            logging.INFO if code == "ok" else logging.WARNING,
+            "plan",
+            transport="zenoh",
+            direct=True,
+            request_id=request_id,
+            outcome=code,
+            ms=round(seconds * 1e3, 3),
+        )
 
     # ------------------------------------------------------------ state
     def is_closing(self) -> bool:
@@ -120,8 +138,10 @@ class Service:
             try:
                 await asyncio.to_thread(self.zenoh.start)
             except Exception as exc:
-                raise OSError(f"cannot start Zenoh (mode={s.effective_zenoh_mode}, listen={s.effective_zenoh_listen}, "
-                              f"connect={s.zenoh_connect}): {exc}") from None
+                raise OSError(
+                    f"cannot start Zenoh (mode={s.effective_zenoh_mode}, listen={s.effective_zenoh_listen}, "
+                    f"connect={s.zenoh_connect}): {exc}"
+                ) from None
             if s.zenoh_direct:
                 self.pool.on_direct = self._on_direct
                 self.pool.enable_direct(s)
@@ -139,14 +159,22 @@ class Service:
                 sock.bind((s.http_host, s.http_port))
             except OSError as exc:
                 sock.close()
-                raise OSError(exc.errno, f"cannot bind HTTP to {s.http_host}:{s.http_port}: {exc.strerror}; "
-                              "pick another --http-port (0 = disable HTTP)") from None
+                raise OSError(
+                    exc.errno,
+                    f"cannot bind HTTP to {s.http_host}:{s.http_port}: {exc.strerror}; "
+                    "pick another --http-port (0 = disable HTTP)",
+                ) from None
             self.http_port = sock.getsockname()[1]
             state = HttpState(s, self.pool, self.metrics, self.is_ready, self.is_closing)
             self._http_state = state
             config = uvicorn.Config(
-                create_app(state), log_config=None, access_log=False, lifespan="off",
-                timeout_graceful_shutdown=5, timeout_keep_alive=5, server_header=False,
+                create_app(state),
+                log_config=None,
+                access_log=False,
+                lifespan="off",
+                timeout_graceful_shutdown=5,
+                timeout_keep_alive=5,
+                server_header=False,
             )
             self.server = _Server(config)
             serve_task = asyncio.create_task(self.server.serve(sockets=[sock]))
@@ -160,9 +188,18 @@ class Service:
                 raise RuntimeError("HTTP server did not start")
         self._started = True
         self.metrics.ready.set(1)
-        line = f"ready replica_id={s.replica_id} {s.endpoints_text(self.http_port)} workers={s.workers} pid={os.getpid()}"
+        line = (
+            f"ready replica_id={s.replica_id} {s.endpoints_text(self.http_port)} workers={s.workers} pid={os.getpid()}"
+        )
         print(line, flush=True)
-        log_event(log, logging.INFO, "ready", replica_id=s.replica_id, startup_s=round(time.perf_counter() - t0, 3), endpoints=s.endpoints_text(self.http_port))
+        log_event(
+            log,
+            logging.INFO,
+            "ready",
+            replica_id=s.replica_id,
+            startup_s=round(time.perf_counter() - t0, 3),
+            endpoints=s.endpoints_text(self.http_port),
+        )
         await self._stop.wait()
         await self._shutdown(serve_task)
         return 0
@@ -223,4 +260,3 @@ def run_service(settings: Settings) -> int:
         except Exception:
             pass
         return code
-

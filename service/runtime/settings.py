@@ -47,8 +47,16 @@ from pydantic_settings import (
     SettingsConfigDict,
 )
 
-__all__ = ["Opt", "Settings", "SettingsError", "build_parser", "env_var", "load_settings", "opt_of",
-           "settings_table_markdown"]
+__all__ = [
+    "Opt",
+    "Settings",
+    "SettingsError",
+    "build_parser",
+    "env_var",
+    "load_settings",
+    "opt_of",
+    "settings_table_markdown",
+]
 
 _ENDPOINT_RE = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/\S+$")
 _TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off", "")
@@ -151,66 +159,168 @@ class Settings(BaseSettings):
     """
 
     model_config = SettingsConfigDict(
-        env_prefix="GRASP_", frozen=True, extra="forbid", enable_decoding=False,
-        validate_by_name=True, validate_by_alias=True,
+        env_prefix="GRASP_",
+        frozen=True,
+        extra="forbid",
+        enable_decoding=False,
+        validate_by_name=True,
+        validate_by_alias=True,
     )
 
-    http_host: Annotated[str, AfterValidator(_ip_or_localhost), Opt(
-        ("--http-host",), "HTTP bind address", "must be an IP address or localhost, e.g. 127.0.0.1 or 0.0.0.0")] = "127.0.0.1"
-    http_port: Annotated[Int, Field(ge=0, le=65535), Opt(
-        ("--http-port",), "HTTP port; 0 disables HTTP", "must be an integer 0..65535 (0 disables HTTP)")] = 8000
-    zenoh_enabled: Annotated[Bool, Field(validation_alias="GRASP_ZENOH"), Opt(
-        ("--no-zenoh",), "serve over Zenoh (`--no-zenoh`: HTTP only)", "must be 0/1/true/false")] = True
-    zenoh_mode: Annotated[Literal["peer", "client"] | None, Opt(
-        ("--zenoh-mode",), "Zenoh mode; `client` needs `--zenoh-connect`", "must be 'peer' or 'client'",
-        "`peer`, or the config file's")] = None
-    zenoh_listen: Annotated[tuple[Endpoint, ...] | None, BeforeValidator(_comma_list), Opt(
-        ("--zenoh-listen",), "comma list of endpoints to listen on, `''` = none", _ENDPOINTS_FIX,
-        "`tcp/127.0.0.1:7447`, or the config file's")] = None
-    zenoh_connect: Annotated[tuple[Endpoint, ...], BeforeValidator(_comma_list), Opt(
-        ("--zenoh-connect",), "comma list of endpoints/routers to connect to", _ENDPOINTS_FIX, "none")] = ()
-    zenoh_config: Annotated[str, AfterValidator(_existing_file_or_empty), Opt(
-        ("--zenoh-config",), "zenoh json5 config file to start from; the other Zenoh settings override it",
-        "must be the path of an existing zenoh json5 file", "none")] = ""
-    zenoh_multicast: Annotated[Bool, Opt(
-        ("--zenoh-multicast",), "multicast scouting", "must be 0/1/true/false")] = False
-    workers: Annotated[Int, Field(ge=1, le=64), Opt(
-        ("--workers",), "planner worker processes", "must be an integer 1..64")] = 2
-    replica_id: Annotated[str, BeforeValidator(lambda v: v or secrets.token_hex(4)),
-                          Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$"), Opt(
-        ("--replica-id",), "replica id used in Zenoh keys",
-        "must be 1-64 chars of [A-Za-z0-9_.-] (it is a key-expression chunk)", "random 8 hex chars")] = ""
-    auth_token: Annotated[str, Field(repr=False), Opt(
-        ("--auth-token",), "bearer token required on HTTP; prefer the env var (flags show in ps)",
-        "must be a string", "empty = off")] = ""
-    max_body_bytes: Annotated[Int, Field(ge=1024, le=1 << 30), Opt(
-        ("--max-body-bytes",), "request size cap", f"must be an integer 1024..{1 << 30} bytes")] = 33_554_432
-    log_level: Annotated[Literal["debug", "info", "warning", "error", "critical"], BeforeValidator(_lower), Opt(
-        ("--log-level",), "log level", "must be one of debug, info, warning, error, critical")] = "info"
-    log_format: Annotated[Literal["json", "kv"], BeforeValidator(_lower), Opt(
-        ("--log-format",), "log line format on stderr", "must be 'json' or 'kv'")] = "json"
-    request_timeout_s: Annotated[Float, Field(gt=0, le=3600), Opt(
-        ("--request-timeout-s",), "cap on one request (queue + plan) that carries no deadline",
-        "must be in (0, 3600] seconds")] = 30.0
-    max_queue: Annotated[Int, Field(ge=1, le=100_000), Opt(
-        ("--max-queue",), "requests waiting for a worker before new ones are refused", "must be an integer 1..100000")] = 64
-    shutdown_grace_s: Annotated[Float, Field(gt=0, le=3600), Opt(
-        ("--shutdown-grace-s",), "time in-flight requests get on shutdown", "must be in (0, 3600] seconds")] = 20.0
-    event_loop: Annotated[Literal["auto", "asyncio", "uvloop"], BeforeValidator(_lower), Opt(
-        ("--event-loop",), "asyncio event loop; `auto` = uvloop when installed", "must be auto, asyncio or uvloop")] = "auto"
-    zenoh_direct: Annotated[Bool, Opt(
-        ("--zenoh-direct", "--no-zenoh-direct"),
-        "each planner worker also answers Zenoh queries itself on `grasp/v1/replica/<id>/w<i>/plan`; "
-        "off = only through the I/O process and the worker pool", "must be 0/1/true/false")] = True
-    zenoh_shm_ref: Annotated[Bool, Opt(
-        ("--no-zenoh-shm-ref",), "workers read requests a same-host SDK left in shared memory "
-        "(`--no-zenoh-shm-ref`: request bytes only)", "must be 0/1/true/false")] = True
-    work_budget: Annotated[Float, Field(ge=0.01, le=1000), Opt(
-        ("--work-budget",), "scale of the per-request planner work limits, 1 = the documented ones",
-        "must be in 0.01..1000 (1 = the documented limits)")] = 1.0
-    worker_threads: Annotated[Int, Field(ge=0, le=256), Opt(
-        ("--worker-threads",), "threads of each worker's OpenCV/BLAS/OpenMP pools; 0 = usable cores / workers",
-        "must be an integer 0..256 (0 = cores / workers)")] = 0
+    http_host: Annotated[
+        str,
+        AfterValidator(_ip_or_localhost),
+        Opt(("--http-host",), "HTTP bind address", "must be an IP address or localhost, e.g. 127.0.0.1 or 0.0.0.0"),
+    ] = "127.0.0.1"
+    http_port: Annotated[
+        Int,
+        Field(ge=0, le=65535),
+        Opt(("--http-port",), "HTTP port; 0 disables HTTP", "must be an integer 0..65535 (0 disables HTTP)"),
+    ] = 8000
+    zenoh_enabled: Annotated[
+        Bool,
+        Field(validation_alias="GRASP_ZENOH"),
+        Opt(("--no-zenoh",), "serve over Zenoh (`--no-zenoh`: HTTP only)", "must be 0/1/true/false"),
+    ] = True
+    zenoh_mode: Annotated[
+        Literal["peer", "client"] | None,
+        Opt(
+            ("--zenoh-mode",),
+            "Zenoh mode; `client` needs `--zenoh-connect`",
+            "must be 'peer' or 'client'",
+            "`peer`, or the config file's",
+        ),
+    ] = None
+    zenoh_listen: Annotated[
+        tuple[Endpoint, ...] | None,
+        BeforeValidator(_comma_list),
+        Opt(
+            ("--zenoh-listen",),
+            "comma list of endpoints to listen on, `''` = none",
+            _ENDPOINTS_FIX,
+            "`tcp/127.0.0.1:7447`, or the config file's",
+        ),
+    ] = None
+    zenoh_connect: Annotated[
+        tuple[Endpoint, ...],
+        BeforeValidator(_comma_list),
+        Opt(("--zenoh-connect",), "comma list of endpoints/routers to connect to", _ENDPOINTS_FIX, "none"),
+    ] = ()
+    zenoh_config: Annotated[
+        str,
+        AfterValidator(_existing_file_or_empty),
+        Opt(
+            ("--zenoh-config",),
+            "zenoh json5 config file to start from; the other Zenoh settings override it",
+            "must be the path of an existing zenoh json5 file",
+            "none",
+        ),
+    ] = ""
+    zenoh_multicast: Annotated[Bool, Opt(("--zenoh-multicast",), "multicast scouting", "must be 0/1/true/false")] = (
+        False
+    )
+    workers: Annotated[
+        Int, Field(ge=1, le=64), Opt(("--workers",), "planner worker processes", "must be an integer 1..64")
+    ] = 2
+    replica_id: Annotated[
+        str,
+        BeforeValidator(lambda v: v or secrets.token_hex(4)),
+        Field(pattern=r"^[A-Za-z0-9_.-]{1,64}$"),
+        Opt(
+            ("--replica-id",),
+            "replica id used in Zenoh keys",
+            "must be 1-64 chars of [A-Za-z0-9_.-] (it is a key-expression chunk)",
+            "random 8 hex chars",
+        ),
+    ] = ""
+    auth_token: Annotated[
+        str,
+        Field(repr=False),
+        Opt(
+            ("--auth-token",),
+            "bearer token required on HTTP; prefer the env var (flags show in ps)",
+            "must be a string",
+            "empty = off",
+        ),
+    ] = ""
+    max_body_bytes: Annotated[
+        Int,
+        Field(ge=1024, le=1 << 30),
+        Opt(("--max-body-bytes",), "request size cap", f"must be an integer 1024..{1 << 30} bytes"),
+    ] = 33_554_432
+    log_level: Annotated[
+        Literal["debug", "info", "warning", "error", "critical"],
+        BeforeValidator(_lower),
+        Opt(("--log-level",), "log level", "must be one of debug, info, warning, error, critical"),
+    ] = "info"
+    log_format: Annotated[
+        Literal["json", "kv"],
+        BeforeValidator(_lower),
+        Opt(("--log-format",), "log line format on stderr", "must be 'json' or 'kv'"),
+    ] = "json"
+    request_timeout_s: Annotated[
+        Float,
+        Field(gt=0, le=3600),
+        Opt(
+            ("--request-timeout-s",),
+            "cap on one request (queue + plan) that carries no deadline",
+            "must be in (0, 3600] seconds",
+        ),
+    ] = 30.0
+    max_queue: Annotated[
+        Int,
+        Field(ge=1, le=100_000),
+        Opt(
+            ("--max-queue",),
+            "requests waiting for a worker before new ones are refused",
+            "must be an integer 1..100000",
+        ),
+    ] = 64
+    shutdown_grace_s: Annotated[
+        Float,
+        Field(gt=0, le=3600),
+        Opt(("--shutdown-grace-s",), "time in-flight requests get on shutdown", "must be in (0, 3600] seconds"),
+    ] = 20.0
+    event_loop: Annotated[
+        Literal["auto", "asyncio", "uvloop"],
+        BeforeValidator(_lower),
+        Opt(("--event-loop",), "asyncio event loop; `auto` = uvloop when installed", "must be auto, asyncio or uvloop"),
+    ] = "auto"
+    zenoh_direct: Annotated[
+        Bool,
+        Opt(
+            ("--zenoh-direct", "--no-zenoh-direct"),
+            "each planner worker also answers Zenoh queries itself on `grasp/v1/replica/<id>/w<i>/plan`; "
+            "off = only through the I/O process and the worker pool",
+            "must be 0/1/true/false",
+        ),
+    ] = True
+    zenoh_shm_ref: Annotated[
+        Bool,
+        Opt(
+            ("--no-zenoh-shm-ref",),
+            "workers read requests a same-host SDK left in shared memory (`--no-zenoh-shm-ref`: request bytes only)",
+            "must be 0/1/true/false",
+        ),
+    ] = True
+    work_budget: Annotated[
+        Float,
+        Field(ge=0.01, le=1000),
+        Opt(
+            ("--work-budget",),
+            "scale of the per-request planner work limits, 1 = the documented ones",
+            "must be in 0.01..1000 (1 = the documented limits)",
+        ),
+    ] = 1.0
+    worker_threads: Annotated[
+        Int,
+        Field(ge=0, le=256),
+        Opt(
+            ("--worker-threads",),
+            "threads of each worker's OpenCV/BLAS/OpenMP pools; 0 = usable cores / workers",
+            "must be an integer 0..256 (0 = cores / workers)",
+        ),
+    ] = 0
 
     def __init__(self, **values: Any) -> None:
         try:
@@ -233,8 +343,11 @@ class Settings(BaseSettings):
     @model_validator(mode="after")
     def _client_mode_needs_a_router(self) -> Settings:
         if self.zenoh_enabled and self.zenoh_mode == "client" and not self.zenoh_connect and not self.zenoh_config:
-            raise SettingsError(env_var("zenoh_connect"), "client mode needs a router to connect to, e.g. tcp/127.0.0.1:7447",
-                                field="zenoh_connect")
+            raise SettingsError(
+                env_var("zenoh_connect"),
+                "client mode needs a router to connect to, e.g. tcp/127.0.0.1:7447",
+                field="zenoh_connect",
+            )
         return self
 
     @property
@@ -344,7 +457,9 @@ def build_parser() -> argparse.ArgumentParser:
         if _is_bool(name) and len(opt.flags) == 2:
             p.add_argument(opt.flags[0], dest=name, action=argparse.BooleanOptionalAction, help=text)
         elif _is_bool(name):
-            p.add_argument(opt.flags[0], dest=name, action="store_const", const=not opt.flags[0].startswith("--no-"), help=text)
+            p.add_argument(
+                opt.flags[0], dest=name, action="store_const", const=not opt.flags[0].startswith("--no-"), help=text
+            )
         else:
             kind, choices = _flag_type(name)
             p.add_argument(*opt.flags, dest=name, type=kind, choices=choices, help=text)
@@ -377,9 +492,13 @@ def settings_table_markdown() -> str:
 
 
 def _main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m fuzzygrasp.service.runtime.settings",
-                                 description="Print the settings of grasp-service, generated from the Settings class.")
-    ap.add_argument("--markdown", action="store_true", help="the README's settings table (default: grasp-service --help)")
+    ap = argparse.ArgumentParser(
+        prog="python -m fuzzygrasp.service.runtime.settings",
+        description="Print the settings of grasp-service, generated from the Settings class.",
+    )
+    ap.add_argument(
+        "--markdown", action="store_true", help="the README's settings table (default: grasp-service --help)"
+    )
     a = ap.parse_args(argv)
     sys.stdout.write(settings_table_markdown() if a.markdown else build_parser().format_help())
     return 0

@@ -136,8 +136,15 @@ def main(index: int, shm_name: str, conn: Connection, handler_spec: str, context
         pass
 
 
-def _run_job(job: Job, shm: SharedMemory, gate: _Gate, send: Callable[[Message], None],
-             handler: Callable[..., WorkerReply], release: Callable[[], None] | None, context: dict[str, Any]) -> None:
+def _run_job(
+    job: Job,
+    shm: SharedMemory,
+    gate: _Gate,
+    send: Callable[[Message], None],
+    handler: Callable[..., WorkerReply],
+    release: Callable[[], None] | None,
+    context: dict[str, Any],
+) -> None:
     """Plan one pool job and send its :class:`Done` (or :class:`Bounce` it if a direct query has the worker)."""
     with gate.lock:
         bounce = gate.busy
@@ -145,7 +152,7 @@ def _run_job(job: Job, shm: SharedMemory, gate: _Gate, send: Callable[[Message],
     if bounce:
         send(Bounce(job.job_id))
         return
-    view = shm.buf[:job.nbytes] if job.inline is None else memoryview(job.inline)
+    view = shm.buf[: job.nbytes] if job.inline is None else memoryview(job.inline)
     reply = None
     try:
         reply = handler(view, job.content_type, job.want_binary, context, job.queued_ms)

@@ -23,6 +23,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import zenoh
+
 from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
@@ -203,7 +204,7 @@ class ShmRefReader:
                 hit = self._maps[name] = (mm, key)
         finally:
             os.close(fd)
-        return memoryview(hit[0])[off:off + n], ct
+        return memoryview(hit[0])[off : off + n], ct
 
 
 class WorkerZenoh:
@@ -233,9 +234,17 @@ class WorkerZenoh:
 
     EXIT_TIMEOUT = 70
 
-    def __init__(self, settings: ZenohSettings, index: int, gate: Any, send: Callable[[Message], None],
-                 handle: Callable[..., Any], release: Callable[[], None] | None, context: dict[str, Any],
-                 timeout_s: float) -> None:
+    def __init__(
+        self,
+        settings: ZenohSettings,
+        index: int,
+        gate: Any,
+        send: Callable[[Message], None],
+        handle: Callable[..., Any],
+        release: Callable[[], None] | None,
+        context: dict[str, Any],
+        timeout_s: float,
+    ) -> None:
         self.settings, self.index, self.gate, self.send = settings, index, gate, send
         self.handle, self.release, self.context, self.timeout_s = handle, release, context, timeout_s
         self.key = worker_key(settings.replica_id, index)
@@ -282,9 +291,15 @@ class WorkerZenoh:
                     self._seq += 1
                     seq = self._seq
             if busy:
-                return reply_err(query, ErrorInfo(
-                    "unavailable", f"planner worker {self.index} is busy; send the request to "
-                    f"{replica_key(self.settings.replica_id)} (queued) or to another worker", "worker"))
+                return reply_err(
+                    query,
+                    ErrorInfo(
+                        "unavailable",
+                        f"planner worker {self.index} is busy; send the request to "
+                        f"{replica_key(self.settings.replica_id)} (queued) or to another worker",
+                        "worker",
+                    ),
+                )
             self._jobs.put((query, t0, seq))  # the executor reports it (see _run)
         except Exception:  # never raise into zenoh
             log.exception("direct zenoh query handling failed")
@@ -318,6 +333,7 @@ class WorkerZenoh:
 
     def _plan(self, query: Any) -> tuple[bool, bytes, str, str, dict[str, float] | None, str]:
         """(ok, body, content type, code, timings_ms, request_id) for one query; never replies itself."""
+
         def refuse(info: ErrorInfo) -> tuple[bool, bytes, str, str, None, str]:
             return False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
 
@@ -327,12 +343,19 @@ class WorkerZenoh:
         payload = query.payload
         if ct and media_type(ct) == SHM_REF_CONTENT_TYPE:
             if self.shm_refs is None:
-                return refuse(ErrorInfo("bad_request", "this replica takes no shared-memory references "
-                                                       "(--no-zenoh-shm-ref); send the request bytes", "shm"))
+                return refuse(
+                    ErrorInfo(
+                        "bad_request",
+                        "this replica takes no shared-memory references (--no-zenoh-shm-ref); send the request bytes",
+                        "shm",
+                    )
+                )
             try:
                 view, inner = self.shm_refs.view(payload.to_bytes(), self.settings.max_body_bytes)
             except ShmRefError as e:
-                return refuse(ErrorInfo("bad_request", f"shared-memory reference: {e}; send the request bytes instead", "shm"))
+                return refuse(
+                    ErrorInfo("bad_request", f"shared-memory reference: {e}; send the request bytes instead", "shm")
+                )
             r = self.handle(view, inner, None, self.context, 0.0)
         else:
             r = self.handle(payload.to_bytes(), ct, None, self.context, 0.0)
@@ -343,8 +366,14 @@ class WorkerZenoh:
             cur = self._current
             if cur is not None and time.perf_counter() - cur[1] > self.timeout_s:
                 self.withdraw()
-                reply_err(cur[0], ErrorInfo("deadline_exceeded", f"planning took longer than the service's limit of "
-                                                                 f"{self.timeout_s:g} s; the planner was stopped"))
+                reply_err(
+                    cur[0],
+                    ErrorInfo(
+                        "deadline_exceeded",
+                        f"planning took longer than the service's limit of "
+                        f"{self.timeout_s:g} s; the planner was stopped",
+                    ),
+                )
                 try:
                     self.send(DirectTimeout())
                     time.sleep(0.3)  # zenoh sends from its own threads: let the reply leave before we exit

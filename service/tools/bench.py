@@ -69,7 +69,9 @@ def _fit_compare(points_list, k, params, sk_runs):
     for i, pts in enumerate(points_list):
         for v in its:
             t0 = time.perf_counter()
-            m = mx.fit_mixture(pts, k, np.random.default_rng(i), v, params.fuzziness, params.em_tol, params.em_max_iters)
+            m = mx.fit_mixture(
+                pts, k, np.random.default_rng(i), v, params.fuzziness, params.em_tol, params.em_max_iters
+            )
             tms[v].append((time.perf_counter() - t0) * 1e3)
             its[v].append(m.iterations)
     ours_ms = float(np.median(tms[params.em_variant])) if k > 1 else float("nan")
@@ -86,8 +88,15 @@ def _fit_compare(points_list, k, params, sk_runs):
 
         ts = []
         for i, pts in enumerate(points_list[:sk_runs]):
-            g = GaussianMixture(k, covariance_type="full", tol=params.em_tol, reg_covar=mx.DEFAULT_REG_PX2,
-                                max_iter=params.em_max_iters, init_params="k-means++", random_state=i)
+            g = GaussianMixture(
+                k,
+                covariance_type="full",
+                tol=params.em_tol,
+                reg_covar=mx.DEFAULT_REG_PX2,
+                max_iter=params.em_max_iters,
+                init_params="k-means++",
+                random_state=i,
+            )
             t0 = time.perf_counter()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -155,8 +164,12 @@ def _planner_scene(kind: str, i: int) -> SimpleNamespace:
     s = shapes_scene(kind, center_px=(320 + 8 * (i % 3), 240 - 6 * (i % 4)), yaw_rad=0.37 * i, seed=100 + i)
     k = s.intrinsics
     intrinsics = CameraIntrinsics(fx=k.fx, fy=k.fy, cx=k.cx, cy=k.cy, width=k.width, height=k.height)
-    return SimpleNamespace(frame=RGBDFrame(s.rgb, s.depth_m), intrinsics=intrinsics, mask=s.mask,
-                           background=RGBDFrame(s.background_rgb, s.background_depth_m))
+    return SimpleNamespace(
+        frame=RGBDFrame(s.rgb, s.depth_m),
+        intrinsics=intrinsics,
+        mask=s.mask,
+        background=RGBDFrame(s.background_rgb, s.background_depth_m),
+    )
 
 
 def run_bench(runs: int = 200, sk_runs: int = 30, fit_samples: int = 50, with_normals: bool = True) -> dict:
@@ -182,8 +195,10 @@ def run_bench(runs: int = 200, sk_runs: int = 30, fit_samples: int = 50, with_no
         vals, counts = np.unique(ks, return_counts=True)
         k_mode = int(vals[np.argmax(counts)])
         params = PlannerParams()
-        pts_list = [mx.sample_points(scenes[i % len(scenes)].mask, params.n_points, np.random.default_rng(i))
-                    for i in range(fit_samples)]
+        pts_list = [
+            mx.sample_points(scenes[i % len(scenes)].mask, params.n_points, np.random.default_rng(i))
+            for i in range(fit_samples)
+        ]
         k_fit = max(1, k_expect)
         its, tms, ours_ms, sk_ms = _fit_compare(pts_list, k_fit, params, sk_runs)
         its2, tms2, _, _ = _fit_compare(pts_list, max(2, k_expect), params, 0) if k_fit == 1 else (its, tms, 0, 0)
@@ -208,21 +223,29 @@ def run_bench(runs: int = 200, sk_runs: int = 30, fit_samples: int = 50, with_no
             "sklearn_ratio": sk_ms / ours_ms if ours_ms and ours_ms == ours_ms and sk_ms == sk_ms else float("nan"),
         }
         if with_normals and name == "bar":
-            case["normals"] = _normals_compare(scenes[0], plan(scenes[0].frame, scenes[0].intrinsics, background=scenes[0].background))
+            case["normals"] = _normals_compare(
+                scenes[0], plan(scenes[0].frame, scenes[0].intrinsics, background=scenes[0].background)
+            )
         cases.append(case)
     return {"runs": runs, "one_core": True, "cases": cases}
 
 
 def _table(rep: dict) -> str:
-    hdr = f"{'case':6} {'K':>2} {'plan p50':>9} {'p90':>7} {'cpu p50':>7} {'seg':>6} {'fit':>6} {'rect':>6} {'S(R)':>6} {'pose':>6} " \
-          f"{'EM it':>6} {'fuzzy it':>8} {'EM ms':>6} {'fz ms':>6} {'skl x':>6}"
+    hdr = (
+        f"{'case':6} {'K':>2} {'plan p50':>9} {'p90':>7} {'cpu p50':>7} {'seg':>6} {'fit':>6} {'rect':>6} {'S(R)':>6} {'pose':>6} "
+        f"{'EM it':>6} {'fuzzy it':>8} {'EM ms':>6} {'fz ms':>6} {'skl x':>6}"
+    )
     lines = [hdr, "-" * len(hdr)]
     for c in rep["cases"]:
-        st = c["stages_ms"]
-        g = lambda s: st.get(s, {}).get("p50", float("nan"))  # noqa: E731
-        lines.append(f"{c['name']:6} {c['K']:>2} {c['plan_ms_p50']:9.2f} {c['plan_ms_p90']:7.2f} {c['plan_cpu_ms_p50']:7.2f} {g('segment'):6.2f} {g('fit'):6.2f} "
-                     f"{g('rectangles'):6.2f} {g('quality'):6.2f} {g('pose'):6.2f} {c['em_iters']:6.1f} {c['fuzzy_iters']:8.1f} "
-                     f"{c['em_ms_p50']:6.2f} {c['fuzzy_ms_p50']:6.2f} {c['sklearn_ratio']:6.1f}")
+
+        def g(stage: str, st: dict = c["stages_ms"]) -> float:
+            return st.get(stage, {}).get("p50", float("nan"))
+
+        lines.append(
+            f"{c['name']:6} {c['K']:>2} {c['plan_ms_p50']:9.2f} {c['plan_ms_p90']:7.2f} {c['plan_cpu_ms_p50']:7.2f} {g('segment'):6.2f} {g('fit'):6.2f} "
+            f"{g('rectangles'):6.2f} {g('quality'):6.2f} {g('pose'):6.2f} {c['em_iters']:6.1f} {c['fuzzy_iters']:8.1f} "
+            f"{c['em_ms_p50']:6.2f} {c['fuzzy_ms_p50']:6.2f} {c['sklearn_ratio']:6.1f}"
+        )
     return "\n".join(lines)
 
 

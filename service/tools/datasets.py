@@ -153,8 +153,9 @@ def read_cornell_rects(path: Path) -> tuple[np.ndarray, ...]:
     return tuple(r for r in arr if np.all(np.isfinite(r)))
 
 
-def load_cornell(rgb_path: Path, fx: float = 585.0, fy: float | None = None, cx: float = 320.0,
-                 cy: float = 240.0) -> Sample:
+def load_cornell(
+    rgb_path: Path, fx: float = 585.0, fy: float | None = None, cx: float = 320.0, cy: float = 240.0
+) -> Sample:
     rgb_path = Path(rgb_path)
     m = re.fullmatch(r"(pcd\d+)r\.png", rgb_path.name)
     if not m:
@@ -211,8 +212,9 @@ def read_jacquard_grasps(path: Path) -> tuple[np.ndarray, ...]:
     return tuple(out)
 
 
-def load_jacquard(rgb_path: Path, depth: str = "perfect", focal_px: float = JACQUARD_FOCAL_PX,
-                  with_mask: bool = False) -> Sample:
+def load_jacquard(
+    rgb_path: Path, depth: str = "perfect", focal_px: float = JACQUARD_FOCAL_PX, with_mask: bool = False
+) -> Sample:
     rgb_path = Path(rgb_path)
     if not rgb_path.name.endswith("_RGB.png"):
         raise DatasetError(f"{rgb_path}: not a Jacquard colour file *_RGB.png")

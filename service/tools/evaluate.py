@@ -25,9 +25,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from fuzzygrasp.service.tools.datasets import (CORNELL_INTRINSICS, JACQUARD_FOCAL_PX, DatasetError, Sample, iter_cornell,
-                              iter_jacquard, rect_correct)
 from fuzzygrasp.service.planner import GripperSpec, PlannerParams, plan
+from fuzzygrasp.service.tools.datasets import (
+    CORNELL_INTRINSICS,
+    JACQUARD_FOCAL_PX,
+    DatasetError,
+    Sample,
+    iter_cornell,
+    iter_jacquard,
+    rect_correct,
+)
 
 __all__ = ["evaluate", "score_sample", "main"]
 
@@ -43,8 +50,13 @@ def score_sample(sample: Sample, gripper: GripperSpec, params: PlannerParams, us
     mask = sample.true_mask if use_true_mask else None
     res = plan(sample.frame, sample.intrinsics, gripper, params, mask=mask)
     ms = (time.perf_counter() - t0) * 1e3
-    rec = {"name": sample.name, "n_gt": len(sample.gt_corners), "n_objects": res.n_objects, "plan_ms": round(ms, 2),
-           "segment_ms": round(float(res.timings_ms.get("segment", float("nan"))), 2)}
+    rec = {
+        "name": sample.name,
+        "n_gt": len(sample.gt_corners),
+        "n_objects": res.n_objects,
+        "plan_ms": round(ms, 2),
+        "segment_ms": round(float(res.timings_ms.get("segment", float("nan"))), 2),
+    }
     best = res.best
     if best is None:
         rec.update(correct=False, reason=res.message or "no grasp", iou=0.0, angle_diff_deg=90.0)
@@ -53,10 +65,18 @@ def score_sample(sample: Sample, gripper: GripperSpec, params: PlannerParams, us
     corners = r.corners_px()
     ok, iou, da = rect_correct(corners, sample.gt_corners)
     rec.update(
-        correct=bool(ok), iou=round(float(iou), 3), angle_diff_deg=round(float(da), 1), viable=bool(best.viable),
-        k=int(best.candidate.k), quality=round(float(best.quality), 3),
-        rect={"center_px": [round(c, 1) for c in r.center_px], "angle_deg": round(math.degrees(r.angle_rad), 1),
-              "width_px": round(r.width_px, 1), "height_px": round(r.height_px, 1)},
+        correct=bool(ok),
+        iou=round(float(iou), 3),
+        angle_diff_deg=round(float(da), 1),
+        viable=bool(best.viable),
+        k=int(best.candidate.k),
+        quality=round(float(best.quality), 3),
+        rect={
+            "center_px": [round(c, 1) for c in r.center_px],
+            "angle_deg": round(math.degrees(r.angle_rad), 1),
+            "width_px": round(r.width_px, 1),
+            "height_px": round(r.height_px, 1),
+        },
         failures=[f.rule for f in best.candidate.failures],
     )
     if not ok:
@@ -71,7 +91,9 @@ def _draw_overlay(sample: Sample, res, params: PlannerParams, path: Path) -> Non
 
         img = np.ascontiguousarray(draw_overlay(sample.frame, res, params)[:, :, ::-1])
     except Exception as e:  # noqa: BLE001 - the overlay is a convenience, never fails the evaluation
-        print(f"  (overlay: planner picture unavailable, {type(e).__name__}: {e}; drawing a plain one)", file=sys.stderr)
+        print(
+            f"  (overlay: planner picture unavailable, {type(e).__name__}: {e}; drawing a plain one)", file=sys.stderr
+        )
         img = None
     if img is None:
         img = np.ascontiguousarray(sample.frame.rgb[:, :, ::-1]).copy()
@@ -89,8 +111,16 @@ def _draw_overlay(sample: Sample, res, params: PlannerParams, path: Path) -> Non
     cv2.imwrite(str(path), img)
 
 
-def evaluate(dataset: str, samples, gripper: GripperSpec, params: PlannerParams, use_true_mask: bool = False,
-             overlays: Path | None = None, out="stdout", extra: dict | None = None) -> dict:
+def evaluate(
+    dataset: str,
+    samples,
+    gripper: GripperSpec,
+    params: PlannerParams,
+    use_true_mask: bool = False,
+    overlays: Path | None = None,
+    out="stdout",
+    extra: dict | None = None,
+) -> dict:
     """Run the metric over an iterable of :class:`Sample`; returns the JSON-able report.
 
     ``out``: where the progress lines go (``"stdout"``, a file, or ``None`` for silence).
@@ -106,14 +136,23 @@ def evaluate(dataset: str, samples, gripper: GripperSpec, params: PlannerParams,
             _draw_overlay(s, res, params, Path(overlays) / f"{s.name}.png")
         n_ok = sum(r["correct"] for r in per)
         if out is not None:
-            print(f"[{i:3d}] {s.name}: {'OK ' if rec['correct'] else 'BAD'} iou={rec['iou']:.2f} "
-                  f"dang={rec['angle_diff_deg']:.0f} objs={rec['n_objects']} {rec['plan_ms']:.0f} ms "
-                  f"{rec.get('reason', '')}  (running {n_ok}/{i} = {n_ok / i:.1%}, {time.perf_counter() - t0:.0f} s)",
-                  file=out, flush=True)
+            print(
+                f"[{i:3d}] {s.name}: {'OK ' if rec['correct'] else 'BAD'} iou={rec['iou']:.2f} "
+                f"dang={rec['angle_diff_deg']:.0f} objs={rec['n_objects']} {rec['plan_ms']:.0f} ms "
+                f"{rec.get('reason', '')}  (running {n_ok}/{i} = {n_ok / i:.1%}, {time.perf_counter() - t0:.0f} s)",
+                file=out,
+                flush=True,
+            )
     n = len(per)
     correct = sum(r["correct"] for r in per)
-    rep = {"dataset": dataset, "n": n, "correct": correct, "accuracy": correct / n if n else 0.0,
-           "diagnostic_true_mask": bool(use_true_mask), "per_frame": per}
+    rep = {
+        "dataset": dataset,
+        "n": n,
+        "correct": correct,
+        "accuracy": correct / n if n else 0.0,
+        "diagnostic_true_mask": bool(use_true_mask),
+        "per_frame": per,
+    }
     if extra:
         rep.update(extra)
     if out is not None:
@@ -133,18 +172,38 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--cx", type=float, default=CORNELL_INTRINSICS["cx"], help="Cornell cx, px")
     p.add_argument("--cy", type=float, default=CORNELL_INTRINSICS["cy"], help="Cornell cy, px")
     p.add_argument("--focal", type=float, default=JACQUARD_FOCAL_PX, help="Jacquard focal length, px")
-    p.add_argument("--depth", choices=["perfect", "stereo"], default="perfect",
-                   help="Jacquard depth map (default perfect, the common benchmark's; report stereo beside it)")
-    p.add_argument("--max-opening", type=float, default=None,
-                   help="gripper max opening, m (default: 0.085 Cornell, 0.27 Jacquard)")
-    p.add_argument("--plate-length", type=float, default=DEFAULT_PLATE_LENGTH_M,
-                   help="gripper plate length, m (default 0.04: the datasets' annotated jaw size)")
-    p.add_argument("--finger-depth", type=float, default=None,
-                   help="gripper finger depth below the object's top, m (default: 0.04 Cornell, 0.127 Jacquard)")
-    p.add_argument("--clearance", type=float, default=0.0,
-                   help="gripper clearance each side of the object, m (default 0: Eq. 21's width)")
-    p.add_argument("--diagnostic-true-mask", action="store_true",
-                   help="Jacquard only: plan with the dataset's mask (a diagnostic, not the headline)")
+    p.add_argument(
+        "--depth",
+        choices=["perfect", "stereo"],
+        default="perfect",
+        help="Jacquard depth map (default perfect, the common benchmark's; report stereo beside it)",
+    )
+    p.add_argument(
+        "--max-opening", type=float, default=None, help="gripper max opening, m (default: 0.085 Cornell, 0.27 Jacquard)"
+    )
+    p.add_argument(
+        "--plate-length",
+        type=float,
+        default=DEFAULT_PLATE_LENGTH_M,
+        help="gripper plate length, m (default 0.04: the datasets' annotated jaw size)",
+    )
+    p.add_argument(
+        "--finger-depth",
+        type=float,
+        default=None,
+        help="gripper finger depth below the object's top, m (default: 0.04 Cornell, 0.127 Jacquard)",
+    )
+    p.add_argument(
+        "--clearance",
+        type=float,
+        default=0.0,
+        help="gripper clearance each side of the object, m (default 0: Eq. 21's width)",
+    )
+    p.add_argument(
+        "--diagnostic-true-mask",
+        action="store_true",
+        help="Jacquard only: plan with the dataset's mask (a diagnostic, not the headline)",
+    )
     p.add_argument("--limit", type=int, default=None, help="only the first N frames")
     p.add_argument("--seed", type=int, default=0)
     return p
@@ -159,8 +218,9 @@ def main(argv=None) -> int:
     opening = a.max_opening if a.max_opening is not None else DEFAULT_MAX_OPENING_M[a.dataset]
     finger = a.finger_depth if a.finger_depth is not None else DEFAULT_FINGER_DEPTH_M[a.dataset]
     try:
-        gripper = GripperSpec(max_opening_m=opening, plate_length_m=a.plate_length, finger_depth_m=finger,
-                              clearance_m=a.clearance)
+        gripper = GripperSpec(
+            max_opening_m=opening, plate_length_m=a.plate_length, finger_depth_m=finger, clearance_m=a.clearance
+        )
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -25,8 +25,12 @@ import numpy as np
 __all__ = ["main", "result_to_dict", "build_parser"]
 
 _FIELD_TO_FLAG = {
-    "rgb": "--rgb", "depth_m": "--depth", "intrinsics": "--intrinsics", "mask": "--mask",
-    "background": "--background-rgb/--background-depth", "frame": "--rgb/--depth",
+    "rgb": "--rgb",
+    "depth_m": "--depth",
+    "intrinsics": "--intrinsics",
+    "mask": "--mask",
+    "background": "--background-rgb/--background-depth",
+    "frame": "--rgb/--depth",
 }
 
 
@@ -37,17 +41,26 @@ class _UsageError(Exception):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="grasp-plan", description="Training-free grasp planning (adaptive fuzzy GMM) for one RGB-D frame.")
+    p = argparse.ArgumentParser(
+        prog="grasp-plan", description="Training-free grasp planning (adaptive fuzzy GMM) for one RGB-D frame."
+    )
     p.add_argument("--rgb", required=True, help="colour image (png/jpg), registered to depth")
     p.add_argument("--depth", required=True, help="depth image: .png (16-bit), .tif/.tiff or .npy")
     p.add_argument("--intrinsics", required=True, help="fx,fy,cx,cy in pixels")
-    p.add_argument("--depth-scale", type=float, default=None, help="metres per depth unit (default 0.001 for integer depth, 1 for float)")
+    p.add_argument(
+        "--depth-scale",
+        type=float,
+        default=None,
+        help="metres per depth unit (default 0.001 for integer depth, 1 for float)",
+    )
     p.add_argument("--background-rgb", help="colour image of the empty table")
     p.add_argument("--background-depth", help="depth image of the empty table")
     p.add_argument("--mask", help="object mask image (non-zero = object) instead of segmentation")
     p.add_argument("--em", choices=("fuzzy", "standard"), default="fuzzy", help="EM variant for K >= 2 (default fuzzy)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--max-opening-m", type=float, default=None, help="gripper maximum opening in metres (default 0.085)")
+    p.add_argument(
+        "--max-opening-m", type=float, default=None, help="gripper maximum opening in metres (default 0.085)"
+    )
     p.add_argument("--out", required=True, help="result JSON path")
     p.add_argument("--overlay", help="write the Fig. 6/8-style overlay PNG here")
     p.add_argument("--cloud", help="write the segmented objects as a point cloud (.ply/.pcd) with Open3D")
@@ -114,25 +127,49 @@ def _num(x):
 
 
 def _rect_dict(r) -> dict:
-    return {"center_px": [r.center_px[0], r.center_px[1]], "angle_rad": r.angle_rad, "width_px": r.width_px,
-            "height_px": r.height_px, "corners_px": r.corners_px().round(3).tolist()}
+    return {
+        "center_px": [r.center_px[0], r.center_px[1]],
+        "angle_rad": r.angle_rad,
+        "width_px": r.width_px,
+        "height_px": r.height_px,
+        "corners_px": r.corners_px().round(3).tolist(),
+    }
 
 
 def _cand_dict(c) -> dict:
-    return {"object_id": c.object_id, "k": c.k, "component": c.component, "quality": _num(c.quality),
-            "width_m": _num(c.width_m), "proper": c.proper, "rect": _rect_dict(c.rect),
-            "failures": [{"rule": f.rule, "value": _num(f.value), "limit": _num(f.limit), "message": f.message} for f in c.failures]}
+    return {
+        "object_id": c.object_id,
+        "k": c.k,
+        "component": c.component,
+        "quality": _num(c.quality),
+        "width_m": _num(c.width_m),
+        "proper": c.proper,
+        "rect": _rect_dict(c.rect),
+        "failures": [
+            {"rule": f.rule, "value": _num(f.value), "limit": _num(f.limit), "message": f.message} for f in c.failures
+        ],
+    }
 
 
 def result_to_dict(result) -> dict:
     """The PlanResult as plain JSON-able data (frame: camera optical; quaternion (x, y, z, w))."""
     grasps = []
     for rank, g in enumerate(result.grasps):
-        grasps.append({"rank": rank, "object_id": g.object_id, "viable": g.viable, "quality": _num(g.quality),
-                       "position_m": list(g.position_m), "quaternion_xyzw": list(g.quaternion_xyzw),
-                       "width_m": g.width_m, "k": g.candidate.k, "component": g.candidate.component,
-                       "rect": _rect_dict(g.candidate.rect),
-                       "failures": [f.rule for f in g.candidate.failures]})
+        grasps.append(
+            {
+                "rank": rank,
+                "object_id": g.object_id,
+                "viable": g.viable,
+                "quality": _num(g.quality),
+                "position_m": list(g.position_m),
+                "quaternion_xyzw": list(g.quaternion_xyzw),
+                "width_m": g.width_m,
+                "k": g.candidate.k,
+                "component": g.candidate.component,
+                "rect": _rect_dict(g.candidate.rect),
+                "failures": [f.rule for f in g.candidate.failures],
+            }
+        )
     return {
         "frame": "camera optical frame (x right, y down, z forward), metres; quaternion (x, y, z, w)",
         "n_objects": result.n_objects,
@@ -188,7 +225,9 @@ def _run(args) -> int:
     rgb = _read_rgb(args.rgb, "--rgb")
     depth = _read_depth(args.depth, "--depth", args.depth_scale)
     if depth.shape != rgb.shape[:2]:
-        raise _UsageError("--depth", f"size {depth.shape[1]}x{depth.shape[0]} differs from --rgb {rgb.shape[1]}x{rgb.shape[0]}")
+        raise _UsageError(
+            "--depth", f"size {depth.shape[1]}x{depth.shape[0]} differs from --rgb {rgb.shape[1]}x{rgb.shape[0]}"
+        )
     intr = _parse_intrinsics(args.intrinsics, rgb.shape[1], rgb.shape[0])
     frame = RGBDFrame(rgb, depth)
     background = None
@@ -206,7 +245,9 @@ def _run(args) -> int:
         if mk is None:
             raise _UsageError("--mask", f"cannot read {args.mask} as an image")
         if mk.shape != depth.shape:
-            raise _UsageError("--mask", f"size {mk.shape[1]}x{mk.shape[0]} differs from --rgb {rgb.shape[1]}x{rgb.shape[0]}")
+            raise _UsageError(
+                "--mask", f"size {mk.shape[1]}x{mk.shape[0]} differs from --rgb {rgb.shape[1]}x{rgb.shape[0]}"
+            )
         mask = mk > 0
     params = PlannerParams(em_variant=args.em, seed=args.seed)
     gripper = GripperSpec() if args.max_opening_m is None else GripperSpec(max_opening_m=args.max_opening_m)
@@ -221,8 +262,10 @@ def _run(args) -> int:
         _write_cloud(args.cloud, frame, intr, result)
     best = result.best
     if best is not None and best.viable:
-        print(f"best grasp: object {best.object_id} K={best.candidate.k} S(R)={best.quality:.2f} "
-              f"position_m={tuple(round(x, 4) for x in best.position_m)} width_m={best.width_m:.4f}")
+        print(
+            f"best grasp: object {best.object_id} K={best.candidate.k} S(R)={best.quality:.2f} "
+            f"position_m={tuple(round(x, 4) for x in best.position_m)} width_m={best.width_m:.4f}"
+        )
     else:
         print(f"no viable grasp: {result.message}")
     return 0

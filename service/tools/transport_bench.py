@@ -18,7 +18,8 @@ import os
 import sys
 import threading
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -32,9 +33,7 @@ from fuzzygrasp.client.schema import (
     encode_request,
 )
 from fuzzygrasp.client.synthetic import synthetic_scene
-
 from fuzzygrasp.client.testing import ServiceProcess, percentile
-
 
 PAYLOADS = ("background", "kinect")
 
@@ -46,15 +45,23 @@ def _request(background: bool = True, rid: str = "bench", payload: str | None = 
     s = synthetic_scene(640, 480)
     if payload == "kinect":
         mm = np.nan_to_num(s.depth_m * 1000.0, nan=0.0).round().astype(np.uint16)
-        return PlanRequest(rid, Image.from_array(s.rgb), Image.from_array(mm, "16UC1"), s.intrinsics, depth_scale_m=0.001)
+        return PlanRequest(
+            rid, Image.from_array(s.rgb), Image.from_array(mm, "16UC1"), s.intrinsics, depth_scale_m=0.001
+        )
     kw: dict[str, Any] = {}
     if payload == "background":
-        kw = {"background_rgb": Image.from_array(s.background_rgb), "background_depth": Image.from_array(s.background_depth_m)}
+        kw = {
+            "background_rgb": Image.from_array(s.background_rgb),
+            "background_depth": Image.from_array(s.background_depth_m),
+        }
     return PlanRequest(rid, Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics, **kw)
 
 
-_FRAMES = {"background": "640x480 rgb8+32FC1 + background", "kinect": "640x480 rgb8+16UC1 (Kinect), no background",
-           "plain": "640x480 rgb8+32FC1"}
+_FRAMES = {
+    "background": "640x480 rgb8+32FC1 + background",
+    "kinect": "640x480 rgb8+16UC1 (Kinect), no background",
+    "plain": "640x480 rgb8+32FC1",
+}
 
 
 def _zenoh_session(endpoint: str):
@@ -124,10 +131,19 @@ def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[
     # decode: the worker's wire bytes -> planner inputs, checks included (the response carries no "encode":
     # it is timed after the body is built); transport_ms: the rest of the overhead (copies, zenoh,
     # hand-offs, encoding the response, the reply's way back).
-    return {k: {"n": n, "rtt_ms_p50": percentile(rtt, 50), "plan_ms_p50": percentile(plan, 50), "overhead_ms_p50": percentile(over, 50),
-                "overhead_ms_p90": percentile(over, 90), "decode_ms_p50": percentile(dec, 50),
-                "transport_ms_p50": percentile(wire, 50), "loadavg_1m": load}
-            for k, (rtt, plan, over, dec, wire) in acc.items()}
+    return {
+        k: {
+            "n": n,
+            "rtt_ms_p50": percentile(rtt, 50),
+            "plan_ms_p50": percentile(plan, 50),
+            "overhead_ms_p50": percentile(over, 50),
+            "overhead_ms_p90": percentile(over, 90),
+            "decode_ms_p50": percentile(dec, 50),
+            "transport_ms_p50": percentile(wire, 50),
+            "loadavg_1m": load,
+        }
+        for k, (rtt, plan, over, dec, wire) in acc.items()
+    }
 
 
 def _wait_direct(session, replica_id: str, workers: int, timeout: float = 20.0) -> list[str]:
@@ -135,7 +151,9 @@ def _wait_direct(session, replica_id: str, workers: int, timeout: float = 20.0) 
     end = time.monotonic() + timeout
     want = [f"grasp/v1/alive/{replica_id}/w{i}" for i in range(workers)]
     while time.monotonic() < end:
-        seen = {str(r.ok.key_expr) for r in session.liveliness().get(f"grasp/v1/alive/{replica_id}/*", timeout=1) if r.ok}
+        seen = {
+            str(r.ok.key_expr) for r in session.liveliness().get(f"grasp/v1/alive/{replica_id}/*", timeout=1) if r.ok
+        }
         if all(w in seen for w in want):
             return [f"grasp/v1/replica/{replica_id}/w{i}/plan" for i in range(workers)]
         time.sleep(0.05)
@@ -214,14 +232,17 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
                 time.sleep(0.05)
             time.sleep(0.3)
             for p, b in bodies.items():
-                res = _alternating({
-                    "zenoh": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", b, CONTENT_TYPE_BINARY),
-                    "zenoh_shm": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", shm.payload(b), CONTENT_TYPE_BINARY),
-                    "zenoh_direct": lambda b=b: _zenoh_call(zs, wkey, b, CONTENT_TYPE_BINARY),
-                    "zenoh_direct_shm": lambda b=b: _zenoh_call(zs, wkey, shm.payload(b), CONTENT_TYPE_BINARY),
-                    "zenoh_direct_shmref": lambda b=b: _by_reference(zs, wkey, refs, b),
-                    "sdk": lambda b=b: sdk.request(b, CONTENT_TYPE_BINARY, time.monotonic() + 10),
-                }, n)
+                res = _alternating(
+                    {
+                        "zenoh": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", b, CONTENT_TYPE_BINARY),
+                        "zenoh_shm": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", shm.payload(b), CONTENT_TYPE_BINARY),
+                        "zenoh_direct": lambda b=b: _zenoh_call(zs, wkey, b, CONTENT_TYPE_BINARY),
+                        "zenoh_direct_shm": lambda b=b: _zenoh_call(zs, wkey, shm.payload(b), CONTENT_TYPE_BINARY),
+                        "zenoh_direct_shmref": lambda b=b: _by_reference(zs, wkey, refs, b),
+                        "sdk": lambda b=b: sdk.request(b, CONTENT_TYPE_BINARY, time.monotonic() + 10),
+                    },
+                    n,
+                )
                 res["zenoh_direct_shmref"]["shm_ref_used"] = refs.used
                 res["zenoh_shm"].update(shm_used=shm.used, shm_fallbacks=shm.fallbacks, shm_reason=shm.reason)
                 out["payloads"][p].update(res)
@@ -233,12 +254,15 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
             sdk.close()
             zs.close()
         with httpx.Client(base_url=svc.http_url, timeout=10) as hc:
+
             def http(body: bytes, ct: str) -> Callable[[], tuple[bytes, str]]:
                 def call() -> tuple[bytes, str]:
                     r = hc.post("/v1/plan", content=body, headers={"content-type": ct})
                     r.raise_for_status()
                     return r.content, r.headers["content-type"]
+
                 return call
+
             for p, b in bodies.items():
                 out["payloads"][p]["http_binary"] = _series(http(b, CONTENT_TYPE_BINARY), n)
             first = payloads[0]
@@ -255,14 +279,17 @@ def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int) -> dict[s
     from fuzzygrasp.client import GraspClient
 
     url = f"zenoh://{svc.zenoh_endpoint}"
-    clients = {"reference": GraspClient(url, timeout_s=10), "zenoh_shm": GraspClient(url + "?shm_ref=0&shm=1", timeout_s=10),
-               "bytes": GraspClient(url + "?shm_ref=0", timeout_s=10)}
+    clients = {
+        "reference": GraspClient(url, timeout_s=10),
+        "zenoh_shm": GraspClient(url + "?shm_ref=0&shm=1", timeout_s=10),
+        "bytes": GraspClient(url + "?shm_ref=0", timeout_s=10),
+    }
     try:
         time.sleep(0.5)
         out: dict[str, Any] = {}
         for p in payloads:
             req = _request(payload=p)
-            out[p] = _alternating({k: (lambda c=c: c.plan_request(req)) for k, c in clients.items()}, n)
+            out[p] = _alternating({k: (lambda c=c, req=req: c.plan_request(req)) for k, c in clients.items()}, n)
         return out
     finally:
         for c in clients.values():
@@ -279,8 +306,9 @@ def _cpu_s(pid: int) -> float:
         return 0.0
 
 
-def measure_throughput(workers: int, requests: int = 80, clients: int = 4, background: bool = False,
-                       sdk: bool = False) -> dict[str, Any]:
+def measure_throughput(
+    workers: int, requests: int = 80, clients: int = 4, background: bool = False, sdk: bool = False
+) -> dict[str, Any]:
     """Requests/s under ``clients`` concurrent Zenoh clients, plus where the CPU went.
 
     The default frame is the heavier one without background (plane fit), so that
@@ -318,6 +346,7 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
             def call(s) -> dict[str, float]:
                 b, ct = _zenoh_call(s, "grasp/v1/plan", body, CONTENT_TYPE_BINARY)
                 return decode_response(b, ct).timings_ms
+
         try:
             time.sleep(0.5)
             for s in sessions:
@@ -354,17 +383,29 @@ def measure_throughput(workers: int, requests: int = 80, clients: int = 4, backg
             kids_cpu = sum(_cpu_s(k) for k in kids) - c_kids
             extra: dict[str, Any] = {}
             if sdk:
-                extra = {"worker_calls": sum(x.worker_calls for x in sessions),
-                         "worker_retries": sum(x.worker_retries for x in sessions)}
+                extra = {
+                    "worker_calls": sum(x.worker_calls for x in sessions),
+                    "worker_retries": sum(x.worker_retries for x in sessions),
+                }
         finally:
             for s in sessions:
                 s.close()
-    return {"workers": workers, "requests": requests, "clients": clients, "seconds": dt, "throughput_rps": requests / dt,
-            "errors": errors[0], "frame": "640x480 " + ("with" if background else "no") + " background",
-            "path": "sdk (worker keys)" if sdk else "grasp/v1/plan (pool)",
-            "worker_ms_p50": percentile(work, 50), "worker_busy": sum(work) / 1e3 / dt / workers,
-            "main_cpu_ms_per_req": main_cpu * 1e3 / requests, "workers_cpu_ms_per_req": kids_cpu * 1e3 / requests,
-            "loadavg_1m": os.getloadavg()[0], **extra}
+    return {
+        "workers": workers,
+        "requests": requests,
+        "clients": clients,
+        "seconds": dt,
+        "throughput_rps": requests / dt,
+        "errors": errors[0],
+        "frame": "640x480 " + ("with" if background else "no") + " background",
+        "path": "sdk (worker keys)" if sdk else "grasp/v1/plan (pool)",
+        "worker_ms_p50": percentile(work, 50),
+        "worker_busy": sum(work) / 1e3 / dt / workers,
+        "main_cpu_ms_per_req": main_cpu * 1e3 / requests,
+        "workers_cpu_ms_per_req": kids_cpu * 1e3 / requests,
+        "loadavg_1m": os.getloadavg()[0],
+        **extra,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -373,9 +414,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--throughput-requests", type=int, default=60)
     ap.add_argument("--skip-latency", action="store_true")
     ap.add_argument("--skip-throughput", action="store_true")
-    ap.add_argument("--payloads", default=",".join(PAYLOADS),
-                    help=f"latency payloads, comma list of {', '.join(PAYLOADS)}, plain (the first one's figures are the top-level keys)")
-    ap.add_argument("--no-background", action="store_true", help="latency: colour + depth only (2.1 MB), same as --payloads plain")
+    ap.add_argument(
+        "--payloads",
+        default=",".join(PAYLOADS),
+        help=f"latency payloads, comma list of {', '.join(PAYLOADS)}, plain (the first one's figures are the top-level keys)",
+    )
+    ap.add_argument(
+        "--no-background", action="store_true", help="latency: colour + depth only (2.1 MB), same as --payloads plain"
+    )
     ap.add_argument("--json", help="write the results here too")
     a = ap.parse_args(argv)
     payloads = ("plain",) if a.no_background else tuple(p.strip() for p in a.payloads.split(",") if p.strip())
@@ -391,7 +437,11 @@ def main(argv: list[str] | None = None) -> int:
         res["throughput"] = {"one": one, "two": two, "speedup": two["throughput_rps"] / one["throughput_rps"]}
         one_d = measure_throughput(1, a.throughput_requests, sdk=True)
         two_d = measure_throughput(2, a.throughput_requests, sdk=True)
-        res["throughput_sdk"] = {"one": one_d, "two": two_d, "speedup": two_d["throughput_rps"] / one_d["throughput_rps"]}
+        res["throughput_sdk"] = {
+            "one": one_d,
+            "two": two_d,
+            "speedup": two_d["throughput_rps"] / one_d["throughput_rps"],
+        }
     res["loadavg_after"] = list(os.getloadavg())  # other jobs on the 2 cores: scaling needs a quiet machine
     text = json.dumps(res, indent=2)
     print(text)
@@ -403,4 +453,3 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
-

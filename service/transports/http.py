@@ -16,22 +16,29 @@ import hmac
 import logging
 import re
 import time
+from collections.abc import Awaitable, Callable
 from pathlib import Path
-from typing import Any, Awaitable, Callable
+from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, REQUEST_MEDIA_TYPES, ErrorInfo, encode_error, media_type
-
+from fuzzygrasp.client.schema import (
+    CONTENT_TYPE_BINARY,
+    CONTENT_TYPE_JSON,
+    REQUEST_MEDIA_TYPES,
+    ErrorInfo,
+    encode_error,
+    media_type,
+)
 from fuzzygrasp.service.request.convert import HTTP_STATUS
 from fuzzygrasp.service.runtime.log import log_event
 from fuzzygrasp.service.runtime.metrics import CONTENT_TYPE_LATEST, Metrics
-from fuzzygrasp.service.transports.openapi import error_schema, plan_openapi
-from fuzzygrasp.service.runtime.settings import Settings
 from fuzzygrasp.service.runtime.pool import JobTimeout, PoolUnavailable, WorkerPool
 from fuzzygrasp.service.runtime.protocol import WorkerReply
+from fuzzygrasp.service.runtime.settings import Settings
+from fuzzygrasp.service.transports.openapi import error_schema, plan_openapi
 
 __all__ = ["create_app", "HttpState"]
 
@@ -44,7 +51,14 @@ PLAN_PATH = "/v1/plan"
 class HttpState:
     """What the routes need from the running service."""
 
-    def __init__(self, settings: Settings, pool: WorkerPool, metrics: Metrics, is_ready: Callable[[], bool], is_closing: Callable[[], bool]) -> None:
+    def __init__(
+        self,
+        settings: Settings,
+        pool: WorkerPool,
+        metrics: Metrics,
+        is_ready: Callable[[], bool],
+        is_closing: Callable[[], bool],
+    ) -> None:
         self.settings = settings
         self.pool = pool
         self.metrics = metrics
@@ -110,8 +124,9 @@ class _PlanHandler:
         self.state = state
         self.authorized = authorized
 
-    def _refused(self, t0: float, info: ErrorInfo, status: int | None = None,
-                 headers: list[tuple[bytes, bytes]] | None = None) -> _Reply:
+    def _refused(
+        self, t0: float, info: ErrorInfo, status: int | None = None, headers: list[tuple[bytes, bytes]] | None = None
+    ) -> _Reply:
         self.state.metrics.observe("http", info.code, time.perf_counter() - t0)
         log_event(log, logging.WARNING, "plan", transport="http", outcome=info.code, detail=info.message)
         return status or HTTP_STATUS.get(info.code, 400), encode_error(info), CONTENT_TYPE_JSON, headers or []
@@ -134,9 +149,15 @@ class _PlanHandler:
         ct = header(b"content-type")
         mt = media_type(ct) if ct else None
         if mt is not None and mt not in REQUEST_MEDIA_TYPES:
-            return self._refused(t0, ErrorInfo(
-                "bad_request", f"unsupported Content-Type; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}",
-                "content_type"), 415)
+            return self._refused(
+                t0,
+                ErrorInfo(
+                    "bad_request",
+                    f"unsupported Content-Type; use {CONTENT_TYPE_JSON} or {CONTENT_TYPE_BINARY}",
+                    "content_type",
+                ),
+                415,
+            )
         cap = s.max_body_bytes
         cl = header(b"content-length")
         if cl is not None:
@@ -167,8 +188,12 @@ class _PlanHandler:
             try:
                 # the pool's watchdog fires at request_timeout_s; this is only a backstop
                 reply: WorkerReply = await asyncio.wait_for(asyncio.wrap_future(fut), timeout=s.request_timeout_s + 5)
-            except asyncio.TimeoutError:
-                return self._refused(t0, ErrorInfo("deadline_exceeded", f"no plan within the service's {s.request_timeout_s} s limit"), 504)
+            except TimeoutError:
+                return self._refused(
+                    t0,
+                    ErrorInfo("deadline_exceeded", f"no plan within the service's {s.request_timeout_s} s limit"),
+                    504,
+                )
             except PoolUnavailable as exc:
                 return self._refused(t0, ErrorInfo("unavailable", exc.reason))
             except JobTimeout as exc:
@@ -179,20 +204,29 @@ class _PlanHandler:
             dt = time.perf_counter() - t0
             state.metrics.observe("http", reply.code, dt, reply.timings_ms)
             log_event(
-                log, logging.INFO if reply.ok else logging.WARNING, "plan",
-                transport="http", request_id=reply.request_id, outcome=reply.code, ms=round(dt * 1e3, 3), worker=reply.worker,
+                log,
+                logging.INFO if reply.ok else logging.WARNING,
+                "plan",
+                transport="http",
+                request_id=reply.request_id,
+                outcome=reply.code,
+                ms=round(dt * 1e3, 3),
+                worker=reply.worker,
             )
             status = 200 if reply.ok else HTTP_STATUS.get(reply.code, 400)
             timing = ", ".join(
                 [f"read;dur={read_ms:.3f}", f"total;dur={dt * 1e3:.3f}"]
                 + [f"{k};dur={v:.3f}" for k, v in reply.timings_ms.items() if k.isidentifier()]
             )
-            headers = [(b"x-request-id", reply.request_id[:256].encode("ascii", "replace")),
-                       (b"server-timing", timing.encode("ascii", "replace"))]
+            headers = [
+                (b"x-request-id", reply.request_id[:256].encode("ascii", "replace")),
+                (b"server-timing", timing.encode("ascii", "replace")),
+            ]
             return status, reply.body, reply.content_type, headers
         finally:
             state.in_flight -= 1
             state.metrics.in_flight.dec()
+
 
 _BAD_HEADER_VALUE = re.compile(rb"[\x00-\x08\x0a-\x1f\x7f]")
 
@@ -229,17 +263,23 @@ def _local_docs(app: FastAPI, assets: Path) -> None:
     async def docs(request: Request) -> HTMLResponse:
         root = request.scope.get("root_path", "")
         return get_swagger_ui_html(
-            openapi_url=root + openapi_url, title=app.title + " - Swagger UI",
-            swagger_js_url=f"{root}{DOCS_STATIC}/swagger-ui-bundle.js", swagger_css_url=f"{root}{DOCS_STATIC}/swagger-ui.css",
+            openapi_url=root + openapi_url,
+            title=app.title + " - Swagger UI",
+            swagger_js_url=f"{root}{DOCS_STATIC}/swagger-ui-bundle.js",
+            swagger_css_url=f"{root}{DOCS_STATIC}/swagger-ui.css",
             swagger_favicon_url=f"{root}{DOCS_STATIC}/favicon.png",
         )
 
     @app.get("/redoc", include_in_schema=False)
     async def redoc(request: Request) -> HTMLResponse:
         root = request.scope.get("root_path", "")
-        return get_redoc_html(openapi_url=root + openapi_url, title=app.title + " - ReDoc",
-                              redoc_js_url=f"{root}{DOCS_STATIC}/redoc.standalone.js",
-                              redoc_favicon_url=f"{root}{DOCS_STATIC}/favicon.png", with_google_fonts=False)
+        return get_redoc_html(
+            openapi_url=root + openapi_url,
+            title=app.title + " - ReDoc",
+            redoc_js_url=f"{root}{DOCS_STATIC}/redoc.standalone.js",
+            redoc_favicon_url=f"{root}{DOCS_STATIC}/favicon.png",
+            with_google_fonts=False,
+        )
 
 
 def create_app(state: HttpState) -> FastAPI:
@@ -300,23 +340,41 @@ def create_app(state: HttpState) -> FastAPI:
         resp.raw_headers.extend(headers)
         return resp
 
-    @app.get("/healthz", summary="Liveness: the process answers",
-             responses={200: {"description": "alive", "content": {"application/json": {"schema": {"type": "object"}}}}})
+    @app.get(
+        "/healthz",
+        summary="Liveness: the process answers",
+        responses={200: {"description": "alive", "content": {"application/json": {"schema": {"type": "object"}}}}},
+    )
     async def healthz() -> Any:
         return JSONResponse({"status": "ok", "replica_id": s.replica_id})
 
-    @app.get("/readyz", summary="Readiness: workers up and not shutting down",
-             responses={200: {"description": "ready", "content": {"application/json": {"schema": {"type": "object"}}}},
-                        503: {"description": "not ready", "content": {"application/json": {"schema": {"type": "object"}}}}})
+    @app.get(
+        "/readyz",
+        summary="Readiness: workers up and not shutting down",
+        responses={
+            200: {"description": "ready", "content": {"application/json": {"schema": {"type": "object"}}}},
+            503: {"description": "not ready", "content": {"application/json": {"schema": {"type": "object"}}}},
+        },
+    )
     async def readyz() -> Any:
         ready = state.is_ready() and not state.is_closing()
-        body = {"status": "ready" if ready else "not_ready", "replica_id": s.replica_id, "workers": state.pool.n,
-                "shutting_down": state.is_closing()}
+        body = {
+            "status": "ready" if ready else "not_ready",
+            "replica_id": s.replica_id,
+            "workers": state.pool.n,
+            "shutting_down": state.is_closing(),
+        }
         return JSONResponse(body, status_code=200 if ready else 503)
 
-    @app.get("/metrics", summary="Prometheus metrics", response_class=Response,
-             responses={200: {"description": "Prometheus text format", "content": {"text/plain": {"schema": {"type": "string"}}}},
-                        401: {"description": "unauthorized", "content": {CONTENT_TYPE_JSON: {"schema": error_schema()}}}})
+    @app.get(
+        "/metrics",
+        summary="Prometheus metrics",
+        response_class=Response,
+        responses={
+            200: {"description": "Prometheus text format", "content": {"text/plain": {"schema": {"type": "string"}}}},
+            401: {"description": "unauthorized", "content": {CONTENT_TYPE_JSON: {"schema": error_schema()}}},
+        },
+    )
     async def metrics(request: Request) -> Response:
         if not authorized(request):
             return _err(unauthorized, 401, www)

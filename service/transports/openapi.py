@@ -41,8 +41,12 @@ def example_request() -> dict[str, Any]:
 
     sc = synthetic_scene(32, 24, fx=100.0, fy=100.0)
     req = PlanRequest(
-        "example-32x24", Image.from_array(sc.rgb), Image.from_array(sc.depth_m), sc.intrinsics,
-        background_rgb=Image.from_array(sc.background_rgb), background_depth=Image.from_array(sc.background_depth_m),
+        "example-32x24",
+        Image.from_array(sc.rgb),
+        Image.from_array(sc.depth_m),
+        sc.intrinsics,
+        background_rgb=Image.from_array(sc.background_rgb),
+        background_depth=Image.from_array(sc.background_depth_m),
     )
     return json.loads(encode_request(req, binary=False))
 
@@ -78,7 +82,9 @@ def _plan_openapi() -> dict[str, Any]:
             "413": _error_response("too_large: the body exceeds the size cap"),
             "415": _error_response("bad_request: unsupported Content-Type"),
             "422": _error_response("invalid_field: a field is invalid; `field` names it"),
-            "408": _error_response("deadline_exceeded: the request's own deadline_ms passed before it could be planned"),
+            "408": _error_response(
+                "deadline_exceeded: the request's own deadline_ms passed before it could be planned"
+            ),
             "500": _error_response("internal: a bug; the service logged it with the request id"),
             "503": _error_response("unavailable: shutting down or overloaded; retry elsewhere"),
             "504": _error_response("deadline_exceeded: the service's own time limit (request_timeout_s) passed"),

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import zenoh
+
 from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
@@ -93,8 +94,16 @@ class ZenohSettings:
 
     @classmethod
     def of(cls, s: Settings) -> ZenohSettings:
-        return cls(s.replica_id, s.zenoh_config, s.effective_zenoh_mode, s.effective_zenoh_listen,
-                   tuple(s.zenoh_connect), bool(s.zenoh_multicast), int(s.max_body_bytes), bool(s.zenoh_shm_ref))
+        return cls(
+            s.replica_id,
+            s.zenoh_config,
+            s.effective_zenoh_mode,
+            s.effective_zenoh_listen,
+            tuple(s.zenoh_connect),
+            bool(s.zenoh_multicast),
+            int(s.max_body_bytes),
+            bool(s.zenoh_shm_ref),
+        )
 
 
 def build_config(settings: Settings | ZenohSettings) -> zenoh.Config:
@@ -160,7 +169,9 @@ def _content_type(query: zenoh.Query) -> str | None:
     return None
 
 
-def check_query(query: Any, max_bytes: int, accepted: tuple[str, ...] = REQUEST_MEDIA_TYPES) -> tuple[ErrorInfo | None, str]:
+def check_query(
+    query: Any, max_bytes: int, accepted: tuple[str, ...] = REQUEST_MEDIA_TYPES
+) -> tuple[ErrorInfo | None, str]:
     """(why to refuse ``query`` before reading its body -- no payload, over ``max_bytes``, a media type
     not in ``accepted`` -- or None; its content type, "" when it states none)."""
     payload = query.payload
@@ -172,6 +183,7 @@ def check_query(query: Any, max_bytes: int, accepted: tuple[str, ...] = REQUEST_
     ct = _content_type(query) or ""
     mt = media_type(ct) if ct else None
     if mt is not None and mt not in accepted:
-        return ErrorInfo("bad_request", f"unsupported content type; use {CONTENT_TYPE_BINARY} or "
-                                        f"{CONTENT_TYPE_JSON}", "content_type"), ct
+        return ErrorInfo(
+            "bad_request", f"unsupported content type; use {CONTENT_TYPE_BINARY} or {CONTENT_TYPE_JSON}", "content_type"
+        ), ct
     return None, ct

@@ -18,6 +18,7 @@ from concurrent.futures import Future
 from typing import Any
 
 import zenoh
+
 from fuzzygrasp.client.schema import ErrorInfo
 from fuzzygrasp.service.runtime.log import log_event
 from fuzzygrasp.service.runtime.metrics import Metrics
@@ -106,7 +107,16 @@ class ZenohServer:
             self.metrics.observe("zenoh", outcome, dt, timings)
             self.metrics.in_flight.dec()
             level = logging.INFO if outcome == "ok" else logging.WARNING
-            log_event(log, level, "plan", transport="zenoh", request_id=request_id, outcome=outcome, ms=round(dt * 1e3, 3), key=key)
+            log_event(
+                log,
+                level,
+                "plan",
+                transport="zenoh",
+                request_id=request_id,
+                outcome=outcome,
+                ms=round(dt * 1e3, 3),
+                key=key,
+            )
             with self._lock:
                 self._in_flight -= 1
                 self._idle.notify_all()

@@ -85,8 +85,15 @@ def handmade_response() -> PlanResponse:
         grasps=(grasp,),
         candidates=(
             CandidateInfo(rect, 0.97, 2, 0, 1, 0.0433),
-            CandidateInfo(long_rect, 0.91, 1, 0, 1, 0.13,
-                          (RuleFailureInfo("width", 0.13, 0.085, "opening 0.130 m exceeds the gripper's 0.085 m"),)),
+            CandidateInfo(
+                long_rect,
+                0.91,
+                1,
+                0,
+                1,
+                0.13,
+                (RuleFailureInfo("width", 0.13, 0.085, "opening 0.130 m exceeds the gripper's 0.085 m"),),
+            ),
         ),
         k_chosen={1: 2},
         em_iterations={1: {1: 0, 2: 17}},

@@ -10,7 +10,6 @@ from pathlib import Path
 
 from fuzzygrasp.client.testing import free_port, wait_for  # noqa: F401 - re-exported for the tests
 
-
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -20,9 +19,23 @@ class Replica:
         self.port = free_port()
         self.endpoint = f"tcp/127.0.0.1:{self.port}"
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "tests.client.zenoh_replica", "--listen", self.endpoint, "--id", replica_id,
-             "--behaviour", behaviour, "--lifetime-s", "120"],
-            cwd=REPO, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+            [
+                sys.executable,
+                "-m",
+                "tests.client.zenoh_replica",
+                "--listen",
+                self.endpoint,
+                "--id",
+                replica_id,
+                "--behaviour",
+                behaviour,
+                "--lifetime-s",
+                "120",
+            ],
+            cwd=REPO,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
         )
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline:
@@ -43,6 +56,3 @@ class Replica:
                 self.proc.kill()
                 self.proc.wait(5)
         return self.proc.returncode
-
-
-

@@ -8,16 +8,16 @@ import numpy as np
 from hypothesis import strategies as st
 
 from fuzzygrasp.client.schema import (
+    ERROR_CODES,
+    RAW_ENCODINGS,
     CandidateInfo,
     ErrorInfo,
-    ERROR_CODES,
     GraspInfo,
     GripperSpec,
     Image,
     Intrinsics,
     PlanRequest,
     PlanResponse,
-    RAW_ENCODINGS,
     RectPx,
     RuleFailureInfo,
 )
@@ -42,7 +42,9 @@ def raw_image(draw, w: int, h: int, encodings=tuple(RAW_ENCODINGS)) -> Image:
 @st.composite
 def intrinsics(draw, w: int, h: int) -> Intrinsics:
     f = draw(st.floats(0.5, 50.0 * max(w, h)))
-    return Intrinsics(f, draw(st.floats(0.5, 50.0 * max(w, h))), draw(st.floats(-w, 2 * w)), draw(st.floats(-h, 2 * h)), w, h)
+    return Intrinsics(
+        f, draw(st.floats(0.5, 50.0 * max(w, h))), draw(st.floats(-w, 2 * w)), draw(st.floats(-h, 2 * h)), w, h
+    )
 
 
 params = st.dictionaries(
@@ -64,7 +66,9 @@ def plan_requests(draw) -> PlanRequest:
         background_rgb=draw(raw_image(w, h, ("rgb8", "bgr8"))) if bg else None,
         background_depth=draw(raw_image(w, h, ("32FC1", "16UC1"))) if bg else None,
         mask=draw(st.none() | raw_image(w, h, ("mono8",))),
-        gripper=draw(st.none() | st.builds(GripperSpec, st.floats(1e-3, 2.0), st.floats(1e-4, 1.0), st.floats(1e-4, 1.0))),
+        gripper=draw(
+            st.none() | st.builds(GripperSpec, st.floats(1e-3, 2.0), st.floats(1e-4, 1.0), st.floats(1e-4, 1.0))
+        ),
         params=draw(params),
         deadline_ms=draw(st.none() | st.floats(0.01, 3.6e6)),
         depth_scale_m=draw(st.floats(1e-6, 10.0)),
@@ -104,7 +108,13 @@ failures = st.builds(
     text,
 )
 candidates = st.builds(
-    CandidateInfo, rects, st.floats(-1, 1), st.integers(1, 32), st.integers(0, 31), st.integers(0, 100), nonneg,
+    CandidateInfo,
+    rects,
+    st.floats(-1, 1),
+    st.integers(1, 32),
+    st.integers(0, 31),
+    st.integers(0, 100),
+    nonneg,
     st.lists(failures, max_size=3).map(tuple),
 )
 small_int_map = st.dictionaries(st.integers(0, 1000), st.integers(1, 32), max_size=4)
@@ -114,7 +124,9 @@ plan_responses = st.builds(
     grasps=st.lists(grasps, max_size=3).map(tuple),
     candidates=st.lists(candidates, max_size=3).map(tuple),
     k_chosen=small_int_map,
-    em_iterations=st.dictionaries(st.integers(0, 100), st.dictionaries(st.integers(0, 32), st.integers(0, 10000), max_size=3), max_size=3),
+    em_iterations=st.dictionaries(
+        st.integers(0, 100), st.dictionaries(st.integers(0, 32), st.integers(0, 10000), max_size=3), max_size=3
+    ),
     timings_ms=st.dictionaries(st.text(min_size=0, max_size=16), nonneg, max_size=5),
     n_objects=st.integers(0, 100),
     message=text,

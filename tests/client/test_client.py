@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fuzzygrasp.client import GraspClient, InvalidRequest, Intrinsics, build_request, GripperSpec
+from fuzzygrasp.client import GraspClient, GripperSpec, Intrinsics, InvalidRequest, build_request
 from fuzzygrasp.client._client import _parse_url
 from fuzzygrasp.client.schema import decode_request, encode_request
 
@@ -69,8 +69,16 @@ def test_bad_input_raises_before_any_transport_use(small_scene):
 
 def test_build_request_mask_gripper_and_shared_memory(small_scene):
     s = small_scene
-    req = build_request(s.rgb, s.depth_m, s.intrinsics, mask=s.mask, gripper=GripperSpec(max_opening_m=0.1),
-                        params={"k_max": 3}, deadline_s=1.5, request_id="x")
+    req = build_request(
+        s.rgb,
+        s.depth_m,
+        s.intrinsics,
+        mask=s.mask,
+        gripper=GripperSpec(max_opening_m=0.1),
+        params={"k_max": 3},
+        deadline_s=1.5,
+        request_id="x",
+    )
     assert req.mask.encoding == "mono8" and set(np.unique(req.mask.to_array())) <= {0, 255}
     assert req.deadline_ms == 1500.0 and req.params == {"k_max": 3} and req.request_id == "x"
     assert np.shares_memory(req.depth.to_array(), s.depth_m)  # no copy on the hot path

@@ -36,7 +36,9 @@ _REQ = PlanRequest(
 )
 _RESP = PlanResponse(
     "fuzz",
-    grasps=(GraspInfo((0.0, 0.01, 0.5), (0.0, 0.0, 0.0, 1.0), 0.04, 0.93, 1, True, RectPx((4.0, 3.0), 0.2, 5.0, 2.5), 2, 1),),
+    grasps=(
+        GraspInfo((0.0, 0.01, 0.5), (0.0, 0.0, 0.0, 1.0), 0.04, 0.93, 1, True, RectPx((4.0, 3.0), 0.2, 5.0, 2.5), 2, 1),
+    ),
     k_chosen={1: 2},
     em_iterations={1: {1: 0, 2: 14}},
     timings_ms={"plan": 2.5},
@@ -49,7 +51,9 @@ MESSAGES = {
     "response": (decode_response, encode_response(_RESP, True), encode_response(_RESP, False)),
     "error": (decode_error, encode_error(_ERR, True), encode_error(_ERR, False)),
 }
-CTS = st.sampled_from([CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, None, "application/json; charset=utf-8", "text/html", ""])
+CTS = st.sampled_from(
+    [CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, None, "application/json; charset=utf-8", "text/html", ""]
+)
 KINDS = st.sampled_from(sorted(MESSAGES))
 FUZZ = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -106,7 +110,7 @@ def test_splices_of_header_bytes(binary, data):
     end = min(len(wire), 600)
     i = data.draw(st.integers(0, end - 1))
     junk = data.draw(st.text(alphabet='{}[]":,0123456789.-eE nulltruefalseNaN', max_size=20)).encode()
-    wire[i:i + len(junk)] = junk
+    wire[i : i + len(junk)] = junk
     _only_schema_errors(decode_request, bytes(wire), CONTENT_TYPE_BINARY if binary else CONTENT_TYPE_JSON)
 
 

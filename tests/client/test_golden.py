@@ -16,7 +16,6 @@ from fuzzygrasp.client.schema import (
 )
 from tests.client.goldens import GOLDEN_DIR, golden_bytes, golden_error, golden_request, handmade_response
 
-
 _DECODE = {"plan_request": decode_request, "plan_response": decode_response, "error": decode_error}
 _ENCODE = {"plan_request": encode_request, "plan_response": encode_response, "error": encode_error}
 

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import asyncio
-import json
 
 import httpx
 import numpy as np
 import pytest
 
-from fuzzygrasp.client import ConnectionError_, GraspClient, AsyncGraspClient, PlanningError, Timeout
+from fuzzygrasp.client import AsyncGraspClient, ConnectionError_, GraspClient, PlanningError, Timeout
 from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
@@ -33,8 +32,11 @@ def _service(request: httpx.Request) -> httpx.Response:
     mode = req.params.get("mode", "ok")
     if mode == "ok":
         binary = ct == CONTENT_TYPE_BINARY
-        return httpx.Response(200, content=encode_response(PlanResponse(req.request_id, replica_id="h1"), binary),
-                              headers={"content-type": ct})
+        return httpx.Response(
+            200,
+            content=encode_response(PlanResponse(req.request_id, replica_id="h1"), binary),
+            headers={"content-type": ct},
+        )
     if mode == "error":
         body = encode_error(ErrorInfo("invalid_field", "must be > 0", "intrinsics.fx"))
         return httpx.Response(422, content=body, headers={"content-type": CONTENT_TYPE_JSON})
@@ -54,8 +56,9 @@ def _service(request: httpx.Request) -> httpx.Response:
 
 
 def _client(binary=True, token=None) -> GraspClient:
-    return GraspClient("http://127.0.0.1:8000", binary=binary, token=token, timeout_s=2,
-                       http_transport=httpx.MockTransport(_service))
+    return GraspClient(
+        "http://127.0.0.1:8000", binary=binary, token=token, timeout_s=2, http_transport=httpx.MockTransport(_service)
+    )
 
 
 def _plan(gc, s, **kw):
@@ -116,8 +119,9 @@ def test_garbage_success_body_is_a_schema_error(small_scene):
 
 def test_async_http(small_scene):
     async def main():
-        async with AsyncGraspClient("http://127.0.0.1:8000", timeout_s=2,
-                                    http_async_transport=httpx.MockTransport(_service)) as gc:
+        async with AsyncGraspClient(
+            "http://127.0.0.1:8000", timeout_s=2, http_async_transport=httpx.MockTransport(_service)
+        ) as gc:
             ok = await gc.plan(small_scene.rgb, small_scene.depth_m, small_scene.intrinsics, request_id="a1")
             with pytest.raises(PlanningError):
                 await gc.plan(small_scene.rgb, small_scene.depth_m, small_scene.intrinsics, params={"mode": "error"})

@@ -8,8 +8,21 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-FORBIDDEN = ("cv2", "open3d", "fastapi", "mujoco", "fuzzygrasp.service", "fuzzygrasp.simulator", "starlette", "uvicorn",
-             "httpx", "zenoh", "tqdm", "client", "service")  # the last two: the pre-namespace top-level names
+FORBIDDEN = (
+    "cv2",
+    "open3d",
+    "fastapi",
+    "mujoco",
+    "fuzzygrasp.service",
+    "fuzzygrasp.simulator",
+    "starlette",
+    "uvicorn",
+    "httpx",
+    "zenoh",
+    "tqdm",
+    "client",
+    "service",
+)  # the last two: the pre-namespace top-level names
 
 SCRIPT = """
 import json, sys

@@ -17,8 +17,25 @@ from tests.client.helpers import REPO
 def test_bounded_by_requests_and_spreads_over_replicas(replicas, tmp_path):
     a, b = replicas("A"), replicas("B")
     out = tmp_path / "r.json"
-    rc = main(["--transport", "zenoh", "--clients", "2", "--requests", "20", "--size", "64x48",
-               "--service", f"{a.endpoint},{b.endpoint}", "--json", str(out), "--quiet", "--warmup", "2"])
+    rc = main(
+        [
+            "--transport",
+            "zenoh",
+            "--clients",
+            "2",
+            "--requests",
+            "20",
+            "--size",
+            "64x48",
+            "--service",
+            f"{a.endpoint},{b.endpoint}",
+            "--json",
+            str(out),
+            "--quiet",
+            "--warmup",
+            "2",
+        ]
+    )
     assert rc == 0
     r = json.loads(out.read_text())
     for k in ("transport", "requests", "errors", "throughput_rps", "latency_ms", "plan_ms_p50"):
@@ -42,8 +59,19 @@ def test_errors_are_counted_by_kind(replicas):
     assert set(r["errors_by_kind"]) <= {"PlanningError:unavailable", "Timeout", "ConnectionError_"}
 
 
-@pytest.mark.parametrize("host,ok", [("127.0.0.1", True), ("127.3.4.5", True), ("localhost", True), ("::1", True),
-                                     ("[::1]", True), ("10.0.0.1", False), ("example.com", False), ("0.0.0.0", False)])
+@pytest.mark.parametrize(
+    "host,ok",
+    [
+        ("127.0.0.1", True),
+        ("127.3.4.5", True),
+        ("localhost", True),
+        ("::1", True),
+        ("[::1]", True),
+        ("10.0.0.1", False),
+        ("example.com", False),
+        ("0.0.0.0", False),
+    ],
+)
 def test_is_loopback(host, ok):
     assert is_loopback(host) is ok
 
@@ -77,6 +105,11 @@ def test_synthetic_frames_are_valid_640x480():
 
 
 def test_cli_help_runs():
-    out = subprocess.run([sys.executable, "-m", "fuzzygrasp.client.loadtest", "--help"], cwd=REPO, capture_output=True,
-                         text=True, timeout=60)
+    out = subprocess.run(
+        [sys.executable, "-m", "fuzzygrasp.client.loadtest", "--help"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 0 and "--transport" in out.stdout and "--allow-remote" in out.stdout

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from fuzzygrasp.client.noise import (NO_NOISE, SCENE_NOISE, EdgeDropout, KinectNoise, RandomDropout, ShadowDropout,
-                                     apply_kinect_noise)
+from fuzzygrasp.client.noise import (
+    NO_NOISE,
+    SCENE_NOISE,
+    EdgeDropout,
+    KinectNoise,
+    RandomDropout,
+    ShadowDropout,
+    apply_kinect_noise,
+)
 
 
 def _step():
@@ -66,15 +73,18 @@ def test_random_dropouts_come_in_aligned_blocks():
     assert blocks.any() and np.all(blocks.all(axis=(1, 3)) == blocks.any(axis=(1, 3)))
 
 
-@pytest.mark.parametrize("make,field", [
-    (lambda: KinectNoise(sigma_a_m=-1.0), "KinectNoise.sigma_a_m"),
-    (lambda: KinectNoise(depth_unit_m=-0.001), "KinectNoise.depth_unit_m"),
-    (lambda: KinectNoise(focal_px=0.0), "KinectNoise.focal_px"),
-    (lambda: EdgeDropout(prob=1.5), "EdgeDropout.prob"),
-    (lambda: ShadowDropout(width_px=0), "ShadowDropout.width_px"),
-    (lambda: RandomDropout(block_px=2.5), "RandomDropout.block_px"),
-    (lambda: RandomDropout(prob=float("nan")), "RandomDropout.prob"),
-])
+@pytest.mark.parametrize(
+    "make,field",
+    [
+        (lambda: KinectNoise(sigma_a_m=-1.0), "KinectNoise.sigma_a_m"),
+        (lambda: KinectNoise(depth_unit_m=-0.001), "KinectNoise.depth_unit_m"),
+        (lambda: KinectNoise(focal_px=0.0), "KinectNoise.focal_px"),
+        (lambda: EdgeDropout(prob=1.5), "EdgeDropout.prob"),
+        (lambda: ShadowDropout(width_px=0), "ShadowDropout.width_px"),
+        (lambda: RandomDropout(block_px=2.5), "RandomDropout.block_px"),
+        (lambda: RandomDropout(prob=float("nan")), "RandomDropout.prob"),
+    ],
+)
 def test_bad_parameters_name_the_field(make, field):
     with pytest.raises(ValueError, match=field.replace(".", r"\.")):
         make()

@@ -36,28 +36,62 @@ def _request(background: bool = False) -> PlanRequest:
     depth = rng.uniform(0.3, 1.0, (480, 640)).astype(np.float32)
     bg = {}
     if background:
-        bg = {"background_rgb": Image.from_array(rng.integers(0, 255, (480, 640, 3), dtype=np.uint8)),
-              "background_depth": Image.from_array(rng.uniform(0.3, 1.0, (480, 640)).astype(np.float32))}
-    return PlanRequest("perf", Image.from_array(rgb), Image.from_array(depth),
-                       Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480), params={"k_max": 4}, **bg)
+        bg = {
+            "background_rgb": Image.from_array(rng.integers(0, 255, (480, 640, 3), dtype=np.uint8)),
+            "background_depth": Image.from_array(rng.uniform(0.3, 1.0, (480, 640)).astype(np.float32)),
+        }
+    return PlanRequest(
+        "perf",
+        Image.from_array(rgb),
+        Image.from_array(depth),
+        Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480),
+        params={"k_max": 4},
+        **bg,
+    )
 
 
 def _response() -> PlanResponse:
     grasps = tuple(
-        GraspInfo((0.01 * i, -0.02, 0.7 + 0.01 * i), (0.0, 0.0, math.sin(0.15 * i), math.cos(0.15 * i)),
-                  0.043 + 0.001 * i, 0.9 - 0.01 * i, 1 + i % 2, i < 3, RectPx((100.0 + i, 200.5 + i), 0.3 * i, 30.25 + i, 15.125),
-                  2, i % 2)
-        for i in range(5))
-    rules = [(), (RuleFailureInfo("width", 0.131, 0.085, "opening exceeds the gripper"),),
-             (RuleFailureInfo("collision", 0.004, 0.0, "plate collides"), RuleFailureInfo("quality", 0.2, 0.5, "S(R) low")),
-             (RuleFailureInfo("depth", None, None, "no depth under the rectangle"),)]
+        GraspInfo(
+            (0.01 * i, -0.02, 0.7 + 0.01 * i),
+            (0.0, 0.0, math.sin(0.15 * i), math.cos(0.15 * i)),
+            0.043 + 0.001 * i,
+            0.9 - 0.01 * i,
+            1 + i % 2,
+            i < 3,
+            RectPx((100.0 + i, 200.5 + i), 0.3 * i, 30.25 + i, 15.125),
+            2,
+            i % 2,
+        )
+        for i in range(5)
+    )
+    rules = [
+        (),
+        (RuleFailureInfo("width", 0.131, 0.085, "opening exceeds the gripper"),),
+        (RuleFailureInfo("collision", 0.004, 0.0, "plate collides"), RuleFailureInfo("quality", 0.2, 0.5, "S(R) low")),
+        (RuleFailureInfo("depth", None, None, "no depth under the rectangle"),),
+    ]
     cands = tuple(
-        CandidateInfo(RectPx((50.0 + i, 60.0 + 2 * i), 0.1 * i, 20.0 + i, 10.0), None if i % 4 == 3 else 0.8 - 0.01 * i,
-                      1 + i % 3, i % 3, 1 + i % 2, None if i % 4 == 3 else 0.05 + 0.001 * i, rules[i % 4])
-        for i in range(20))
-    return PlanResponse("perf", grasps=grasps, candidates=cands, k_chosen={1: 2, 2: 3},
-                        em_iterations={1: {1: 0, 2: 17}, 2: {1: 0, 2: 9}},
-                        timings_ms={"segment": 0.3, "fit": 1.1, "rectangles": 0.2, "plan": 1.8}, n_objects=2)
+        CandidateInfo(
+            RectPx((50.0 + i, 60.0 + 2 * i), 0.1 * i, 20.0 + i, 10.0),
+            None if i % 4 == 3 else 0.8 - 0.01 * i,
+            1 + i % 3,
+            i % 3,
+            1 + i % 2,
+            None if i % 4 == 3 else 0.05 + 0.001 * i,
+            rules[i % 4],
+        )
+        for i in range(20)
+    )
+    return PlanResponse(
+        "perf",
+        grasps=grasps,
+        candidates=cands,
+        k_chosen={1: 2, 2: 3},
+        em_iterations={1: {1: 0, 2: 17}, 2: {1: 0, 2: 9}},
+        timings_ms={"segment": 0.3, "fit": 1.1, "rectangles": 0.2, "plan": 1.8},
+        n_objects=2,
+    )
 
 
 def measure(reps: int = 300, rounds: int = 5) -> dict[str, float]:

@@ -38,7 +38,9 @@ CT = {True: CONTENT_TYPE_BINARY, False: CONTENT_TYPE_JSON}
 def _req(w=16, h=12, request_id="r1", **kw) -> PlanRequest:
     rgb = np.arange(w * h * 3, dtype=np.uint8).reshape(h, w, 3)
     depth = np.full((h, w), 0.5, np.float32)
-    return PlanRequest(request_id, Image.from_array(rgb), Image.from_array(depth), Intrinsics(50.0, 50.0, w / 2, h / 2, w, h), **kw)
+    return PlanRequest(
+        request_id, Image.from_array(rgb), Image.from_array(depth), Intrinsics(50.0, 50.0, w / 2, h / 2, w, h), **kw
+    )
 
 
 @settings(max_examples=60, deadline=None)
@@ -86,7 +88,7 @@ def test_binary_decode_is_zero_copy_and_read_only():
 def test_binary_buffers_are_aligned():
     wire = encode_request(_req(w=15, h=7), True)
     hlen = int.from_bytes(wire[8:12], "little")
-    header = json.loads(wire[12:12 + hlen])
+    header = json.loads(wire[12 : 12 + hlen])
     assert (12 + hlen) % 64 == 0
     assert header["rgb"]["offset"] % 64 == 0 and header["depth"]["offset"] % 64 == 0
 
@@ -157,11 +159,23 @@ def test_from_array_rejects(arr, enc, msg):
         (lambda: _req(params={"": 1}), "params", "non-empty"),
         (lambda: _req(params=[1]), "params", "mapping"),
         (lambda: _req(gripper={"max_opening_m": 1}), "gripper", "GripperSpec"),
-        (lambda: _req(background_rgb=Image.from_array(np.zeros((12, 16, 3), np.uint8))), "background_depth", "together"),
+        (
+            lambda: _req(background_rgb=Image.from_array(np.zeros((12, 16, 3), np.uint8))),
+            "background_depth",
+            "together",
+        ),
         (lambda: _req(mask=Image.from_array(np.zeros((12, 15), np.uint8))), "mask", "15x12"),
         (lambda: _req(mask=Image.from_array(np.zeros((12, 16), np.float32))), "mask.encoding", "mono8"),
-        (lambda: GraspInfo((0, 0, 1), (0, 0, 0, 2), 0.01, 0.9, 1, True, RectPx((1, 1), 0, 1, 1), 1, 0), "grasp.quaternion_xyzw", "unit"),
-        (lambda: GraspInfo((0, 0, float("nan")), (0, 0, 0, 1), 0.01, 0.9, 1, True, RectPx((1, 1), 0, 1, 1), 1, 0), "grasp.position_m[2]", "finite"),
+        (
+            lambda: GraspInfo((0, 0, 1), (0, 0, 0, 2), 0.01, 0.9, 1, True, RectPx((1, 1), 0, 1, 1), 1, 0),
+            "grasp.quaternion_xyzw",
+            "unit",
+        ),
+        (
+            lambda: GraspInfo((0, 0, float("nan")), (0, 0, 0, 1), 0.01, 0.9, 1, True, RectPx((1, 1), 0, 1, 1), 1, 0),
+            "grasp.position_m[2]",
+            "finite",
+        ),
         (lambda: RectPx((1,), 0, 1, 1), "rect.center_px", "2 numbers"),
         (lambda: PlanResponse("r", schema_version="2"), "schema_version", "speaks"),
         (lambda: PlanResponse("r", timings_ms={"plan": -1.0}), "timings_ms.plan", ">= 0"),
@@ -296,17 +310,17 @@ def test_binary_malformed_messages():
         with pytest.raises(SchemaError) as e:
             decode_request(body, CONTENT_TYPE_BINARY)
         assert e.value.field in ("body", "format_version", "kind", "flags", "header_length", "buffers_length"), name
-    header = json.loads(wire[12:12 + hlen])
+    header = json.loads(wire[12 : 12 + hlen])
     header["depth"]["offset"] = header["buffers_length"]
     h = json.dumps(header).encode()
-    body = wire[:8] + len(h).to_bytes(4, "little") + h + wire[12 + hlen:]
+    body = wire[:8] + len(h).to_bytes(4, "little") + h + wire[12 + hlen :]
     with pytest.raises(SchemaError) as e:
         decode_request(body, CONTENT_TYPE_BINARY)
     assert e.value.field == "depth.length" and "run past" in e.value.message
     header["depth"]["offset"] = -1
     h = json.dumps(header).encode()
     with pytest.raises(SchemaError) as e:
-        decode_request(wire[:8] + len(h).to_bytes(4, "little") + h + wire[12 + hlen:], CONTENT_TYPE_BINARY)
+        decode_request(wire[:8] + len(h).to_bytes(4, "little") + h + wire[12 + hlen :], CONTENT_TYPE_BINARY)
     assert e.value.field == "depth.offset"
     with pytest.raises(SchemaError) as e:
         decode_response(wire, CONTENT_TYPE_BINARY)

@@ -31,14 +31,26 @@ from fuzzygrasp.client.schema import (
     json_schema,
 )
 from fuzzygrasp.service.transports import openapi
-
 from tests.client.goldens import GOLDEN_DIR, golden_request
 from tests.client.strategies import error_infos, plan_requests, plan_responses
 
 jsonschema = pytest.importorskip("jsonschema")
 
-WIRE_CLASSES = {c.__name__: c for c in (Intrinsics, Image, GripperSpec, PlanRequest, RectPx, RuleFailureInfo, GraspInfo,
-                                         CandidateInfo, PlanResponse, ErrorInfo)}
+WIRE_CLASSES = {
+    c.__name__: c
+    for c in (
+        Intrinsics,
+        Image,
+        GripperSpec,
+        PlanRequest,
+        RectPx,
+        RuleFailureInfo,
+        GraspInfo,
+        CandidateInfo,
+        PlanResponse,
+        ErrorInfo,
+    )
+}
 ENVELOPE = {"PlanRequest": {"schema_version"}}  # wire-only keys (PlanResponse has schema_version as a field)
 
 
@@ -94,7 +106,9 @@ def test_schemas_are_valid_json_schema():
     for cls in WIRE_CLASSES.values():
         for sent in (False, True):
             jsonschema.Draft202012Validator.check_schema(json_schema(cls, sent))
-    assert json_schema(PlanRequest) == json_schema(PlanRequest) and json_schema(PlanRequest) is not json_schema(PlanRequest)
+    assert json_schema(PlanRequest) == json_schema(PlanRequest) and json_schema(PlanRequest) is not json_schema(
+        PlanRequest
+    )
 
 
 def test_golden_files_and_the_example_fit_the_schemas():
@@ -141,7 +155,9 @@ def _violations(s):
 def test_every_bound_in_the_request_schema_is_the_decoders():
     """Break each bounded field of a valid request the way its schema says: schema and decoder both refuse it."""
     req = golden_request()
-    req = dataclasses.replace(req, mask=Image.from_array(np.ones((req.intrinsics.height, req.intrinsics.width), np.uint8)))
+    req = dataclasses.replace(
+        req, mask=Image.from_array(np.ones((req.intrinsics.height, req.intrinsics.width), np.uint8))
+    )
     base = json.loads(encode_request(req, False))
     v = _validator(openapi.PLAN_REQUEST)
     n = 0

@@ -17,8 +17,9 @@ def _url(*reps) -> str:
 
 
 def _plan(gc, s, **kw):
-    return gc.plan(s.rgb, s.depth_m, s.intrinsics, background_rgb=s.background_rgb,
-                   background_depth_m=s.background_depth_m, **kw)
+    return gc.plan(
+        s.rgb, s.depth_m, s.intrinsics, background_rgb=s.background_rgb, background_depth_m=s.background_depth_m, **kw
+    )
 
 
 @pytest.mark.parametrize("binary", [True, False])
@@ -125,9 +126,7 @@ def test_async_client_over_zenoh(replicas, small_scene):
         async with AsyncGraspClient(_url(a, b), timeout_s=5) as gc:
             assert wait_for(lambda: len(gc.replicas()) == 2)
             s = small_scene
-            rs = await asyncio.gather(*[
-                gc.plan(s.rgb, s.depth_m, s.intrinsics, request_id=f"r{i}") for i in range(6)
-            ])
+            rs = await asyncio.gather(*[gc.plan(s.rgb, s.depth_m, s.intrinsics, request_id=f"r{i}") for i in range(6)])
             return rs
 
     rs = asyncio.run(main())

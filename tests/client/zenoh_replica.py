@@ -14,7 +14,6 @@ import json
 import os
 import sys
 import threading
-import time
 
 import zenoh
 
@@ -34,8 +33,16 @@ from fuzzygrasp.client.schema import (
 def canned(request_id: str, replica_id: str, message: str = "") -> PlanResponse:
     rect = RectPx((32.0, 24.0), 0.5, 10.0, 5.0)
     g = GraspInfo((0.0, 0.0, 0.65), (0.0, 0.0, 0.0, 1.0), 0.04, 0.95, 1, True, rect, 1, 0)
-    return PlanResponse(request_id, grasps=(g,), k_chosen={1: 1}, em_iterations={1: {1: 0}},
-                        timings_ms={"plan": 1.25}, n_objects=1, replica_id=replica_id, message=message)
+    return PlanResponse(
+        request_id,
+        grasps=(g,),
+        k_chosen={1: 1},
+        em_iterations={1: {1: 0}},
+        timings_ms={"plan": 1.25},
+        n_objects=1,
+        replica_id=replica_id,
+        message=message,
+    )
 
 
 def make_handler(replica_id: str, behaviour: str):
@@ -57,12 +64,18 @@ def make_handler(replica_id: str, behaviour: str):
             q.reply_err(encode_error(ErrorInfo("invalid_field", e.message, e.field)), encoding="application/json")
             return
         if req.params.get("fail") == "invalid":
-            q.reply_err(encode_error(ErrorInfo("invalid_field", "k_max must be >= 1", "params.k_max")),
-                        encoding="application/json")
+            q.reply_err(
+                encode_error(ErrorInfo("invalid_field", "k_max must be >= 1", "params.k_max")),
+                encoding="application/json",
+            )
             return
         binary = ct == CONTENT_TYPE_BINARY
-        q.reply(q.key_expr, encode_response(canned(req.request_id, replica_id, f"deadline_ms={req.deadline_ms}"), binary),
-                encoding=CONTENT_TYPE_BINARY if binary else "application/json")
+        q.reply(
+            q.key_expr,
+            encode_response(canned(req.request_id, replica_id, f"deadline_ms={req.deadline_ms}"), binary),
+            encoding=CONTENT_TYPE_BINARY if binary else "application/json",
+        )
+
     return on_query
 
 
@@ -74,8 +87,10 @@ def serve(listen: list[str], replica_id: str, behaviour: str, connect: list[str]
     cfg.insert_json5("scouting/multicast/enabled", "false")
     s = zenoh.open(cfg)
     h = make_handler(replica_id, behaviour)
-    qs = [s.declare_queryable("grasp/v1/plan", h, complete=True),
-          s.declare_queryable(f"grasp/v1/replica/{replica_id}/plan", h, complete=True)]
+    qs = [
+        s.declare_queryable("grasp/v1/plan", h, complete=True),
+        s.declare_queryable(f"grasp/v1/replica/{replica_id}/plan", h, complete=True),
+    ]
     tok = s.liveliness().declare_token(f"grasp/v1/alive/{replica_id}")
     return s, qs, tok
 

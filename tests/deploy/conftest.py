@@ -40,8 +40,14 @@ def other_ca_certs(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def make_request(deadline_s: float = 3.0, seed: int = 0) -> PlanRequest:
     s = synthetic_scene(FRAME_W, FRAME_H, seed=seed)
-    return build_request(s.rgb, s.depth_m, s.intrinsics, background_rgb=s.background_rgb,
-                         background_depth_m=s.background_depth_m, deadline_s=deadline_s)
+    return build_request(
+        s.rgb,
+        s.depth_m,
+        s.intrinsics,
+        background_rgb=s.background_rgb,
+        background_depth_m=s.background_depth_m,
+        deadline_s=deadline_s,
+    )
 
 
 @pytest.fixture()

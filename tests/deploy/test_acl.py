@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import pytest
 import zenoh
@@ -31,8 +31,16 @@ def _start_router(config: str, extra: list[str], protocol: str) -> tuple[Proc, i
     import sys
 
     port = free_port()
-    argv = [sys.executable, "-m", "fuzzygrasp.deploy.router", "--config", str(ZENOH_DIR / config),
-            "--listen", f"{protocol}/127.0.0.1:{port}", *extra]
+    argv = [
+        sys.executable,
+        "-m",
+        "fuzzygrasp.deploy.router",
+        "--config",
+        str(ZENOH_DIR / config),
+        "--listen",
+        f"{protocol}/127.0.0.1:{port}",
+        *extra,
+    ]
     return Proc(f"acl-router-{port}", argv).start(20), port
 
 
@@ -65,8 +73,11 @@ def tls_session(port: int, certs: Path, who: str | None, ca: Path | None = None)
     c.insert_json5("scouting/multicast/enabled", "false")
     tls: dict[str, object] = {"root_ca_certificate": str((ca or certs) / "ca.pem")}
     if who is not None:
-        tls.update(connect_certificate=str(certs / f"{who}.pem"), connect_private_key=str(certs / f"{who}.key"),
-                   enable_mtls=True)
+        tls.update(
+            connect_certificate=str(certs / f"{who}.pem"),
+            connect_private_key=str(certs / f"{who}.key"),
+            enable_mtls=True,
+        )
     c.insert_json5("transport/link/tls", json.dumps(tls))
     return zenoh.open(c)
 
@@ -158,7 +169,9 @@ def test_tls_certificate_from_another_ca_cannot_connect(tls_router: int, certs_d
         tls_session(tls_router, other_ca_certs, "planner", ca=certs_dir)
 
 
-def test_tls_robot_identity_can_neither_answer_nor_announce(tls_router: int, certs_dir: Path, sessions: Sessions) -> None:
+def test_tls_robot_identity_can_neither_answer_nor_announce(
+    tls_router: int, certs_dir: Path, sessions: Sessions
+) -> None:
     fake = tls_session(tls_router, certs_dir, "robot")
     robot = tls_session(tls_router, certs_dir, "robot")
     planner = tls_session(tls_router, certs_dir, "planner")  # positive control: declarations did propagate

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 import sys
-from typing import Iterator
+from collections.abc import Iterator
 
 import httpx
 import pytest
@@ -24,8 +24,22 @@ TOKEN = "s3cret-token-for-tests"
 @pytest.fixture(scope="module")
 def http_replica() -> Iterator[str]:
     port = free_port()
-    argv = [sys.executable, "-m", "fuzzygrasp.service", "--no-zenoh", "--http-host", "127.0.0.1", "--http-port", str(port),
-            "--workers", "1", "--replica-id", "tok1", "--log-level", "warning"]
+    argv = [
+        sys.executable,
+        "-m",
+        "fuzzygrasp.service",
+        "--no-zenoh",
+        "--http-host",
+        "127.0.0.1",
+        "--http-port",
+        str(port),
+        "--workers",
+        "1",
+        "--replica-id",
+        "tok1",
+        "--log-level",
+        "warning",
+    ]
     env = dict(os.environ, GRASP_AUTH_TOKEN=TOKEN)  # the env var, as a container would set it
     proc = Proc("http-token", argv, env=env).start(90)
     try:
@@ -59,7 +73,9 @@ def test_plan_without_the_token_is_401_and_says_nothing_else(http_replica: str, 
 
 def test_metrics_need_the_token_probes_do_not(http_replica: str) -> None:
     assert httpx.get(f"{http_replica}/metrics", timeout=5).status_code == 401
-    assert httpx.get(f"{http_replica}/metrics", headers={"Authorization": f"Bearer {TOKEN}"}, timeout=5).status_code == 200
+    assert (
+        httpx.get(f"{http_replica}/metrics", headers={"Authorization": f"Bearer {TOKEN}"}, timeout=5).status_code == 200
+    )
     assert httpx.get(f"{http_replica}/healthz", timeout=5).status_code == 200
     assert httpx.get(f"{http_replica}/readyz", timeout=5).status_code == 200
 
@@ -68,7 +84,10 @@ def test_with_the_token_the_sdk_plans(http_replica: str) -> None:
     with GraspClient(http_replica, token=TOKEN, timeout_s=5) as c:
         resp = c.plan_request(make_request())
     assert resp.replica_id == "tok1"
-    r = httpx.post(f"{http_replica}/v1/plan", content=_bodies()[0][0],
-                   headers={"Content-Type": CONTENT_TYPE_BINARY, "Authorization": f"Bearer {TOKEN}",
-                            "Accept": "application/json"}, timeout=5)
+    r = httpx.post(
+        f"{http_replica}/v1/plan",
+        content=_bodies()[0][0],
+        headers={"Content-Type": CONTENT_TYPE_BINARY, "Authorization": f"Bearer {TOKEN}", "Accept": "application/json"},
+        timeout=5,
+    )
     assert r.status_code == 200 and json.loads(r.text)["replica_id"] == "tok1"

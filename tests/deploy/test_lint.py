@@ -64,7 +64,7 @@ def find(kind: str, name: str) -> dict:
 def test_k8s_manifests_validate_strict(version: str) -> None:
     docs = k8s_docs()
     assert len(docs) >= 9
-    for fname, d in docs:
+    for _fname, d in docs:
         kubernetes_validate.validate(d, version, strict=True)  # raises ValidationError
 
 
@@ -113,7 +113,7 @@ def test_service_deployment_probes_resources_and_security() -> None:
 
 
 def test_services_hpa_and_selectors_line_up() -> None:
-    for dep_name, port in (("grasp-service", "http"), ("zenoh-router", "zenoh")):
+    for dep_name, _port in (("grasp-service", "http"), ("zenoh-router", "zenoh")):
         dep = find("Deployment", dep_name)
         svc = find("Service", dep_name)
         labels = dep["spec"]["template"]["metadata"]["labels"]
@@ -224,8 +224,11 @@ def test_zenohd_check_catches_wrong_image_command_and_mounts() -> None:
     assert zenohd_problems(c["image"], argv, files) == []  # positive control
     assert zenohd_problems("eclipse/zenoh:latest", argv, files)
     assert zenohd_problems("eclipse/zenoh:1.9.0", argv, files)
-    assert zenohd_problems("fuzzygrasp/zenoh-router:0.1.0",
-                           ["python", "-m", "fuzzygrasp.deploy.router", "--config", "/etc/zenoh/router.json5"], files)
+    assert zenohd_problems(
+        "fuzzygrasp/zenoh-router:0.1.0",
+        ["python", "-m", "fuzzygrasp.deploy.router", "--config", "/etc/zenoh/router.json5"],
+        files,
+    )
     assert zenohd_problems(c["image"], ["/zenohd", "-c", "/etc/zenoh/other.json5"], files)
     assert zenohd_problems(c["image"], argv + ["--rest-http-port", "8000"], files)
     assert zenohd_problems(c["image"], argv, {k: v for k, v in files.items() if not k.endswith("/router.key")})
@@ -252,8 +255,13 @@ def test_secrets_are_placeholders_only() -> None:
 
 
 def test_configmap_matches_zenoh_files_and_kustomization_lists_files() -> None:
-    r = subprocess.run([sys.executable, "-m", "fuzzygrasp.deploy.sync_configmap", "--check"], cwd=ROOT,
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "fuzzygrasp.deploy.sync_configmap", "--check"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 0, r.stderr
     kust = yaml.safe_load((K8S / "kustomization.yaml").read_text())
     listed = set(kust["resources"])
@@ -290,8 +298,11 @@ def test_dockerfiles_pinned_nonroot_and_complete() -> None:
         for src in re.findall(r"^COPY\s+(?!--from)(.+)\s+\S+$", text, re.M):
             for s in src.split():
                 assert glob.glob(str(ROOT / s)), f"{p.name}: COPY {s} missing"
-    svc = "\n".join(ln for ln in (DEPLOY / "docker" / "service.Dockerfile").read_text().splitlines()
-                    if not ln.lstrip().startswith("#"))
+    svc = "\n".join(
+        ln
+        for ln in (DEPLOY / "docker" / "service.Dockerfile").read_text().splitlines()
+        if not ln.lstrip().startswith("#")
+    )
     hc = re.search(r"^HEALTHCHECK [^\n]*\\\n\s*CMD (\[[^\n]+\])$", svc, re.M)
     assert hc, "service image needs a HEALTHCHECK ... CMD [...]"
     assert hc.group(1).startswith('["python"') and "/healthz" in hc.group(1)
@@ -326,9 +337,26 @@ def stage_context(copies: list[tuple[list[str], str]], workdir: Path) -> None:
 def build_package(workdir: Path, out: Path) -> subprocess.CompletedProcess:
     """What `pip install .` runs first in that stage: setuptools' metadata and build_py, offline."""
     out.mkdir()
-    return subprocess.run([sys.executable, "-W", "ignore", "-c", "from setuptools import setup; setup()", "-q",
-                           "egg_info", "--egg-base", str(out), "build_py", "--build-lib", str(out / "lib")],
-                          cwd=workdir, capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [
+            sys.executable,
+            "-W",
+            "ignore",
+            "-c",
+            "from setuptools import setup; setup()",
+            "-q",
+            "egg_info",
+            "--egg-base",
+            str(out),
+            "build_py",
+            "--build-lib",
+            str(out / "lib"),
+        ],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 @pytest.mark.parametrize("name", sorted(IMAGE_SCRIPTS))
@@ -399,12 +427,15 @@ def test_zenoh_accepts_config(path: Path) -> None:
     assert json.loads(cfg.get_json("scouting/multicast/enabled")) is False
 
 
-@pytest.mark.parametrize("text", [
-    '{ mode: "router", access_control: { enabled: "yes-please" } }',
-    '{ transport: { link: { tls: { enable_mtlss: true } } } }',  # a misspelled key, however deep
-    '{ adminspace: { permissions: { read: false, writ: false } } }',
-    '{ access_control: { rules: [{ id: "r", permission: "allow", messages: ["querry"], key_exprs: ["a"] }] } }',
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        '{ mode: "router", access_control: { enabled: "yes-please" } }',
+        "{ transport: { link: { tls: { enable_mtlss: true } } } }",  # a misspelled key, however deep
+        "{ adminspace: { permissions: { read: false, writ: false } } }",
+        '{ access_control: { rules: [{ id: "r", permission: "allow", messages: ["querry"], key_exprs: ["a"] }] } }',
+    ],
+)
 def test_zenoh_rejects_a_broken_config(text: str, tmp_path: Path) -> None:
     """The bindings parse with zenohd's config code, which refuses unknown keys and values."""
     bad = tmp_path / "bad.json5"

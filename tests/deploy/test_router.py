@@ -51,20 +51,25 @@ def test_client_mode_without_router_fails_explicitly() -> None:
         zenoh.open(c)
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--config", "/nonexistent.json5"], "--config"),
-    (["--listen", "127.0.0.1:7447"], "--listen"),
-    (["--certs-dir", "/nonexistent"], "make-certs.sh"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--config", "/nonexistent.json5"], "--config"),
+        (["--listen", "127.0.0.1:7447"], "--listen"),
+        (["--certs-dir", "/nonexistent"], "make-certs.sh"),
+    ],
+)
 def test_bad_flags_exit_2_naming_the_flag(args: list[str], needle: str) -> None:
-    r = subprocess.run([sys.executable, "-m", "fuzzygrasp.deploy.router", *args], cwd=ROOT, capture_output=True, text=True,
-                       timeout=30)
+    r = subprocess.run(
+        [sys.executable, "-m", "fuzzygrasp.deploy.router", *args], cwd=ROOT, capture_output=True, text=True, timeout=30
+    )
     assert r.returncode == 2 and needle in r.stderr, r.stderr
 
 
 def test_build_config_rewrites_paths_and_forces_router_mode(certs_dir: Path) -> None:
-    opts = RouterOptions(listen=("tls/127.0.0.1:1",), config=ROOT / "deploy" / "zenoh" / "router.json5",
-                         certs_dir=certs_dir)
+    opts = RouterOptions(
+        listen=("tls/127.0.0.1:1",), config=ROOT / "deploy" / "zenoh" / "router.json5", certs_dir=certs_dir
+    )
     cfg = json.loads(str(build_config(opts)))
     assert cfg["mode"] == "router" and cfg["listen"]["endpoints"] == ["tls/127.0.0.1:1"]
     assert cfg["transport"]["link"]["tls"]["listen_private_key"] == str(certs_dir.resolve() / "router.key")
@@ -75,8 +80,9 @@ def test_build_config_rewrites_paths_and_forces_router_mode(certs_dir: Path) -> 
 
 def test_build_config_applies_what_zenohd_forces(certs_dir: Path) -> None:
     """zenohd turns the admin space and plugin loading on for any config; so does the stand-in."""
-    opts = RouterOptions(listen=("tls/127.0.0.1:1",), config=ROOT / "deploy" / "zenoh" / "router.json5",
-                         certs_dir=certs_dir)
+    opts = RouterOptions(
+        listen=("tls/127.0.0.1:1",), config=ROOT / "deploy" / "zenoh" / "router.json5", certs_dir=certs_dir
+    )
     cfg = json.loads(str(build_config(opts)))
     assert cfg["adminspace"]["enabled"] is True and cfg["plugins_loading"]["enabled"] is True
     assert cfg["adminspace"]["permissions"] == {"read": False, "write": False}  # the file's, kept
@@ -89,12 +95,24 @@ def test_make_certs_outputs_verify_and_stay_private(certs_dir: Path) -> None:
     assert names == {f"{n}.{ext}" for n in ("ca", "router", "planner", "robot") for ext in ("pem", "key")}
     for n in ("router", "planner", "robot"):
         assert (certs_dir / f"{n}.key").stat().st_mode & 0o077 == 0, f"{n}.key must be owner-only"
-        r = subprocess.run(["openssl", "verify", "-CAfile", str(certs_dir / "ca.pem"), str(certs_dir / f"{n}.pem")],
-                           capture_output=True, text=True, timeout=30)
+        r = subprocess.run(
+            ["openssl", "verify", "-CAfile", str(certs_dir / "ca.pem"), str(certs_dir / f"{n}.pem")],
+            capture_output=True,
+            text=True,
+            timeout=30,
+        )
         assert r.returncode == 0, r.stderr
-    text = subprocess.run(["openssl", "x509", "-in", str(certs_dir / "router.pem"), "-noout", "-subject", "-ext",
-                           "subjectAltName"], capture_output=True, text=True, timeout=30).stdout
+    text = subprocess.run(
+        ["openssl", "x509", "-in", str(certs_dir / "router.pem"), "-noout", "-subject", "-ext", "subjectAltName"],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    ).stdout
     assert "CN = grasp-router" in text and "IP Address:127.0.0.1" in text and "DNS:zenoh-router" in text
-    subj = subprocess.run(["openssl", "x509", "-in", str(certs_dir / "planner.pem"), "-noout", "-subject"],
-                          capture_output=True, text=True, timeout=30).stdout
+    subj = subprocess.run(
+        ["openssl", "x509", "-in", str(certs_dir / "planner.pem"), "-noout", "-subject"],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    ).stdout
     assert "CN = grasp-planner" in subj

@@ -16,9 +16,26 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.timeout(180)
 def test_scale_bench_runs_counts_and_reports_ratios(tmp_path: Path) -> None:
     out = tmp_path / "scale.json"
-    r = subprocess.run([sys.executable, "-m", "fuzzygrasp.deploy.scale_bench", "--duration", "1.5", "--counts", "1,2",
-                        "--size", "160x120", "--json", str(out), "--quiet"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=170)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fuzzygrasp.deploy.scale_bench",
+            "--duration",
+            "1.5",
+            "--counts",
+            "1,2",
+            "--size",
+            "160x120",
+            "--json",
+            str(out),
+            "--quiet",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=170,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     assert "| replicas |" in r.stdout and "ratio to 1" in r.stdout
     res = json.loads(out.read_text())
@@ -34,7 +51,12 @@ def test_scale_bench_runs_counts_and_reports_ratios(tmp_path: Path) -> None:
 
 def test_scale_bench_rejects_bad_flags() -> None:
     for args in (["--duration", "0"], ["--counts", "0,1"], ["--size", "10"], ["--counts", "1,99"]):
-        r = subprocess.run([sys.executable, "-m", "fuzzygrasp.deploy.scale_bench", *args], cwd=ROOT,
-                           capture_output=True, text=True, timeout=60)
+        r = subprocess.run(
+            [sys.executable, "-m", "fuzzygrasp.deploy.scale_bench", *args],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert r.returncode == 2, (args, r.stderr)
         assert "--" in r.stderr

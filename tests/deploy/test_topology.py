@@ -23,8 +23,17 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
 def test_load_spreads_across_three_replicas() -> None:
     with Topology(3) as t:
-        report = run_load("zenoh", clients=3, requests=120, service=t.client_url, size=(FRAME_W, FRAME_H),
-                          deadline_s=3.0, warmup=3, max_duration_s=60, quiet=True)
+        report = run_load(
+            "zenoh",
+            clients=3,
+            requests=120,
+            service=t.client_url,
+            size=(FRAME_W, FRAME_H),
+            deadline_s=3.0,
+            warmup=3,
+            max_duration_s=60,
+            quiet=True,
+        )
     assert report["errors"] == 0, report["errors_by_kind"]
     by = report["replicas"]
     assert set(by) == {"r1", "r2", "r3"}, by
@@ -114,14 +123,33 @@ def test_simulator_plans_through_the_router(tmp_path) -> None:  # type: ignore[n
 
     out = tmp_path / "sim.json"
     with Topology(2) as t:
-        r = subprocess.run([sys.executable, "-m", "fuzzygrasp.simulator", "trials", "--transport", "zenoh", "--service",
-                            t.client_url, "--trials", "1", "--quiet", "--no-standard-compare", "--json", str(out)],
-                           capture_output=True, text=True, timeout=150,
-                           env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")})
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "fuzzygrasp.simulator",
+                "trials",
+                "--transport",
+                "zenoh",
+                "--service",
+                t.client_url,
+                "--trials",
+                "1",
+                "--quiet",
+                "--no-standard-compare",
+                "--json",
+                str(out),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=150,
+            env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")},
+        )
     assert r.returncode == 0, r.stderr[-3000:]
     log = json.loads(out.read_text())["trial_log"]
     assert len(log) >= 5
-    transport_failures = [x for x in log if any(w in (x.get("message") or "")
-                                                for w in ("ConnectionError", "Timeout", "unavailable"))]
+    transport_failures = [
+        x for x in log if any(w in (x.get("message") or "") for w in ("ConnectionError", "Timeout", "unavailable"))
+    ]
     assert not transport_failures, transport_failures[:2]
     assert sum(1 for x in log if x.get("roundtrip_ms") is not None) >= len(log) // 2

@@ -24,8 +24,14 @@ DEADLINE_S = 3.0
 
 def _request(i: int) -> PlanRequest:
     s = synthetic_scene(160, 120, box_angle_rad=0.05 * (i % 20))
-    return PlanRequest(f"kill-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                       background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(s.background_depth_m))
+    return PlanRequest(
+        f"kill-{i}",
+        Image.from_array(s.rgb),
+        Image.from_array(s.depth_m),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(s.background_depth_m),
+    )
 
 
 @pytest.fixture()
@@ -43,8 +49,16 @@ def replicas():
 
 def test_load_tool_spreads_over_two_replicas(replicas):
     a, b = replicas
-    rep = run_load("zenoh", clients=2, requests=40, service=f"{a.zenoh_endpoint},{b.zenoh_endpoint}",
-                   deadline_s=DEADLINE_S, size=(160, 120), max_duration_s=60, warmup=4)
+    rep = run_load(
+        "zenoh",
+        clients=2,
+        requests=40,
+        service=f"{a.zenoh_endpoint},{b.zenoh_endpoint}",
+        deadline_s=DEADLINE_S,
+        size=(160, 120),
+        max_duration_s=60,
+        warmup=4,
+    )
     assert rep["ok"] == rep["requests"] == 40, rep
     assert rep["errors"] == 0 and rep["deadline_overruns"] == 0, rep
     assert set(rep["replicas"]) == {"rep-a", "rep-b"}, rep["replicas"]
@@ -97,8 +111,12 @@ def test_kill_one_replica_mid_run(replicas):
     after = [r for r in records if r[0] > t_kill + 0.5]
     assert {r[3] for r in before if r[2] == "ok"} == {"rep-a", "rep-b"}, "load was not spread before the kill"
     assert len(after) >= 10, f"only {len(after)} requests after the kill"
-    assert all(r[2] == "ok" and r[3] == "rep-b" for r in after), [r for r in after if r[2] != "ok" or r[3] != "rep-b"][:5]
+    assert all(r[2] == "ok" and r[3] == "rep-b" for r in after), [r for r in after if r[2] != "ok" or r[3] != "rep-b"][
+        :5
+    ]
     errors = [r for r in records if r[2] == "error"]
     # Only calls in flight at the kill may fail, and they must fail explicitly (a GraspError), not hang.
     assert len(errors) <= len(threads), errors
-    print(f"kill test: {len(records)} calls, {len(before)} before the kill, {len(after)} after, {len(errors)} explicit errors")
+    print(
+        f"kill test: {len(records)} calls, {len(before)} before the kill, {len(after)} after, {len(errors)} explicit errors"
+    )

@@ -30,10 +30,27 @@ def test_schemathesis_no_5xx_no_schema_violation(tmp_path: Path):
     report = tmp_path / "schemathesis.json"
     with ServiceProcess(workers=2, zenoh=False) as svc:
         cmd = [
-            str(st), "run", f"{svc.http_url}/openapi.json",
-            "--checks", CHECKS, "--max-examples", os.environ.get("GRASP_SCHEMATHESIS_EXAMPLES", "120"),
-            "--seed", "20261213", "--workers", "2", "--request-timeout", "20", "--max-time", "50",
-            "--report", "json", "--report-json-path", str(report), "--warnings", "off",
+            str(st),
+            "run",
+            f"{svc.http_url}/openapi.json",
+            "--checks",
+            CHECKS,
+            "--max-examples",
+            os.environ.get("GRASP_SCHEMATHESIS_EXAMPLES", "120"),
+            "--seed",
+            "20261213",
+            "--workers",
+            "2",
+            "--request-timeout",
+            "20",
+            "--max-time",
+            "50",
+            "--report",
+            "json",
+            "--report-json-path",
+            str(report),
+            "--warnings",
+            "off",
         ]
         run = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=240)
         health = svc.proc.poll()

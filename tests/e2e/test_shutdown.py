@@ -8,7 +8,14 @@ import time
 import httpx
 import pytest
 
-from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, Image, PlanRequest, decode_error, decode_response, encode_request
+from fuzzygrasp.client.schema import (
+    CONTENT_TYPE_BINARY,
+    Image,
+    PlanRequest,
+    decode_error,
+    decode_response,
+    encode_request,
+)
 from fuzzygrasp.client.synthetic import synthetic_scene
 from fuzzygrasp.client.testing import ServiceProcess
 from tests.service.e2e_helpers import golden_bytes, zenoh_call, zenoh_session
@@ -21,10 +28,18 @@ def _slow_body(i: int) -> bytes:
     # rectangle is proper at S(R) > 1): ~0.2 s per plan here, so that all six are in flight together.
     # (The plain frame plans in ~30 ms: the first answer could leave before the last request came.)
     s = synthetic_scene(640, 480, box_angle_rad=0.1 * i)
-    params = {"n_points": 4000, "em_tol": 1e-12, "em_max_iters": 2000, "k_max": 4, "quality_threshold": 1.0,
-              "max_objects": 1}
-    return encode_request(PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                                      params=params), True)
+    params = {
+        "n_points": 4000,
+        "em_tol": 1e-12,
+        "em_max_iters": 2000,
+        "k_max": 4,
+        "quality_threshold": 1.0,
+        "max_objects": 1,
+    }
+    return encode_request(
+        PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics, params=params),
+        True,
+    )
 
 
 def test_sigterm_drains_in_flight_and_refuses_new():
@@ -63,8 +78,12 @@ def test_sigterm_drains_in_flight_and_refuses_new():
             t_term = time.monotonic()
             svc.proc.send_signal(15)
             time.sleep(0.05)
-            late = c.post(svc.http_url + "/v1/plan", content=golden_bytes("bin"), headers={"content-type": CONTENT_TYPE_BINARY})
-        late_z = zenoh_call(zs, "grasp/v1/replica/" + svc.replica_id + "/plan", golden_bytes("bin"), CONTENT_TYPE_BINARY, timeout=5)
+            late = c.post(
+                svc.http_url + "/v1/plan", content=golden_bytes("bin"), headers={"content-type": CONTENT_TYPE_BINARY}
+            )
+        late_z = zenoh_call(
+            zs, "grasp/v1/replica/" + svc.replica_id + "/plan", golden_bytes("bin"), CONTENT_TYPE_BINARY, timeout=5
+        )
         for t in threads:
             t.join(60)
         code = svc.proc.wait(30)

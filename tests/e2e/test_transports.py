@@ -24,8 +24,8 @@ from fuzzygrasp.client.schema import (
     encode_request,
 )
 from fuzzygrasp.client.synthetic import synthetic_scene
-from fuzzygrasp.service.request.handler import plan_bytes
 from fuzzygrasp.client.testing import ServiceProcess
+from fuzzygrasp.service.request.handler import plan_bytes
 from tests.service.e2e_helpers import (
     RUNAWAY_BUDGET,
     RUNAWAY_PARAMS,
@@ -131,10 +131,23 @@ def test_full_size_frame_other_encodings(http, zs):
     s = synthetic_scene(640, 480)
     mm = np.round(s.depth_m * 1000).astype(np.uint16)
     bg_mm = np.round(s.background_depth_m * 1000).astype(np.uint16)
-    a = PlanRequest("full-a", Image.from_array(s.rgb), Image.from_array(mm.astype(np.float32) / 1000), s.intrinsics,
-                    background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(bg_mm.astype(np.float32) / 1000))
-    b = PlanRequest("full-a", Image.from_array(np.ascontiguousarray(s.rgb[:, :, ::-1]), "bgr8"), Image.from_array(mm), s.intrinsics,
-                    background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(bg_mm), depth_scale_m=0.001)
+    a = PlanRequest(
+        "full-a",
+        Image.from_array(s.rgb),
+        Image.from_array(mm.astype(np.float32) / 1000),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(bg_mm.astype(np.float32) / 1000),
+    )
+    b = PlanRequest(
+        "full-a",
+        Image.from_array(np.ascontiguousarray(s.rgb[:, :, ::-1]), "bgr8"),
+        Image.from_array(mm),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(bg_mm),
+        depth_scale_m=0.001,
+    )
     ra = _http_plan(http, encode_request(a, True), CONTENT_TYPE_BINARY)
     assert ra.status_code == 200, ra.text
     rb = zenoh_call(zs, "grasp/v1/plan", encode_request(b, True), CONTENT_TYPE_BINARY, timeout=30)
@@ -195,7 +208,7 @@ def test_chunked_upload_is_planned_like_a_sized_one(http, in_process):
 
     def chunks():
         for i in range(0, len(body), 7919):  # odd-sized chunks, unaligned with the 64-byte buffer offsets
-            yield body[i:i + 7919]
+            yield body[i : i + 7919]
 
     r = http.post("/v1/plan", content=chunks(), headers={"content-type": CONTENT_TYPE_BINARY})
     assert r.status_code == 200, r.text
@@ -250,14 +263,19 @@ def test_auth_token():
     with ServiceProcess(workers=1, zenoh=False, env={"GRASP_AUTH_TOKEN": "s3cret-token"}) as s:
         with httpx.Client(base_url=s.http_url, timeout=30) as c:
             for headers in ({}, {"authorization": "Bearer wrong"}, {"authorization": "Basic s3cret-token"}):
-                r = c.post("/v1/plan", content=golden_bytes("bin"), headers={"content-type": CONTENT_TYPE_BINARY, **headers})
+                r = c.post(
+                    "/v1/plan", content=golden_bytes("bin"), headers={"content-type": CONTENT_TYPE_BINARY, **headers}
+                )
                 assert r.status_code == 401
                 err = decode_error(r.content)
                 assert err.code == "unauthorized" and "s3cret" not in r.text
             assert c.get("/metrics").status_code == 401
             assert c.get("/healthz").status_code == 200
-            r = c.post("/v1/plan", content=golden_bytes("bin"),
-                       headers={"content-type": CONTENT_TYPE_BINARY, "authorization": "Bearer s3cret-token"})
+            r = c.post(
+                "/v1/plan",
+                content=golden_bytes("bin"),
+                headers={"content-type": CONTENT_TYPE_BINARY, "authorization": "Bearer s3cret-token"},
+            )
             assert r.status_code == 200
 
 
@@ -266,10 +284,18 @@ def test_slow_query_does_not_block_a_fast_one(zs):
     import threading
 
     s = synthetic_scene(640, 480)
-    slow = encode_request(PlanRequest("slow", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                                      # quality_threshold 1.0: no fit is good enough, so every K up to
-                                      # k_max is tried (~130 ms here, vs ~7 ms for the golden frame)
-                                      params={"n_points": 4000, "k_max": 12, "quality_threshold": 1.0}), True)
+    slow = encode_request(
+        PlanRequest(
+            "slow",
+            Image.from_array(s.rgb),
+            Image.from_array(s.depth_m),
+            s.intrinsics,
+            # quality_threshold 1.0: no fit is good enough, so every K up to
+            # k_max is tried (~130 ms here, vs ~7 ms for the golden frame)
+            params={"n_points": 4000, "k_max": 12, "quality_threshold": 1.0},
+        ),
+        True,
+    )
     done: list[str] = []
 
     def ask(name: str, body: bytes) -> None:
@@ -313,11 +339,19 @@ def test_structured_logs_carry_the_request_id(svc, http):
 def test_runaway_plan_is_stopped_at_the_service_limit():
     """Legal but huge parameters (tens of s of EM): the watchdog answers deadline_exceeded, the service recovers."""
     s = synthetic_scene(640, 480)
-    req = PlanRequest("runaway", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                      background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(s.background_depth_m),
-                      params=RUNAWAY_PARAMS)
+    req = PlanRequest(
+        "runaway",
+        Image.from_array(s.rgb),
+        Image.from_array(s.depth_m),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(s.background_depth_m),
+        params=RUNAWAY_PARAMS,
+    )
     body = encode_request(req, True)
-    with ServiceProcess(workers=1, extra_args=["--request-timeout-s", "1", "--work-budget", str(RUNAWAY_BUDGET)]) as svc:
+    with ServiceProcess(
+        workers=1, extra_args=["--request-timeout-s", "1", "--work-budget", str(RUNAWAY_BUDGET)]
+    ) as svc:
         with httpx.Client(base_url=svc.http_url, timeout=30) as c:
             t = time.monotonic()
             r = c.post("/v1/plan", content=body, headers={"content-type": CONTENT_TYPE_BINARY})

@@ -27,8 +27,14 @@ GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden"
 # Parameters within every single-parameter cap that ask for ~5 s of EM on the synthetic 640x480 scene
 # (all K up to 16, 2000 iterations each, nothing good enough): past service.limits' total, so a service
 # plans them only with a raised work budget (RUNAWAY_BUDGET) -- what the watchdog tests need.
-RUNAWAY_PARAMS = {"k_max": 16, "em_max_iters": 2000, "em_tol": 1e-12, "n_points": 20000, "max_objects": 1,
-                  "quality_threshold": 1.0}
+RUNAWAY_PARAMS = {
+    "k_max": 16,
+    "em_max_iters": 2000,
+    "em_tol": 1e-12,
+    "n_points": 20000,
+    "max_objects": 1,
+    "quality_threshold": 1.0,
+}
 RUNAWAY_BUDGET = 100.0
 
 
@@ -71,13 +77,23 @@ def zenoh_call(session, key: str, body: bytes, content_type: str | None, timeout
         raise TimeoutError(f"no zenoh reply on {key} within {timeout} s")
     r = replies[0]
     if r.ok is not None:
-        return ZReply(True, response=decode_response(r.ok.payload.to_bytes(), str(r.ok.encoding)), n_replies=len(replies))
+        return ZReply(
+            True, response=decode_response(r.ok.payload.to_bytes(), str(r.ok.encoding)), n_replies=len(replies)
+        )
     return ZReply(False, error=decode_error(r.err.payload.to_bytes(), CONTENT_TYPE_JSON), n_replies=len(replies))
 
 
 def grasp_key(resp: PlanResponse) -> tuple:
     """What must be identical across transports: the grasps, candidates, K chosen (not timings/replica)."""
-    return (resp.request_id, resp.grasps, resp.candidates, resp.k_chosen, resp.em_iterations, resp.n_objects, resp.message)
+    return (
+        resp.request_id,
+        resp.grasps,
+        resp.candidates,
+        resp.k_chosen,
+        resp.em_iterations,
+        resp.n_objects,
+        resp.message,
+    )
 
 
 def _json_golden() -> dict:
@@ -111,7 +127,12 @@ def bad_inputs() -> list[tuple[str, bytes, str | None, set[str], str | None]]:
     d["depth"]["encoding"] = "rgb8"
     out.append(("wrong_encoding_for_depth", _dumps(d), CONTENT_TYPE_JSON, {"invalid_field"}, "depth"))
     d = _json_golden()
-    d["rgb"] = {"encoding": "png", "width": 64, "height": 48, "data": base64.b64encode(b"\x89PNG\r\n\x1a\n" + b"junk" * 10).decode()}
+    d["rgb"] = {
+        "encoding": "png",
+        "width": 64,
+        "height": 48,
+        "data": base64.b64encode(b"\x89PNG\r\n\x1a\n" + b"junk" * 10).decode(),
+    }
     out.append(("corrupt_png", _dumps(d), CONTENT_TYPE_JSON, {"invalid_field"}, "rgb"))
     d = _json_golden()
     ok, png = cv2.imencode(".png", np.zeros((10, 10, 3), np.uint8))

@@ -1,8 +1,8 @@
 """Simulator tests: pick the headless GL backend before anything imports mujoco."""
 
-import fuzzygrasp.simulator  # noqa: F401  (sets MUJOCO_GL=egl, or osmesa without libEGL)
-
 import pytest
+
+import fuzzygrasp.simulator  # noqa: F401  (sets MUJOCO_GL=egl, or osmesa without libEGL)
 
 
 @pytest.fixture(scope="session")

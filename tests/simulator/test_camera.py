@@ -42,7 +42,13 @@ def test_table_pixels_backproject_onto_table_plane_within_1mm(cam):
     valid = depth > 0
     P = transform(T, backproject(u[valid], v[valid], depth[valid], cam.intrinsics))
     x0, x1, y0, y1 = W.TABLE_EXTENT
-    inner = (P[:, 0] > x0 + 0.02) & (P[:, 0] < x1 - 0.02) & (P[:, 1] > y0 + 0.02) & (P[:, 1] < y1 - 0.02) & (P[:, 2] > W.TABLE_TOP_Z - 0.05)  # legs excluded
+    inner = (
+        (P[:, 0] > x0 + 0.02)
+        & (P[:, 0] < x1 - 0.02)
+        & (P[:, 1] > y0 + 0.02)
+        & (P[:, 1] < y1 - 0.02)
+        & (P[:, 2] > W.TABLE_TOP_Z - 0.05)
+    )  # legs excluded
     assert inner.sum() > 50_000, "the table should fill a large part of the view"
     err = np.abs(P[inner, 2] - W.TABLE_TOP_Z)
     assert err.max() < 1e-3
@@ -50,7 +56,10 @@ def test_table_pixels_backproject_onto_table_plane_within_1mm(cam):
     px0, px1, py0, py1 = W.PLACEMENT_REGION
     for x, y in [(px0, py0), (px1, py1), (px0, py1), (px1, py0)]:
         pc = np.linalg.inv(T) @ np.array([x, y, W.TABLE_TOP_Z, 1.0])
-        u_, v_ = cam.intrinsics.fx * pc[0] / pc[2] + cam.intrinsics.cx, cam.intrinsics.fy * pc[1] / pc[2] + cam.intrinsics.cy
+        u_, v_ = (
+            cam.intrinsics.fx * pc[0] / pc[2] + cam.intrinsics.cx,
+            cam.intrinsics.fy * pc[1] / pc[2] + cam.intrinsics.cy,
+        )
         assert 20 < u_ < WIDTH - 20 and 20 < v_ < HEIGHT - 20
 
 

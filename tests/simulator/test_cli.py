@@ -15,8 +15,25 @@ def test_random_baseline_runs_without_service(tmp_path, box_xml):
     objs.mkdir()
     shutil.copy(box_xml, objs / "box.xml")
     out = tmp_path / "o.json"
-    assert main(["trials", "--objects", str(objs), "--trials", "2", "--planner", "random", "--json", str(out),
-                 "--report", str(tmp_path / "rep"), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "trials",
+                "--objects",
+                str(objs),
+                "--trials",
+                "2",
+                "--planner",
+                "random",
+                "--json",
+                str(out),
+                "--report",
+                str(tmp_path / "rep"),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     data = json.loads(out.read_text())
     po = data["per_object"]["box"]
     assert po["trials"] == 2
@@ -24,12 +41,15 @@ def test_random_baseline_runs_without_service(tmp_path, box_xml):
     assert (tmp_path / "rep" / "report.md").exists()
 
 
-@pytest.mark.parametrize("argv", [
-    ["trials", "--calib-error", "0.005"],
-    ["trials", "--calib-error", "-1,2"],
-    ["trials", "--planner", "magic"],
-    ["trials", "--transport", "carrier-pigeon"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["trials", "--calib-error", "0.005"],
+        ["trials", "--calib-error", "-1,2"],
+        ["trials", "--planner", "magic"],
+        ["trials", "--transport", "carrier-pigeon"],
+    ],
+)
 def test_bad_flags_exit_with_usage(argv):
     with pytest.raises(SystemExit) as ei:
         main(argv)

@@ -5,16 +5,15 @@ import json
 import numpy as np
 import pytest
 
-from fuzzygrasp.simulator.objects import BUILTIN_DIR
 from fuzzygrasp.client.testing import ServiceProcess, ServiceStartError, service_available
+from fuzzygrasp.simulator.objects import BUILTIN_DIR
 from fuzzygrasp.simulator.trial import TrialConfig, TrialRunner
 from fuzzygrasp.simulator.world import make_world
 
 pytestmark = pytest.mark.slow
 
 if not service_available():  # pragma: no cover - only while the service package is missing
-    pytest.skip("the service extra is not installed; end-to-end trials skipped",
-                allow_module_level=True)
+    pytest.skip("the service extra is not installed; end-to-end trials skipped", allow_module_level=True)
 
 
 @pytest.fixture(scope="module")
@@ -61,9 +60,30 @@ def test_trials_cli_over_zenoh_writes_json_and_report(service, tmp_path, box_xml
     shutil.copy(box_xml, objs / "box.xml")
     out = tmp_path / "out.json"
     rep = tmp_path / "report"
-    rc = main(["trials", "--objects", str(objs), "--trials", "2", "--seed", "1", "--transport", "zenoh",
-               "--service", service.zenoh_url, "--calib-error", "0.005,2.0", "--json", str(out), "--report", str(rep),
-               "--planner", "fuzzy,random", "--quiet"])
+    rc = main(
+        [
+            "trials",
+            "--objects",
+            str(objs),
+            "--trials",
+            "2",
+            "--seed",
+            "1",
+            "--transport",
+            "zenoh",
+            "--service",
+            service.zenoh_url,
+            "--calib-error",
+            "0.005,2.0",
+            "--json",
+            str(out),
+            "--report",
+            str(rep),
+            "--planner",
+            "fuzzy,random",
+            "--quiet",
+        ]
+    )
     assert rc == 0
     data = json.loads(out.read_text())
     assert set(data) >= {"overall_success", "per_object", "config"}
@@ -83,7 +103,6 @@ def test_scissors_trials_that_the_old_gripper_model_missed(service):
     calibration error) were 'missed' before issue #4's fixes (force-limited close, declared finger
     footprint): the pads closed short of a loop bar, or a finger bar came down on the loop."""
     from fuzzygrasp.client import GraspClient
-
     from fuzzygrasp.simulator.objects import discover
 
     objs = discover("builtin")
@@ -91,8 +110,10 @@ def test_scissors_trials_that_the_old_gripper_model_missed(service):
     runner = TrialRunner(make_world(objs[j].path), "scissors")
     try:
         with GraspClient(service.zenoh_url, timeout_s=20) as client:
-            recs = [runner.run(client, np.random.default_rng([3, j, i]), TrialConfig(compare_standard=False))
-                    for i in (0, 7, 9)]
+            recs = [
+                runner.run(client, np.random.default_rng([3, j, i]), TrialConfig(compare_standard=False))
+                for i in (0, 7, 9)
+            ]
     finally:
         runner.close()
     assert all(r.reason != "service_error" for r in recs), [r.message for r in recs]

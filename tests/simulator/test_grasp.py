@@ -35,6 +35,8 @@ def test_grasp_across_the_long_side_is_missed_or_collides(box_xml):
     place_object(w.model, w.data, w.object_body, 0.68, 0.2, 0.0, W.TABLE_TOP_Z)
     arm.wait(0.3)
     top = W.TABLE_TOP_Z + 0.05
-    target = GraspTarget(np.array([0.68, 0.2, top - 0.025]), np.array([0.0, 1.0, 0.0]), top, W.TABLE_TOP_Z, opening_m=0.05)
+    target = GraspTarget(
+        np.array([0.68, 0.2, top - 0.025]), np.array([0.0, 1.0, 0.0]), top, W.TABLE_TOP_Z, opening_m=0.05
+    )
     out = execute_topdown(w, arm, w.object_body, target, hold_s=1.0)
     assert not out.success and out.reason in ("collision", "missed")

@@ -81,7 +81,10 @@ def test_force_limited_close_squeezes_an_8mm_bar_with_both_pads(tmp_path):
     # held: the pads press into the bar's faces (soft contacts, ~1 mm at 20 N), not 1-2 mm short of
     # them, each finger pushing with the full force limit
     assert 0.005 < _pad_gap_m(w) < 0.008
-    ids = [m.actuator(W.GRIPPER_PREFIX + "gripper_l_finger_joint").id, m.actuator(W.GRIPPER_PREFIX + "gripper_r_finger_joint").id]
+    ids = [
+        m.actuator(W.GRIPPER_PREFIX + "gripper_l_finger_joint").id,
+        m.actuator(W.GRIPPER_PREFIX + "gripper_r_finger_joint").id,
+    ]
     assert np.all(np.abs(d.actuator_force[ids]) >= 0.95 * W.GRIP_FORCE_N)
     assert w.warnings() == {}
 

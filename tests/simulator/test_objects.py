@@ -26,15 +26,18 @@ EMPTY = """<mujoco><worldbody/></mujoco>"""
 BROKEN = """<mujoco><worldbody><body name="a"><geom type="box" size=</worldbody></mujoco>"""
 
 
-@pytest.mark.parametrize("text, words", [
-    (TWO_BODIES, ["2 bodies", "exactly one body", "a, b"]),
-    (NESTED, ["2 bodies", "exactly one body"]),
-    (JOINT, ["joint", "hinge", "remove every <joint>", "adds the free joint"]),
-    (FREEJOINT, ["joint", "adds the free joint"]),
-    (NO_BODY, ["no body"]),
-    (EMPTY, ["no body"]),
-    (BROKEN, ["not a loadable MJCF"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        (TWO_BODIES, ["2 bodies", "exactly one body", "a, b"]),
+        (NESTED, ["2 bodies", "exactly one body"]),
+        (JOINT, ["joint", "hinge", "remove every <joint>", "adds the free joint"]),
+        (FREEJOINT, ["joint", "adds the free joint"]),
+        (NO_BODY, ["no body"]),
+        (EMPTY, ["no body"]),
+        (BROKEN, ["not a loadable MJCF"]),
+    ],
+)
 def test_bad_object_files_are_refused_with_a_clear_message(tmp_path, text, words):
     f = tmp_path / "bad_object.xml"
     f.write_text(text)

@@ -68,8 +68,14 @@ def test_ik_reaches_table_poses(arm, x, y):
 # Derandomized: a few poses at the edge of the workspace are out of reach of every seed (about 1 in
 # 100); a fixed draw keeps the test deterministic while still covering the region.
 @settings(max_examples=20, deadline=None, derandomize=True)
-@given(st.floats(*W.PLACEMENT_REGION[:2]), st.floats(*W.PLACEMENT_REGION[2:]), st.floats(0.018, 0.2),
-       st.floats(-np.pi, np.pi), st.floats(0.0, np.deg2rad(20)), st.integers(0, 2**31 - 1))
+@given(
+    st.floats(*W.PLACEMENT_REGION[:2]),
+    st.floats(*W.PLACEMENT_REGION[2:]),
+    st.floats(0.018, 0.2),
+    st.floats(-np.pi, np.pi),
+    st.floats(0.0, np.deg2rad(20)),
+    st.integers(0, 2**31 - 1),
+)
 def test_ik_reaches_seeded_poses_over_the_workspace(arm, x, y, dz, yaw, tilt_rad, seed):
     rng = np.random.default_rng(seed)
     R_t = rotation(rng.normal(size=3), tilt_rad) @ rotation_topdown(np.array([np.cos(yaw), np.sin(yaw), 0.0]))
@@ -79,8 +85,12 @@ def test_ik_reaches_seeded_poses_over_the_workspace(arm, x, y, dz, yaw, tilt_rad
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3), st.lists(st.floats(-1, 1), min_size=3, max_size=3),
-       st.floats(0, np.pi), st.lists(st.floats(0, 1), min_size=7, max_size=7))
+@given(
+    st.lists(st.floats(-1.5, 1.5), min_size=3, max_size=3),
+    st.lists(st.floats(-1, 1), min_size=3, max_size=3),
+    st.floats(0, np.pi),
+    st.lists(st.floats(0, 1), min_size=7, max_size=7),
+)
 def test_ik_never_leaves_the_joint_limits(arm, p, axis, angle, u):
     """Any target, reachable or not, from any seed inside the limits."""
     if np.linalg.norm(axis) < 1e-3:

@@ -18,8 +18,17 @@ from .components import Segmentation, components, segment_mask
 from .reachable import reachable_top, reachable_top_pixels
 from .table import segment_plane
 
-__all__ = ["Segmentation", "SupportModel", "background_support", "fit_table_plane", "segment", "segment_plane",
-           "components", "reachable_top", "reachable_top_pixels"]
+__all__ = [
+    "Segmentation",
+    "SupportModel",
+    "background_support",
+    "fit_table_plane",
+    "segment",
+    "segment_plane",
+    "components",
+    "reachable_top",
+    "reachable_top_pixels",
+]
 
 
 def segment(

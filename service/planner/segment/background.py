@@ -53,7 +53,7 @@ def _luts(params: PlannerParams) -> tuple[np.ndarray, np.ndarray]:
     key = (params.weight_color, params.weight_depth, params.seg_threshold)
     if key not in _LUT_CACHE:
         x = np.arange(256, dtype=np.float64) / 255.0
-        s2 = params.seg_threshold ** 2
+        s2 = params.seg_threshold**2
         lc = np.clip(np.round((params.weight_color * x) ** 2 / s2 * _Q), 0, 255).astype(np.uint8)
         ld = np.clip(np.round((params.weight_depth * x) ** 2 / s2 * _Q), 0, 255).astype(np.uint8)
         _LUT_CACHE[key] = (lc, ld)
@@ -63,8 +63,10 @@ def _luts(params: PlannerParams) -> tuple[np.ndarray, np.ndarray]:
 def _nearest(rgb: np.ndarray, depth: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     """(rgb, depth) resized to ``size`` = (width, height) by nearest neighbour (cv2.resize, faster than a
     strided copy; at a whole-number ratio it picks every ratio-th pixel from the first)."""
-    return (cv2.resize(np.ascontiguousarray(rgb), size, interpolation=cv2.INTER_NEAREST),
-            cv2.resize(np.ascontiguousarray(depth), size, interpolation=cv2.INTER_NEAREST))
+    return (
+        cv2.resize(np.ascontiguousarray(rgb), size, interpolation=cv2.INTER_NEAREST),
+        cv2.resize(np.ascontiguousarray(depth), size, interpolation=cv2.INTER_NEAREST),
+    )
 
 
 def _decimate(fr: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray]:
@@ -77,8 +79,11 @@ def _decimate(fr: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray]:
 def _decimate_crop(fr: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: int) -> tuple[np.ndarray, np.ndarray]:
     """The decimated grid of ``fr`` over grid rows y0:y1 and columns x0:x1 only (a size that is a multiple of
     ``step``: the same pixels as :func:`_decimate`'s)."""
-    return _nearest(fr.rgb[y0 * step:y1 * step, x0 * step:x1 * step],
-                    fr.depth_m[y0 * step:y1 * step, x0 * step:x1 * step], (x1 - x0, y1 - y0))
+    return _nearest(
+        fr.rgb[y0 * step : y1 * step, x0 * step : x1 * step],
+        fr.depth_m[y0 * step : y1 * step, x0 * step : x1 * step],
+        (x1 - x0, y1 - y0),
+    )
 
 
 def _valid(d: np.ndarray) -> np.ndarray:
@@ -88,7 +93,7 @@ def _valid(d: np.ndarray) -> np.ndarray:
 
 # A robot plans many frames against one background: its decimated copy is kept per
 # RGBDFrame object (weakly, dropped with the frame). The frame is treated as immutable.
-_BG_CACHE: "weakref.WeakKeyDictionary[RGBDFrame, tuple]" = weakref.WeakKeyDictionary()
+_BG_CACHE: weakref.WeakKeyDictionary[RGBDFrame, tuple] = weakref.WeakKeyDictionary()
 
 
 def _cached_grid(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -150,7 +155,7 @@ class SupportModel:
         return h
 
 
-_SUPPORT_CACHE: "weakref.WeakKeyDictionary[RGBDFrame, dict]" = weakref.WeakKeyDictionary()
+_SUPPORT_CACHE: weakref.WeakKeyDictionary[RGBDFrame, dict] = weakref.WeakKeyDictionary()
 
 
 def background_support(bg: RGBDFrame, intr: CameraIntrinsics, step: int = 1) -> SupportModel | None:
@@ -275,7 +280,7 @@ def _background_crop(bg: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: in
     return rgb, d, _valid(d)
 
 
-_BG_EVEN: "weakref.WeakKeyDictionary[RGBDFrame, tuple]" = weakref.WeakKeyDictionary()
+_BG_EVEN: weakref.WeakKeyDictionary[RGBDFrame, tuple] = weakref.WeakKeyDictionary()
 
 
 def _background_mask_roi(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams, step: int):
@@ -310,15 +315,16 @@ def _background_mask_roi(frame: RGBDFrame, bg: RGBDFrame, params: PlannerParams,
     rgb, d = _decimate_crop(frame, step, y0, y1, x0, x1)
     m = _clean(_eq3_raw(rgb, d, *_background_crop(bg, step, y0, y1, x0, x1), params))
     # zero beyond _ROI_KEEP of the box (only the crop's own edges could leave set pixels there)
-    m[:max(ya - _ROI_KEEP - y0, 0)] = 0
-    m[yb + _ROI_KEEP + 1 - y0:] = 0
-    m[:, :max(xa - _ROI_KEEP - x0, 0)] = 0
-    m[:, xb + _ROI_KEEP + 1 - x0:] = 0
+    m[: max(ya - _ROI_KEEP - y0, 0)] = 0
+    m[yb + _ROI_KEEP + 1 - y0 :] = 0
+    m[:, : max(xa - _ROI_KEEP - x0, 0)] = 0
+    m[:, xb + _ROI_KEEP + 1 - x0 :] = 0
     return m, (y0, x0)
 
 
-def segment_background(frame: RGBDFrame, intrinsics: CameraIntrinsics, params: PlannerParams,
-                       background: RGBDFrame) -> Segmentation:
+def segment_background(
+    frame: RGBDFrame, intrinsics: CameraIntrinsics, params: PlannerParams, background: RGBDFrame
+) -> Segmentation:
     """The objects of ``frame`` that differ from the empty-table ``background`` (Eq. 3), with the table's
     :class:`SupportModel`."""
     _check_background(background, frame)
@@ -335,11 +341,21 @@ def segment_background(frame: RGBDFrame, intrinsics: CameraIntrinsics, params: P
     bx, by, bw, bh = cv2.boundingRect(m)
     bx, by = bx & ~1, by & ~1
     if bw:
-        n, lab, stats = _cc(m[by:by + bh + 1, bx:bx + bw + 1])
+        n, lab, stats = _cc(m[by : by + bh + 1, bx : bx + bw + 1])
     else:
         n, lab, stats = 1, np.zeros((1, 1), np.uint16), np.zeros((1, 5), np.int32)
     sup = background_support(background, intrinsics, step)
-    return _objects_on_grid(n, lab, stats, step, params.min_object_px, params.max_objects,
-                            None if sup is None else sup.plane, sup,
-                            "nothing differs from the background frame (Eq. 3 found no object pixels)",
-                            (frame.height, frame.width), (by + oy, bx + ox), grid_shape)
+    return _objects_on_grid(
+        n,
+        lab,
+        stats,
+        step,
+        params.min_object_px,
+        params.max_objects,
+        None if sup is None else sup.plane,
+        sup,
+        "nothing differs from the background frame (Eq. 3 found no object pixels)",
+        (frame.height, frame.width),
+        (by + oy, bx + ox),
+        grid_shape,
+    )

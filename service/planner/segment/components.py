@@ -22,7 +22,6 @@ if TYPE_CHECKING:
 __all__ = ["Segmentation", "components", "segment_mask"]
 
 
-
 @dataclass(frozen=True, eq=False)
 class Segmentation:
     """The objects found in one frame.
@@ -41,7 +40,7 @@ class Segmentation:
     support_plane: tuple[float, float, float, float] | None = None
     message: str = ""
     height_m: np.ndarray | None = field(default=None, repr=False)
-    support: "SupportModel | None" = field(default=None, repr=False)
+    support: SupportModel | None = field(default=None, repr=False)
     object_boxes: tuple[tuple[int, int, int, int], ...] | None = field(default=None, repr=False)
 
     # ``height_m`` (additive to the contract): H x W float32 height of every pixel above the
@@ -74,8 +73,7 @@ def components(
     if binary.dtype == bool:
         binary = binary.view(np.uint8)
     n, lab, stats = _cc(binary)
-    return _from_stats(n, lab, stats, 1, min_px, max_objects, method, support_plane, empty_message, keep,
-                       binary.shape)
+    return _from_stats(n, lab, stats, 1, min_px, max_objects, method, support_plane, empty_message, keep, binary.shape)
 
 
 def _cc(m: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
@@ -153,12 +151,24 @@ class _GridSegmentation(Segmentation):
     labels = property(_get_labels, _set_labels)
 
     def __reduce__(self):  # pickle / copy as a plain Segmentation, labels built
-        return (Segmentation, (self.labels, self.object_masks, self.method, self.support_plane, self.message,
-                               self.height_m, self.support, self.object_boxes))
+        return (
+            Segmentation,
+            (
+                self.labels,
+                self.object_masks,
+                self.method,
+                self.support_plane,
+                self.message,
+                self.height_m,
+                self.support,
+                self.object_boxes,
+            ),
+        )
 
 
-def _objects_on_grid(n, lab, stats, step, min_px, max_objects, plane, support, empty_message, full_shape,
-                     origin=(0, 0), grid_shape=None):
+def _objects_on_grid(
+    n, lab, stats, step, min_px, max_objects, plane, support, empty_message, full_shape, origin=(0, 0), grid_shape=None
+):
     """:func:`_from_stats` for the background path (no veto), with lazy labels and per-box masks.
 
     Each object's full-size mask is its grid component upsampled by nearest-neighbour
@@ -175,13 +185,13 @@ def _objects_on_grid(n, lab, stats, step, min_px, max_objects, plane, support, e
     masks, boxes = [], []
     for i in order:
         x0, y0, bw, bh = (int(v) for v in stats[i, :4])
-        crop = lab[y0:y0 + bh, x0:x0 + bw] == i
+        crop = lab[y0 : y0 + bh, x0 : x0 + bw] == i
         ya, xa = (y0 + oy) * step, (x0 + ox) * step
         if step > 1:
             crop = crop.repeat(step, axis=0).repeat(step, axis=1)
         yb, xb = min(ya + crop.shape[0], h), min(xa + crop.shape[1], w)
         m = np.zeros((h, w), bool)
-        m[ya:yb, xa:xb] = crop[:yb - ya, :xb - xa]
+        m[ya:yb, xa:xb] = crop[: yb - ya, : xb - xa]
         masks.append(m)
         boxes.append((ya, yb, xa, xb))
 
@@ -191,7 +201,7 @@ def _objects_on_grid(n, lab, stats, step, min_px, max_objects, plane, support, e
         g = lut[lab]
         if grid_shape is not None and g.shape != tuple(grid_shape):
             full = np.zeros(grid_shape, np.int32)
-            full[oy:oy + g.shape[0], ox:ox + g.shape[1]] = g
+            full[oy : oy + g.shape[0], ox : ox + g.shape[1]] = g
             g = full
         if step > 1:
             lh, lw = g.shape
@@ -209,7 +219,9 @@ def _check_mask(mask: np.ndarray, frame: RGBDFrame) -> np.ndarray:
     if not isinstance(mask, np.ndarray):
         raise PlannerInputError("mask", f"must be a numpy array, got {type(mask).__name__}")
     if mask.shape != (frame.height, frame.width):
-        raise PlannerInputError("mask", f"shape {mask.shape} differs from the frame {(frame.height, frame.width)}; pass an H×W mask")
+        raise PlannerInputError(
+            "mask", f"shape {mask.shape} differs from the frame {(frame.height, frame.width)}; pass an H×W mask"
+        )
     if mask.dtype == bool:
         return mask.view(np.uint8)
     if mask.dtype != np.uint8:
@@ -217,9 +229,9 @@ def _check_mask(mask: np.ndarray, frame: RGBDFrame) -> np.ndarray:
     return mask
 
 
-
 def segment_mask(frame: RGBDFrame, mask: np.ndarray, params: PlannerParams) -> Segmentation:
     """The objects of a given object mask (bool, or uint8 with 0 = background): its components."""
     m = _check_mask(mask, frame)
-    return components(m, params.min_object_px, params.max_objects, "mask",
-                      empty_message="the mask has no object pixels")
+    return components(
+        m, params.min_object_px, params.max_objects, "mask", empty_message="the mask has no object pixels"
+    )

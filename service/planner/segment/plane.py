@@ -18,8 +18,16 @@ import numpy as np
 from .._cache import BoundedCache
 from ..types import CameraIntrinsics
 
-__all__ = ["MIN_NORMAL_Z", "RansacSpec", "GridSamples", "PlaneFit", "back_project", "sample_grid", "fit_plane",
-           "refit_plane"]
+__all__ = [
+    "MIN_NORMAL_Z",
+    "RansacSpec",
+    "GridSamples",
+    "PlaneFit",
+    "back_project",
+    "sample_grid",
+    "fit_plane",
+    "refit_plane",
+]
 
 MIN_NORMAL_Z = 0.34  # |cos| of the angle between a plane's normal and the optical axis (~70 degrees)
 _MIN_VALID_SAMPLES = 50
@@ -98,8 +106,9 @@ def _grid(h: int, w: int, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return g
 
 
-def sample_grid(z: np.ndarray, intr: CameraIntrinsics, n_samples: int,
-                valid: np.ndarray | None = None) -> GridSamples | None:
+def sample_grid(
+    z: np.ndarray, intr: CameraIntrinsics, n_samples: int, valid: np.ndarray | None = None
+) -> GridSamples | None:
     """About ``n_samples`` depth pixels of ``z`` on a regular grid (each ``step`` x ``step`` block's centre),
     back-projected with ``intr``; None with fewer than 50 valid. ``valid``: the image's valid-depth mask,
     else depth > 0 (NaN compares false)."""
@@ -130,8 +139,9 @@ def _draws(n: int, hypotheses: int, seed: int) -> np.ndarray:
     return idx
 
 
-def _best_inliers(pts: np.ndarray, wgt: np.ndarray, nrm: np.ndarray, dd: np.ndarray, tol: float,
-                  dtype: type) -> np.ndarray:
+def _best_inliers(
+    pts: np.ndarray, wgt: np.ndarray, nrm: np.ndarray, dd: np.ndarray, tol: float, dtype: type
+) -> np.ndarray:
     """The inliers (bool over the samples) of the hypothesis (unit normals ``nrm``, offsets ``dd``) with the
     most centre-weighted votes, the first of equals. float64: the N x hypotheses residuals by one matrix
     product; float32: written out per coordinate, without BLAS (on the larger grid its threads cost more
@@ -166,8 +176,9 @@ def refit_plane(points_m: np.ndarray) -> tuple[float, float, float, float] | Non
     return float(n[0]), float(n[1]), float(n[2]), d
 
 
-def fit_plane(z: np.ndarray, intr: CameraIntrinsics, spec: RansacSpec, seed: int = 0,
-              valid: np.ndarray | None = None) -> PlaneFit | None:
+def fit_plane(
+    z: np.ndarray, intr: CameraIntrinsics, spec: RansacSpec, seed: int = 0, valid: np.ndarray | None = None
+) -> PlaneFit | None:
     """The dominant plane of depth image ``z`` facing the camera, or None (too few samples or inliers).
 
     ``spec.hypotheses`` planes through three samples drawn by ``default_rng(seed)``; each sample

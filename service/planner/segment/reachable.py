@@ -14,8 +14,9 @@ import numpy as np
 __all__ = ["reachable_top", "reachable_top_pixels"]
 
 
-def reachable_top(mask: np.ndarray, height_m: np.ndarray | None, finger_depth_m: float, min_px: int,
-                  collide: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+def reachable_top(
+    mask: np.ndarray, height_m: np.ndarray | None, finger_depth_m: float, min_px: int, collide: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray] | None:
     """The part of an object a gripper coming down on it can reach, and what its plates can hit.
 
     Returns ``(band, collide_band)`` (H x W bool each) or ``None`` (use the whole mask).
@@ -45,8 +46,9 @@ def reachable_top(mask: np.ndarray, height_m: np.ndarray | None, finger_depth_m:
     return band, (collide & ~mask & ~(height_m <= floor)) | band
 
 
-def reachable_top_pixels(shape: tuple[int, int], flat: np.ndarray, hv: np.ndarray, finger_depth_m: float,
-                         min_px: int) -> tuple[np.ndarray, np.ndarray] | None:
+def reachable_top_pixels(
+    shape: tuple[int, int], flat: np.ndarray, hv: np.ndarray, finger_depth_m: float, min_px: int
+) -> tuple[np.ndarray, np.ndarray] | None:
     """:func:`reachable_top` of one object alone (nothing else to collide with), from its pixels' heights.
 
     ``flat``: the object's row-major pixel indices in an image of ``shape``;

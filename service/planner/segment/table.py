@@ -48,7 +48,7 @@ def _poly_terms(deg: int = _SURF_DEG) -> list[tuple[int, int]]:
 def _poly_basis(u: np.ndarray, v: np.ndarray, w: int, h: int) -> np.ndarray:
     x = (u - w / 2) / w
     y = (v - h / 2) / h
-    return np.stack([x ** i * y ** j for i, j in _poly_terms()], axis=-1)
+    return np.stack([x**i * y**j for i, j in _poly_terms()], axis=-1)
 
 
 def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, seed: int = 0):
@@ -89,12 +89,12 @@ def _support_heights(z: np.ndarray, intr: CameraIntrinsics, plane: np.ndarray, c
     """Height of every pixel above the fitted support surface, metres (float32)."""
     h, w = z.shape
     out = _plane_heights(z, intr, plane)
-    x = ((np.arange(w, dtype=np.float64) - w / 2) / w)
-    y = ((np.arange(h, dtype=np.float64) - h / 2) / h)
+    x = (np.arange(w, dtype=np.float64) - w / 2) / w
+    y = (np.arange(h, dtype=np.float64) - h / 2) / h
     terms = _poly_terms()
     for i in range(_SURF_DEG + 1):
-        col = sum(c * y ** j for (ii, j), c in zip(terms, coef) if ii == i)  # (H,)
-        out -= (x ** i).astype(np.float32)[None, :] * np.asarray(col, np.float32)[:, None]
+        col = sum(c * y**j for (ii, j), c in zip(terms, coef) if ii == i)  # (H,)
+        out -= (x**i).astype(np.float32)[None, :] * np.asarray(col, np.float32)[:, None]
     return out
 
 
@@ -123,13 +123,20 @@ def segment_plane(frame: RGBDFrame, intr: CameraIntrinsics, params: PlannerParam
     z = np.ascontiguousarray(frame.depth_m[off::step, off::step])
     hs, ws = z.shape
     if step > 1:
-        intr = CameraIntrinsics(fx=intr.fx / step, fy=intr.fy / step, cx=(intr.cx - off) / step,
-                                cy=(intr.cy - off) / step, width=ws, height=hs)
+        intr = CameraIntrinsics(
+            fx=intr.fx / step,
+            fy=intr.fy / step,
+            cx=(intr.cx - off) / step,
+            cy=(intr.cy - off) / step,
+            width=ws,
+            height=hs,
+        )
     return _segment_plane(rgb, z, intr, params, step, (frame.height, frame.width))
 
 
-def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, params: PlannerParams, step: int,
-                   full_hw: tuple[int, int]) -> Segmentation:
+def _segment_plane(
+    rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, params: PlannerParams, step: int, full_hw: tuple[int, int]
+) -> Segmentation:
     """:func:`segment_plane` on the (decimated) grid; ``full_hw``: the frame's size.
 
     The table is the plane component holding most centre-weighted sample inliers, filled to
@@ -147,8 +154,9 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
     zc = np.where(valid, z, np.float32(0)).astype(np.float32, copy=False)
     fit = fit_support_plane(zc, valid, intr, params.seed)
     if fit is None:
-        return Segmentation(empty, (), "plane", None,
-                            "no support plane found: too little valid depth, or no plane facing the camera")
+        return Segmentation(
+            empty, (), "plane", None, "no support plane found: too little valid depth, or no plane facing the camera"
+        )
     plane, coef, sigma, samples = fit
     vs, us, ok = samples.rows_px, samples.cols_px, samples.valid
     hgt = _support_heights(zc, intr, plane, coef)
@@ -197,8 +205,9 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
     # ||rgb / I - chroma_b||^2 > cht^2  <=>  ||rgb - chroma_b I||^2 > cht^2 I^2
     e = cv2.transform(rgbf, (np.eye(3) - chroma_b[:, None] * np.ones((1, 3))).astype(np.float32))
     chd2 = cv2.transform(cv2.multiply(e, e), _ONES13)
-    strong = (inten < np.float32(0.45 * ib * 255)) | ((chd2 > np.float32(cht * cht) * inten * inten)
-                                                      & (inten > np.float32(0.06 * 255)))
+    strong = (inten < np.float32(0.45 * ib * 255)) | (
+        (chd2 > np.float32(cht * cht) * inten * inten) & (inten > np.float32(0.06 * 255))
+    )
     hi = max(0.006, 4 * sigma)
     lo = max(0.002, 1.5 * sigma)
     floor_ok = ~valid | (hgt > np.float32(-3 * sigma - 0.002))  # not a hole / the floor beyond
@@ -207,8 +216,9 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
     m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kern)
     m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, kern)
     ke = _odd(0.02 * max(w, h))
-    inner = cv2.erode(region, cv2.getStructuringElement(cv2.MORPH_RECT, (ke, ke)),
-                      borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    inner = cv2.erode(
+        region, cv2.getStructuringElement(cv2.MORPH_RECT, (ke, ke)), borderType=cv2.BORDER_CONSTANT, borderValue=0
+    )
     ring_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (ke, ke))
     zmed = float(np.median(z[np.ix_(vs, us)][ok]))
     f = 0.5 * (intr.fx + intr.fy)
@@ -221,7 +231,7 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
 
     def keep(i, st, lab_):
         x0, y0, bw, bh, area = (int(v) for v in st)
-        comp = lab_[y0:y0 + bh, x0:x0 + bw] == i
+        comp = lab_[y0 : y0 + bh, x0 : x0 + bw] == i
         border = 0
         if y0 == 0:
             border += int(np.count_nonzero(comp[0]))
@@ -233,7 +243,7 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
             border += int(np.count_nonzero(comp[:, -1]))
         if border > 0.5 * max(bw, bh):
             return refuse("cut by the image border")
-        if np.count_nonzero(inner[y0:y0 + bh, x0:x0 + bw][comp]) < 0.85 * area:
+        if np.count_nonzero(inner[y0 : y0 + bh, x0 : x0 + bw][comp]) < 0.85 * area:
             return refuse("along the table's edge")
         ya, yb, xa, xb = max(0, y0 - ke), min(h, y0 + bh + ke), max(0, x0 - ke), min(w, x0 + bw + ke)
         cm = (lab_[ya:yb, xa:xb] == i).view(np.uint8)
@@ -246,7 +256,7 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
             if n_table < _FLAT_RING_TABLE * n_ring:
                 # half off the table and flat: colour alone made it (the floor past the table's edge,
                 # misregistered with the depth of the edge); an object standing there has height
-                hv = hgt[y0:y0 + bh, x0:x0 + bw][comp & valid[y0:y0 + bh, x0:x0 + bw]]
+                hv = hgt[y0 : y0 + bh, x0 : x0 + bw][comp & valid[y0 : y0 + bh, x0 : x0 + bw]]
                 if np.count_nonzero(hv > hi) < _RAISED_FRAC * area:
                     return refuse("a flat patch at the table's edge")
         size_m = np.sqrt(area) * zmed / f
@@ -255,15 +265,26 @@ def _segment_plane(rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, param
         return True
 
     n, lab, stats = _cc(m)
-    seg = _from_stats(n, lab, stats, step, params.min_object_px, params.max_objects, "plane",
-                      tuple(float(x) for x in plane), "nothing stands on the support plane", keep, full_hw)
+    seg = _from_stats(
+        n,
+        lab,
+        stats,
+        step,
+        params.min_object_px,
+        params.max_objects,
+        "plane",
+        tuple(float(x) for x in plane),
+        "nothing stands on the support plane",
+        keep,
+        full_hw,
+    )
     if refused and not seg.object_masks:
         why = ", ".join(f"{k} ({v})" for k, v in refused.items())
         seg = Segmentation(seg.labels, (), "plane", seg.support_plane, f"{seg.message}; component(s) refused: {why}")
     hfull = hgt.astype(np.float32, copy=False)  # hgt is not used below: NaN where depth is invalid, in place
     hfull[~valid] = np.float32(np.nan)
     if step > 1:
-        hfull = cv2.resize(hfull, (w * step, h * step), interpolation=cv2.INTER_NEAREST)[:full_hw[0], :full_hw[1]]
+        hfull = cv2.resize(hfull, (w * step, h * step), interpolation=cv2.INTER_NEAREST)[: full_hw[0], : full_hw[1]]
         if hfull.shape != full_hw:
             hfull = np.pad(hfull, ((0, full_hw[0] - hfull.shape[0]), (0, full_hw[1] - hfull.shape[1])), mode="edge")
     return Segmentation(seg.labels, seg.object_masks, "plane", seg.support_plane, seg.message, hfull)

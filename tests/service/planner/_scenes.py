@@ -34,8 +34,15 @@ def default_intrinsics(width: int = 640, height: int = 480, f: float = 570.0) ->
 def make_scene(objects="bar", **kw) -> PlannerScene:
     """``synthetic.shapes_scene`` with the same arguments."""
     s = synthetic.shapes_scene(objects, **kw)
-    return PlannerScene(RGBDFrame(s.rgb, s.depth_m), RGBDFrame(s.background_rgb, s.background_depth_m),
-                        planner_intrinsics(s.intrinsics), s.objects, s.object_masks, s.mask, s.table_plane)
+    return PlannerScene(
+        RGBDFrame(s.rgb, s.depth_m),
+        RGBDFrame(s.background_rgb, s.background_depth_m),
+        planner_intrinsics(s.intrinsics),
+        s.objects,
+        s.object_masks,
+        s.mask,
+        s.table_plane,
+    )
 
 
 @lru_cache(maxsize=64)

@@ -9,7 +9,6 @@ import numpy as np
 from fuzzygrasp.service.planner import plan
 from fuzzygrasp.service.planner._cache import BoundedCache
 from fuzzygrasp.service.planner.types import GripperSpec, PlannerParams
-
 from tests.service.planner._scenes import default_intrinsics, make_scene
 
 PLANNER_MODULES = [m for name, m in sys.modules.items() if name.startswith("fuzzygrasp.service.planner")]
@@ -47,8 +46,13 @@ def test_varied_requests_grow_no_planner_global_past_its_bound():
     def run(i: int) -> None:
         f = float(rng.uniform(450, 700))
         intr = default_intrinsics(f=f)
-        p = PlannerParams(seed=i, n_pairs=int(rng.integers(20, 300)), weight_color=float(rng.uniform(0.3, 0.9)),
-                          seg_threshold=float(rng.uniform(0.08, 0.2)), k_max=int(rng.integers(1, 5)))
+        p = PlannerParams(
+            seed=i,
+            n_pairs=int(rng.integers(20, 300)),
+            weight_color=float(rng.uniform(0.3, 0.9)),
+            seg_threshold=float(rng.uniform(0.08, 0.2)),
+            k_max=int(rng.integers(1, 5)),
+        )
         plan(sc.frame, intr, GripperSpec(), p, background=sc.background)
         plan(sc.frame, intr, GripperSpec(), p)  # the single-frame path too
 

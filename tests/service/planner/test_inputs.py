@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from fuzzygrasp.service.planner import CameraIntrinsics, GripperSpec, PlannerError, PlannerInputError, PlannerParams, RGBDFrame, plan
-
+from fuzzygrasp.service.planner import (
+    CameraIntrinsics,
+    GripperSpec,
+    PlannerError,
+    PlannerInputError,
+    PlannerParams,
+    RGBDFrame,
+    plan,
+)
 from tests.service.planner._scenes import default_intrinsics, make_scene, scene
 
 INTR = default_intrinsics()
@@ -85,10 +92,16 @@ def test_object_cut_by_the_image_border():
     assert r.objects[0].touches_border
 
 
-@pytest.mark.parametrize("kw,field", [
-    (dict(fx=0.0), "intrinsics.fx"), (dict(fx=float("nan")), "intrinsics.fx"), (dict(fx=1e7), "intrinsics.fx"),
-    (dict(cx=1e5), "intrinsics.cx"), (dict(width=0), "intrinsics.width"),
-])
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(fx=0.0), "intrinsics.fx"),
+        (dict(fx=float("nan")), "intrinsics.fx"),
+        (dict(fx=1e7), "intrinsics.fx"),
+        (dict(cx=1e5), "intrinsics.cx"),
+        (dict(width=0), "intrinsics.width"),
+    ],
+)
 def test_absurd_intrinsics(kw, field):
     base = dict(fx=570.0, fy=570.0, cx=319.5, cy=239.5, width=640, height=480)
     base.update(kw)

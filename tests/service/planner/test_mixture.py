@@ -9,7 +9,6 @@ import pytest
 
 from fuzzygrasp.service.planner import PlannerInputError, PlannerParams
 from fuzzygrasp.service.planner import mixture as mx
-
 from tests.service.planner._scenes import scene
 
 
@@ -80,8 +79,11 @@ def test_closed_form_equals_em_at_k1():
 def test_log_densities_match_eq_6():
     x = _blobs(2)
     m = mx.fit_em(x, 2, np.random.default_rng(0))
-    np.testing.assert_allclose(mx.log_weighted_densities(x, m.weights, m.means_px, m.covariances_px2),
-                               _direct_log_wp(x, m.weights, m.means_px, m.covariances_px2), rtol=1e-9)
+    np.testing.assert_allclose(
+        mx.log_weighted_densities(x, m.weights, m.means_px, m.covariances_px2),
+        _direct_log_wp(x, m.weights, m.means_px, m.covariances_px2),
+        rtol=1e-9,
+    )
     # the fitted log-likelihood (computed with the quadratic-feature E-step) equals Eq. 8 computed directly
     assert m.converged
     lw = _direct_log_wp(x, m.weights, m.means_px, m.covariances_px2)
@@ -115,7 +117,9 @@ def test_fuzzy_em_is_a_fixed_point_of_eq_16_18():
         mu = um[i] @ x / um[i].sum()  # Eq. 17
         d = x - mu
         np.testing.assert_allclose(m.means_px[i], mu, atol=1e-4)
-        np.testing.assert_allclose(m.covariances_px2[i], (um[i][:, None] * d).T @ d / um[i].sum(), rtol=1e-4, atol=1e-4)  # Eq. 18
+        np.testing.assert_allclose(
+            m.covariances_px2[i], (um[i][:, None] * d).T @ d / um[i].sum(), rtol=1e-4, atol=1e-4
+        )  # Eq. 18
 
 
 @pytest.mark.parametrize("m", [1.2, 1.5, 2.0, 3.0])
@@ -149,7 +153,10 @@ def test_fuzzy_m2_membership_is_the_em_posterior_and_m_to_1_approaches_em():
 
 def test_em_log_likelihood_never_decreases():
     x = mx.sample_points(scene("ring").mask, 400, np.random.default_rng(0))
-    lls = [mx.mean_log_likelihood(x, mx.fit_em(x, 3, np.random.default_rng(1), tol=1e-12, max_iters=j)) for j in range(1, 15)]
+    lls = [
+        mx.mean_log_likelihood(x, mx.fit_em(x, 3, np.random.default_rng(1), tol=1e-12, max_iters=j))
+        for j in range(1, 15)
+    ]
     assert all(b >= a - 1e-9 for a, b in zip(lls, lls[1:]))
 
 
@@ -230,8 +237,9 @@ def test_standard_em_reaches_sklearns_fit():
     ours = mx.fit_em(x, 2, np.random.default_rng(0), tol=1e-10, max_iters=2000)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        g = sk.GaussianMixture(2, tol=1e-10, reg_covar=mx.DEFAULT_REG_PX2, init_params="k-means++", random_state=0,
-                               max_iter=2000).fit(x)
+        g = sk.GaussianMixture(
+            2, tol=1e-10, reg_covar=mx.DEFAULT_REG_PX2, init_params="k-means++", random_state=0, max_iter=2000
+        ).fit(x)
     assert ours.converged and g.converged_
     a, b = np.argsort(ours.means_px[:, 0]), np.argsort(g.means_[:, 0])
     np.testing.assert_allclose(ours.weights[a], g.weights_[b], atol=1e-5)

@@ -4,7 +4,6 @@ import numpy as np
 
 from fuzzygrasp.service.planner import plan
 from fuzzygrasp.service.planner.overlay import draw_overlay
-
 from tests.service.planner._scenes import scene
 
 

@@ -7,7 +7,6 @@ import pytest
 
 from fuzzygrasp.client.synthetic import ObjectSpec
 from fuzzygrasp.service.planner import GripperSpec, PlannerParams, PlanResult, plan
-
 from tests.service.planner._scenes import make_scene, scene
 
 
@@ -93,7 +92,9 @@ def test_deterministic():
     sc = scene("T")
     a = plan(sc.frame, sc.intrinsics, params=PlannerParams(seed=3), mask=sc.mask)
     b = plan(sc.frame, sc.intrinsics, params=PlannerParams(seed=3), mask=sc.mask)
-    assert repr([(g.position_m, g.quaternion_xyzw, g.quality) for g in a.grasps]) == repr([(g.position_m, g.quaternion_xyzw, g.quality) for g in b.grasps])
+    assert repr([(g.position_m, g.quaternion_xyzw, g.quality) for g in a.grasps]) == repr(
+        [(g.position_m, g.quaternion_xyzw, g.quality) for g in b.grasps]
+    )
     assert repr(a.candidates) == repr(b.candidates)  # (NaN qualities compare unequal; their repr does not)
 
 
@@ -114,7 +115,7 @@ def test_multi_object_scene_tags_object_ids():
     for g in r.grasps:
         m = r.object_masks[g.object_id - 1]
         u, v = (int(round(x)) for x in g.candidate.rect.center_px)
-        assert m[v - 3:v + 4, u - 3:u + 4].any()  # each grasp sits on its own object
+        assert m[v - 3 : v + 4, u - 3 : u + 4].any()  # each grasp sits on its own object
     viable = [g.quality for g in r.grasps if g.viable]
     assert viable == sorted(viable, reverse=True)
     assert all(g.viable for g in r.grasps[: len(viable)])
@@ -122,7 +123,13 @@ def test_multi_object_scene_tags_object_ids():
 
 def test_nothing_viable_still_answers_with_ranked_candidates():
     sc = scene("bar")
-    r = plan(sc.frame, sc.intrinsics, GripperSpec(max_opening_m=0.01), PlannerParams(k_max=3, score_all_candidates=True), mask=sc.mask)
+    r = plan(
+        sc.frame,
+        sc.intrinsics,
+        GripperSpec(max_opening_m=0.01),
+        PlannerParams(k_max=3, score_all_candidates=True),
+        mask=sc.mask,
+    )
     assert isinstance(r, PlanResult) and not r.viable and r.k_chosen == {}
     assert r.message.startswith("no viable grasp") and "K = 1..3" in r.message
     assert len(r.candidates) == 1 + 2 + 3 and len(r.grasps) == 6
@@ -167,4 +174,6 @@ def test_s_r_draws_have_their_own_stream_so_scoring_more_leaves_the_fits_alone()
         assert len(a.fits) == len(b.fits) >= 3
         for fa, fb in zip(a.fits, b.fits):
             np.testing.assert_array_equal(fa.means_px, fb.means_px)
-    assert [(c.k, c.component, c.rect) for c in lazy.candidates] == [(c.k, c.component, c.rect) for c in full.candidates]
+    assert [(c.k, c.component, c.rect) for c in lazy.candidates] == [
+        (c.k, c.component, c.rect) for c in full.candidates
+    ]

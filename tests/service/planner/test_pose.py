@@ -11,7 +11,6 @@ from fuzzygrasp.service.planner import GraspRectangle, GripperSpec
 from fuzzygrasp.service.planner import pose as ps
 from fuzzygrasp.service.planner import rectangles as rc
 from fuzzygrasp.service.planner.objectview import ObjectView
-
 from tests.service.planner._scenes import default_intrinsics, scene
 
 INTR = default_intrinsics()
@@ -105,6 +104,8 @@ def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
     m2 = np.zeros_like(m)
     m2[220:260, 480:520] = True
     d2 = np.where(m2, np.float32(0.75), np.float32(1.0))
-    pos, _, _, R = ps.grasp_pose(off, 0.75, ObjectView(m2, d2), INTR, GripperSpec(finger_depth_m=0.04), support_plane=plane)
+    pos, _, _, R = ps.grasp_pose(
+        off, 0.75, ObjectView(m2, d2), INTR, GripperSpec(finger_depth_m=0.04), support_plane=plane
+    )
     assert R[:, 2] == pytest.approx([0, 0, 1], abs=1e-6)
     assert pos[2] - 0.75 == pytest.approx(0.04, abs=1e-9)

@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 from fuzzygrasp.service.planner import PlannerParams, RGBDFrame, plan
 from fuzzygrasp.service.planner import pose as ps
 from fuzzygrasp.service.planner import quality as q
-
 from tests.service.planner._scenes import scene
 
 FEW = settings(max_examples=8, deadline=None)
@@ -61,7 +60,9 @@ def test_the_7d_pose_back_projects_onto_the_rectangle_centre(kind, yaw, seed):
     r = plan(sc.frame, sc.intrinsics, params=PlannerParams(seed=seed), mask=sc.mask)
     assert r.grasps
     for g in r.grasps:
-        np.testing.assert_allclose(ps.project(np.asarray(g.position_m), sc.intrinsics), g.candidate.rect.center_px, atol=1e-6)
+        np.testing.assert_allclose(
+            ps.project(np.asarray(g.position_m), sc.intrinsics), g.candidate.rect.center_px, atol=1e-6
+        )
         R = ps.quaternion_to_rotation(g.quaternion_xyzw)
         # gripper x projects along the rectangle's opening; z approaches away from the camera
         x2 = R[:2, 0] / np.linalg.norm(R[:2, 0])

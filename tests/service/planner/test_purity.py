@@ -10,17 +10,33 @@ PLANNER = Path(__file__).resolve().parents[3] / "service" / "planner"
 
 
 def test_planner_imports_no_transport():
-    code = ("import sys, fuzzygrasp.service.planner, fuzzygrasp.service.planner.overlay, "
-            "fuzzygrasp.service.tools.plan, fuzzygrasp.service.tools.bench; "
-            "bad = [m for m in ('fastapi', 'zenoh', 'uvicorn', 'starlette', 'httpx') if m in sys.modules]; "
-            "print(bad); sys.exit(1 if bad else 0)")
+    code = (
+        "import sys, fuzzygrasp.service.planner, fuzzygrasp.service.planner.overlay, "
+        "fuzzygrasp.service.tools.plan, fuzzygrasp.service.tools.bench; "
+        "bad = [m for m in ('fastapi', 'zenoh', 'uvicorn', 'starlette', 'httpx') if m in sys.modules]; "
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
 
 
 def test_planner_source_imports_only_itself_numpy_and_opencv():
-    allowed = {"numpy", "cv2", "__future__", "math", "dataclasses", "typing", "collections", "functools",
-               "itertools", "time", "weakref", "warnings", "os", "typing_extensions"}
+    allowed = {
+        "numpy",
+        "cv2",
+        "__future__",
+        "math",
+        "dataclasses",
+        "typing",
+        "collections",
+        "functools",
+        "itertools",
+        "time",
+        "weakref",
+        "warnings",
+        "os",
+        "typing_extensions",
+    }
     for path in PLANNER.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):

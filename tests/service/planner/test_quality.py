@@ -8,7 +8,6 @@ import pytest
 from fuzzygrasp.service.planner import CameraIntrinsics, GraspRectangle
 from fuzzygrasp.service.planner import quality as q
 from fuzzygrasp.service.planner.objectview import ObjectView
-
 from tests.service.planner._scenes import default_intrinsics
 
 INTR = default_intrinsics()
@@ -68,7 +67,10 @@ def test_off_object_and_landing_rectangles_score_zero():
     landing = GraspRectangle((320, 240), math.pi / 2, 40.0, 20.0)  # along the 80 px box: plates start on it
     assert q.quality(landing, view, INTR, np.random.default_rng(0), 100, 0.8) == 0.0
     shifted = GraspRectangle((345, 240), 0.0, 58.0, 29.0)  # centre beyond the box edge: one plate finds nothing
-    assert q.quality(shifted, view, INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0) == 0.0
+    assert (
+        q.quality(shifted, view, INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0)
+        == 0.0
+    )
 
 
 def test_disk_scores_high_and_outline_normals_are_radial():
@@ -97,7 +99,9 @@ def test_invalid_contact_depth_falls_back_to_the_rectangle_depth():
     d[:, 300:302] = 0.0  # IR shadow on the left edge
     d[:, 338:340] = np.nan
     r = GraspRectangle((320, 240), 0.0, 58.0, 29.0)
-    s = q.quality(r, ObjectView(m, d), INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0)
+    s = q.quality(
+        r, ObjectView(m, d), INTR, np.random.default_rng(0), 100, 0.8, angle_jitter_rad=0.0, shift_fraction=0.0
+    )
     assert s == pytest.approx(1.0)
 
 
@@ -106,8 +110,10 @@ def test_batched_s_r_equals_one_call_per_rectangle():
     yy, xx = np.mgrid[0:480, 0:640]
     ring = ((xx - 320) ** 2 + (yy - 240) ** 2 <= 60**2) & ((xx - 320) ** 2 + (yy - 240) ** 2 >= 38**2)
     view = _view(ring)
-    rects = [GraspRectangle((320 + 49 * math.cos(a), 240 + 49 * math.sin(a)), a, 34.0 + 3 * i, 17.0)
-             for i, a in enumerate((0.1, 2.2, 4.3))]
+    rects = [
+        GraspRectangle((320 + 49 * math.cos(a), 240 + 49 * math.sin(a)), a, 34.0 + 3 * i, 17.0)
+        for i, a in enumerate((0.1, 2.2, 4.3))
+    ]
     refs = [0.8, 0.8, 0.8]
     rng = np.random.default_rng(11)
     one = [q.quality(r, view, INTR, rng, 100, d) for r, d in zip(rects, refs)]
@@ -150,7 +156,10 @@ def _tilted_box_mask(tilt_deg, u_off_m=0.12, half=(0.02, 0.05), dist=0.7):
     up = np.array([0.0, -math.sin(a), -math.cos(a)])
     e_plate = np.array([0.0, math.cos(a), -math.sin(a)])  # in-plane, perpendicular to x
     c3 = np.array([u_off_m, 0.0, dist])
-    corners = [c3 + sx * half[0] * np.array([1.0, 0, 0]) + sy * half[1] * e_plate for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    corners = [
+        c3 + sx * half[0] * np.array([1.0, 0, 0]) + sy * half[1] * e_plate
+        for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+    ]
     uv = np.array([[INTR.fx * p[0] / p[2] + INTR.cx, INTR.fy * p[1] / p[2] + INTR.cy] for p in corners])
     m = np.zeros((480, 640), np.uint8)
     cv2.fillConvexPoly(m, np.rint(uv * 16).astype(np.int32), 1, lineType=cv2.LINE_8, shift=4)
@@ -267,8 +276,12 @@ def test_plane_scores_in_plane_coordinates_equal_the_3d_form(up):
     rng = np.random.default_rng(5)
     up = np.asarray(up) / np.linalg.norm(up)
     intr = CameraIntrinsics(585.0, 590.0, 320.0, 240.0, 640, 480)
-    rects = [GraspRectangle((float(rng.uniform(100, 540)), float(rng.uniform(80, 400))), float(rng.uniform(-1.5, 1.5)),
-                            30.0, 15.0) for _ in range(3)]
+    rects = [
+        GraspRectangle(
+            (float(rng.uniform(100, 540)), float(rng.uniform(80, 400))), float(rng.uniform(-1.5, 1.5)), 30.0, 15.0
+        )
+        for _ in range(3)
+    ]
     k = 250
     rid = rng.integers(0, 3, k)
     cc = np.concatenate([rng.integers(0, 640, (2 * k, 1)), rng.integers(0, 480, (2 * k, 1))], axis=1).astype(np.intp)

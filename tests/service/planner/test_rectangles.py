@@ -8,7 +8,6 @@ import pytest
 from fuzzygrasp.service.planner import GraspRectangle, GripperSpec, PlannerParams
 from fuzzygrasp.service.planner import rectangles as rc
 from fuzzygrasp.service.planner.objectview import ObjectView
-
 from tests.service.planner._scenes import default_intrinsics
 
 INTR = default_intrinsics()

@@ -9,6 +9,8 @@ import pytest
 from fuzzygrasp.client.errors import SchemaError
 from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, Image, PlanRequest, decode_error, decode_response
 from fuzzygrasp.client.synthetic import synthetic_scene
+from fuzzygrasp.service.planner import PlannerParams, plan
+from fuzzygrasp.service.planner.types import PlannerInputError
 from fuzzygrasp.service.request.convert import (
     ServiceError,
     decode_image_depth,
@@ -19,8 +21,6 @@ from fuzzygrasp.service.request.convert import (
     request_to_planner,
 )
 from fuzzygrasp.service.request.handler import plan_bytes
-from fuzzygrasp.service.planner import PlannerParams, plan
-from fuzzygrasp.service.planner.types import PlannerInputError
 from tests.service.e2e_helpers import golden_bytes, golden_request
 
 
@@ -130,12 +130,22 @@ def test_request_to_planner_and_response_match_in_process_plan():
 
 
 def test_mask_request_plans(scene):
-    req = PlanRequest("m", Image.from_array(scene.rgb), Image.from_array(scene.depth_m), scene.intrinsics,
-                      mask=Image.from_array(scene.mask))
+    req = PlanRequest(
+        "m",
+        Image.from_array(scene.rgb),
+        Image.from_array(scene.depth_m),
+        scene.intrinsics,
+        mask=Image.from_array(scene.mask),
+    )
     inputs = request_to_planner(req)
     assert inputs.mask is not None and inputs.mask.dtype == bool and inputs.background is None
-    empty = PlanRequest("m", Image.from_array(scene.rgb), Image.from_array(scene.depth_m), scene.intrinsics,
-                        mask=Image.from_array(np.zeros_like(scene.mask)))
+    empty = PlanRequest(
+        "m",
+        Image.from_array(scene.rgb),
+        Image.from_array(scene.depth_m),
+        scene.intrinsics,
+        mask=Image.from_array(np.zeros_like(scene.mask)),
+    )
     with pytest.raises(PlannerInputError) as ei:
         request_to_planner(empty)
     assert ei.value.field == "mask"
@@ -156,8 +166,14 @@ def test_error_mapping(caplog):
 
 
 def test_handler_never_raises_on_garbage():
-    for data, ct in ((b"", None), (b"\x00" * 17, CONTENT_TYPE_BINARY), (b"GRSP" + b"\xff" * 40, None), (b"{}", "application/json"),
-                     (golden_bytes("bin")[:-1], CONTENT_TYPE_BINARY), (golden_bytes("json"), "image/png")):
+    for data, ct in (
+        (b"", None),
+        (b"\x00" * 17, CONTENT_TYPE_BINARY),
+        (b"GRSP" + b"\xff" * 40, None),
+        (b"{}", "application/json"),
+        (golden_bytes("bin")[:-1], CONTENT_TYPE_BINARY),
+        (golden_bytes("json"), "image/png"),
+    ):
         r = plan_bytes(data, ct, None, {})
         assert not r.ok and r.code in ("bad_request", "invalid_field"), (data[:20], r)
         assert decode_error(r.body).message

@@ -38,17 +38,36 @@ def test_mutated_binary_requests(data):
 
 
 _json_values = st.recursive(
-    st.none() | st.booleans() | st.integers(-2**40, 2**40) | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=8),
+    st.none()
+    | st.booleans()
+    | st.integers(-(2**40), 2**40)
+    | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text(max_size=8),
     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=6), inner, max_size=3),
     max_leaves=6,
 )
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.sampled_from(["request_id", "intrinsics", "rgb", "depth", "params", "gripper", "deadline_ms", "depth_scale_m",
-                        "mask", "background_rgb", "schema_version"]),
-       st.sampled_from([None, "fx", "width", "encoding", "data", "k_max", "max_opening_m", "height"]),
-       _json_values)
+@given(
+    st.sampled_from(
+        [
+            "request_id",
+            "intrinsics",
+            "rgb",
+            "depth",
+            "params",
+            "gripper",
+            "deadline_ms",
+            "depth_scale_m",
+            "mask",
+            "background_rgb",
+            "schema_version",
+        ]
+    ),
+    st.sampled_from([None, "fx", "width", "encoding", "data", "k_max", "max_opening_m", "height"]),
+    _json_values,
+)
 def test_mutated_json_fields(key, sub, value):
     d = json.loads(json.dumps(GOLD_JSON))
     if sub is not None and isinstance(d.get(key), dict):

@@ -16,12 +16,18 @@ from fuzzygrasp.service.request.imageheader import HeaderError, declared_size
 
 _SRC = Path(imageheader.__file__).read_text()
 _MESSAGES = set(re.findall(r'HeaderError\("([^"{]+)"\)', _SRC)) | {
-    f"the {e} header is truncated" for e in ("PNG", "TIFF")}
+    f"the {e} header is truncated" for e in ("PNG", "TIFF")
+}
 
 
 @settings(max_examples=60, deadline=None)
-@given(w=st.integers(1, 300), h=st.integers(1, 300), ch=st.sampled_from([1, 3, 4]),
-       dtype=st.sampled_from([np.uint8, np.uint16]), ext=st.sampled_from([".png", ".tiff"]))
+@given(
+    w=st.integers(1, 300),
+    h=st.integers(1, 300),
+    ch=st.sampled_from([1, 3, 4]),
+    dtype=st.sampled_from([np.uint8, np.uint16]),
+    ext=st.sampled_from([".png", ".tiff"]),
+)
 def test_declared_size_matches_the_decoded_image(w, h, ch, dtype, ext):
     img = np.zeros((h, w, ch) if ch > 1 else (h, w), dtype)
     ok, buf = cv2.imencode(ext, img)

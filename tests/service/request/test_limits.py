@@ -6,9 +6,9 @@ import dataclasses
 
 import pytest
 
+from fuzzygrasp.service.planner.types import PlannerInputError, PlannerParams
 from fuzzygrasp.service.request import limits
 from fuzzygrasp.service.request.convert import params_from_overrides
-from fuzzygrasp.service.planner.types import PlannerInputError, PlannerParams
 from tests.service.e2e_helpers import RUNAWAY_BUDGET, RUNAWAY_PARAMS
 
 
@@ -22,8 +22,12 @@ def test_defaults_fit_with_headroom():
 @pytest.mark.parametrize("name", sorted(limits.PARAM_CAPS))
 def test_each_cap_is_refused_naming_the_parameter(name):
     cap = limits.PARAM_CAPS[name]
-    ok = dataclasses.replace(PlannerParams(), **{name: cap, "max_objects": 1, "k_max": 2, "n_pairs": 10}
-                             if name not in ("max_objects", "k_max", "n_pairs") else {name: cap})
+    ok = dataclasses.replace(
+        PlannerParams(),
+        **{name: cap, "max_objects": 1, "k_max": 2, "n_pairs": 10}
+        if name not in ("max_objects", "k_max", "n_pairs")
+        else {name: cap},
+    )
     if name in ("n_points", "em_max_iters"):
         limits.check_work(ok)
     with pytest.raises(PlannerInputError) as e:

@@ -15,8 +15,11 @@ RT, TR = "fuzzygrasp.service.runtime", "fuzzygrasp.service.transports"
 IO_SIDE = {f"{RT}.pool", f"{TR}.zenoh_server"}
 WORKER_SIDE = {f"{RT}.worker", f"{RT}.worker_zenoh"}
 SHARED = {f"{RT}.protocol", f"{RT}.malloc", f"{TR}.zenoh_common"}
-FORBIDDEN = {**{m: WORKER_SIDE for m in IO_SIDE}, **{m: IO_SIDE for m in WORKER_SIDE},
-             **{m: IO_SIDE | WORKER_SIDE for m in SHARED}}
+FORBIDDEN = {
+    **{m: WORKER_SIDE for m in IO_SIDE},
+    **{m: IO_SIDE for m in WORKER_SIDE},
+    **{m: IO_SIDE | WORKER_SIDE for m in SHARED},
+}
 
 
 def _source(module: str) -> Path:
@@ -36,7 +39,9 @@ def _imports(module: str) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else []))
+                base = ".".join(
+                    package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else [])
+                )
             names.add(base)
             names.update(f"{base}.{a.name}" for a in node.names)  # `from pkg import module`
     return names
@@ -50,8 +55,10 @@ def test_no_module_imports_the_other_side_anywhere_in_its_source(module):
 
 @pytest.mark.parametrize("module", sorted(FORBIDDEN) + ["fuzzygrasp.service.request.handler"])
 def test_each_module_imports_alone_in_a_fresh_interpreter_without_the_other_side(module):
-    code = (f"import json, sys; import {module}; "
-            "print(json.dumps(sorted(m for m in sys.modules if m.startswith('fuzzygrasp.'))))")
+    code = (
+        f"import json, sys; import {module}; "
+        "print(json.dumps(sorted(m for m in sys.modules if m.startswith('fuzzygrasp.'))))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     loaded = set(json.loads(out.stdout.strip().splitlines()[-1]))
@@ -79,11 +86,13 @@ def test_a_worker_unpickles_its_zenoh_settings_without_pydantic():
 
     msg = protocol.encode(protocol.ServeDirect(ZenohSettings.of(Settings(replica_id="r1")), 1.0))
     blob = pickle.dumps(msg).hex()
-    code = ("import pickle, sys\n"
-            "from fuzzygrasp.service.runtime import protocol\n"
-            f"m = protocol.decode(pickle.loads(bytes.fromhex({blob!r})))\n"
-            "assert m.settings.replica_id == 'r1', m\n"
-            "print(sorted(x for x in sys.modules if x.split('.')[0] in ('pydantic', 'pydantic_settings', 'fastapi')))")
+    code = (
+        "import pickle, sys\n"
+        "from fuzzygrasp.service.runtime import protocol\n"
+        f"m = protocol.decode(pickle.loads(bytes.fromhex({blob!r})))\n"
+        "assert m.settings.replica_id == 'r1', m\n"
+        "print(sorted(x for x in sys.modules if x.split('.')[0] in ('pydantic', 'pydantic_settings', 'fastapi')))"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]", r.stdout

@@ -18,7 +18,9 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
 
 def _slow_body(i: int = 0) -> bytes:
     s = synthetic_scene(640, 480, box_angle_rad=0.1 * i)
-    return encode_request(PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics), True)
+    return encode_request(
+        PlanRequest(f"slow-{i}", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics), True
+    )
 
 
 @pytest.fixture(scope="module")
@@ -79,12 +81,26 @@ def test_every_pipe_message_kind_survives_a_real_pipe_with_its_fields():
     from fuzzygrasp.service.runtime.settings import Settings
 
     reply = pr.WorkerReply(True, b"\x00body", CONTENT_TYPE_BINARY, "ok", "r-1", "", {"plan": 1.5}, 3)
-    samples = [pr.Job(7, 1 << 20, None, CONTENT_TYPE_BINARY, None, 0.25), pr.Job(8, 3, b"abc", "", True, 0.0),
-               pr.ServeDirect(Settings(), 30.0), pr.Closing(), pr.Stop(), pr.Ready(1, 4242, {"opencv": 2}),
-               pr.Done(7, reply), pr.Bounce(7), pr.DirectBusy(12.5, 3), pr.DirectDone(3, "ok", 0.01, {"plan": 2.0}, "r"),
-               pr.DirectDone(4, "internal", 0.5, None, ""), pr.DirectTimeout(), pr.DirectReady("grasp/v1/replica/x/w0/plan"),
-               pr.DirectFailed("OSError('no')")]
-    kinds = {c for c in vars(pr).values() if isinstance(c, type) and issubclass(c, pr.Message)} - {pr.Message, pr.WorkerReply}
+    samples = [
+        pr.Job(7, 1 << 20, None, CONTENT_TYPE_BINARY, None, 0.25),
+        pr.Job(8, 3, b"abc", "", True, 0.0),
+        pr.ServeDirect(Settings(), 30.0),
+        pr.Closing(),
+        pr.Stop(),
+        pr.Ready(1, 4242, {"opencv": 2}),
+        pr.Done(7, reply),
+        pr.Bounce(7),
+        pr.DirectBusy(12.5, 3),
+        pr.DirectDone(3, "ok", 0.01, {"plan": 2.0}, "r"),
+        pr.DirectDone(4, "internal", 0.5, None, ""),
+        pr.DirectTimeout(),
+        pr.DirectReady("grasp/v1/replica/x/w0/plan"),
+        pr.DirectFailed("OSError('no')"),
+    ]
+    kinds = {c for c in vars(pr).values() if isinstance(c, type) and issubclass(c, pr.Message)} - {
+        pr.Message,
+        pr.WorkerReply,
+    }
     assert {type(m) for m in samples} == kinds  # every kind is covered here
     a, b = mp.Pipe(duplex=True)
     try:
@@ -157,9 +173,15 @@ def test_killed_worker_fails_its_request_and_is_restarted():
 def _expensive_body() -> bytes:
     # Legal parameters (with a raised work budget) that ask for ~5 s of EM.
     s = synthetic_scene(640, 480)
-    req = PlanRequest("expensive", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                      background_rgb=Image.from_array(s.background_rgb), background_depth=Image.from_array(s.background_depth_m),
-                      params=RUNAWAY_PARAMS)
+    req = PlanRequest(
+        "expensive",
+        Image.from_array(s.rgb),
+        Image.from_array(s.depth_m),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(s.background_depth_m),
+        params=RUNAWAY_PARAMS,
+    )
     return encode_request(req, True)
 
 

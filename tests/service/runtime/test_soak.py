@@ -42,13 +42,29 @@ def _pss_mb(pids: list[int]) -> float:
 def _request(rng: np.random.Generator, i: int):
     w, h = SIZES[i % len(SIZES)]
     f = float(rng.uniform(0.8, 1.25)) * 0.9 * w  # a different camera every time
-    scene = synthetic_scene(w, h, fx=f, fy=f * float(rng.uniform(0.98, 1.02)), box_angle_rad=float(rng.uniform(-1.5, 1.5)),
-                            seed=int(rng.integers(1 << 30)))
-    gripper = GripperSpec(max_opening_m=float(rng.uniform(0.05, 0.12)), plate_width_m=float(rng.uniform(0.008, 0.02)),
-                          plate_length_m=float(rng.uniform(0.015, 0.03)), finger_depth_m=float(rng.uniform(0.02, 0.05)))
-    params = {"seed": int(rng.integers(1 << 31)), "weight_color": round(float(rng.uniform(0.4, 0.8)), 3),
-              "weight_depth": round(float(rng.uniform(0.2, 0.6)), 3), "seg_threshold": round(float(rng.uniform(0.08, 0.16)), 3),
-              "n_pairs": int(rng.integers(40, 200)), "k_max": int(rng.integers(1, 7)), "n_points": int(rng.integers(150, 600))}
+    scene = synthetic_scene(
+        w,
+        h,
+        fx=f,
+        fy=f * float(rng.uniform(0.98, 1.02)),
+        box_angle_rad=float(rng.uniform(-1.5, 1.5)),
+        seed=int(rng.integers(1 << 30)),
+    )
+    gripper = GripperSpec(
+        max_opening_m=float(rng.uniform(0.05, 0.12)),
+        plate_width_m=float(rng.uniform(0.008, 0.02)),
+        plate_length_m=float(rng.uniform(0.015, 0.03)),
+        finger_depth_m=float(rng.uniform(0.02, 0.05)),
+    )
+    params = {
+        "seed": int(rng.integers(1 << 31)),
+        "weight_color": round(float(rng.uniform(0.4, 0.8)), 3),
+        "weight_depth": round(float(rng.uniform(0.2, 0.6)), 3),
+        "seg_threshold": round(float(rng.uniform(0.08, 0.16)), 3),
+        "n_pairs": int(rng.integers(40, 200)),
+        "k_max": int(rng.integers(1, 7)),
+        "n_points": int(rng.integers(150, 600)),
+    }
     bg = i % 2 == 0
     return scene, gripper, params, bg
 
@@ -66,10 +82,19 @@ def test_a_minute_of_varied_requests_keeps_memory_flat():
                 if base is None and now - t0 >= WARM_S:
                     base = _pss_mb(pids)
                 scene, gripper, params, bg = _request(rng, n)
-                kw = dict(background_rgb=scene.background_rgb, background_depth_m=scene.background_depth_m) if bg else {}
+                kw = (
+                    dict(background_rgb=scene.background_rgb, background_depth_m=scene.background_depth_m) if bg else {}
+                )
                 try:
-                    clients[n % 2].plan(scene.rgb, scene.depth_m, scene.intrinsics, gripper=gripper, params=params,
-                                        request_id=f"soak-{n}", **kw)
+                    clients[n % 2].plan(
+                        scene.rgb,
+                        scene.depth_m,
+                        scene.intrinsics,
+                        gripper=gripper,
+                        params=params,
+                        request_id=f"soak-{n}",
+                        **kw,
+                    )
                 except Exception as e:  # noqa: BLE001 - every failure is counted and shown
                     errors.append(f"{n}: {type(e).__name__}: {e}")
                 n += 1

@@ -10,10 +10,20 @@ import cv2
 import numpy as np
 import pytest
 
-from fuzzygrasp.service.tools import evaluate as ev
-from fuzzygrasp.service.tools.datasets import (DatasetError, angle_diff_deg, load_cornell, load_jacquard, range_to_z,
-                              read_cornell_rects, read_jacquard_grasps, rect_correct, rect_from_corners, rect_iou)
 from fuzzygrasp.service.planner.types import GraspRectangle
+from fuzzygrasp.service.tools import evaluate as ev
+from fuzzygrasp.service.tools.datasets import (
+    DatasetError,
+    angle_diff_deg,
+    load_cornell,
+    load_jacquard,
+    range_to_z,
+    read_cornell_rects,
+    read_jacquard_grasps,
+    rect_correct,
+    rect_from_corners,
+    rect_iou,
+)
 
 DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
 
@@ -187,8 +197,22 @@ def test_cli_on_tiny_cornell(tmp_path, capsys):
     # ground truth: across the box's 20 px short side at its centre (opening along v)
     (tmp_path / "pcd0001cpos.txt").write_text("80 48\n80 72\n70 72\n70 48\n")
     out = tmp_path / "r.json"
-    rc = ev.main(["cornell", str(tmp_path), "--json", str(out), "--fx", str(fx), "--cx", str(cx), "--cy", str(cy),
-                  "--overlays", str(tmp_path / "ov")])
+    rc = ev.main(
+        [
+            "cornell",
+            str(tmp_path),
+            "--json",
+            str(out),
+            "--fx",
+            str(fx),
+            "--cx",
+            str(cx),
+            "--cy",
+            str(cy),
+            "--overlays",
+            str(tmp_path / "ov"),
+        ]
+    )
     assert rc == 0
     rep = json.loads(out.read_text())
     assert rep["dataset"] == "cornell" and rep["n"] == 1 and len(rep["per_frame"]) == 1
@@ -204,8 +228,27 @@ def test_cli_on_tiny_cornell(tmp_path, capsys):
 def test_cli_gripper_options_reach_the_report(tmp_path):
     _write_cornell(tmp_path)
     out = tmp_path / "r.json"
-    assert ev.main(["cornell", str(tmp_path), "--json", str(out), "--fx", "50", "--cx", "32", "--cy", "24",
-                    "--finger-depth", "0.07", "--plate-length", "0.03"]) == 0
+    assert (
+        ev.main(
+            [
+                "cornell",
+                str(tmp_path),
+                "--json",
+                str(out),
+                "--fx",
+                "50",
+                "--cx",
+                "32",
+                "--cy",
+                "24",
+                "--finger-depth",
+                "0.07",
+                "--plate-length",
+                "0.03",
+            ]
+        )
+        == 0
+    )
     rep = json.loads(out.read_text())
     assert rep["finger_depth_m"] == 0.07 and rep["plate_length_m"] == 0.03
     assert ev.DEFAULT_FINGER_DEPTH_M["jacquard"] == pytest.approx(0.04 * 0.27 / 0.085, abs=1e-3)
@@ -225,7 +268,9 @@ def test_cli_rejects_true_mask_on_cornell(tmp_path):
 
 # --- the real frames -----------------------------------------------------------------------------------
 
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"real data folder {DATA} is absent (only on the dev machine)")
+needs_data = pytest.mark.skipif(
+    not DATA.is_dir(), reason=f"real data folder {DATA} is absent (only on the dev machine)"
+)
 
 # Floors: a few points under the figures measured when this was written (see the report / README).
 # Measured with distinct-pixel sampling and the flat-edge-patch refusal (session 3): Cornell 90 % seed 0

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from fuzzygrasp.service.tools.plan import main
-
 from tests.service.planner._scenes import make_scene
 
 INTR = "570,570,319.5,239.5"
@@ -33,7 +32,19 @@ def files(tmp_path_factory):
 
 def _ok(files, *extra):
     out = files / "r.json"
-    rc = main(["--rgb", str(files / "c.png"), "--depth", str(files / "d.png"), "--intrinsics", INTR, "--out", str(out), *extra])
+    rc = main(
+        [
+            "--rgb",
+            str(files / "c.png"),
+            "--depth",
+            str(files / "d.png"),
+            "--intrinsics",
+            INTR,
+            "--out",
+            str(out),
+            *extra,
+        ]
+    )
     assert rc == 0
     return json.loads(out.read_text())
 
@@ -41,8 +52,17 @@ def _ok(files, *extra):
 def test_background_run_writes_json_overlay_and_cloud(files, capsys):
     o3d = pytest.importorskip("open3d", reason="the cloud extra (Open3D) is not installed")
 
-    res = _ok(files, "--background-rgb", str(files / "b.png"), "--background-depth", str(files / "bd.png"),
-              "--overlay", str(files / "o.png"), "--cloud", str(files / "c.ply"))
+    res = _ok(
+        files,
+        "--background-rgb",
+        str(files / "b.png"),
+        "--background-depth",
+        str(files / "bd.png"),
+        "--overlay",
+        str(files / "o.png"),
+        "--cloud",
+        str(files / "c.ply"),
+    )
     assert res["viable"] and res["k_chosen"] == {"1": 2} and res["segmentation_method"] == "background"
     g = res["grasps"][0]
     assert g["viable"] and g["object_id"] == 1 and len(g["position_m"]) == 3 and len(g["quaternion_xyzw"]) == 4
@@ -62,25 +82,47 @@ def test_background_run_writes_json_overlay_and_cloud(files, capsys):
 @pytest.mark.parametrize("depth", ["d.npy", "d.tiff"])
 def test_float_depth_files_are_metres(files, depth):
     out = files / "r2.json"
-    assert main(["--rgb", str(files / "c.png"), "--depth", str(files / depth), "--intrinsics", INTR, "--mask", str(files / "m.png"),
-                 "--em", "standard", "--seed", "3", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "--rgb",
+                str(files / "c.png"),
+                "--depth",
+                str(files / depth),
+                "--intrinsics",
+                INTR,
+                "--mask",
+                str(files / "m.png"),
+                "--em",
+                "standard",
+                "--seed",
+                "3",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     res = json.loads(out.read_text())
     assert res["segmentation_method"] == "mask" and res["viable"]
     assert 0.8 < res["grasps"][0]["position_m"][2] < 0.85
 
 
-@pytest.mark.parametrize("args,flag", [
-    (["--depth", "nope.png"], "--depth"),
-    (["--rgb", "junk.png"], "--rgb"),
-    (["--intrinsics", "1,2,3"], "--intrinsics"),
-    (["--intrinsics", "a,b,c,d"], "--intrinsics"),
-    (["--intrinsics", "0,570,319.5,239.5"], "--intrinsics"),
-    (["--depth", "small.png"], "--depth"),
-    (["--mask", "small.png"], "--mask"),
-    (["--depth-scale", "-1"], "--depth-scale"),
-    (["--background-rgb", "b.png"], "--background-rgb"),
-    (["--depth", "c.txt"], "--depth"),
-])
+@pytest.mark.parametrize(
+    "args,flag",
+    [
+        (["--depth", "nope.png"], "--depth"),
+        (["--rgb", "junk.png"], "--rgb"),
+        (["--intrinsics", "1,2,3"], "--intrinsics"),
+        (["--intrinsics", "a,b,c,d"], "--intrinsics"),
+        (["--intrinsics", "0,570,319.5,239.5"], "--intrinsics"),
+        (["--depth", "small.png"], "--depth"),
+        (["--mask", "small.png"], "--mask"),
+        (["--depth-scale", "-1"], "--depth-scale"),
+        (["--background-rgb", "b.png"], "--background-rgb"),
+        (["--depth", "c.txt"], "--depth"),
+    ],
+)
 def test_bad_inputs_exit_2_naming_the_flag(files, capsys, args, flag):
     base = {"--rgb": "c.png", "--depth": "d.png", "--intrinsics": INTR}
     argv = []
@@ -101,7 +143,18 @@ def test_bad_inputs_exit_2_naming_the_flag(files, capsys, args, flag):
 
 def test_zero_depth_file_is_an_error(files, capsys):
     cv2.imwrite(str(files / "z.png"), np.zeros((480, 640), np.uint16))
-    rc = main(["--rgb", str(files / "c.png"), "--depth", str(files / "z.png"), "--intrinsics", INTR, "--out", str(files / "z.json")])
+    rc = main(
+        [
+            "--rgb",
+            str(files / "c.png"),
+            "--depth",
+            str(files / "z.png"),
+            "--intrinsics",
+            INTR,
+            "--out",
+            str(files / "z.json"),
+        ]
+    )
     assert rc == 2 and "--depth" in capsys.readouterr().err
 
 
@@ -114,17 +167,36 @@ def test_missing_required_flag_is_usage_error():
 def test_empty_scene_answers_with_a_message(files):
     cv2.imwrite(str(files / "empty.png"), np.zeros((480, 640), np.uint8))
     out = files / "e.json"
-    assert main(["--rgb", str(files / "c.png"), "--depth", str(files / "d.png"), "--intrinsics", INTR,
-                 "--mask", str(files / "empty.png"), "--out", str(out), "--overlay", str(files / "e.png")]) == 0
+    assert (
+        main(
+            [
+                "--rgb",
+                str(files / "c.png"),
+                "--depth",
+                str(files / "d.png"),
+                "--intrinsics",
+                INTR,
+                "--mask",
+                str(files / "empty.png"),
+                "--out",
+                str(out),
+                "--overlay",
+                str(files / "e.png"),
+            ]
+        )
+        == 0
+    )
     res = json.loads(out.read_text())
     assert res["n_objects"] == 0 and res["grasps"] == [] and res["message"]
 
 
 def test_cloud_without_open3d_says_how_to_install_it(files):
-    code = ("import sys; sys.modules['open3d'] = None\n"
-            "from fuzzygrasp.service.tools.plan import main\n"
-            f"sys.exit(main(['--rgb', {str(files / 'c.png')!r}, '--depth', {str(files / 'd.png')!r}, '--intrinsics', "
-            f"{INTR!r}, '--background-rgb', {str(files / 'b.png')!r}, '--background-depth', {str(files / 'bd.png')!r}, "
-            f"'--out', {str(files / 'r2.json')!r}, '--cloud', {str(files / 'c2.ply')!r}]))")
+    code = (
+        "import sys; sys.modules['open3d'] = None\n"
+        "from fuzzygrasp.service.tools.plan import main\n"
+        f"sys.exit(main(['--rgb', {str(files / 'c.png')!r}, '--depth', {str(files / 'd.png')!r}, '--intrinsics', "
+        f"{INTR!r}, '--background-rgb', {str(files / 'b.png')!r}, '--background-depth', {str(files / 'bd.png')!r}, "
+        f"'--out', {str(files / 'r2.json')!r}, '--cloud', {str(files / 'c2.ply')!r}]))"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "pip install fuzzygrasp[cloud]" in r.stderr, r.stderr

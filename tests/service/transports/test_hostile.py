@@ -17,8 +17,13 @@ import zlib
 
 import pytest
 
-from fuzzygrasp.client.schema import SHM_REF_CONTENT_TYPE
-from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, CONTENT_TYPE_JSON, decode_error, decode_response
+from fuzzygrasp.client.schema import (
+    CONTENT_TYPE_BINARY,
+    CONTENT_TYPE_JSON,
+    SHM_REF_CONTENT_TYPE,
+    decode_error,
+    decode_response,
+)
 from fuzzygrasp.client.testing import ServiceProcess, _children
 from tests.service.e2e_helpers import golden_bytes, zenoh_call, zenoh_session
 
@@ -40,8 +45,11 @@ def zs(svc):
     deadline = time.monotonic() + 20
     key = f"grasp/v1/alive/{svc.replica_id}/w0"
     while time.monotonic() < deadline:
-        if any(str(r.ok.key_expr) == key for r in session.liveliness().get(f"grasp/v1/alive/{svc.replica_id}/**")
-               if r.ok is not None):
+        if any(
+            str(r.ok.key_expr) == key
+            for r in session.liveliness().get(f"grasp/v1/alive/{svc.replica_id}/**")
+            if r.ok is not None
+        ):
             break
         time.sleep(0.1)
     yield session
@@ -49,8 +57,9 @@ def zs(svc):
 
 
 # ------------------------------------------------------------------ raw HTTP
-def raw_http(port: int, body: bytes, headers: dict[str, str] | None = None, path: str = "/v1/plan",
-             timeout: float = 10.0) -> tuple[int, dict[str, str], bytes]:
+def raw_http(
+    port: int, body: bytes, headers: dict[str, str] | None = None, path: str = "/v1/plan", timeout: float = 10.0
+) -> tuple[int, dict[str, str], bytes]:
     """One request on a fresh socket; the full response (status, headers, body)."""
     h = {"Host": "127.0.0.1", "Content-Length": str(len(body)), "Connection": "close", **(headers or {})}
     head = f"POST {path} HTTP/1.1\r\n" + "".join(f"{k}: {v}\r\n" for k, v in h.items()) + "\r\n"
@@ -60,7 +69,7 @@ def raw_http(port: int, body: bytes, headers: dict[str, str] | None = None, path
         while True:
             try:
                 chunk = s.recv(65536)
-            except socket.timeout:
+            except TimeoutError:
                 break
             if not chunk:
                 break
@@ -171,14 +180,17 @@ def test_http_images_that_decode_past_the_limit_are_refused(svc):
     _good_http(svc)
 
 
-@pytest.mark.parametrize("params, field", [
-    ({"k_max": 32}, "params.k_max"),
-    ({"n_points": 1_000_000}, "params.n_points"),
-    ({"em_max_iters": 100_000}, "params.em_max_iters"),
-    ({"n_pairs": 100_000}, "params.n_pairs"),
-    ({"k_max": 16, "n_points": 20000, "em_max_iters": 2000}, "params"),
-    ({"n_pairs": 5000, "k_max": 16}, "params"),
-])
+@pytest.mark.parametrize(
+    "params, field",
+    [
+        ({"k_max": 32}, "params.k_max"),
+        ({"n_points": 1_000_000}, "params.n_points"),
+        ({"em_max_iters": 100_000}, "params.em_max_iters"),
+        ({"n_pairs": 100_000}, "params.n_pairs"),
+        ({"k_max": 16, "n_points": 20000, "em_max_iters": 2000}, "params"),
+        ({"n_pairs": 5000, "k_max": 16}, "params"),
+    ],
+)
 def test_http_work_past_the_budget_is_refused_naming_the_limit(svc, params, field):
     d = _golden_json()
     d["params"] = params
@@ -318,7 +330,12 @@ def test_shm_reference_hard_link_fifo_directory_and_path_tricks_are_refused(svc,
         assert err.field == "shm" and "past the end" in err.message, err
         err = _zrefused(zs, wkey, _ref(os.path.basename(seg)), SHM_REF_CONTENT_TYPE)  # not a request: no echo
         assert err.code == "bad_request", err
-        for bad in (b"{", b"[]", b'{"name": 5, "offset": 0, "length": 1}', b'{"name": "grasp-x", "offset": -1, "length": 1}'):
+        for bad in (
+            b"{",
+            b"[]",
+            b'{"name": 5, "offset": 0, "length": 1}',
+            b'{"name": "grasp-x", "offset": -1, "length": 1}',
+        ):
             assert _zrefused(zs, wkey, bad, SHM_REF_CONTENT_TYPE).field == "shm"
     finally:
         for p in made:

@@ -54,10 +54,15 @@ def _wkey(rid: str, i: int) -> str:
 def _slow_body() -> bytes:
     """A request that plans for ~5 s here (many EM iterations), planned under RUNAWAY_BUDGET."""
     s = synthetic_scene(640, 480)
-    req = PlanRequest("slow", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                      background_rgb=Image.from_array(s.background_rgb),
-                      background_depth=Image.from_array(s.background_depth_m),
-                      params=RUNAWAY_PARAMS)
+    req = PlanRequest(
+        "slow",
+        Image.from_array(s.rgb),
+        Image.from_array(s.depth_m),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(s.background_depth_m),
+        params=RUNAWAY_PARAMS,
+    )
     return encode_request(req, True)
 
 
@@ -102,7 +107,12 @@ def svc():
 @pytest.fixture(scope="module")
 def session(svc):
     zs = zenoh_session(svc.zenoh_endpoint)
-    assert _wait(lambda: {f"grasp/v1/alive/{svc.replica_id}/w0", f"grasp/v1/alive/{svc.replica_id}/w1"} <= _tokens(zs, svc.replica_id))
+    assert _wait(
+        lambda: (
+            {f"grasp/v1/alive/{svc.replica_id}/w0", f"grasp/v1/alive/{svc.replica_id}/w1"}
+            <= _tokens(zs, svc.replica_id)
+        )
+    )
     yield zs
     zs.close()
 
@@ -200,8 +210,9 @@ def test_a_killed_worker_is_replaced_and_the_sdk_call_still_succeeds(svc, sessio
 
 def test_a_runaway_direct_plan_is_stopped_answered_and_its_worker_restarted():
     body = _slow_body()  # ~5 s of EM: far past the 1.5 s limit
-    with ServiceProcess(workers=1, http=False,
-                        extra_args=["--request-timeout-s", "1.5", "--work-budget", str(RUNAWAY_BUDGET)]) as svc:
+    with ServiceProcess(
+        workers=1, http=False, extra_args=["--request-timeout-s", "1.5", "--work-budget", str(RUNAWAY_BUDGET)]
+    ) as svc:
         zs = zenoh_session(svc.zenoh_endpoint)
         try:
             rid = svc.replica_id
@@ -210,8 +221,13 @@ def test_a_runaway_direct_plan_is_stopped_answered_and_its_worker_restarted():
             r = zenoh_call(zs, _wkey(rid, 0), body, CONTENT_TYPE_BINARY, timeout=30)
             assert not r.ok and r.error.code == "deadline_exceeded", r.error
             assert time.monotonic() - t < 10
-            assert _wait(lambda: f"grasp/v1/alive/{rid}/w0" in _tokens(zs, rid) and
-                         zenoh_call(zs, _wkey(rid, 0), golden_bytes("bin"), CONTENT_TYPE_BINARY).ok, 30)
+            assert _wait(
+                lambda: (
+                    f"grasp/v1/alive/{rid}/w0" in _tokens(zs, rid)
+                    and zenoh_call(zs, _wkey(rid, 0), golden_bytes("bin"), CONTENT_TYPE_BINARY).ok
+                ),
+                30,
+            )
         finally:
             zs.close()
 
@@ -258,9 +274,14 @@ def test_no_zenoh_direct_keeps_everything_in_the_io_process():
 
 def test_sdk_sends_a_shared_memory_reference_to_worker_keys_with_identical_results(svc, session):
     s = synthetic_scene(160, 120)  # ~270 kB with background: above the 64 KiB threshold
-    req = PlanRequest("ref", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                      background_rgb=Image.from_array(s.background_rgb),
-                      background_depth=Image.from_array(s.background_depth_m))
+    req = PlanRequest(
+        "ref",
+        Image.from_array(s.rgb),
+        Image.from_array(s.depth_m),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(s.background_depth_m),
+    )
     url = f"zenoh://{svc.zenoh_endpoint}"
     with GraspClient(url, timeout_s=10) as gc:
         assert _wait(lambda: gc._t.workers(svc.replica_id) == ["w0", "w1"], 10)
@@ -284,21 +305,27 @@ def test_bad_shared_memory_references_are_typed_errors_and_the_worker_goes_on(sv
 
     key = _wkey(svc.replica_id, 1)
     body = golden_bytes("bin")
-    bad = [b"not json", json.dumps({"name": "../etc/passwd", "offset": 0, "length": 10}).encode(),
-           json.dumps({"name": "grasp-does-not-exist-here", "offset": 0, "length": 10}).encode(),
-           json.dumps({"name": "grasp-x", "offset": -1, "length": 10}).encode(),
-           json.dumps({"name": "grasp-x", "offset": 0, "length": 10 ** 12}).encode()]
+    bad = [
+        b"not json",
+        json.dumps({"name": "../etc/passwd", "offset": 0, "length": 10}).encode(),
+        json.dumps({"name": "grasp-does-not-exist-here", "offset": 0, "length": 10}).encode(),
+        json.dumps({"name": "grasp-x", "offset": -1, "length": 10}).encode(),
+        json.dumps({"name": "grasp-x", "offset": 0, "length": 10**12}).encode(),
+    ]
     from multiprocessing.shared_memory import SharedMemory
 
     seg = SharedMemory(name=f"grasp-test-{os.getpid()}", create=True, size=len(body))
     try:
-        seg.buf[:len(body)] = body
-        bad.append(json.dumps({"name": seg.name.lstrip("/"), "offset": 8, "length": len(body)}).encode())  # past the end
+        seg.buf[: len(body)] = body
+        bad.append(
+            json.dumps({"name": seg.name.lstrip("/"), "offset": 8, "length": len(body)}).encode()
+        )  # past the end
         for ref in bad:
             r = zenoh_call(session, key, ref, SHM_REF_CONTENT_TYPE)
             assert not r.ok and r.error.code == "bad_request" and r.error.field == "shm", (ref, r.error)
-        good = json.dumps({"name": seg.name.lstrip("/"), "offset": 0, "length": len(body),
-                           "content_type": CONTENT_TYPE_BINARY}).encode()
+        good = json.dumps(
+            {"name": seg.name.lstrip("/"), "offset": 0, "length": len(body), "content_type": CONTENT_TYPE_BINARY}
+        ).encode()
         r = zenoh_call(session, key, good, SHM_REF_CONTENT_TYPE)
         assert r.ok and r.response.request_id == "golden-64x48"
         seg.buf[:64] = bytes(64)  # garbage where the header was: a typed error, not a crash
@@ -315,9 +342,14 @@ def test_bad_shared_memory_references_are_typed_errors_and_the_worker_goes_on(sv
 
 def test_a_replica_that_cannot_read_references_gets_the_bytes():
     s = synthetic_scene(160, 120)
-    req = PlanRequest("noref", Image.from_array(s.rgb), Image.from_array(s.depth_m), s.intrinsics,
-                      background_rgb=Image.from_array(s.background_rgb),
-                      background_depth=Image.from_array(s.background_depth_m))
+    req = PlanRequest(
+        "noref",
+        Image.from_array(s.rgb),
+        Image.from_array(s.depth_m),
+        s.intrinsics,
+        background_rgb=Image.from_array(s.background_rgb),
+        background_depth=Image.from_array(s.background_depth_m),
+    )
     with ServiceProcess(workers=1, http=False, extra_args=["--no-zenoh-shm-ref"]) as svc:
         with GraspClient(f"zenoh://{svc.zenoh_endpoint}", timeout_s=10) as gc:
             assert _wait(lambda: gc._t.workers(svc.replica_id) == ["w0"], 10)
@@ -341,7 +373,9 @@ def test_async_client_spreads_concurrent_calls_over_workers_and_the_queue(svc, s
                 if ac._t.workers(svc.replica_id) == ["w0", "w1"]:
                     break
                 await asyncio.sleep(0.05)
-            rs = await asyncio.gather(*(ac.plan_request(dataclasses.replace(req, request_id=f"c{i}")) for i in range(3)))
+            rs = await asyncio.gather(
+                *(ac.plan_request(dataclasses.replace(req, request_id=f"c{i}")) for i in range(3))
+            )
             return rs, ac._t.worker_calls, dict(ac._t._inflight)
 
     import dataclasses

@@ -18,10 +18,15 @@ from fuzzygrasp.client.synthetic import synthetic_scene
 from fuzzygrasp.client.testing import ServiceProcess
 
 
-
 def _plan(gc, s, rid):
-    return gc.plan(s.rgb, s.depth_m, s.intrinsics, background_rgb=s.background_rgb,
-                   background_depth_m=s.background_depth_m, request_id=rid)
+    return gc.plan(
+        s.rgb,
+        s.depth_m,
+        s.intrinsics,
+        background_rgb=s.background_rgb,
+        background_depth_m=s.background_depth_m,
+        request_id=rid,
+    )
 
 
 def _comparable(resp):
@@ -74,10 +79,21 @@ def test_async_client_with_shm(service):
     async def go():
         async with AsyncGraspClient(url, timeout_s=10, zenoh_shm=True) as fast:
             fast._t.direct = False
-            rs = await asyncio.gather(*(fast.plan(s.rgb, s.depth_m, s.intrinsics, background_rgb=s.background_rgb,
-                                                  background_depth_m=s.background_depth_m, request_id=f"a{i}")
-                                        for i in range(3)))
+            rs = await asyncio.gather(
+                *(
+                    fast.plan(
+                        s.rgb,
+                        s.depth_m,
+                        s.intrinsics,
+                        background_rgb=s.background_rgb,
+                        background_depth_m=s.background_depth_m,
+                        request_id=f"a{i}",
+                    )
+                    for i in range(3)
+                )
+            )
             return rs, fast._t.shm.used
+
     rs, used = asyncio.run(go())
     with GraspClient(url, timeout_s=10) as plain:
         ref = _plan(plain, s, "a0")

@@ -69,8 +69,10 @@ def test_background_invalid_depth_contributes_nothing():
 
 def test_background_small_components_dropped_and_max_objects():
     bg, _ = render()
-    objs = [dict(kind="box", center=(80 + 110 * i, 240), size=(30 + 10 * i, 40), angle=0, height_m=0.03,
-                 rgb=(20, 20, 20)) for i in range(5)]
+    objs = [
+        dict(kind="box", center=(80 + 110 * i, 240), size=(30 + 10 * i, 40), angle=0, height_m=0.03, rgb=(20, 20, 20))
+        for i in range(5)
+    ]
     speck = dict(kind="box", center=(600, 50), size=(5, 5), angle=0, height_m=0.03, rgb=(20, 20, 20))
     fr, truth = render(objs + [speck])
     seg = segment(fr, INTR, PlannerParams(max_objects=2), background=bg)
@@ -113,12 +115,12 @@ def test_background_odd_sizes(hw):
     rgb = np.full((h, w, 3), 200, np.uint8)
     d = np.ones((h, w), np.float32)
     bg = RGBDFrame(rgb.copy(), d.copy())
-    rgb[h - 40:h, w - 50:w] = 20  # an object in the bottom-right corner, up to the last row / column
-    d[h - 40:h, w - 50:w] = 0.95
+    rgb[h - 40 : h, w - 50 : w] = 20  # an object in the bottom-right corner, up to the last row / column
+    d[h - 40 : h, w - 50 : w] = 0.95
     seg = segment(RGBDFrame(rgb, d), intr, PlannerParams(), background=bg)
     assert seg.labels.shape == (h, w) and seg.n_objects == 1
     truth = np.zeros((h, w), bool)
-    truth[h - 40:h, w - 50:w] = True
+    truth[h - 40 : h, w - 50 : w] = True
     assert iou(seg.object_masks[0], truth) > 0.9
 
 
@@ -157,15 +159,29 @@ def _plain_labels(frame, bg, params):
     """Eq. 3 mask -> full-grid components -> labels by the original route (cv2.resize of the whole label image)."""
     m = bgm._background_mask(frame, bg, params, 2)
     n, lab, stats = _cc(m)
-    return _from_stats(n, lab, stats, 2, params.min_object_px, params.max_objects, "background", None, "", None,
-                          (frame.height, frame.width))
+    return _from_stats(
+        n,
+        lab,
+        stats,
+        2,
+        params.min_object_px,
+        params.max_objects,
+        "background",
+        None,
+        "",
+        None,
+        (frame.height, frame.width),
+    )
 
 
-@pytest.mark.parametrize("objects", [
-    "ring",
-    (ObjectSpec("bar", (200, 200), 0.3), ObjectSpec("ring", (420, 260), 0.0)),
-    (ObjectSpec("T", (300, 200), 1.0), ObjectSpec("bar", (330, 330), 0.2), ObjectSpec("bar", (12, 240), 1.57)),
-])
+@pytest.mark.parametrize(
+    "objects",
+    [
+        "ring",
+        (ObjectSpec("bar", (200, 200), 0.3), ObjectSpec("ring", (420, 260), 0.0)),
+        (ObjectSpec("T", (300, 200), 1.0), ObjectSpec("bar", (330, 330), 0.2), ObjectSpec("bar", (12, 240), 1.57)),
+    ],
+)
 def test_lazy_labels_and_box_masks_equal_the_full_frame_route(objects):
     sc = make_scene(objects, seed=5)
     p = PlannerParams()
@@ -195,7 +211,7 @@ def _roi_as_grid(hit, shape):
     out = np.zeros(shape, np.uint8)
     if hit is not None:
         m, (oy, ox) = hit
-        out[oy:oy + m.shape[0], ox:ox + m.shape[1]] = m
+        out[oy : oy + m.shape[0], ox : ox + m.shape[1]] = m
     return out
 
 
@@ -213,7 +229,7 @@ def test_screened_crop_equals_the_whole_grid_mask_on_clustered_patches():
             y = min(max(cy + int(rng.integers(-40, 41)), 0), 479)
             x = min(max(cx + int(rng.integers(-40, 41)), 0), 639)
             hh, ww = int(rng.integers(1, 10)), int(rng.integers(1, 10))
-            rgb[y:y + hh, x:x + ww] = 255 - rgb[y:y + hh, x:x + ww]
+            rgb[y : y + hh, x : x + ww] = 255 - rgb[y : y + hh, x : x + ww]
         fr = RGBDFrame(rgb, bg.depth_m)
         full = bgm._background_mask(fr, bg, p, 2)
         nonempty += bool(full.any())
@@ -225,8 +241,14 @@ def test_screened_crop_equals_the_whole_grid_mask_on_noisy_scenes_and_is_small()
     rng = np.random.default_rng(3)
     p = PlannerParams()
     for i in range(30):
-        objs = [ObjectSpec(("bar", "T", "ring")[int(rng.integers(3))], (float(rng.uniform(-20, 660)),
-                           float(rng.uniform(-20, 500))), float(rng.uniform(0, 3.14))) for _ in range(1 + i % 3)]
+        objs = [
+            ObjectSpec(
+                ("bar", "T", "ring")[int(rng.integers(3))],
+                (float(rng.uniform(-20, 660)), float(rng.uniform(-20, 500))),
+                float(rng.uniform(0, 3.14)),
+            )
+            for _ in range(1 + i % 3)
+        ]
         sc = make_scene(objs, seed=i)
         rgb = sc.frame.rgb.copy()
         k = 150
@@ -242,8 +264,9 @@ def test_screened_crop_equals_the_whole_grid_mask_on_noisy_scenes_and_is_small()
 def test_frames_not_a_multiple_of_four_take_the_whole_grid_and_still_plan():
     sc = make_scene("T", seed=3)
     fr = RGBDFrame(np.ascontiguousarray(sc.frame.rgb[:478, :638]), np.ascontiguousarray(sc.frame.depth_m[:478, :638]))
-    bg = RGBDFrame(np.ascontiguousarray(sc.background.rgb[:478, :638]),
-                   np.ascontiguousarray(sc.background.depth_m[:478, :638]))
+    bg = RGBDFrame(
+        np.ascontiguousarray(sc.background.rgb[:478, :638]), np.ascontiguousarray(sc.background.depth_m[:478, :638])
+    )
     intr = dataclasses.replace(sc.intrinsics, width=638, height=478)
     seg = segment(fr, intr, PlannerParams(), background=bg)
     ref = _plain_labels(fr, bg, PlannerParams())

@@ -23,8 +23,9 @@ def test_mask_bool_and_uint8_components():
         assert {round(iou(seg.object_masks[0], t), 3) for t in truth} & {1.0}
 
 
-@pytest.mark.parametrize("bad", [np.zeros((H, W + 1), bool), np.zeros((H, W), np.float32), np.zeros((H, W, 1), np.uint8),
-                                 [[0, 1]]])
+@pytest.mark.parametrize(
+    "bad", [np.zeros((H, W + 1), bool), np.zeros((H, W), np.float32), np.zeros((H, W, 1), np.uint8), [[0, 1]]]
+)
 def test_mask_bad_names_field(bad):
     fr, _ = render()
     with pytest.raises(PlannerInputError) as e:
@@ -68,9 +69,9 @@ def test_components_on_the_even_aligned_box_equal_the_whole_grid():
         n, lab, st = _cc(m)
         x, y, w, h = cv2.boundingRect(m)
         x0, y0 = x & ~1, y & ~1
-        n2, lab2, st2 = _cc(m[y0:y + h + 1, x0:x + w + 1])
+        n2, lab2, st2 = _cc(m[y0 : y + h + 1, x0 : x + w + 1])
         full = np.zeros_like(lab)
-        full[y0:y0 + lab2.shape[0], x0:x0 + lab2.shape[1]] = lab2
+        full[y0 : y0 + lab2.shape[0], x0 : x0 + lab2.shape[1]] = lab2
         st2 = st2.copy()
         st2[1:, 0] += x0
         st2[1:, 1] += y0

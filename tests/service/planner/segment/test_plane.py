@@ -10,8 +10,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzygrasp.service.planner.segment.background import TABLE_FIT, fit_table_plane
-from fuzzygrasp.service.planner.segment.plane import (MIN_NORMAL_Z, RansacSpec, back_project, fit_plane, refit_plane,
-                                                          sample_grid)
+from fuzzygrasp.service.planner.segment.plane import (
+    MIN_NORMAL_Z,
+    RansacSpec,
+    back_project,
+    fit_plane,
+    refit_plane,
+    sample_grid,
+)
 from fuzzygrasp.service.planner.segment.table import SUPPORT_FIT
 from fuzzygrasp.service.planner.types import CameraIntrinsics
 from tests.service.planner._scenes import make_scene
@@ -102,8 +108,11 @@ def test_support_fit_has_the_inliers_of_the_plain_fit_and_its_plane(seed):
 
 
 def test_a_bad_ransac_spec_names_its_field():
-    for kw, field in ((dict(samples=0, hypotheses=48), "samples"), (dict(samples=600, hypotheses=2.5), "hypotheses"),
-                      (dict(samples=600, hypotheses=48, score_dtype=np.float16), "score_dtype")):
+    for kw, field in (
+        (dict(samples=0, hypotheses=48), "samples"),
+        (dict(samples=600, hypotheses=2.5), "hypotheses"),
+        (dict(samples=600, hypotheses=48, score_dtype=np.float16), "score_dtype"),
+    ):
         with pytest.raises(ValueError, match=f"RansacSpec.{field}"):
             RansacSpec(**kw)
 
@@ -123,13 +132,19 @@ def _plane_depth(n, d, intr, h=H, w=W):
 
 def _normal(tilt_rad, azimuth_rad):
     """Unit normal toward the camera, ``tilt_rad`` from the (negative) optical axis."""
-    return np.array([math.sin(tilt_rad) * math.cos(azimuth_rad), math.sin(tilt_rad) * math.sin(azimuth_rad),
-                     -math.cos(tilt_rad)])
+    return np.array(
+        [math.sin(tilt_rad) * math.cos(azimuth_rad), math.sin(tilt_rad) * math.sin(azimuth_rad), -math.cos(tilt_rad)]
+    )
 
 
 @FEW
-@given(tilt=st.floats(0, 0.75), azimuth=st.floats(-math.pi, math.pi), d=st.floats(0.3, 2.5),
-       spec=st.sampled_from([TABLE_FIT, SUPPORT_FIT]), seed=st.integers(0, 2 ** 16))
+@given(
+    tilt=st.floats(0, 0.75),
+    azimuth=st.floats(-math.pi, math.pi),
+    d=st.floats(0.3, 2.5),
+    spec=st.sampled_from([TABLE_FIT, SUPPORT_FIT]),
+    seed=st.integers(0, 2**16),
+)
 def test_fit_recovers_any_plane_facing_the_camera(tilt, azimuth, d, spec, seed):
     n = _normal(tilt, azimuth)
     z = _plane_depth(n, d, INTR)
@@ -153,11 +168,18 @@ def test_planes_seen_edge_on_are_refused_and_too_few_samples_give_none():
 
 
 @FEW
-@given(u=st.floats(-50, 700), v=st.floats(-50, 530), z=st.floats(0.05, 20.0),
-       fx=st.floats(200, 1500), fy=st.floats(200, 1500), cx=st.floats(0, 640), cy=st.floats(0, 480))
+@given(
+    u=st.floats(-50, 700),
+    v=st.floats(-50, 530),
+    z=st.floats(0.05, 20.0),
+    fx=st.floats(200, 1500),
+    fy=st.floats(200, 1500),
+    cx=st.floats(0, 640),
+    cy=st.floats(0, 480),
+)
 def test_back_projection_inverts_the_pinhole_projection(u, v, z, fx, fy, cx, cy):
     intr = CameraIntrinsics(fx=fx, fy=fy, cx=cx, cy=cy, width=W, height=H)
-    (x, y, zz), = back_project(np.array([z]), np.array([u]), np.array([v]), intr)
+    ((x, y, zz),) = back_project(np.array([z]), np.array([u]), np.array([v]), intr)
     assert zz == z
     assert fx * x / zz + cx == pytest.approx(u, abs=1e-9) and fy * y / zz + cy == pytest.approx(v, abs=1e-9)
 
@@ -190,27 +212,36 @@ def test_back_projection_equals_open3d_create_from_depth_image():
     z[:20] = np.nan
     v, u = np.nonzero(z > 0)  # row-major, as Open3D walks the image
     ours = back_project(z[v, u], u.astype(np.float64), v.astype(np.float64), intr)
-    pcd = o3d.geometry.PointCloud.create_from_depth_image(o3d.geometry.Image(z), _o3d_intrinsics(o3d, intr),
-                                                          depth_scale=1.0, depth_trunc=1e6, stride=1,
-                                                          project_valid_depth_only=True)
+    pcd = o3d.geometry.PointCloud.create_from_depth_image(
+        o3d.geometry.Image(z),
+        _o3d_intrinsics(o3d, intr),
+        depth_scale=1.0,
+        depth_trunc=1e6,
+        stride=1,
+        project_valid_depth_only=True,
+    )
     theirs = np.asarray(pcd.points)
     assert theirs.shape == ours.shape == (u.size, 3)
     np.testing.assert_allclose(ours, theirs, rtol=1e-6, atol=1e-9)
 
 
-@pytest.mark.parametrize("tilt_deg,dist,noise_m,holes,seed", [
-    (0.0, 0.9, 0.001, 0.0, 1),
-    (8.0, 0.7, 0.0015, 0.02, 2),
-    (25.0, 1.2, 0.002, 0.05, 3),
-    (40.0, 0.6, 0.001, 0.1, 4),
-])
+@pytest.mark.parametrize(
+    "tilt_deg,dist,noise_m,holes,seed",
+    [
+        (0.0, 0.9, 0.001, 0.0, 1),
+        (8.0, 0.7, 0.0015, 0.02, 2),
+        (25.0, 1.2, 0.002, 0.05, 3),
+        (40.0, 0.6, 0.001, 0.1, 4),
+    ],
+)
 def test_plane_fit_agrees_with_open3d_segment_plane(tilt_deg, dist, noise_m, holes, seed):
     """A noisy table with two objects on it (outliers): our plane (both callers' settings) and Open3D's RANSAC
     on the whole cloud agree to within a degree and a millimetre."""
     o3d = pytest.importorskip("open3d")
     fr, _ = render([BOX, DISC], tilt_deg=tilt_deg, dist=dist, noise_m=noise_m, holes=holes, seed=seed)
-    pcd = o3d.geometry.PointCloud.create_from_depth_image(o3d.geometry.Image(fr.depth_m), _o3d_intrinsics(o3d, INTR),
-                                                          depth_scale=1.0, depth_trunc=1e6, stride=2)
+    pcd = o3d.geometry.PointCloud.create_from_depth_image(
+        o3d.geometry.Image(fr.depth_m), _o3d_intrinsics(o3d, INTR), depth_scale=1.0, depth_trunc=1e6, stride=2
+    )
     o3d.utility.random.seed(seed)
     model, _ = pcd.segment_plane(distance_threshold=max(3 * noise_m, 0.003), ransac_n=3, num_iterations=1000)
     ref = np.asarray(model, np.float64)

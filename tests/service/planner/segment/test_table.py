@@ -9,8 +9,18 @@ import pytest
 
 from fuzzygrasp.service.planner.segment import segment
 from fuzzygrasp.service.planner.types import PlannerParams, RGBDFrame
-from tests.service.planner.segment._frames import (BOX, DISC, INTR, H, W, TABLE_RGB, check_invariants, iou, render,
-                                                   table_plane)
+from tests.service.planner.segment._frames import (
+    BOX,
+    DISC,
+    INTR,
+    TABLE_RGB,
+    H,
+    W,
+    check_invariants,
+    iou,
+    render,
+    table_plane,
+)
 
 
 def test_plane_finds_objects_with_noise_and_holes():
@@ -80,8 +90,7 @@ def _notched_table(strip_u0: int, strip_height_m: float):
     """A table with a floor-coloured notch (the floor 30 cm below) at u 540..600, v 150..350, and a
     6 x 140 px floor-coloured strip at ``strip_u0`` standing ``strip_height_m`` on the table."""
     floor_rgb = (140, 90, 62)
-    strip = dict(kind="box", center=(strip_u0 + 3, 250), size=(6, 140), angle=0, height_m=strip_height_m,
-                 rgb=floor_rgb)
+    strip = dict(kind="box", center=(strip_u0 + 3, 250), size=(6, 140), angle=0, height_m=strip_height_m, rgb=floor_rgb)
     fr, truth = render([strip], noise_m=0.0005, seed=7)
     rgb, z = fr.rgb.copy(), fr.depth_m.copy()
     rgb[150:350, 540:600] = floor_rgb
