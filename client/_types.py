@@ -275,7 +275,7 @@ class Image:
         if a.dtype.kind != np.dtype(dt).kind or (a.dtype.itemsize != np.dtype(dt).itemsize and a.dtype != np.float64):
             raise SchemaError("image", f"{encoding} needs dtype {np.dtype(dt).name}, got {a.dtype}")
         a = np.array(a, dtype=np.dtype(dt), order="C") if copy else np.ascontiguousarray(a, dtype=np.dtype(dt))
-        data = memoryview(a).cast("B") if a.size else b""
+        data = a.data.cast("B") if a.size else b""
         if not copy:
             return cls(encoding, a.shape[1], a.shape[0], data)
         return cls(encoding, a.shape[1], a.shape[0], data.toreadonly() if isinstance(data, memoryview) else data)

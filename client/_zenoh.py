@@ -183,6 +183,7 @@ class ShmRefWriter:
         cap = -(-size // (4 << 20)) * (4 << 20)
         _check_shm_room(self.shm_dir, cap)
         seg = SharedMemory(name=f"grasp-{os.getpid()}-{secrets.token_hex(6)}", create=True, size=cap)
+        assert seg.buf is not None  # None only after close()
         seg.buf[:cap] = bytes(cap)  # touch every page once, so no request pays the first-touch faults
         return seg
 

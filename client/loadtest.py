@@ -84,10 +84,16 @@ def load_frames(spec: str, size: tuple[int, int] = (640, 480), use_background: b
             [(0.35, 0.0, 0.0), (-0.6, 0.03, -0.02), (1.2, -0.04, 0.01), (0.0, 0.0, 0.03)]
         ):
             s = synthetic_scene(w, h, box_angle_rad=angle, box_center_m=(cx_m, cy_m), noise_m=0.0005, seed=i)
-            bg = (
-                dict(background_rgb=s.background_rgb, background_depth_m=s.background_depth_m) if use_background else {}
+            reqs.append(
+                build_request(
+                    s.rgb,
+                    s.depth_m,
+                    s.intrinsics,
+                    request_id=f"synthetic-{i}",
+                    background_rgb=s.background_rgb if use_background else None,
+                    background_depth_m=s.background_depth_m if use_background else None,
+                )
             )
-            reqs.append(build_request(s.rgb, s.depth_m, s.intrinsics, request_id=f"synthetic-{i}", **bg))
         return reqs
     d = Path(spec)
     if not d.is_dir():

@@ -165,7 +165,7 @@ def apply_kinect_noise(
     if not finite.all():
         z[~finite] = 0.0
     keep = z > 0
-    sigma = noise.sigma_a_m
+    sigma: float | np.ndarray = noise.sigma_a_m
     if noise.sigma_b_per_m:
         sigma = sigma + noise.sigma_b_per_m * np.square(np.maximum(z - 0.4, 0.0))
     zq = rng.standard_normal(z.shape)

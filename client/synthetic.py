@@ -50,7 +50,10 @@ class ObjectSpec:
 
     @property
     def height_m(self) -> float:
-        return self.size_m[2] if self.kind == "box" else _HEIGHTS_M[self.kind]
+        if self.kind == "box":
+            assert self.size_m is not None  # __post_init__: a box has its size
+            return self.size_m[2]
+        return _HEIGHTS_M[self.kind]
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,6 +150,7 @@ def synthetic_scene(
 def _inside(ob: ObjectSpec, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Membership of the object's footprint, in its own frame (metres, x along its length)."""
     if ob.kind == "box":
+        assert ob.size_m is not None  # __post_init__: a box has its size
         return (np.abs(x) <= ob.size_m[0] / 2) & (np.abs(y) <= ob.size_m[1] / 2)
     if ob.kind == "bar":
         return (np.abs(x) <= 0.08) & (np.abs(y) <= 0.015)

@@ -17,12 +17,16 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fuzzygrasp.simulator.objects import ObjectFile
 from fuzzygrasp.simulator.trial import TrialConfig, TrialRecord, TrialRunner
 from fuzzygrasp.simulator.world import make_world
+
+if TYPE_CHECKING:
+    from fuzzygrasp.client import GraspClient
 
 
 @dataclass(frozen=True)
@@ -265,7 +269,10 @@ def config_dict(cfg: ExperimentConfig) -> dict:
 
 
 def run_experiment(
-    cfg: ExperimentConfig, objects: list[ObjectFile], client_factory: Callable[[], object] | None, progress: bool = True
+    cfg: ExperimentConfig,
+    objects: list[ObjectFile],
+    client_factory: Callable[[], GraspClient] | None,
+    progress: bool = True,
 ) -> tuple[dict, dict[str, dict[str, list[TrialRecord]]], dict[str, dict]]:
     """Every planner x object x trial. Returns (OUT.json dict, records, per-planner summaries)."""
     from tqdm import tqdm
@@ -274,7 +281,7 @@ def run_experiment(
     bar = tqdm(total=total, desc="trials", unit="trial", disable=not progress, dynamic_ncols=True)
     records: dict[str, dict[str, list[TrialRecord]]] = {}
     summaries: dict[str, dict] = {}
-    client = None
+    client: GraspClient | None = None
     t0 = time.perf_counter()
     try:
         if any(p != "random" for p in cfg.planners) and client_factory is not None:

@@ -483,6 +483,7 @@ class TrialRunner:
         w = self.world
         m, d = w.model, w.data
         body = w.object_body
+        assert body is not None  # __init__ refuses a world without an object
         mujoco.mj_resetData(m, d)
         w.reset_home()
         noise = KinectNoise() if config.noise else NO_NOISE

@@ -90,19 +90,21 @@ class ObjectView:
         self.mask_flat = mask.reshape(-1)
         self.depth_flat = depth_m.reshape(-1)
         self.collide_flat = self.collide.reshape(-1)
-        self._grad = None
-        self._mask_u8 = None
+        self._grad: tuple[int, int, np.ndarray, np.ndarray] | None = None
+        self._mask_u8: np.ndarray | None = None
 
     @property
     def mask_u8(self) -> np.ndarray:
         """The object mask as a contiguous uint8 0/1 image (a view when the mask is a contiguous bool array)."""
-        if self._mask_u8 is None:
+        m8 = self._mask_u8
+        if m8 is None:
             m = self.mask
             if m.dtype == np.bool_ and m.flags.c_contiguous:
-                self._mask_u8 = m.view(np.uint8)
+                m8 = m.view(np.uint8)
             else:
-                self._mask_u8 = np.ascontiguousarray(m != 0, dtype=np.uint8)
-        return self._mask_u8
+                m8 = np.ascontiguousarray(m != 0, dtype=np.uint8)
+            self._mask_u8 = m8
+        return m8
 
     # -- look-ups -------------------------------------------------------------
     def index(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -170,9 +172,7 @@ class ObjectView:
         The normal is minus the sum of the offsets to the object pixels in the
         (2r+1)^2 window (the direction away from the local centroid), r = 3.
         """
-        if self._grad is None:
-            self._build_grad()
-        x0, y0, gx, gy = self._grad
+        x0, y0, gx, gy = self._grad if self._grad is not None else self._build_grad()
         cu = np.minimum(np.maximum(iu - x0, 0), gx.shape[1] - 1)
         cv = np.minimum(np.maximum(iv - y0, 0), gx.shape[0] - 1)
         a = gx[cv, cu].astype(np.float64)
@@ -193,9 +193,7 @@ class ObjectView:
         the filtered crop otherwise. The same integers either way.
         """
         if self._grad is not None or iu.size > _DIRECT_MAX:  # many pixels: filter the crop once, then look up
-            if self._grad is None:
-                self._build_grad()
-            x0, y0, gx, gy = self._grad
+            x0, y0, gx, gy = self._grad if self._grad is not None else self._build_grad()
             cu = np.minimum(np.maximum(iu - x0, 0), gx.shape[1] - 1)
             cv = np.minimum(np.maximum(iv - y0, 0), gx.shape[0] - 1)
             cf = cv * gx.shape[1] + cu
@@ -210,7 +208,7 @@ class ObjectView:
         g = np.dot(self.mask_u8.reshape(-1)[idx].astype(np.float64), _WXY)
         return g[:, 0], g[:, 1]
 
-    def _build_grad(self) -> None:
+    def _build_grad(self) -> tuple[int, int, np.ndarray, np.ndarray]:
         import cv2
 
         u = self.flat % self.w
@@ -224,3 +222,4 @@ class ObjectView:
         gx = cv2.sepFilter2D(crop, cv2.CV_32F, _KX, _KONE, borderType=cv2.BORDER_REPLICATE)
         gy = cv2.sepFilter2D(crop, cv2.CV_32F, _KONE, _KX, borderType=cv2.BORDER_REPLICATE)
         self._grad = (x0, y0, gx, gy)
+        return self._grad

@@ -283,8 +283,9 @@ def plan(
                         )
                     )
                 c = Candidate(rects[i], s, k, i, obj_id, widths[i], tuple(fails))
-                if d_ats[i] is not None:
-                    ref_depths[id(c)] = d_ats[i]
+                d_at = d_ats[i]
+                if d_at is not None:
+                    ref_depths[id(c)] = d_at
                 candidates.append(c)
                 any_proper |= c.proper
             tm["quality"] += time.perf_counter() - t1

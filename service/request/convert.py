@@ -320,6 +320,16 @@ def request_to_planner(req: PlanRequest, work_budget: float = 1.0) -> PlannerInp
 
 
 # ---------------------------------------------------------------- response
+def _vec3(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    x, y, z = v
+    return float(x), float(y), float(z)
+
+
+def _quat(q: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+    x, y, z, w = q
+    return float(x), float(y), float(z), float(w)
+
+
 def _rect(r: Any) -> RectPx:
     return RectPx(
         center_px=tuple(r.center_px),
@@ -335,8 +345,8 @@ def result_to_response(
     """The wire PlanResponse of a PlanResult (grasps keep the planner's ranking)."""
     grasps = tuple(
         GraspInfo(
-            position_m=tuple(float(x) for x in g.position_m),
-            quaternion_xyzw=tuple(float(x) for x in g.quaternion_xyzw),
+            position_m=_vec3(g.position_m),
+            quaternion_xyzw=_quat(g.quaternion_xyzw),
             width_m=float(g.width_m),
             quality=float(g.quality),
             object_id=int(g.object_id),

@@ -119,10 +119,11 @@ class PoolUnavailable(Exception):
         self.reason = reason
 
 
-Payload = bytes | bytearray | memoryview | list[bytes]
+ByteBuf = bytes | bytearray | memoryview
+Payload = ByteBuf | list[bytes]
 
 
-def _flat(p: bytes | bytearray | memoryview) -> bytes | bytearray | memoryview:
+def _flat(p: ByteBuf) -> ByteBuf:
     """A 1-D byte view (so that len() counts bytes)."""
     if isinstance(p, memoryview) and (p.format != "B" or p.ndim != 1):
         return p.cast("B")
@@ -132,7 +133,7 @@ def _flat(p: bytes | bytearray | memoryview) -> bytes | bytearray | memoryview:
 @dataclass
 class _Job:
     job_id: int
-    payload: bytes | bytearray | memoryview | list[bytes | bytearray | memoryview]
+    payload: ByteBuf | list[ByteBuf]
     nbytes: int
     content_type: str
     want_binary: bool | None
@@ -184,7 +185,7 @@ class _Worker:
         self.conn = parent
         self.ready.clear()
         self.failed = False
-        self.proc = self.pool._ctx.Process(
+        self.proc = self.pool._ctx.Process(  # type: ignore[attr-defined]  # typeshed's BaseContext lacks Process
             target=resolve(WORKER_MAIN),
             args=(self.index, self.shm.name, child, self.pool.handler_spec, self.pool.context),
             name=f"grasp-worker-{self.index}",
@@ -261,6 +262,7 @@ class _Worker:
         queued_ms = (job.dispatched - job.submitted) * 1e3
         if n <= self.pool.slot_bytes:
             buf = self.shm.buf
+            assert buf is not None  # None only after close(); the slot is open while its worker lives
             if isinstance(job.payload, list):  # scatter: the HTTP body as received, chunk by chunk
                 pos = 0
                 for part in job.payload:
@@ -509,13 +511,14 @@ class WorkerPool:
         the caller never joins them).
         """
         fut: Future = Future()
+        parts: ByteBuf | list[ByteBuf]
         if isinstance(payload, (list, tuple)):
-            payload = [_flat(p) for p in payload]
-            n = sum(len(p) for p in payload)
+            parts = [_flat(p) for p in payload]
+            n = sum(len(p) for p in parts)
         else:
-            payload = _flat(payload)
-            n = len(payload)
-        job = _Job(next(self._ids), payload, n, content_type, want_binary, time.perf_counter(), fut)
+            parts = _flat(payload)
+            n = len(parts)
+        job = _Job(next(self._ids), parts, n, content_type, want_binary, time.perf_counter(), fut)
         with self._lock:
             if self._closing:
                 raise PoolUnavailable("service is shutting down; retry on another replica")

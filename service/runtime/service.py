@@ -20,13 +20,14 @@ import signal
 import socket
 import sys
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import uvicorn
 
 from fuzzygrasp.service.runtime.log import log_event, setup_logging
 from fuzzygrasp.service.runtime.metrics import Metrics
-from fuzzygrasp.service.runtime.pool import WorkerPool
+from fuzzygrasp.service.runtime.pool import DEFAULT_HANDLER, WorkerPool
 from fuzzygrasp.service.runtime.settings import Settings
 from fuzzygrasp.service.transports.http import HttpState, create_app
 
@@ -39,7 +40,7 @@ class _Server(uvicorn.Server):
     """uvicorn without its own signal handling: the service owns SIGTERM/SIGINT."""
 
     @contextlib.contextmanager
-    def capture_signals(self):  # type: ignore[override]
+    def capture_signals(self) -> Iterator[None]:
         yield
 
 
@@ -63,14 +64,13 @@ class Service:
             "log_format": settings.log_format,
             "work_budget": settings.work_budget,
         }
-        kw = {"handler": handler} if handler else {}
         self.pool = WorkerPool(
             settings.workers,
             context=ctx,
             max_queue=settings.max_queue,
             job_timeout_s=settings.request_timeout_s,
             threads=settings.worker_threads,
-            **kw,
+            handler=handler or DEFAULT_HANDLER,
         )
         self.pool.on_reply = None
         self.zenoh: Any = None

@@ -152,7 +152,11 @@ def _run_job(
     if bounce:
         send(Bounce(job.job_id))
         return
-    view = shm.buf[: job.nbytes] if job.inline is None else memoryview(job.inline)
+    if job.inline is None:
+        assert shm.buf is not None  # main() closes the segment only after its loop
+        view = shm.buf[: job.nbytes]
+    else:
+        view = memoryview(job.inline)
     reply = None
     try:
         reply = handler(view, job.content_type, job.want_binary, context, job.queued_ms)

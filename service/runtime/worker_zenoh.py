@@ -268,14 +268,17 @@ class WorkerZenoh:
     def withdraw(self) -> None:
         """Shutdown has begun: stop advertising; new queries are refused ``unavailable``."""
         self.closing = True
-        self._token = dispose(self._token, "undeclare")
+        dispose(self._token, "undeclare")
+        self._token = None
 
     def close(self) -> None:
         self.withdraw()
         self._stop.set()
         self._jobs.put(None)
-        self._queryable = dispose(self._queryable, "undeclare")
-        self.session = dispose(self.session, "close")
+        dispose(self._queryable, "undeclare")
+        self._queryable = None
+        dispose(self.session, "close")
+        self.session = None
 
     # ------------------------------------------------------------ queries
     def _on_query(self, query: Any) -> None:

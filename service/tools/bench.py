@@ -113,7 +113,7 @@ def _normals_compare(scene, result) -> dict:
     from fuzzygrasp.service.planner import quality as q
     from fuzzygrasp.service.planner.objectview import ObjectView
 
-    out = {}
+    out: dict[str, float] = {}
     best = result.best
     if best is None:
         return out
@@ -181,7 +181,7 @@ def run_bench(runs: int = 200, sk_runs: int = 30, fit_samples: int = 50, with_no
     for name, k_expect in CASES:
         scenes = [_planner_scene(name, i) for i in range(10)]
         plan(scenes[0].frame, scenes[0].intrinsics, background=scenes[0].background)  # warm-up (imports)
-        stage = {}
+        stage: dict[str, list[float]] = {}
         total, ks, cpu = [], [], []
         for r in range(runs):
             sc = scenes[r % len(scenes)]

@@ -21,6 +21,7 @@ import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -225,6 +226,7 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     params = PlannerParams(seed=a.seed)
+    extra: dict[str, Any]
     if a.dataset == "cornell":
         if a.diagnostic_true_mask:
             print("error: Cornell ships no masks; --diagnostic-true-mask is for jacquard", file=sys.stderr)

@@ -203,7 +203,7 @@ def _write_cloud(path: str, frame, intr, result) -> None:
     pts = np.stack([z * (u - intr.cx) / intr.fx, z * (v - intr.cy) / intr.fy, z], axis=1)
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
     pc.colors = o3d.utility.Vector3dVector(frame.rgb[v, u].astype(np.float64) / 255.0)
-    if not o3d.io.write_point_cloud(path, pc):
+    if not o3d.io.write_point_cloud(path, pc):  # type: ignore[arg-type]  # its stubs say PathLike; a str works
         raise _UsageError("--cloud", f"Open3D could not write {path} (use .ply or .pcd)")
 
 

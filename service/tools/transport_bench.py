@@ -102,7 +102,7 @@ def _series(call: Callable[[], tuple[bytes, str]], n: int) -> dict[str, float]:
     return _alternating({"x": call}, n)["x"]
 
 
-def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[str, float]]:
+def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[str, Any]]:
     """``n`` timed round trips of each call (after 3 warm-ups), interleaved request by request.
 
     The round trip ends when the reply's bytes are in hand (decoding the response
@@ -231,18 +231,19 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
             while not sdk.workers(svc.replica_id) and time.monotonic() < end:
                 time.sleep(0.05)
             time.sleep(0.3)
+
+            def zenoh_calls(b: bytes) -> dict[str, Callable[[], Any]]:
+                return {
+                    "zenoh": lambda: _zenoh_call(zs, "grasp/v1/plan", b, CONTENT_TYPE_BINARY),
+                    "zenoh_shm": lambda: _zenoh_call(zs, "grasp/v1/plan", shm.payload(b), CONTENT_TYPE_BINARY),
+                    "zenoh_direct": lambda: _zenoh_call(zs, wkey, b, CONTENT_TYPE_BINARY),
+                    "zenoh_direct_shm": lambda: _zenoh_call(zs, wkey, shm.payload(b), CONTENT_TYPE_BINARY),
+                    "zenoh_direct_shmref": lambda: _by_reference(zs, wkey, refs, b),
+                    "sdk": lambda: sdk.request(b, CONTENT_TYPE_BINARY, time.monotonic() + 10),
+                }
+
             for p, b in bodies.items():
-                res = _alternating(
-                    {
-                        "zenoh": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", b, CONTENT_TYPE_BINARY),
-                        "zenoh_shm": lambda b=b: _zenoh_call(zs, "grasp/v1/plan", shm.payload(b), CONTENT_TYPE_BINARY),
-                        "zenoh_direct": lambda b=b: _zenoh_call(zs, wkey, b, CONTENT_TYPE_BINARY),
-                        "zenoh_direct_shm": lambda b=b: _zenoh_call(zs, wkey, shm.payload(b), CONTENT_TYPE_BINARY),
-                        "zenoh_direct_shmref": lambda b=b: _by_reference(zs, wkey, refs, b),
-                        "sdk": lambda b=b: sdk.request(b, CONTENT_TYPE_BINARY, time.monotonic() + 10),
-                    },
-                    n,
-                )
+                res = _alternating(zenoh_calls(b), n)
                 res["zenoh_direct_shmref"]["shm_ref_used"] = refs.used
                 res["zenoh_shm"].update(shm_used=shm.used, shm_fallbacks=shm.fallbacks, shm_reason=shm.reason)
                 out["payloads"][p].update(res)
@@ -273,6 +274,11 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
     return out
 
 
+def _plan_call(client: Any, req: Any) -> Callable[[], Any]:
+    """``client.plan_request(req)`` as a call of no arguments."""
+    return lambda: client.plan_request(req)
+
+
 def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int) -> dict[str, Any]:
     """The whole SDK call (a PlanRequest to its decoded response) three ways, alternating request by
     request: its defaults (the same-host reference), zenoh's own shared memory, and plain bytes."""
@@ -289,7 +295,7 @@ def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int) -> dict[s
         out: dict[str, Any] = {}
         for p in payloads:
             req = _request(payload=p)
-            out[p] = _alternating({k: (lambda c=c, req=req: c.plan_request(req)) for k, c in clients.items()}, n)
+            out[p] = _alternating({k: _plan_call(c, req) for k, c in clients.items()}, n)
         return out
     finally:
         for c in clients.values():
@@ -336,15 +342,15 @@ def measure_throughput(
             while time.monotonic() < end and not all(len(t.workers(svc.replica_id)) == workers for t in ts):
                 time.sleep(0.05)
 
-            def call(t) -> dict[str, float]:
-                return t.request(body, CONTENT_TYPE_BINARY, time.monotonic() + 30).timings_ms
+            def call(peer: Any) -> dict[str, float]:
+                return peer.request(body, CONTENT_TYPE_BINARY, time.monotonic() + 30).timings_ms
 
             sessions: list[Any] = ts
         else:
             sessions = [_zenoh_session(svc.zenoh_endpoint) for _ in range(clients)]
 
-            def call(s) -> dict[str, float]:
-                b, ct = _zenoh_call(s, "grasp/v1/plan", body, CONTENT_TYPE_BINARY)
+            def call(peer: Any) -> dict[str, float]:
+                b, ct = _zenoh_call(peer, "grasp/v1/plan", body, CONTENT_TYPE_BINARY)
                 return decode_response(b, ct).timings_ms
 
         try:
@@ -369,6 +375,7 @@ def measure_throughput(
                     except Exception:
                         errors[0] += 1
 
+            assert svc.proc is not None  # the context manager started it
             pid = svc.proc.pid
             kids = _children(pid)
             c_main, c_kids = _cpu_s(pid), sum(_cpu_s(k) for k in kids)

@@ -16,13 +16,14 @@ import hmac
 import logging
 import re
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.types import Receive, Scope
 
 from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
@@ -92,7 +93,7 @@ class _BodyTooLarge(Exception):
     pass
 
 
-async def _read_chunks(receive: Callable[[], Awaitable[dict]], cap: int) -> tuple[list[bytes], int] | None:
+async def _read_chunks(receive: Receive, cap: int) -> tuple[list[bytes], int] | None:
     """The body as the server's chunks and their total size; None when the client went away.
 
     Raises :class:`_BodyTooLarge` as soon as the total passes ``cap``. No copy:
@@ -131,7 +132,7 @@ class _PlanHandler:
         log_event(log, logging.WARNING, "plan", transport="http", outcome=info.code, detail=info.message)
         return status or HTTP_STATUS.get(info.code, 400), encode_error(info), CONTENT_TYPE_JSON, headers or []
 
-    async def run(self, scope: dict[str, Any], receive: Callable[[], Awaitable[dict]]) -> _Reply | None:
+    async def run(self, scope: Scope, receive: Receive) -> _Reply | None:
         t0 = time.perf_counter()
         state, s = self.state, self.state.settings
         h: dict[bytes, bytes] = {}
@@ -286,12 +287,13 @@ def create_app(state: HttpState) -> FastAPI:
     """The FastAPI app of one replica (``state`` holds the pool, settings and metrics)."""
     s = state.settings
     assets = _docs_assets()
+    docs_off: dict[str, Any] = {"docs_url": None, "redoc_url": None} if assets is not None else {}
     app = FastAPI(
         title="Grasp planning service",
         version="1",
         description="Training-free grasp planning (adaptive fuzzy GMM). Errors are always "
         "`{code, message, field}` JSON. Binary encoding: see client/_codec.py.",
-        **({"docs_url": None, "redoc_url": None} if assets is not None else {}),
+        **docs_off,
     )
     if assets is not None:
         _local_docs(app, assets)

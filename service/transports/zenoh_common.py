@@ -123,7 +123,7 @@ def build_config(settings: Settings | ZenohSettings) -> zenoh.Config:
 
 def dispose(x: Any, method: str) -> None:
     """``x.<method>()`` if there is an ``x`` (undeclare a token or queryable, close a session, drop a
-    query), ignoring errors: the session may already be gone. Returns None, to clear the attribute."""
+    query), ignoring errors: the session may already be gone."""
     if x is not None:
         try:
             getattr(x, method)()

@@ -66,7 +66,8 @@ class ZenohServer:
 
     def withdraw(self) -> None:
         """Stop advertising this replica (liveliness token first, then the shared key)."""
-        self._token = dispose(self._token, "undeclare")
+        dispose(self._token, "undeclare")
+        self._token = None
 
     def wait_idle(self, timeout: float) -> bool:
         end = time.monotonic() + timeout
@@ -83,7 +84,8 @@ class ZenohServer:
         for q in self._queryables:
             dispose(q, "undeclare")
         self._queryables.clear()
-        self.session = dispose(self.session, "close")
+        dispose(self.session, "close")
+        self.session = None
 
     # ------------------------------------------------------------- queries
     def _make_callback(self, key: str) -> Callable[[zenoh.Query], None]:
@@ -130,8 +132,10 @@ class ZenohServer:
         refusal, ct = check_query(query, self.settings.max_body_bytes)
         if refusal is not None:
             return refuse(refusal)
+        payload = query.payload
+        assert payload is not None  # check_query refuses a query without one
         try:
-            fut = self.pool.submit(query.payload.to_bytes(), ct, None)
+            fut = self.pool.submit(payload.to_bytes(), ct, None)
         except PoolUnavailable as exc:
             return refuse(ErrorInfo("unavailable", exc.reason))
 

@@ -88,7 +88,7 @@ def _decimate_crop(fr: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: int)
 
 def _valid(d: np.ndarray) -> np.ndarray:
     """0/255 where the depth is valid (> 0; NaN compares false)."""
-    return cv2.compare(d, 0.0, cv2.CMP_GT)
+    return cv2.compare(d, 0.0, cv2.CMP_GT)  # type: ignore[call-overload]  # stubs: src2 must be an array
 
 
 # A robot plans many frames against one background: its decimated copy is kept per
@@ -216,7 +216,9 @@ def fit_table_plane(z: np.ndarray, intr: CameraIntrinsics) -> tuple[float, float
     return None if fit is None else fit.plane
 
 
-def _eq3_raw(rgb, d, brgb, bd, bvalid, params: PlannerParams) -> np.ndarray:
+def _eq3_raw(
+    rgb: np.ndarray, d: np.ndarray, brgb: np.ndarray, bd: np.ndarray, bvalid: np.ndarray, params: PlannerParams
+) -> np.ndarray:
     """Eq. 3 pixel by pixel on co-registered grids (no clean-up); uint8 0/255."""
     lc, ld = _luts(params)
     diff = cv2.LUT(cv2.absdiff(rgb, brgb), lc)
@@ -231,7 +233,7 @@ def _eq3_raw(rgb, d, brgb, bd, bvalid, params: PlannerParams) -> np.ndarray:
         valid = cv2.bitwise_and(_valid(d), bvalid)
         dterm = cv2.bitwise_and(cv2.LUT(q, ld), valid)  # NaN / 0 in either frame -> 0
         total = cv2.add(total, dterm)
-    return cv2.compare(total, _Q, cv2.CMP_GT)
+    return cv2.compare(total, _Q, cv2.CMP_GT)  # type: ignore[call-overload]  # stubs: src2 must be an array
 
 
 def _clean(m: np.ndarray) -> np.ndarray:
@@ -270,12 +272,15 @@ def _even_rows_background(bg: RGBDFrame, step: int) -> tuple[np.ndarray, np.ndar
     return out
 
 
-def _background_crop(bg: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: int):
+def _background_crop(
+    bg: RGBDFrame, step: int, y0: int, y1: int, x0: int, x1: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(rgb, depth, valid) of the background's decimated grid over rows y0:y1, columns x0:x1 (grid px):
     a slice of its cached grid when there is one, else decimated from the frame over the crop only."""
     hit = _cached_grid(bg, step)
     if hit is not None:
-        return tuple(a[y0:y1, x0:x1] for a in hit)
+        rgb_g, d_g, valid_g = hit
+        return rgb_g[y0:y1, x0:x1], d_g[y0:y1, x0:x1], valid_g[y0:y1, x0:x1]
     rgb, d = _decimate_crop(bg, step, y0, y1, x0, x1)
     return rgb, d, _valid(d)
 

@@ -149,8 +149,8 @@ def _best_inliers(
     if dtype == np.float64:
         res = np.abs(pts @ nrm.T + dd[None, :])
         return res[:, int(np.argmax(wgt @ (res < tol)))] < tol
-    p = pts.astype(dtype)
-    n = nrm.astype(dtype)
+    p: np.ndarray = pts.astype(dtype)
+    n: np.ndarray = nrm.astype(dtype)
     res = p[:, 0:1] * n[None, :, 0]
     res += p[:, 1:2] * n[None, :, 1]
     res += p[:, 2:3] * n[None, :, 2]

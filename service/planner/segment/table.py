@@ -27,6 +27,12 @@ _FLAT_RING_TABLE = 0.6  # share of the ring that must be table around a flat com
 _RAISED_FRAC = 0.05  # a component with fewer pixels than this share above the height bar is flat
 
 
+def _plane_tuple(plane: np.ndarray) -> tuple[float, float, float, float]:
+    """(a, b, c, d) of a fitted plane as Python floats, as :class:`Segmentation` keeps it."""
+    a, b, c, d = (float(x) for x in plane)
+    return a, b, c, d
+
+
 def _plane_heights(z: np.ndarray, intr: CameraIntrinsics, plane: np.ndarray) -> np.ndarray:
     a, b, c, d = (float(x) for x in plane)
     h, w = z.shape
@@ -158,6 +164,7 @@ def _segment_plane(
             empty, (), "plane", None, "no support plane found: too little valid depth, or no plane facing the camera"
         )
     plane, coef, sigma, samples = fit
+    plane4 = _plane_tuple(plane)
     vs, us, ok = samples.rows_px, samples.cols_px, samples.valid
     hgt = _support_heights(zc, intr, plane, coef)
     band = max(3 * sigma, 0.0015)
@@ -168,7 +175,7 @@ def _segment_plane(
     on_plane = cv2.morphologyEx(on_plane, cv2.MORPH_OPEN, kern)
     n, lab, stats = _cc(on_plane)
     if n < 2:
-        return Segmentation(empty, (), "plane", tuple(map(float, plane)), "the support plane has no extent")
+        return Segmentation(empty, (), "plane", plane4, "the support plane has no extent")
     # the table: the plane component holding most centre-weighted grid inliers
     gl = lab[np.ix_(vs, us)]
     uu, vv = np.meshgrid(us, vs)
@@ -192,7 +199,8 @@ def _segment_plane(
     # (faster than numpy's reductions over a last axis of 3)
     rgbf = rgb.astype(np.float32)
     c255 = (col * 255).astype(np.float32)
-    dcol = cv2.subtract(rgbf, (float(c255[0]), float(c255[1]), float(c255[2]), 0.0))  # per-channel scalar
+    # a per-channel scalar (cv2's stubs take only arrays for src2)
+    dcol = cv2.subtract(rgbf, (float(c255[0]), float(c255[1]), float(c255[2]), 0.0))  # type: ignore[call-overload]
     cdist2 = cv2.transform(cv2.multiply(dcol, dcol), _ONES13)
     odd_colour = cdist2 > np.float32((ct * 255) ** 2)
     # strong colour cue, robust to shading: much darker than the table, or another hue
@@ -273,7 +281,7 @@ def _segment_plane(
         params.min_object_px,
         params.max_objects,
         "plane",
-        tuple(float(x) for x in plane),
+        plane4,
         "nothing stands on the support plane",
         keep,
         full_hw,
@@ -281,7 +289,8 @@ def _segment_plane(
     if refused and not seg.object_masks:
         why = ", ".join(f"{k} ({v})" for k, v in refused.items())
         seg = Segmentation(seg.labels, (), "plane", seg.support_plane, f"{seg.message}; component(s) refused: {why}")
-    hfull = hgt.astype(np.float32, copy=False)  # hgt is not used below: NaN where depth is invalid, in place
+    # hgt is not used below: NaN where depth is invalid, in place
+    hfull: np.ndarray = hgt.astype(np.float32, copy=False)
     hfull[~valid] = np.float32(np.nan)
     if step > 1:
         hfull = cv2.resize(hfull, (w * step, h * step), interpolation=cv2.INTER_NEAREST)[: full_hw[0], : full_hw[1]]
