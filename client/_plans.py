@@ -272,7 +272,7 @@ def _image_json(path: str, img: Image) -> dict[str, Any]:
     return _encode(img, _image_json)
 
 
-def _no_images(path: str, d: Any) -> Image:  # pragma: no cover - a response or an error holds no image
+def _no_images(path: str, d: Any) -> Image:  # pragma: no cover - an error holds no image
     raise SchemaError(path, "an image cannot appear here")
 
 
@@ -295,7 +295,7 @@ def _request_from(d: Any, image_in: ImageIn) -> PlanRequest:
 
 
 def _response_from(d: Any) -> PlanResponse:
-    return _decode(PlanResponse, d, "", _no_images)
+    return _decode(PlanResponse, d, "", _image_from_json)  # only diagnostics.labels, base64 in both encodings
 
 
 def _error_from(d: Any) -> ErrorInfo:

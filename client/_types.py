@@ -325,6 +325,21 @@ class GripperSpec:
             raise SchemaError("gripper.clearance_m", _CLEARANCE.format(self.clearance_m))
 
 
+@wire_type("diagnostics")
+@dataclass(frozen=True)
+class DiagnosticsOptions:
+    """Ask for what the planner saw (:class:`DiagnosticsInfo` in ``PlanResponse.diagnostics``): ``labels``
+    (the segmentation) and ``gaussians`` (every mixture fit). Off unless the request carries it."""
+
+    __wire__: ClassVar[WireType]
+
+    labels: bool = _field(metadata=wire(Bool()), default=True)
+    gaussians: bool = _field(metadata=wire(Bool()), default=True)
+
+    def __post_init__(self) -> None:
+        DiagnosticsOptions.__wire__.check_all(self)
+
+
 ParamValue = float | int | str
 
 
@@ -339,6 +354,7 @@ class PlanRequest:
     enable the paper's background subtraction; ``mask`` (mono8, nonzero =
     object) replaces segmentation. ``params`` overrides planner parameters by
     name (``{"k_max": 4}``). ``deadline_ms``: the service gives up after it.
+    ``diagnostics``: also send what the planner saw (``PlanResponse.diagnostics``).
     """
 
     __wire__: ClassVar[WireType]
@@ -364,6 +380,9 @@ class PlanRequest:
     depth_scale_m: float = _field(
         metadata=wire(Num(gt=0, limit=Limit(hi=10, message="{} m per unit is absurd; millimetre depth is 0.001"))),
         default=0.001,
+    )
+    diagnostics: DiagnosticsOptions | None = _field(
+        metadata=wire(Nested(cls=DiagnosticsOptions, nullable=True)), default=None
     )
 
     def __post_init__(self) -> None:
@@ -519,13 +538,56 @@ class CandidateInfo:
         return not self.failures
 
 
+@wire_type("gaussian")
+@dataclass(frozen=True)
+class GaussianInfo:
+    """One component of one mixture fit (Eq. 5), in pixels: ``weight``, ``mean_px`` (u, v) and
+    ``covariance_px2`` (s_uu, s_uv, s_vv); ``k`` is its fit's K."""
+
+    __wire__: ClassVar[WireType]
+
+    object_id: int = _field(metadata=wire(Int(0, MAX_OBJECT_ID)))
+    k: int = _field(metadata=wire(Int(1, K_MAX)))
+    component: int = _field(metadata=wire(Int(0, K_MAX)))
+    weight: float = _field(metadata=wire(Num(ge=0)))
+    mean_px: tuple[float, float] = _field(metadata=wire(Vec(n=2)))
+    covariance_px2: tuple[float, float, float] = _field(metadata=wire(Vec(n=3)))
+
+    def __post_init__(self) -> None:
+        GaussianInfo.__wire__.check_all(self)
+
+
+@wire_type("diagnostics")
+@dataclass(frozen=True, repr=False)
+class DiagnosticsInfo:
+    """What the planner saw, sent only when the request asked (:class:`DiagnosticsOptions`).
+
+    ``labels``: the segmentation, a mono8 PNG of the frame's size (0 = no object, i = object i),
+    base64 in both encodings; ``gaussians``: every component of every fit tried; ``segmentation``:
+    how the objects were found (``background``, ``plane`` or ``mask``).
+    """
+
+    __wire__: ClassVar[WireType]
+
+    labels: Image | None = _field(metadata=wire(_image(("png", "mono8"), nullable=True)), default=None)
+    gaussians: tuple[GaussianInfo, ...] = _field(metadata=wire(Seq(cls=GaussianInfo)), default=())
+    segmentation: str = _field(metadata=wire(Str(max_chars=64)), default="")
+
+    def __post_init__(self) -> None:
+        DiagnosticsInfo.__wire__.check_all(self)
+
+    def __repr__(self) -> str:
+        return f"DiagnosticsInfo(labels={self.labels!r}, gaussians=<{len(self.gaussians)}>, segmentation={self.segmentation!r})"
+
+
 @wire_type("")
 @dataclass(frozen=True)
 class PlanResponse:
     """The planner's answer: ranked ``grasps`` (viable first, by S(R)), every candidate,
     ``k_chosen`` (object id → K), ``em_iterations`` (object id → {K: iterations}),
     ``timings_ms`` (stage → ms; ``"plan"`` is the in-process total when the service sends it),
-    ``n_objects``, a ``message`` ("" when all is well) and the answering ``replica_id``.
+    ``n_objects``, a ``message`` ("" when all is well), the answering ``replica_id`` and, when the
+    request asked, ``diagnostics``.
     """
 
     __wire__: ClassVar[WireType]
@@ -548,6 +610,9 @@ class PlanResponse:
     n_objects: int = _field(metadata=wire(Int(0, MAX_OBJECT_ID)), default=0)
     message: str = _field(metadata=wire(Str()), default="")
     replica_id: str = _field(metadata=wire(Str(max_chars=MAX_ID_CHARS)), default="")
+    diagnostics: DiagnosticsInfo | None = _field(
+        metadata=wire(Nested(cls=DiagnosticsInfo, nullable=True)), default=None
+    )
 
     def __post_init__(self) -> None:
         PlanResponse.__wire__.check_all(self)
@@ -575,3 +640,51 @@ class ErrorInfo:
 
     def __post_init__(self) -> None:
         ErrorInfo.__wire__.check_all(self)
+
+
+# ----------------------------------------------------------------- streams
+MAX_SEQUENCE = (
+    2**63 - 1
+)  # sequence numbers and nanosecond stamps are signed 64-bit on the wire (ROS: int32 s + uint32 ns)
+
+
+@wire_type("")
+@dataclass(frozen=True)
+class StreamFrameInfo:
+    """What a frame put on a stream key says about itself (the sample's attachment, JSON).
+
+    ``sequence``: the sender's frame count (one more per frame); ``stamp_ns``: the capture time in
+    nanoseconds since the Unix epoch (a ROS header stamp is ``sec * 10**9 + nanosec``).
+    """
+
+    __wire__: ClassVar[WireType]
+
+    sequence: int = _field(metadata=wire(Int(0, MAX_SEQUENCE)))
+    stamp_ns: int = _field(metadata=wire(Int(0, MAX_SEQUENCE)))
+
+    def __post_init__(self) -> None:
+        StreamFrameInfo.__wire__.check_all(self)
+
+
+@wire_type("")
+@dataclass(frozen=True)
+class StreamResultInfo:
+    """What a stream's result says about the frame it answers (the sample's attachment, JSON).
+
+    ``sequence``/``stamp_ns``: that frame's; ``dropped``: the frames of the stream left unplanned since
+    the replica's previous result (superseded by a newer one while the planners were busy, or never
+    received); ``held_ms``: how long the frame waited for a planner; ``replica_id``: who planned it;
+    ``error``: None when the payload is the encoded PlanResponse, else why there is none (empty payload).
+    """
+
+    __wire__: ClassVar[WireType]
+
+    sequence: int = _field(metadata=wire(Int(0, MAX_SEQUENCE)))
+    stamp_ns: int = _field(metadata=wire(Int(0, MAX_SEQUENCE)))
+    dropped: int = _field(metadata=wire(Int(0, MAX_SEQUENCE)), default=0)
+    held_ms: float = _field(metadata=wire(Num(ge=0)), default=0.0)
+    replica_id: str = _field(metadata=wire(Str(max_chars=MAX_ID_CHARS)), default="")
+    error: ErrorInfo | None = _field(metadata=wire(Nested(cls=ErrorInfo, nullable=True)), default=None)
+
+    def __post_init__(self) -> None:
+        StreamResultInfo.__wire__.check_all(self)

@@ -14,7 +14,10 @@ from fuzzygrasp.client.errors import SchemaError
 from fuzzygrasp.client.schema import (
     CONTENT_TYPE_JSON,
     CandidateInfo,
+    DiagnosticsInfo,
+    DiagnosticsOptions,
     ErrorInfo,
+    GaussianInfo,
     GraspInfo,
     GripperSpec,
     Image,
@@ -49,6 +52,9 @@ WIRE_CLASSES = {
         CandidateInfo,
         PlanResponse,
         ErrorInfo,
+        DiagnosticsOptions,
+        GaussianInfo,
+        DiagnosticsInfo,
     )
 }
 ENVELOPE = {"PlanRequest": {"schema_version"}}  # wire-only keys (PlanResponse has schema_version as a field)
@@ -90,12 +96,12 @@ def test_openapi_schemas_list_exactly_the_dataclass_fields():
 def test_required_keys_are_the_decoders():
     req = json_schema(PlanRequest)
     assert req["required"] == ["request_id", "rgb", "depth", "intrinsics"]
-    # what the service sends: every key, always
+    # what the service sends: every key, always, but diagnostics only when the request asked for them
     resp = json_schema(PlanResponse, sent=True)
-    assert set(resp["required"]) == {f.name for f in dataclasses.fields(PlanResponse)}
+    assert set(resp["required"]) == {f.name for f in dataclasses.fields(PlanResponse)} - {"diagnostics"}
     d = json.loads(encode_response(PlanResponse("r"), False))
     for k in set(json_schema(PlanResponse)["properties"]) - set(json_schema(PlanResponse)["required"]):
-        del d[k]
+        d.pop(k, None)
     assert decode_response(json.dumps(d).encode(), CONTENT_TYPE_JSON) == PlanResponse("r")  # the rest may be omitted
     with pytest.raises(SchemaError) as e:
         decode_response(b'{"schema_version": "1", "grasps": [], "candidates": []}', CONTENT_TYPE_JSON)
