@@ -27,7 +27,10 @@ from fuzzygrasp.client.schema import (
     RAW_ENCODINGS,
     SCHEMA_VERSION,
     CandidateInfo,
+    DiagnosticsInfo,
+    DiagnosticsOptions,
     ErrorInfo,
+    GaussianInfo,
     GraspInfo,
     Image,
     PlanRequest,
@@ -58,6 +61,8 @@ __all__ = [
     "params_from_overrides",
     "request_to_planner",
     "result_to_response",
+    "diagnostics_info",
+    "labels_png",
     "error_from_exception",
     "HTTP_STATUS",
 ]
@@ -339,10 +344,57 @@ def _rect(r: Any) -> RectPx:
     )
 
 
+def labels_png(masks: tuple[np.ndarray, ...]) -> Image | None:
+    """The objects' masks as one mono8 PNG (0 = no object, i = object i; a later object wins an overlap)."""
+    if not masks:
+        return None
+    import cv2
+
+    height, width = (int(n) for n in masks[0].shape[:2])
+    lab = np.zeros((height, width), np.uint8)
+    for i, m in enumerate(masks, start=1):
+        lab[m] = min(i, 255)
+    ok, buf = cv2.imencode(".png", lab)
+    if not ok:  # pragma: no cover - OpenCV encodes any uint8 image
+        raise RuntimeError("OpenCV could not encode the labels as PNG")
+    return Image("png", width, height, buf.tobytes())
+
+
+def diagnostics_info(result: PlanResult, opts: DiagnosticsOptions) -> DiagnosticsInfo:
+    """What the planner saw, as far as ``opts`` asks: the labels image and every fit's components."""
+    gaussians: tuple[GaussianInfo, ...] = ()
+    if opts.gaussians:
+        gaussians = tuple(
+            GaussianInfo(
+                object_id=int(ob.object_id),
+                k=int(fit.k),
+                component=i,
+                weight=max(0.0, float(fit.weights[i])),
+                mean_px=(float(fit.means_px[i][0]), float(fit.means_px[i][1])),
+                covariance_px2=(
+                    float(fit.covariances_px2[i][0, 0]),
+                    float(fit.covariances_px2[i][0, 1]),
+                    float(fit.covariances_px2[i][1, 1]),
+                ),
+            )
+            for ob in result.objects
+            for fit in ob.fits
+            for i in range(int(fit.k))
+        )
+    labels = labels_png(tuple(result.object_masks)) if opts.labels else None
+    return DiagnosticsInfo(labels=labels, gaussians=gaussians, segmentation=result.segmentation_method)
+
+
 def result_to_response(
-    request_id: str, result: PlanResult, *, replica_id: str = "", extra_timings_ms: dict[str, float] | None = None
+    request_id: str,
+    result: PlanResult,
+    *,
+    replica_id: str = "",
+    extra_timings_ms: dict[str, float] | None = None,
+    diagnostics: DiagnosticsOptions | None = None,
 ) -> PlanResponse:
-    """The wire PlanResponse of a PlanResult (grasps keep the planner's ranking)."""
+    """The wire PlanResponse of a PlanResult (grasps keep the planner's ranking); ``diagnostics``:
+    the request's :class:`DiagnosticsOptions`, None = send none (the default)."""
     grasps = tuple(
         GraspInfo(
             position_m=_vec3(g.position_m),
@@ -383,6 +435,7 @@ def result_to_response(
         n_objects=int(result.n_objects),
         message=result.message,
         replica_id=replica_id,
+        diagnostics=None if diagnostics is None else diagnostics_info(result, diagnostics),
     )
 
 

@@ -136,7 +136,11 @@ def plan_bytes(
         t2 = time.perf_counter()
         timings["plan"] = (t2 - t1) * 1e3
         resp = result_to_response(
-            request_id, result, replica_id=context.get("replica_id", ""), extra_timings_ms=timings
+            request_id,
+            result,
+            replica_id=context.get("replica_id", ""),
+            extra_timings_ms=timings,
+            diagnostics=req.diagnostics,
         )
         body = encode_response(resp, binary=binary_out)
         timings["encode"] = (time.perf_counter() - t2) * 1e3

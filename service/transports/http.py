@@ -1,5 +1,5 @@
 """The HTTP side of a replica: a FastAPI app factory (``POST /v1/plan``, ``/healthz``, ``/readyz``,
-``/metrics``, ``/docs``, ``/openapi.json``).
+``/metrics``, ``/docs``, ``/openapi.json``, and the ``/viewer`` page of :mod:`.viewer`).
 
 Every route, ``POST /v1/plan`` included, goes through FastAPI's routing and its exception
 handlers: an error is always the JSON ErrorInfo ``{code, message, field}`` with the status of
@@ -40,6 +40,7 @@ from fuzzygrasp.service.runtime.pool import JobTimeout, PoolUnavailable, WorkerP
 from fuzzygrasp.service.runtime.protocol import WorkerReply
 from fuzzygrasp.service.runtime.settings import Settings
 from fuzzygrasp.service.transports.openapi import error_schema, plan_openapi
+from fuzzygrasp.service.transports.viewer import mount_viewer
 
 __all__ = ["create_app", "HttpState"]
 
@@ -383,4 +384,5 @@ def create_app(state: HttpState) -> FastAPI:
         state.metrics.sync_pool(state.pool.restarts, state.pool.timeouts)
         return Response(state.metrics.render(), media_type=CONTENT_TYPE_LATEST)
 
+    mount_viewer(app)
     return app
