@@ -232,8 +232,14 @@ def _grasps(resp: PlanResponse, max_grasps: int) -> tuple[GraspInfo, ...]:
     return resp.grasps[:max_grasps] if max_grasps > 0 else resp.grasps
 
 
-def grasp_array(resp: PlanResponse | None, header: Any, max_grasps: int = 0) -> Any:
-    """``fuzzygrasp_interfaces/msg/GraspArray`` of ``resp`` (ranked as the service ranked them); empty for None."""
+def grasp_array(
+    resp: PlanResponse | None, header: Any, max_grasps: int = 0, *, frame_sequence: int = 0, frames_dropped: int = 0
+) -> Any:
+    """``fuzzygrasp_interfaces/msg/GraspArray`` of ``resp`` (ranked as the service ranked them); empty for None.
+
+    ``frame_sequence`` and ``frames_dropped`` say which camera frame it answers and how many came
+    before it without an answer (both 0 for a service reply).
+    """
     grasps = []
     for g in _grasps(resp, max_grasps) if resp is not None else ():
         r = g.rect
@@ -261,6 +267,8 @@ def grasp_array(resp: PlanResponse | None, header: Any, max_grasps: int = 0) -> 
         header=_header(header),
         grasps=grasps,
         message="" if resp is None else resp.message,
+        frame_sequence=int(frame_sequence),
+        frames_dropped=int(frames_dropped),
     )
 
 

@@ -3,7 +3,9 @@
 :class:`GraspNode` subscribes to colour, aligned depth and camera info, pairs them by stamp, and
 plans the newest frame (a frame that arrives while one is planned replaces any frame still waiting:
 stale frames are dropped, never queued). Each planned frame is published, in the colour image's
-``frame_id`` and stamp, as a ``GraspArray``, a ``PoseArray`` (ranked) and a ``MarkerArray``.
+``frame_id`` and stamp, as a ``GraspArray``, a ``PoseArray`` (ranked) and a ``MarkerArray``; the
+``GraspArray`` names the colour image's sequence number and counts the frames paired since the
+previous one that got no grasps (replaced while waiting, refused or failed), as the SDK's streams count.
 The service answers each call that carries an rmw_zenoh attachment, echoing its sequence number
 and GID; a call without one is refused with an error reply and a log line. Bad frames and calls are
 logged (``fuzzygrasp.ros2``) and skipped; nothing a robot sends stops the node.
@@ -20,7 +22,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from fuzzygrasp.client.errors import GraspError, PlanningError, TransportError
 from fuzzygrasp.client.ros2.convert import (
@@ -58,6 +60,13 @@ REALSENSE_COLOR = "/camera/camera/color/image_raw"
 REALSENSE_DEPTH = "/camera/camera/aligned_depth_to_color/image_raw"
 REALSENSE_INFO = "/camera/camera/color/camera_info"
 SERVICE_QUEUE = 8
+
+
+class Received(NamedTuple):
+    """A message with the publication sequence number of its sample's attachment."""
+
+    msg: Any
+    sequence_number: int
 
 
 @dataclass(frozen=True)
@@ -134,7 +143,9 @@ class GraspNode:
         self._service_key = ""
         self.node: RosNode | None = None
         self._pairer = StampPairer(int(round(self.options.stamp_slop_s * 1e9)))
-        self._frames: LatestSlot[Paired] = LatestSlot()
+        self._frames: LatestSlot[tuple[int, Paired]] = LatestSlot()  # (frame number from 1, frame)
+        self._frame_count = 0
+        self._last_answered = 0  # the frame number of the last GraspArray published (plan thread only)
         self._queries: queue.Queue[Any] = queue.Queue(SERVICE_QUEUE)
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
@@ -153,7 +164,11 @@ class GraspNode:
         self._pub_grasps = node.publisher(t.grasps, GRASP_ARRAY)
         self._pub_poses = node.publisher(t.poses, POSE_ARRAY)
         self._pub_markers = node.publisher(t.markers, MARKER_ARRAY)
-        node.subscription(t.color, IMAGE, lambda m, _a: self._offer(self._pairer.add_color(stamp_ns(m.header), m)))
+        node.subscription(
+            t.color,
+            IMAGE,
+            lambda m, a: self._offer(self._pairer.add_color(stamp_ns(m.header), Received(m, a.sequence_number))),
+        )
         node.subscription(t.depth, IMAGE, lambda m, _a: self._offer(self._pairer.add_depth(stamp_ns(m.header), m)))
         node.subscription(
             t.camera_info, CAMERA_INFO, lambda m, _a: self._offer(self._pairer.add_camera_info(stamp_ns(m.header), m))
@@ -169,14 +184,16 @@ class GraspNode:
 
     def _offer(self, frame: Paired | None) -> None:
         if frame is not None:
-            self._count("frames_paired")
-            self._frames.put(frame)
+            with self._stats_lock:  # numbered and put under one lock: numbers rise in the slot
+                self.stats.frames_paired += 1
+                self._frame_count += 1
+                self._frames.put((self._frame_count, frame))
 
     def _plan_loop(self) -> None:
         while not self._stop.is_set():
-            frame = self._frames.take(0.2)
-            if frame is not None:
-                self._plan_frame(frame)
+            taken = self._frames.take(0.2)
+            if taken is not None:
+                self._plan_frame(*taken)
 
     def _request(self, inputs: FrameInputs) -> PlanRequest:
         o = self.options
@@ -188,11 +205,12 @@ class GraspNode:
             params=o.params,
         )
 
-    def _plan_frame(self, frame: Paired) -> None:
+    def _plan_frame(self, number: int, frame: Paired) -> None:
         assert self.node is not None
         throttle = self.node.throttle
+        color: Received = frame.color
         try:
-            req = self._request(FrameInputs(frame.color, frame.depth, frame.camera_info))
+            req = self._request(FrameInputs(color.msg, frame.depth, frame.camera_info))
         except Ros2InputError as e:
             self._count("frames_skipped")
             throttle.warning(f"frame:{e.field}", f"skipped a frame (stamp {frame.stamp_ns} ns): {e.field}: {e.message}")
@@ -207,8 +225,11 @@ class GraspNode:
             )
             return
         self.stats.last_plan_ms = (time.perf_counter() - t0) * 1e3
-        header, n = frame.color.header, self.options.max_grasps
-        self._pub_grasps.publish(grasp_array(resp, header, n))
+        header, n = color.msg.header, self.options.max_grasps
+        dropped, self._last_answered = number - self._last_answered - 1, number
+        self._pub_grasps.publish(
+            grasp_array(resp, header, n, frame_sequence=color.sequence_number, frames_dropped=dropped)
+        )
         self._pub_poses.publish(pose_array(resp, header, n))
         self._pub_markers.publish(marker_array(resp, header, self.options.gripper, n))
         self._count("frames_planned")

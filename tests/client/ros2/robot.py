@@ -28,8 +28,8 @@ HASHES = {
     "sensor_msgs/msg/CameraInfo": "RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275",
     "geometry_msgs/msg/PoseArray": "RIHS01_af0cc36d190e104d546d168d6b39df04fa4b4ccecf59cb4c9ed328d3d5004aa0",
     "visualization_msgs/msg/MarkerArray": "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
-    "fuzzygrasp_interfaces/msg/GraspArray": "RIHS01_d71d7db58f8acc64aa2e9258591555d0f6fd5f257e95a203c703362e7424985f",
-    "fuzzygrasp_interfaces/srv/PlanGrasps": "RIHS01_224f36e29465cc390d47404a77fb4124de5bcc37661efec29ebed3b2e8d321f6",
+    "fuzzygrasp_interfaces/msg/GraspArray": "RIHS01_9d4bdedfdc7f9649169ae1b362bb5e306fb989deb3c1aeea4f73574724ba8003",
+    "fuzzygrasp_interfaces/srv/PlanGrasps": "RIHS01_60ad39032b76ad4fe6b0d61e4200459eaa8fe96836ccaaaa11b7aec78340e09c",
 }
 ROBOT_GID = bytes(range(0xA0, 0xB0))
 

@@ -10,6 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fuzzygrasp.client.ros2 import convert as C
+from fuzzygrasp.client.ros2 import types as T
 from fuzzygrasp.client.ros2.types import new
 from fuzzygrasp.client.schema import GraspInfo, GripperSpec, Intrinsics, PlanResponse, RectPx
 
@@ -264,6 +265,10 @@ def test_grasp_array_keeps_rank_fields_and_header():
     assert ga.message == "note"
     assert len(C.grasp_array(RESP, HEADER, max_grasps=1).grasps) == 1
     assert C.grasp_array(None, HEADER).grasps == []
+    assert (ga.frame_sequence, ga.frames_dropped) == (0, 0)  # a service reply answers no camera frame
+    streamed = C.grasp_array(RESP, HEADER, frame_sequence=2**40 + 3, frames_dropped=7)
+    back = T.deserialize(T.serialize(streamed, T.GRASP_ARRAY), T.GRASP_ARRAY)
+    assert (back.frame_sequence, back.frames_dropped) == (2**40 + 3, 7)  # uint64 / uint32 on the wire
 
 
 def test_pose_array_is_ranked():

@@ -52,7 +52,7 @@ def node(router, grasp_client):
 
 
 class Camera:
-    """The robot's camera publishers (raw zenoh puts with rmw_zenoh's attachment), sequence numbers from 1."""
+    """The robot's camera publishers (raw zenoh puts with rmw_zenoh's attachment), each numbering from 1."""
 
     def __init__(self, session, msgs, scene) -> None:
         self.session, self.msgs, self.scene = session, msgs, scene
@@ -61,12 +61,15 @@ class Camera:
             "depth": session.declare_publisher(robot.key(CAMERA["depth"], "sensor_msgs/msg/Image")),
             "info": session.declare_publisher(robot.key(CAMERA["info"], "sensor_msgs/msg/CameraInfo")),
         }
-        self.seq = 0
+        self.seq = dict.fromkeys(self.pubs, 0)
+        self.color_seq: dict[int, int] = {}  # stamp -> the colour sample's sequence number
 
     def put(self, stream: str, msg, ros_type: str = "sensor_msgs/msg/Image", *, with_attachment: bool = True) -> None:
-        self.seq += 1
-        att = robot.attachment(self.seq) if with_attachment else None
+        self.seq[stream] += 1
+        att = robot.attachment(self.seq[stream]) if with_attachment else None
         self.pubs[stream].put(self.msgs.cdr(msg, ros_type), attachment=att)
+        if stream == "color":
+            self.color_seq[msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec] = self.seq[stream]
 
     def frame(self, stamp_ns: int, *, color=None, depth=None, info=None) -> None:
         s, m = self.scene, self.msgs
@@ -127,6 +130,7 @@ def test_camera_topics_give_grasps_on_all_three_topics(node, robot_session, msgs
 
     grasps, att = got["/grasps"]
     assert grasps.header.frame_id == "camera_color_optical_frame"
+    assert grasps.frame_sequence == camera.color_seq[stamp]  # which frame it answers
     assert len(grasps.grasps) >= 1 and grasps.grasps[0].viable
     best = grasps.grasps[0]
     assert 0.03 < best.width_m < 0.085 and 0.0 <= best.quality <= 1.0
@@ -179,6 +183,7 @@ def test_service_call_with_attachment_is_answered(node, robot_session, msgs, sce
     resp = msgs.ts.deserialize_cdr(sample.payload.to_bytes(), "fuzzygrasp_interfaces/msg/TestPlanGraspsResponse")
     assert resp.success and resp.error_code == "" and len(resp.grasps.grasps) >= 1
     assert resp.grasps.header.stamp.sec == 5 and resp.grasps.header.stamp.nanosec == 1
+    assert (resp.grasps.frame_sequence, resp.grasps.frames_dropped) == (0, 0)  # no camera frame
     seq, ts_ns, gid = robot.parse_attachment(sample.attachment.to_bytes())
     assert (seq, gid) == (41, robot.ROBOT_GID) and ts_ns > 0  # the reply echoes the request's
 
@@ -310,6 +315,9 @@ def test_a_frame_arriving_while_planning_replaces_the_waiting_one(router, grasp_
         assert len(newest) == 3  # the newest frame is planned...
         assert wait_for(lambda: node.frames_dropped >= 3, 5.0)  # ...the three before it were dropped
         assert wait_for(lambda: node.stats.frames_planned == 2, 5.0), node.stats
+        answer = newest["/grasps"][0]
+        assert answer.frame_sequence == camera.color_seq[stamps[-1]]
+        assert answer.frames_dropped == 3  # and it says so
     finally:
         gate.set()
         node.close()

@@ -19,10 +19,10 @@ from tests.client.ros2.robot import HASHES, REPO
 PINNED = {
     "fuzzygrasp_interfaces/msg/GraspRect": "RIHS01_5321eed4f17e9d1576055aa39224977e2131a582ade6a7beeaa69e88a6313f61",
     "fuzzygrasp_interfaces/msg/Grasp": "RIHS01_9cb199340f66d8543f51ae170f947dd7a937b062f1e3aa1807666515794854c2",
-    "fuzzygrasp_interfaces/msg/GraspArray": "RIHS01_d71d7db58f8acc64aa2e9258591555d0f6fd5f257e95a203c703362e7424985f",
-    "fuzzygrasp_interfaces/srv/PlanGrasps": "RIHS01_224f36e29465cc390d47404a77fb4124de5bcc37661efec29ebed3b2e8d321f6",
+    "fuzzygrasp_interfaces/msg/GraspArray": "RIHS01_9d4bdedfdc7f9649169ae1b362bb5e306fb989deb3c1aeea4f73574724ba8003",
+    "fuzzygrasp_interfaces/srv/PlanGrasps": "RIHS01_60ad39032b76ad4fe6b0d61e4200459eaa8fe96836ccaaaa11b7aec78340e09c",
     "fuzzygrasp_interfaces/srv/PlanGrasps_Request": "RIHS01_0234837babfbf363625919bc88d6828c36257b403398131a9bdcc8c753d83105",
-    "fuzzygrasp_interfaces/srv/PlanGrasps_Response": "RIHS01_9e9cdfd776399d6729db3fd8cce6a65b07d6c48f19ba40c40880618890bc14aa",
+    "fuzzygrasp_interfaces/srv/PlanGrasps_Response": "RIHS01_fb8735e0a6a06210d36e60b006e94235343018711cd1970c617038f08d18c8fd",
 }
 
 
