@@ -8,6 +8,7 @@ frame through the planning service (the SDK), and publishes ``/grasps``
 (``fuzzygrasp_interfaces/srv/PlanGrasps``). The interface package a robot builds with colcon ships
 under ``interfaces/fuzzygrasp_interfaces``. Modules: :mod:`.types` (CDR, type hashes), :mod:`.wire`
 (rmw_zenoh's keys, attachments, tokens), :mod:`.rmw` (a node over zenoh), :mod:`.convert` (messages
-<-> SDK types), :mod:`.pairing`, :mod:`.node`, :mod:`.cli`. Needs ``rosbags``, ``xxhash`` and
-``eclipse-zenoh``; importing this package imports none of them.
+<-> SDK types), :mod:`.pairing`, :mod:`.node`, :mod:`.cli`, :mod:`.preview` (the markers drawn
+without RViz). Needs ``rosbags``, ``xxhash`` and ``eclipse-zenoh``; importing this package imports
+none of them.
 """
