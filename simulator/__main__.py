@@ -4,6 +4,7 @@
                      --service ADDR --calib-error 0.005,2.0 --json OUT.json --report DIR
                      [--planner fuzzy|standard|k1|random[,more...]] [--no-noise] [--hold-s 3]
     grasp-sim demo [--trials 2] [--report DIR]
+    grasp-sim clutter --scene packed|pile --rounds 20 [--no-background] ...  (simulator/clutter_report.py)
 
 ``--service`` default: ``zenoh://tcp/127.0.0.1:7447`` for zenoh, ``http://127.0.0.1:8000`` for
 http. ``--planner`` takes a comma list; the first is the main result, the others are baselines run
@@ -71,6 +72,9 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--report", type=Path, default=Path("demo-report"))
     d.add_argument("--json", type=Path, default=None)
+    from fuzzygrasp.simulator.clutter_report import add_parser as add_clutter
+
+    add_clutter(sub, _calib, _planners)
     return p
 
 
@@ -163,6 +167,11 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.cmd == "trials":
         run_trials(args)
+        return 0
+    if args.cmd == "clutter":
+        from fuzzygrasp.simulator.clutter_report import run_cli
+
+        run_cli(args)
         return 0
     return demo(args)
 
