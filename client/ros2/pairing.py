@@ -2,9 +2,12 @@
 
 :class:`StampPairer` keeps the newest ``keep`` colour and depth messages; a colour and a depth whose
 stamps differ by at most ``slop_ns`` (0: equal, as the RealSense driver stamps an aligned pair) make a
-frame once a camera info is known: the one with the colour's stamp when there is one, else the newest
-(intrinsics rarely change). Emitting the newest complete pair discards every older colour and depth,
-so a late message never makes a stale frame. :class:`LatestSlot` hands frames to the planner: a new
+frame with a camera info: once one camera info has carried a colour image's stamp (the camera stamps
+them together, as the RealSense driver does), each pair waits for the info of its own stamp (zenoh
+may deliver the three topics in any order, and a frame never gets another frame's intrinsics);
+until then, the newest info serves (a camera that publishes its info on its own clock). Emitting
+the newest complete pair discards every older colour and depth, so a late message never makes a
+stale frame. :class:`LatestSlot` hands frames to the planner: a new
 frame replaces one not yet taken (counted in ``dropped``), so planning always starts on the newest.
 """
 
@@ -40,6 +43,7 @@ class StampPairer:
         self._color: OrderedDict[int, Any] = OrderedDict()
         self._depth: OrderedDict[int, Any] = OrderedDict()
         self._info: OrderedDict[int, Any] = OrderedDict()
+        self._info_stamped = False  # a camera info has carried a colour image's stamp
         self._lock = threading.Lock()
 
     def _store(self, buf: OrderedDict[int, Any], stamp_ns: int, msg: Any) -> None:
@@ -71,7 +75,11 @@ class StampPairer:
             if d is None or abs(d - c) > self.slop_ns:
                 continue
             info = self._info.get(c)
-            if info is None:
+            if info is not None:
+                self._info_stamped = True
+            elif self._info_stamped:
+                continue  # its own info is on the way
+            else:
                 info = self._info[next(reversed(self._info))]
             out = Paired(c, self._color[c], self._depth[d], info)
             newest = max(c, d)

@@ -32,14 +32,48 @@ def test_different_stamps_do_not_pair_unless_within_slop():
     assert f is not None and (f.color, f.depth) == ("c", "d")
 
 
-def test_camera_info_of_the_same_stamp_wins_else_the_newest():
+def test_a_camera_that_stamps_its_info_gets_each_frame_its_own_info():
     p = StampPairer()
     p.add_camera_info(5, "i5")
     p.add_camera_info(9, "i9")
     p.add_color(5, "c5")
     assert p.add_depth(5, "d5").camera_info == "i5"
     p.add_color(7, "c7")
+    assert p.add_depth(7, "d7") is None  # waits for its own info (topics arrive in any order)...
+    f = p.add_camera_info(7, "i7")
+    assert f is not None and (f.stamp_ns, f.camera_info) == (7, "i7")  # ...and gets it
+
+
+def test_a_camera_whose_info_has_its_own_clock_gets_the_newest_info():
+    p = StampPairer()
+    p.add_camera_info(3, "i3")
+    p.add_camera_info(9, "i9")
+    p.add_color(5, "c5")
+    assert p.add_depth(5, "d5").camera_info == "i9"
+    p.add_color(7, "c7")
     assert p.add_depth(7, "d7").camera_info == "i9"
+
+
+@given(st.permutations(["color", "depth", "info"] * 3))
+def test_any_arrival_order_pairs_each_frame_with_its_own_info(order):
+    """Three frames (stamps 1, 2, 3) whose messages arrive in any order, after one stamped frame."""
+    p = StampPairer()
+    p.add_camera_info(0, "i0")
+    p.add_color(0, "c0")
+    assert p.add_depth(0, "d0").camera_info == "i0"
+    counts = {"color": 0, "depth": 0, "info": 0}
+    frames = []
+    for kind in order:
+        counts[kind] += 1
+        n = counts[kind]
+        add = {"color": p.add_color, "depth": p.add_depth, "info": p.add_camera_info}[kind]
+        f = add(n, f"{kind[0]}{n}")
+        if f is not None:
+            frames.append(f)
+    assert frames, order
+    for f in frames:
+        assert (f.color, f.depth, f.camera_info) == (f"c{f.stamp_ns}", f"d{f.stamp_ns}", f"i{f.stamp_ns}")
+    assert [f.stamp_ns for f in frames] == sorted({f.stamp_ns for f in frames})  # never an older one after
 
 
 def test_a_late_message_never_makes_a_stale_frame():
