@@ -41,7 +41,15 @@ from fuzzygrasp.simulator.trial import (
     PlanRequest,
     perturb_calibration,
 )
-from fuzzygrasp.simulator.world import LEFT_HOME, PLACEMENT_REGION, TABLE_EXTENT, TABLE_TOP_Z, World, build_spec
+from fuzzygrasp.simulator.world import (
+    LEFT_HOME,
+    PLACEMENT_REGION,
+    TABLE_EXTENT,
+    TABLE_TOP_Z,
+    World,
+    build_spec,
+    compile_world,
+)
 
 SCENES = ("packed", "pile")
 #: Where packed objects go (x_min, x_max, y_min, y_max), base frame: the trials' placement region.
@@ -224,8 +232,6 @@ class ClutterScene:
             bodies.append(att.name)
         if scene == "pile":
             self._add_box(spec)
-        from fuzzygrasp.simulator.world import compile_world
-
         self.world: World = compile_world(spec)
         self.bodies: tuple[str, ...] = tuple(bodies)
         self.names = {b: obj.name for b, obj in zip(bodies, objects)}

@@ -214,6 +214,7 @@ def add_parser(
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--transport", choices=tuple(DEFAULT_SERVICE), default="zenoh")
     c.add_argument("--service", default=None, help="service address (zenoh://tcp/HOST:PORT or http://HOST:PORT)")
+    c.add_argument("--start-service", action="store_true", help="start a service on loopback for the run, then stop it")
     c.add_argument("--calib-error", type=calib, default=(0.005, 2.0), help="hand-eye calibration error 'm,deg'")
     c.add_argument("--no-background", action="store_true", help="send only the frame, no empty-table background")
     c.add_argument("--planner", type=planners, default=("fuzzy",))
@@ -236,14 +237,31 @@ def _objects(spec: str) -> list[ObjectFile]:
     return usable
 
 
-def run_cli(args: argparse.Namespace, service: str | None = None) -> dict[str, dict]:
-    """Run ``grasp-sim clutter`` with parsed ``args``; returns the per-planner summaries."""
+def run_cli(args: argparse.Namespace) -> dict[str, dict]:
+    """Run ``grasp-sim clutter`` with parsed ``args``; returns the per-planner summaries. With
+    ``--start-service`` a service is started on free loopback ports for the run and stopped after."""
+    if not args.start_service:
+        return _run(args, args.service or DEFAULT_SERVICE[args.transport])
+    if args.service:
+        raise SystemExit("--start-service: starts its own service; leave --service out")
+    from fuzzygrasp.client.testing import ServiceProcess, ServiceStartError
+
+    try:
+        svc = ServiceProcess(workers=1).start()
+    except ServiceStartError as exc:
+        raise SystemExit(f"--start-service: {exc}") from None
+    try:
+        return _run(args, svc.zenoh_url if args.transport == "zenoh" else svc.http_url)
+    finally:
+        svc.stop()
+
+
+def _run(args: argparse.Namespace, addr: str) -> dict[str, dict]:
     import cv2
     from tqdm import tqdm
 
     from fuzzygrasp.simulator.trial import CLIENT_SIDE_PLANNERS
 
-    addr = service or args.service or DEFAULT_SERVICE[args.transport]
     if not addr.startswith(args.transport):
         raise SystemExit(
             f"--service: a {args.transport} address looks like {DEFAULT_SERVICE[args.transport]}, got {addr!r}"

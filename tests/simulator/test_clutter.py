@@ -185,18 +185,18 @@ def service():
     assert svc.stop() == 0
 
 
-def _run(tmp_path, url, *extra):
+def _run(tmp_path, *extra):
     from fuzzygrasp.simulator.__main__ import main
 
     out, rep = tmp_path / "out.json", tmp_path / "report"
     argv = ["clutter", "--objects", "builtin", "--per-round", "3", "--rounds", "1", "--seed", "4"]
-    argv += ["--service", url, "--json", str(out), "--report", str(rep), "--quiet", *extra]
+    argv += ["--json", str(out), "--report", str(rep), "--quiet", *extra]
     assert main(argv) == 0
     return json.loads(out.read_text()), rep
 
 
 def test_a_packed_round_over_zenoh_writes_the_summary_and_the_report(service, tmp_path):
-    data, rep = _run(tmp_path, service.zenoh_url, "--scene", "packed", "--planner", "fuzzy,random")
+    data, rep = _run(tmp_path, "--service", service.zenoh_url, "--scene", "packed", "--planner", "fuzzy,random")
     assert set(data) == {"fuzzy", "random"}
     for s in data.values():
         assert {"scene", "rounds", "per_round", "attempts", "successes", "gsr", "placed", "cleared", "dr"} <= set(s)
@@ -219,10 +219,11 @@ def test_a_packed_round_over_zenoh_writes_the_summary_and_the_report(service, tm
     assert "| packed | fuzzy | yes | 1 |" in (rep / "report.md").read_text()
 
 
-def test_a_pile_round_over_http_without_the_background(service, tmp_path):
-    data, rep = _run(tmp_path, service.http_url, "--scene", "pile", "--transport", "http", "--no-background")
+def test_a_pile_round_over_http_without_the_background_on_its_own_service(tmp_path):
+    data, rep = _run(tmp_path, "--start-service", "--scene", "pile", "--transport", "http", "--no-background")
     s = data["fuzzy"]
     assert s["scene"] == "pile" and s["config"]["background"] is False and s["config"]["transport"] == "http"
+    assert s["config"]["service"].startswith("http://127.0.0.1:")
     assert s["successes"] + sum(s["failures"].values()) == s["attempts"]
     steps = s["round_log"][0]["steps"]
     assert steps and all(st["reason"] != "service_error" for st in steps), steps
