@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fuzzygrasp.simulator.objects import ObjectFile
-from fuzzygrasp.simulator.trial import TrialConfig, TrialRecord, TrialRunner
+from fuzzygrasp.simulator.trial import CLIENT_SIDE_PLANNERS, EXECUTION, TrialConfig, TrialRecord, TrialRunner
 from fuzzygrasp.simulator.world import make_world
 
 if TYPE_CHECKING:
@@ -232,8 +232,12 @@ def markdown_report(summaries: dict[str, dict], config: dict) -> str:
         "Times are the service's timings_ms (plan = the whole planner incl. segmentation; fit = the "
         "mixture fits of every K tried), p50 over trials. Standard-EM figures come from re-sending each "
         "captured frame with params em_variant=standard. K = 1 is closed form (no EM iterations).",
+        "Execution: every grasp is the planner's 7-D pose executed verbatim (config.execution = "
+        "service_pose): T_base_camera_est x the returned pose x the gripper's TCP offset, opening = width_m "
+        "+ the gripper's margin; trial_log holds the poses returned, commanded and reached.",
         "Random baseline: a random rectangle on the object's pixels (depth background subtraction), "
-        "uniform angle, 2-7 cm opening, computed in the simulator.",
+        "uniform angle, 2-7 cm opening, posed in the simulator (approach along the local table normal, "
+        "finger tips down to the table).",
         "",
         "Overlays: `overlays/` (green = opening edges, red = plates). Chart: `success.png`.",
         "",
@@ -265,7 +269,34 @@ def write_report(
 def config_dict(cfg: ExperimentConfig) -> dict:
     d = asdict(cfg)
     d["planners"] = list(cfg.planners)
+    d["execution"] = EXECUTION
     return d
+
+
+def trial_entry(planner: str, index: int, r: TrialRecord) -> dict:
+    """One trial of OUT.json's ``trial_log``: the outcome and, when a grasp ran, the grasp as returned
+    (camera frame), the TCP pose commanded and reached (base frame)."""
+    e = {
+        "planner": planner,
+        "object": r.object_name,
+        "index": index,
+        "success": r.success,
+        "reason": r.reason,
+        "message": r.message,
+        "pose_xy_yaw": [round(v, 4) for v in r.pose_xy_yaw],
+        "plan_ms": r.plan_ms,
+        "roundtrip_ms": r.roundtrip_ms,
+        "k": r.k,
+        "grasps_tried": r.grasps_tried,
+        "wall_s": round(r.wall_s, 3),
+        "mujoco_warnings": r.warnings,
+    }
+    if r.execution is not None:
+        e.update(r.execution.to_json())
+        e["calib_shift_m"] = None if r.calib_shift_m is None else round(r.calib_shift_m, 5)
+    if r.T_base_camera_est is not None:
+        e["T_base_camera_est"] = [[float(v) for v in row] for row in r.T_base_camera_est]
+    return e
 
 
 def run_experiment(
@@ -284,7 +315,7 @@ def run_experiment(
     client: GraspClient | None = None
     t0 = time.perf_counter()
     try:
-        if any(p != "random" for p in cfg.planners) and client_factory is not None:
+        if any(p not in CLIENT_SIDE_PLANNERS for p in cfg.planners) and client_factory is not None:
             client = client_factory()
         for planner in cfg.planners:
             tcfg = TrialConfig(**{**asdict(cfg.trial), "planner": planner})
@@ -310,24 +341,7 @@ def run_experiment(
         "wall_s": round(time.perf_counter() - t0, 2),
     }
     out["trial_log"] = [
-        {
-            "planner": p,
-            "object": r.object_name,
-            "index": i,
-            "success": r.success,
-            "reason": r.reason,
-            "message": r.message,
-            "pose_xy_yaw": [round(v, 4) for v in r.pose_xy_yaw],
-            "plan_ms": r.plan_ms,
-            "roundtrip_ms": r.roundtrip_ms,
-            "k": r.k,
-            "grasps_tried": r.grasps_tried,
-            "wall_s": round(r.wall_s, 3),
-            "mujoco_warnings": r.warnings,
-        }
-        for p, per in records.items()
-        for recs in per.values()
-        for i, r in enumerate(recs)
+        trial_entry(p, i, r) for p, per in records.items() for recs in per.values() for i, r in enumerate(recs)
     ]
     if len(cfg.planners) > 1:
         out["baselines"] = {

@@ -2,12 +2,14 @@
 
 Frame: the camera optical frame (x right, y down, z forward), metres; quaternions
 (x, y, z, w). Gripper axes (columns of its rotation): x = opening direction (plate
-to plate), y = along the plates, z = approach, pointing into the object. Where the
-paper is silent: the approach is minus the normal of the object's top under the
-rectangle (else the support's normal, else the optical axis); the position is on
-the centre pixel's ray at mid-height between the top and the support, no deeper
-than ``gripper.finger_depth_m`` below the top; the opening is the rectangle's
-width, capped at the gripper's maximum. See docs/decisions.md, "Grasp pose".
+to plate), y = along the plates, z = approach, pointing into the object; the origin
+is midway between the finger tips. Where the paper is silent: with a support plane
+the gripper comes down along the support's normal (as S(R) and the reachable top
+assume), else along minus the top surface's normal (else the optical axis); the
+tips go down to the support, at most ``gripper.finger_depth_m`` below the object's
+top, under the point where the centre pixel's ray meets the top, re-centred across
+the closing line on the object's 3-D extent; the opening is the rectangle's width on
+the top, capped at the gripper's maximum. See docs/decisions.md, "Grasp pose".
 """
 
 from __future__ import annotations
@@ -32,6 +34,11 @@ __all__ = [
 ]
 
 SURFACE_TOLERANCE_M = 0.01
+#: The object's top under a rectangle: this percentile of its heights above the support there.
+_TOP_PERCENTILE = 90.0
+#: The grid of object pixels whose 3-D extent across the closing line centres the grasp.
+_EXTENT_NS, _EXTENT_NT = 31, 7
+_MIN_EXTENT_POINTS = 10
 
 
 def back_project(u, v, d, intr: CameraIntrinsics) -> np.ndarray:
@@ -140,6 +147,40 @@ def quaternion_to_rotation(q) -> np.ndarray:
     )
 
 
+def _ray(u: float, v: float, intr: CameraIntrinsics) -> np.ndarray:
+    return np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
+
+
+def _on_plane(u: float, v: float, intr: CameraIntrinsics, n: np.ndarray, h: float) -> np.ndarray | None:
+    """Where pixel (u, v)'s ray meets the plane ``n . X = h`` (None when it does not, in front of the camera)."""
+    r = _ray(u, v, intr)
+    den = float(n @ r)
+    if abs(den) < 1e-9 or h / den <= 0:
+        return None
+    return r * (h / den)
+
+
+def _object_points(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics) -> np.ndarray:
+    """3-D points (N x 3) of the object's valid pixels on a grid over the rectangle widened 1.5x along
+    the opening: the band the plates close over."""
+    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
+    hw, hh = 0.75 * rect.width_px, 0.5 * rect.height_px
+    fi = view.grid_index(rect.center_px, c, s, (-hw, hw), (-hh, hh), _EXTENT_NS, _EXTENT_NT)
+    fi = np.unique(fi)
+    d = view.depth_flat[fi]
+    sel = view.mask_flat[fi] & (d > 0)
+    iv, iu = np.divmod(fi[sel], view.w)
+    return back_project(iu, iv, d[sel], intr).reshape(-1, 3)
+
+
+def _recentre(top: np.ndarray, x: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """``top`` moved along ``x`` to the middle of the points' extent along x (2nd-98th percentile)."""
+    if len(pts) < _MIN_EXTENT_POINTS:
+        return top
+    lo, hi = np.percentile((pts - top) @ x, (2.0, 98.0))
+    return top + x * (0.5 * (float(lo) + float(hi)))
+
+
 def grasp_pose(
     rect: GraspRectangle,
     ref_depth_m: float,
@@ -168,7 +209,7 @@ def grasp_pose(
     Returns
     -------
     position_m : tuple of 3 floats
-        The point between the plates' centres.
+        The point midway between the finger tips.
     quaternion_xyzw : tuple of 4 floats
         The gripper's orientation, ``w >= 0``.
     width_m : float
@@ -176,36 +217,54 @@ def grasp_pose(
     rotation : ndarray of shape (3, 3)
         The same orientation as a matrix (columns: gripper x, y, z).
     """
-    n = surface_normal(rect, view, intr, ref_depth_m)
-    if n is None and support_plane is not None:
-        n = np.asarray(support_plane[:3], float)
-        n = n / np.linalg.norm(n)
-        if n[2] > 0:
-            n = -n
-    if n is None:
-        n = np.array([0.0, 0.0, -1.0])
-    zx, zy, zz = (-float(c) for c in n)
+    up = None
+    if support_plane is not None:
+        up = np.asarray(support_plane[:3], float)
+        nrm = float(np.linalg.norm(up))
+        up, d_sup = up / nrm, float(support_plane[3]) / nrm
+        if up[2] > 0:  # toward the camera: heights above the support are up . X + d_sup
+            up, d_sup = -up, -d_sup
     u, v = rect.center_px
+    pts = _object_points(rect, view, intr)
+    if up is not None:
+        z = -up
+        hs = pts @ up + d_sup
+        h_top = (
+            float(np.percentile(hs, _TOP_PERCENTILE)) if len(hs) else ref_depth_m * float(_ray(u, v, intr) @ up) + d_sup
+        )
+        top = _on_plane(u, v, intr, up, h_top - d_sup)
+        if top is None:
+            top = _ray(u, v, intr) * ref_depth_m
+        depth_below_top = min(max(h_top, 0.0), gripper.finger_depth_m)
+    else:
+        n = surface_normal(rect, view, intr, ref_depth_m)
+        z = -n if n is not None else np.array([0.0, 0.0, 1.0])
+        top = _ray(u, v, intr) * ref_depth_m
+        z_sup = support_depth(rect, view, intr)
+        # the support under the centre ray, measured along the approach; none found: the fingers' reach
+        h = (z_sup - ref_depth_m) * float(_ray(u, v, intr) @ z) if z_sup is not None else math.inf
+        depth_below_top = min(max(h, 0.0), gripper.finger_depth_m)
+    # the opening: the rectangle's short sides where their rays meet the plane of the top (normal z)
     o = rect.opening_dir
-    # 3-D direction of the opening at the object's depth (Eq. 1, difference of two points), made perpendicular to z
-    ax, ay = float(o[0]) / intr.fx, float(o[1]) / intr.fy
-    dot = ax * zx + ay * zy
-    xx, xy, xz = ax - dot * zx, ay - dot * zy, -dot * zz
-    nx = math.sqrt(xx * xx + xy * xy + xz * xz)
+    half = 0.5 * rect.width_px
+    k = float(z @ top)
+    p0 = _on_plane(u - half * float(o[0]), v - half * float(o[1]), intr, z, k)
+    p1 = _on_plane(u + half * float(o[0]), v + half * float(o[1]), intr, z, k)
+    if p0 is not None and p1 is not None and float(np.linalg.norm(p1 - p0)) > 1e-9:
+        x = p1 - p0
+        width_m = float(np.linalg.norm(x))
+    else:  # a short side's ray misses the plane: Eq. 1 at the object's depth
+        x = np.array([float(o[0]) / intr.fx, float(o[1]) / intr.fy, 0.0])
+        width_m = metric_width(rect, ref_depth_m, intr)
+    x = x - float(x @ z) * z
+    nx = float(np.linalg.norm(x))
     if nx < 1e-12:  # opening direction along the approach: pick any perpendicular
-        xx, xy, xz = zz, 0.0, -zx  # a vector perpendicular to z
-        nx = math.sqrt(xx * xx + xy * xy + xz * xz)
-    xx, xy, xz = xx / nx, xy / nx, xz / nx
-    # y = z x x
-    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
-    R = np.array([[xx, yx, zx], [xy, yy, zy], [xz, yz, zz]])
-    z_top = ref_depth_m
-    z_sup = support_depth(rect, view, intr, support_plane)
-    z_grasp = z_top + 0.5 * (z_sup - z_top) if (z_sup is not None and z_sup - z_top >= 0.002) else z_top
-    # the fingers' reach: moving along the centre ray from z_top to z, the approach-axis depth grows by
-    # (z - z_top) * (ray . approach), ray = ((u - cx)/fx, (v - cy)/fy, 1)
-    ra = ((u - intr.cx) / intr.fx) * zx + ((v - intr.cy) / intr.fy) * zy + zz
-    z_grasp = min(z_grasp, z_top + gripper.finger_depth_m / (ra if ra > 0.05 else 1.0))
-    pos = (z_grasp * (u - intr.cx) / intr.fx, z_grasp * (v - intr.cy) / intr.fy, z_grasp)
-    width_m = min(metric_width(rect, ref_depth_m, intr), gripper.max_opening_m)
+        x = np.array([z[2], 0.0, -z[0]]) if abs(z[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        x = x - float(x @ z) * z
+        nx = float(np.linalg.norm(x))
+    x = x / nx
+    R = np.column_stack([x, np.cross(z, x), z])
+    top = _recentre(top, x, pts)
+    pos = top + depth_below_top * z
+    width_m = min(width_m, gripper.max_opening_m)
     return (float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), float(width_m), R

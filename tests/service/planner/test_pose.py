@@ -45,19 +45,21 @@ def _bar_grasp(yaw=0.3):
     return sc, view, rect, d, ps.grasp_pose(rect, d, view, INTR, GripperSpec())
 
 
-def test_pose_axes_and_mid_height():
+def test_pose_axes_and_tips_down_to_the_support():
     sc, view, rect, d, (pos, quat, width, R) = _bar_grasp()
-    np.testing.assert_allclose(ps.project(np.asarray(pos), INTR), rect.center_px, atol=1e-9)
     np.testing.assert_allclose(R, ps.quaternion_to_rotation(quat), atol=1e-9)
     x, y, z = R[:, 0], R[:, 1], R[:, 2]
     assert z == pytest.approx([0, 0, 1], abs=1e-6)  # top-down: approach along the optical axis, into the table
     # gripper x (opening) projects onto the rectangle's opening direction
     assert abs(float(x[:2] @ rect.opening_dir)) == pytest.approx(1.0, abs=1e-6)
     np.testing.assert_allclose(np.cross(x, y), z, atol=1e-9)
-    # the bar's top is at 0.85 - 0.025 m; mid-height is 0.0125 m lower
+    # the bar is 2.5 cm tall (top at 0.825 m, table at 0.85 m), less than the fingers' reach:
+    # the finger tips go down to the table, under the centre (the bar is symmetric about it)
     assert d == pytest.approx(0.825, abs=1e-6)
-    assert pos[2] == pytest.approx(0.8375, abs=1e-3)
-    assert width == pytest.approx(rc.metric_width(rect, d, INTR))
+    assert pos[2] == pytest.approx(0.85, abs=1e-3)
+    np.testing.assert_allclose(ps.project(np.asarray(pos), INTR), rect.center_px, atol=0.5)
+    # the opening is the rectangle's width on the top (top-down: Eq. 1 at the top's depth)
+    assert width == pytest.approx(rc.metric_width(rect, d, INTR), rel=1e-6)
 
 
 def test_width_is_capped_and_support_plane_is_used():
@@ -65,8 +67,9 @@ def test_width_is_capped_and_support_plane_is_used():
     wide = GraspRectangle(rect.center_px, rect.angle_rad, 200.0, 40.0)
     _, _, width, _ = ps.grasp_pose(wide, d, view, INTR, GripperSpec(max_opening_m=0.05))
     assert width == 0.05
-    pos, _, _, _ = ps.grasp_pose(rect, d, view, INTR, GripperSpec(), support_plane=sc.table_plane)
-    assert pos[2] == pytest.approx(0.8375, abs=1e-6)
+    pos, _, _, R = ps.grasp_pose(rect, d, view, INTR, GripperSpec(), support_plane=sc.table_plane)
+    assert pos[2] == pytest.approx(0.85, abs=1e-3)
+    assert R[:, 2] == pytest.approx([0, 0, 1], abs=1e-6)
 
 
 def test_tilted_surface_normal():
@@ -84,7 +87,7 @@ def test_tilted_surface_normal():
 
 
 def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
-    """A tall object: mid-height would be out of the fingers' reach, so the grasp is finger_depth_m below the top."""
+    """A tall object: the support is out of the fingers' reach, so the tips go finger_depth_m below the top."""
     m = np.zeros((480, 640), bool)
     m[220:260, 300:340] = True
     depth = np.full(m.shape, 1.0, np.float32)  # the table, 1 m away
@@ -95,10 +98,13 @@ def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
     for fd in (0.03, 0.06):
         pos, _, _, R = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=fd), support_plane=plane)
         assert pos[2] == pytest.approx(0.75 + fd, abs=1e-9)
-        np.testing.assert_allclose(ps.project(np.asarray(pos), INTR), rect.center_px, atol=1e-9)
-    # fingers longer than half the height: mid-height again
-    pos, _, _, _ = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=0.2), support_plane=plane)
-    assert pos[2] == pytest.approx(0.875, abs=1e-9)
+        # centred across the closing line (x) on the object's extent, pixels 300..339 (centre 319.5)
+        # straight below (along the approach) the top point on the centre row
+        uv = ps.project(np.asarray(pos) - fd * R[:, 2], INTR)
+        assert abs(uv[0] - 319.5) < 0.6 and uv[1] == pytest.approx(240.0, abs=1e-9)
+    # fingers longer than the object is tall: down to the support
+    pos, _, _, _ = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=0.3), support_plane=plane)
+    assert pos[2] == pytest.approx(1.0, abs=1e-9)
     # off the optical axis the reach is measured along the approach (top-down, z), not along the ray
     off = GraspRectangle((500.0, 240.0), 0.0, 50.0, 25.0)
     m2 = np.zeros_like(m)

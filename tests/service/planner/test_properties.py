@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fuzzygrasp.service.planner import PlannerParams, RGBDFrame, plan
+from fuzzygrasp.service.planner import GripperSpec, PlannerParams, RGBDFrame, plan
 from fuzzygrasp.service.planner import pose as ps
 from fuzzygrasp.service.planner import quality as q
 from tests.service.planner._scenes import scene
@@ -55,18 +55,31 @@ def test_translating_the_image_moves_the_grasp_exactly(du, dv):
 
 @FEW
 @given(st.sampled_from(["bar", "T", "ring"]), st.floats(-math.pi, math.pi), st.integers(0, 3))
-def test_the_7d_pose_back_projects_onto_the_rectangle_centre(kind, yaw, seed):
+def test_the_7d_pose_lies_under_the_rectangle_along_the_approach(kind, yaw, seed):
     sc = scene(kind, (300.0, 260.0), round(yaw, 3), seed)
     r = plan(sc.frame, sc.intrinsics, params=PlannerParams(seed=seed), mask=sc.mask)
     assert r.grasps
     for g in r.grasps:
-        np.testing.assert_allclose(
-            ps.project(np.asarray(g.position_m), sc.intrinsics), g.candidate.rect.center_px, atol=1e-6
-        )
+        rect = g.candidate.rect
         R = ps.quaternion_to_rotation(g.quaternion_xyzw)
+        pos, z = np.asarray(g.position_m), R[:, 2]
+        # back along the approach, within the fingers' reach, the grasp meets the plane through the
+        # camera and the rectangle's closing line, inside the rectangle's width
+        c = np.asarray(rect.center_px)
+        ends = [ps.back_project(*(c + s * np.asarray(rect.opening_dir)), 1.0, sc.intrinsics) for s in (-1.0, 1.0)]
+        n = np.cross(ends[0], ends[1])
+        n /= np.linalg.norm(n)
+        if abs(float(z @ n)) < 1e-6:  # the approach lies in that plane: so must the grasp
+            assert abs(float(pos @ n)) < 1e-6
+            t = 0.0
+        else:
+            t = float(pos @ n) / float(z @ n)
+        assert -1e-6 <= t <= GripperSpec().finger_depth_m + 1e-6
+        uv = ps.project(pos - t * z, sc.intrinsics)
+        assert abs(float((uv - c) @ rect.opening_dir)) <= rect.width_px / 2
         # gripper x projects along the rectangle's opening; z approaches away from the camera
         x2 = R[:2, 0] / np.linalg.norm(R[:2, 0])
-        assert abs(float(x2 @ g.candidate.rect.opening_dir)) > 0.99
+        assert abs(float(x2 @ rect.opening_dir)) > 0.99
         assert R[2, 2] > 0.9
         assert 0 < g.width_m <= 0.085
 
