@@ -1,6 +1,7 @@
 """Object files: any directory of MJCF files, one object each.
 
-Format (the built-in objects in ``simulator/assets/objects/`` use it too):
+Format (the built-in objects in ``simulator/assets/objects/`` and the library in its
+``library/`` folder use it too):
 
 * a ``<mujoco>`` document whose ``<worldbody>`` holds **exactly one body** — the object — with its
   geoms and, optionally, meshes (in ``<asset>``, paths relative to the file) and an ``<inertial>``;
@@ -8,10 +9,14 @@ Format (the built-in objects in ``simulator/assets/objects/`` use it too):
 * no other bodies, nested or not, and no geoms directly in the worldbody;
 * the body's frame is the object's frame; it is placed at a random (x, y, yaw) on the table and
   lifted so that its lowest geom point sits 1 mm above the table top (computed from the compiled
-  geoms' bounding boxes), so geoms may sit anywhere in the body frame.
+  geoms: exact for primitives and meshes' hulls), so geoms may sit anywhere in the body frame;
+* optionally, a mark for an object the gripper cannot pick (too wide, too thin, too heavy):
+  ``<custom><text name="fuzzygrasp:graspable" data="no: REASON"/></custom>``; ``data="yes"`` or no
+  mark means graspable. ``grasp-sim trials`` skips marked objects and says so.
 
 The object name is the file name without ``.xml``. A bad file raises :class:`ObjectFileError`
-naming the file and the fix.
+naming the file and the fix. ``builtin`` is the paper's nine objects, ``paper`` the seven of its
+tables, ``library`` the generated library (:mod:`fuzzygrasp.simulator.library`).
 """
 
 from __future__ import annotations
@@ -23,6 +28,11 @@ import mujoco
 import numpy as np
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "assets" / "objects"
+LIBRARY_DIR = BUILTIN_DIR / "library"
+#: Names accepted by :func:`discover` besides a directory.
+OBJECT_SETS = ("builtin", "paper", "library")
+#: The custom text that marks an object not graspable (see the module docstring).
+GRASPABLE_TEXT = "fuzzygrasp:graspable"
 #: The paper's objects (Table 1/2); the built-in set adds the umbrella and stapler of its figures.
 PAPER_OBJECTS = ("screwdriver", "glue_stick", "mouse", "hammer", "pliers", "scissors", "tape")
 OBJECT_PREFIX = "obj_"
@@ -39,8 +49,15 @@ class ObjectFileError(ValueError):
 
 @dataclass(frozen=True)
 class ObjectFile:
+    """One object file; ``not_graspable`` is the reason of its mark ("" when graspable)."""
+
     name: str
     path: Path
+    not_graspable: str = ""
+
+    @property
+    def graspable(self) -> bool:
+        return not self.not_graspable
 
 
 def _all_bodies(body: mujoco.MjsBody) -> list[mujoco.MjsBody]:
@@ -86,24 +103,46 @@ def load_object_spec(path: Path | str) -> mujoco.MjSpec:
     return spec
 
 
+def not_graspable_reason(spec: mujoco.MjSpec, path: Path | str) -> str:
+    """The reason of the file's ``fuzzygrasp:graspable`` mark; "" when it has none or says yes."""
+    for text in spec.texts:
+        if text.name != GRASPABLE_TEXT:
+            continue
+        data = text.data.strip()
+        if data == "yes":
+            return ""
+        if data.startswith("no:") and data[3:].strip():
+            return data[3:].strip()
+        raise ObjectFileError(
+            path, f'custom text {GRASPABLE_TEXT}: data must be "yes" or "no: REASON", got {text.data!r}'
+        )
+    return ""
+
+
+def split_graspable(objects: list[ObjectFile]) -> tuple[list[ObjectFile], list[ObjectFile]]:
+    """(graspable, marked not graspable), each in the given order."""
+    return [o for o in objects if o.graspable], [o for o in objects if not o.graspable]
+
+
 def discover(objects: str | Path) -> list[ObjectFile]:
-    """``"builtin"`` (or ``"paper"`` for the seven objects of the paper's tables) or a directory."""
+    """An object set of :data:`OBJECT_SETS` or a directory; every file is validated up front."""
     if str(objects) in ("builtin", "paper"):
         folder = BUILTIN_DIR
+    elif str(objects) == "library":
+        folder = LIBRARY_DIR
     else:
         folder = Path(objects)
         if not folder.is_dir():
-            raise ObjectFileError(folder, "--objects must be 'builtin', 'paper' or a directory of object .xml files")
+            raise ObjectFileError(
+                folder, "--objects must be 'builtin', 'paper', 'library' or a directory of object .xml files"
+            )
     files = sorted(folder.glob("*.xml"))
     if not files:
         raise ObjectFileError(folder, "the directory holds no .xml object file")
-    out = [ObjectFile(name=f.stem, path=f) for f in files]
     if str(objects) == "paper":
-        out = [o for o in out if o.name in PAPER_OBJECTS]
-        out.sort(key=lambda o: PAPER_OBJECTS.index(o.name))
-    for o in out:
-        load_object_spec(o.path)  # validate every file up front, before any trial runs
-    return out
+        files = sorted((f for f in files if f.stem in PAPER_OBJECTS), key=lambda f: PAPER_OBJECTS.index(f.stem))
+    # validate every file before any trial runs
+    return [ObjectFile(f.stem, f, not_graspable_reason(load_object_spec(f), f)) for f in files]
 
 
 def add_object(scene: mujoco.MjSpec, path: Path | str, pose: tuple[float, float, float]) -> str:
@@ -121,21 +160,40 @@ def add_object(scene: mujoco.MjSpec, path: Path | str, pose: tuple[float, float,
     return attached.name
 
 
+def _geom_lowest_z(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:
+    """Lowest world z of one geom: exact for spheres, capsules, cylinders, ellipsoids, boxes and
+    meshes (their convex hull's lowest vertex); the bounding box's lowest corner otherwise."""
+    R = data.geom_xmat[g].reshape(3, 3)
+    p = data.geom_xpos[g]
+    size = model.geom_size[g]
+    kind = model.geom_type[g]
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(p[2] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return float(p[2] - abs(R[2, 2]) * size[1] - size[0])
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return float(p[2] - abs(R[2, 2]) * size[1] - size[0] * np.sqrt(max(0.0, 1.0 - R[2, 2] ** 2)))
+    if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return float(p[2] - np.sqrt((R[2] ** 2) @ size**2))
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(p[2] - np.abs(R[2]) @ size)
+    if kind == mujoco.mjtGeom.mjGEOM_MESH and model.geom_dataid[g] >= 0:
+        mesh = model.geom_dataid[g]
+        adr, n = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+        return float((model.mesh_vert[adr : adr + n] @ R[2] + p[2]).min())
+    center = model.geom_aabb[g, :3]
+    half = model.geom_aabb[g, 3:]
+    corners = center + _SIGNS * half
+    return float((corners @ R.T + p)[:, 2].min())
+
+
+_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+
+
 def object_lowest_z(model: mujoco.MjModel, data: mujoco.MjData, body: str) -> float:
-    """Lowest world z of the body's geoms (from their local bounding boxes)."""
+    """Lowest world z of the body's geoms."""
     bid = model.body(body).id
-    lowest = np.inf
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] != bid:
-            continue
-        center = model.geom_aabb[g, :3]
-        half = model.geom_aabb[g, 3:]
-        corners = center + signs * half
-        R = data.geom_xmat[g].reshape(3, 3)
-        z = (corners @ R.T + data.geom_xpos[g])[:, 2]
-        lowest = min(lowest, float(z.min()))
-    return lowest
+    return min(_geom_lowest_z(model, data, g) for g in range(model.ngeom) if model.geom_bodyid[g] == bid)
 
 
 def place_object(
