@@ -79,6 +79,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="plan images with a non-pinhole CameraInfo as if pinhole (default: refuse them, logged)",
     )
     g.add_argument("--max-grasps", type=int, default=0, help="publish at most N grasps per frame (default 0: all)")
+    g.add_argument(
+        "--in-flight",
+        type=int,
+        default=1,
+        metavar="N",
+        help="plan the N newest frames at once, up to the service's planner workers x replicas (default 1)",
+    )
     g.add_argument("--params", default="{}", help="planner parameters as JSON, e.g. '{\"k_max\": 4}'")
     p.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
     p.add_argument(
@@ -168,6 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             ignore_distortion=args.ignore_distortion,
             params=params,
             max_grasps=args.max_grasps,
+            in_flight=args.in_flight,
         )
         client = GraspClient(args.service, timeout_s=args.deadline_s)
     except (ValueError, InvalidRequest) as e:
@@ -200,10 +208,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         while not stop.wait(30.0):
             st = node.stats
             log.info(
-                "frames planned=%d dropped=%d skipped=%d errors=%d; service calls=%d refused=%d; last plan %.1f ms",
+                "frames planned=%d dropped=%d skipped=%d superseded=%d errors=%d; service calls=%d refused=%d; "
+                "last plan %.1f ms",
                 st.frames_planned,
                 node.frames_dropped,
                 st.frames_skipped,
+                st.frames_superseded,
                 st.plan_errors,
                 st.service_calls,
                 st.service_refused,

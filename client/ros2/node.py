@@ -6,6 +6,8 @@ stale frames are dropped, never queued). Each planned frame is published, in the
 ``frame_id`` and stamp, as a ``GraspArray``, a ``PoseArray`` (ranked) and a ``MarkerArray``; the
 ``GraspArray`` names the colour image's sequence number and counts the frames paired since the
 previous one that got no grasps (replaced while waiting, refused or failed), as the SDK's streams count.
+With ``in_flight`` > 1, that many newest frames are planned at once (replicas and workers then raise
+the rate); a result that comes back after a newer frame's is not published (``frames_superseded``).
 The service answers each call that carries an rmw_zenoh attachment, echoing its sequence number
 and GID; a call without one is refused with an error reply and a log line. Bad frames and calls are
 logged (``fuzzygrasp.ros2``) and skipped; nothing a robot sends stops the node.
@@ -88,7 +90,10 @@ class Topics:
 
 @dataclass(frozen=True)
 class NodeOptions:
-    """How the node joins the graph and plans. ``max_grasps`` 0: publish every grasp the service returns."""
+    """How the node joins the graph and plans. ``max_grasps`` 0: publish every grasp the service returns.
+
+    ``in_flight``: frames planned at once (1..32); more than the service's planners only queues.
+    """
 
     domain_id: int = 0
     node_name: str = "grasp_ros2"
@@ -100,6 +105,7 @@ class NodeOptions:
     gripper: GripperSpec | None = None
     params: dict[str, Any] = field(default_factory=dict)
     max_grasps: int = 0
+    in_flight: int = 1
 
     def __post_init__(self) -> None:
         if not 0 <= self.domain_id <= 232:
@@ -110,6 +116,8 @@ class NodeOptions:
             raise ValueError(f"stamp_slop_s must be >= 0, got {self.stamp_slop_s}")
         if self.max_grasps < 0:
             raise ValueError(f"max_grasps must be >= 0, got {self.max_grasps}")
+        if not 1 <= self.in_flight <= 32:
+            raise ValueError(f"in_flight must be 1..32, got {self.in_flight}")
 
 
 @dataclass
@@ -119,6 +127,7 @@ class NodeStats:
     frames_paired: int = 0
     frames_planned: int = 0
     frames_skipped: int = 0
+    frames_superseded: int = 0
     plan_errors: int = 0
     service_calls: int = 0
     service_refused: int = 0
@@ -145,7 +154,8 @@ class GraspNode:
         self._pairer = StampPairer(int(round(self.options.stamp_slop_s * 1e9)))
         self._frames: LatestSlot[tuple[int, Paired]] = LatestSlot()  # (frame number from 1, frame)
         self._frame_count = 0
-        self._last_answered = 0  # the frame number of the last GraspArray published (plan thread only)
+        self._last_answered = 0  # the frame number of the last GraspArray published
+        self._publish_lock = threading.Lock()
         self._queries: queue.Queue[Any] = queue.Queue(SERVICE_QUEUE)
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
@@ -174,7 +184,8 @@ class GraspNode:
             t.camera_info, CAMERA_INFO, lambda m, _a: self._offer(self._pairer.add_camera_info(stamp_ns(m.header), m))
         )
         self._service_key = node.service(t.service, PLAN_GRASPS, self._on_query)
-        for target, name in ((self._plan_loop, "grasp-ros2-plan"), (self._serve_loop, "grasp-ros2-service")):
+        loops = [(self._plan_loop, f"grasp-ros2-plan-{i}") for i in range(self.options.in_flight)]
+        for target, name in [*loops, (self._serve_loop, "grasp-ros2-service")]:
             th = threading.Thread(target=target, name=name, daemon=True)
             th.start()
             self._threads.append(th)
@@ -226,12 +237,16 @@ class GraspNode:
             return
         self.stats.last_plan_ms = (time.perf_counter() - t0) * 1e3
         header, n = color.msg.header, self.options.max_grasps
-        dropped, self._last_answered = number - self._last_answered - 1, number
-        self._pub_grasps.publish(
-            grasp_array(resp, header, n, frame_sequence=color.sequence_number, frames_dropped=dropped)
-        )
-        self._pub_poses.publish(pose_array(resp, header, n))
-        self._pub_markers.publish(marker_array(resp, header, self.options.gripper, n))
+        with self._publish_lock:  # the three topics of one frame go out together, frames in order
+            if number < self._last_answered:
+                self._count("frames_superseded")  # counted in the newer frame's frames_dropped
+                return
+            dropped, self._last_answered = number - self._last_answered - 1, number
+            self._pub_grasps.publish(
+                grasp_array(resp, header, n, frame_sequence=color.sequence_number, frames_dropped=dropped)
+            )
+            self._pub_poses.publish(pose_array(resp, header, n))
+            self._pub_markers.publish(marker_array(resp, header, self.options.gripper, n))
         self._count("frames_planned")
 
     # -- service --------------------------------------------------------------------------------

@@ -324,6 +324,57 @@ def test_a_frame_arriving_while_planning_replaces_the_waiting_one(router, grasp_
         session.close()
 
 
+def test_with_two_in_flight_an_older_result_never_follows_a_newer_one(router, grasp_client, robot_session, msgs, scene):
+    gate, entered = threading.Event(), threading.Event()
+    calls = []
+
+    def first_call_waits(req):
+        calls.append(req.request_id)
+        if len(calls) == 1:
+            entered.set()
+            gate.wait(20.0)
+        return grasp_client.plan_request(req, deadline_s=20.0)
+
+    session = zenoh.open(robot.config("client", connect=[router[1]]))
+    node = GraspNode(session, first_call_waits, NodeOptions(in_flight=2)).start()
+    outputs = Outputs(robot_session, msgs.ts)
+    camera = Camera(robot_session, msgs, scene)
+    try:
+        assert wait_for(lambda: len(_tokens(robot_session)) == 8, 10.0)
+        first = 30_000_000_000
+        for i in range(30):  # until the first frame is held in planning
+            camera.frame(first + i)
+            if entered.wait(0.3):
+                break
+        assert entered.is_set()
+        held = first + i
+        before = node.stats.frames_paired
+        newer = 40_000_000_000
+        camera.frame(newer)
+        got = outputs.for_stamp(newer, 30.0)
+        assert len(got) == 3  # planned beside the held frame
+        assert got["/grasps"][0].frames_dropped == before  # the held frame (and any before it) count as dropped
+        gate.set()
+        assert wait_for(lambda: node.stats.frames_superseded == 1, 20.0), node.stats
+        assert outputs.for_stamp(held, 2.0) == {}  # the older result was not published after the newer one
+        assert node.stats.frames_planned == 1
+    finally:
+        gate.set()
+        node.close()
+        session.close()
+
+
+def test_node_options_refuse_bad_values():
+    for kw, field in [
+        (dict(in_flight=0), "in_flight"),
+        (dict(domain_id=233), "domain_id"),
+        (dict(depth_scale_m=0.0), "depth_scale_m"),
+        (dict(max_grasps=-1), "max_grasps"),
+    ]:
+        with pytest.raises(ValueError, match=field):
+            NodeOptions(**kw)
+
+
 def test_cli_joins_the_graph_and_leaves_on_sigterm(router, service, robot_session):
     proc = subprocess.Popen(
         [
