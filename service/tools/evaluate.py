@@ -90,7 +90,7 @@ def _draw_overlay(sample: Sample, res, params: PlannerParams, path: Path) -> Non
     try:
         from fuzzygrasp.service.planner.overlay import draw_overlay  # the planner's Fig. 6/8 picture (RGB)
 
-        img = np.ascontiguousarray(draw_overlay(sample.frame, res, params)[:, :, ::-1])
+        img = np.ascontiguousarray(draw_overlay(sample.frame, res, params, references=sample.gt_corners)[:, :, ::-1])
     except Exception as e:  # noqa: BLE001 - the overlay is a convenience, never fails the evaluation
         print(
             f"  (overlay: planner picture unavailable, {type(e).__name__}: {e}; drawing a plain one)", file=sys.stderr
@@ -104,10 +104,10 @@ def _draw_overlay(sample: Sample, res, params: PlannerParams, path: Path) -> Non
         if res.best is not None:
             c = res.best.candidate.rect.corners_px()
             cv2.polylines(img, [np.round(c).astype(np.int32)], True, (0, 0, 255), 2)
-    for g in sample.gt_corners:  # ground truth: thin magenta outlines, opening edge p0->p1 thicker
-        gi = np.round(g).astype(np.int32)
-        cv2.polylines(img, [gi.reshape(-1, 1, 2)], True, (255, 0, 255), 1)
-        cv2.line(img, (int(gi[0][0]), int(gi[0][1])), (int(gi[1][0]), int(gi[1][1])), (255, 0, 255), 2)
+        for g in sample.gt_corners:  # ground truth: thin magenta outlines, opening edge p0->p1 thicker
+            gi = np.round(g).astype(np.int32)
+            cv2.polylines(img, [gi.reshape(-1, 1, 2)], True, (255, 0, 255), 1)
+            cv2.line(img, (int(gi[0][0]), int(gi[0][1])), (int(gi[1][0]), int(gi[1][1])), (255, 0, 255), 2)
     path.parent.mkdir(parents=True, exist_ok=True)
     cv2.imwrite(str(path), img)
 

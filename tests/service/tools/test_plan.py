@@ -73,7 +73,7 @@ def test_background_run_writes_json_overlay_and_cloud(files, capsys):
     assert set(res["timings_ms"]) >= {"segment", "fit", "rectangles", "quality", "pose", "total"}
     assert res["em_iterations"]["1"]["1"] == 0
     img = cv2.imread(str(files / "o.png"))
-    assert img.shape == (480, 640, 3)
+    assert img.shape[2] == 3 and max(img.shape[:2]) >= 960  # the crop, scaled up, and its key
     pc = o3d.io.read_point_cloud(str(files / "c.ply"))
     assert len(pc.points) > 1000 and np.median(np.asarray(pc.points)[:, 2]) < 0.84  # the T's top, above the table
     assert "best grasp" in capsys.readouterr().out
