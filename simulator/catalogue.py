@@ -5,12 +5,13 @@ its length). Its mass is the material's density times the object's real volume, 
 goods and assembled things whose inside is not one material (a full can, a Rubik's cube), the
 typical mass of the product. Friction is the material's (dry, against a hard surface). An object
 the gripper cannot pick from above carries the reason (``graspable``), written into its file as
-the ``fuzzygrasp:graspable`` mark (see :mod:`fuzzygrasp.simulator.objects`). Seven objects reuse
-robosuite's MIT-licensed meshes, copied into the library with the licence.
+the ``fuzzygrasp:graspable`` mark (see :mod:`fuzzygrasp.simulator.objects`). Five objects reuse
+robosuite's MIT-licensed meshes, copied into the library with the licence, and one its square nut.
 """
 
 from __future__ import annotations
 
+import importlib.metadata
 import math
 from dataclasses import dataclass, field
 from functools import cache
@@ -50,15 +51,23 @@ MATERIALS = {m.name: m for m in (
 )}
 # fmt: on
 
-#: Where the robosuite meshes come from inside its wheel, and where the library keeps its copies.
+#: The robosuite release the meshes are copied from, where they are inside its wheel, and where
+#: the library keeps its copies.
+ROBOSUITE_VERSION = "1.5.2"
 ROBOSUITE_MESH_DIR = "objects/meshes"
 ROBOSUITE_COPY_DIR = "meshes/robosuite"
 
 
 def robosuite_mesh_bytes(file_name: str) -> bytes:
-    """One of robosuite's object meshes, read from its installed wheel."""
+    """One of robosuite's object meshes, read from its installed wheel (``ROBOSUITE_VERSION``)."""
     from fuzzygrasp.simulator.world import robosuite_assets_dir
 
+    installed = importlib.metadata.version("robosuite")
+    if installed != ROBOSUITE_VERSION:
+        raise S.ShapeError(
+            f"robosuite {installed} is installed; the library copies {ROBOSUITE_VERSION}'s meshes: install "
+            f"robosuite=={ROBOSUITE_VERSION}, or set ROBOSUITE_VERSION and regenerate the library"
+        )
     return (robosuite_assets_dir() / ROBOSUITE_MESH_DIR / file_name).read_bytes()
 
 
@@ -160,7 +169,7 @@ def _robosuite(
         rgba=rgba,
         rolls=rolls,
         robosuite_meshes=(stl,),
-        source=f"robosuite 1.5.2 {ROBOSUITE_MESH_DIR}/{stl} (MIT), scaled {scale[0]:g} x {scale[1]:g} x {scale[2]:g}",
+        source=f"robosuite {ROBOSUITE_VERSION} {ROBOSUITE_MESH_DIR}/{stl} (MIT), scaled {scale[0]:g} x {scale[1]:g} x {scale[2]:g}",
     )
 
 
@@ -229,7 +238,14 @@ def _matrix_quat(R: np.ndarray) -> S.Quat:
 
 
 def _mug(
-    name: str, title: str, d_out: float, height: float, wall: float, bottom: float, handle, material
+    name: str,
+    title: str,
+    d_out: float,
+    height: float,
+    wall: float,
+    bottom: float,
+    handle: tuple[float, float, float, float, float, float],
+    material: str,
 ) -> LibraryObject:
     """A cup: a bottom disc, a 24-box wall and a C-shaped handle on +x (arm length, arm width
     along y, arm thickness, grip bar thickness, handle's lowest z, its top z)."""
@@ -273,7 +289,7 @@ def catalogue() -> tuple[LibraryObject, ...]:
         S.box(0.021, 0.0875, 0.02, -0.05100, 0.0), S.box(0.021, 0.0875, 0.02, 0.01550, 0.0),
         S.box(0.0455, 0.021, 0.02, -0.01775, 0.03325), S.box(0.0455, 0.021, 0.02, -0.01775, -0.03325),
         S.box(0.0355, 0.03175, 0.02, 0.04375, 0.0),
-    ), source="robosuite 1.5.2 objects/square-nut.xml (MIT), boxes re-cut without overlap"))
+    ), source=f"robosuite {ROBOSUITE_VERSION} objects/square-nut.xml (MIT), boxes re-cut without overlap"))
 
     # -- boxes: the narrow side across the gripper's range (10 .. 80 mm) --------------------------
     add(LibraryObject("square_dowel", "Square pine dowel 10 x 10 mm, lying", (150.0, 10.0, 10.0), "pine",

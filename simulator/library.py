@@ -20,7 +20,13 @@ import sys
 from pathlib import Path
 
 from fuzzygrasp.simulator import shapes as S
-from fuzzygrasp.simulator.catalogue import ROBOSUITE_COPY_DIR, LibraryObject, catalogue, robosuite_mesh_bytes
+from fuzzygrasp.simulator.catalogue import (
+    ROBOSUITE_COPY_DIR,
+    ROBOSUITE_VERSION,
+    LibraryObject,
+    catalogue,
+    robosuite_mesh_bytes,
+)
 from fuzzygrasp.simulator.objects import GRASPABLE_TEXT, LIBRARY_DIR
 from fuzzygrasp.simulator.world import GRIP_FORCE_N, MAX_OPENING_M
 
@@ -141,9 +147,9 @@ def render() -> dict[str, bytes]:
     if any(o.robosuite_meshes for o in catalogue()):
         out[f"{ROBOSUITE_COPY_DIR}/LICENSE"] = robosuite_licence_bytes()
         out[f"{ROBOSUITE_COPY_DIR}/README.md"] = (
-            b"Copied unchanged from robosuite 1.5.2 (`robosuite/models/assets/objects/meshes/`), under its MIT\n"
-            b"licence (LICENSE, beside this file), by `python -m fuzzygrasp.simulator.library --write`.\n"
-        )
+            f"Copied unchanged from robosuite {ROBOSUITE_VERSION} (`robosuite/models/assets/objects/meshes/`), under its MIT\n"
+            "licence (LICENSE, beside this file), by `python -m fuzzygrasp.simulator.library --write`.\n"
+        ).encode()
     return out
 
 
