@@ -17,7 +17,7 @@ import zenoh
 from xxhash import xxh3_128_intdigest
 
 from fuzzygrasp.client.ros2.node import GraspNode, NodeOptions
-from fuzzygrasp.client.testing import wait_for
+from fuzzygrasp.client.testing import ServiceProcess, service_available, wait_for
 from tests.client.ros2 import robot
 
 pytestmark = pytest.mark.slow
@@ -154,7 +154,7 @@ def test_camera_topics_give_grasps_on_all_three_topics(node, robot_session, msgs
     assert wait_for(lambda: node.stats.frames_planned >= 1, 5.0) and node.stats.frames_skipped == 0
 
 
-def _call(session, msgs, scene, *, with_attachment=True, seq=41, info=None, timeout_s=20.0):
+def _call(session, msgs, scene, *, with_attachment=True, seq=41, info=None, timeout_s=20.0, domain=0):
     m = msgs
     req = m.t["fuzzygrasp_interfaces/msg/TestPlanGraspsRequest"](
         color=m.image(scene.rgb, "bgr8", 5_000_000_001),
@@ -165,7 +165,7 @@ def _call(session, msgs, scene, *, with_attachment=True, seq=41, info=None, time
     )
     payload = m.cdr(req, "fuzzygrasp_interfaces/msg/TestPlanGraspsRequest")
     replies = session.get(
-        robot.key("/plan_grasps", "fuzzygrasp_interfaces/srv/PlanGrasps"),
+        robot.key("/plan_grasps", "fuzzygrasp_interfaces/srv/PlanGrasps", domain),
         payload=payload,
         attachment=robot.attachment(seq) if with_attachment else None,
         target=zenoh.QueryTarget.ALL_COMPLETE,
@@ -412,6 +412,50 @@ def test_cli_joins_the_graph_and_leaves_on_sigterm(router, service, robot_sessio
         if proc.poll() is None:
             proc.kill()
             proc.wait(10)
+
+
+def test_one_router_carries_the_ros_graph_and_the_planning_service(router, robot_session, msgs, scene):
+    """rmw_zenohd and grasp-service both default to port 7447: on one host the service joins the ROS router."""
+    if not service_available():
+        pytest.skip("the planning service is not installed")
+    attached = ServiceProcess(
+        workers=1,
+        http=False,
+        zenoh_connect=[router[1]],
+        extra_args=["--zenoh-mode", "client", "--zenoh-listen", ""],  # no port of its own
+    )
+    with attached:
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "fuzzygrasp.client.ros2",
+                "--connect",
+                router[1],
+                "--service",
+                f"zenoh://{router[1]}?mode=client",
+                "--domain",
+                "4",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        try:
+            line = proc.stdout.readline()
+            assert line.startswith("ready node=/grasp_ros2 domain=4"), (line, proc.stderr.read())
+            tokens = robot_session.liveliness().get
+            assert wait_for(
+                lambda: any("/SS/" in str(r.ok.key_expr) for r in tokens("@ros2_lv/4/**", timeout=2.0) if r.ok), 10.0
+            )
+            replies = _call(robot_session, msgs, scene, domain=4)
+            resp = msgs.ts.deserialize_cdr(
+                replies[0].ok.payload.to_bytes(), "fuzzygrasp_interfaces/msg/TestPlanGraspsResponse"
+            )
+            assert resp.success and len(resp.grasps.grasps) >= 1, resp
+        finally:
+            proc.send_signal(signal.SIGTERM)
+            assert proc.wait(20) == 0
 
 
 def test_cli_without_a_router_exits_2(service):
