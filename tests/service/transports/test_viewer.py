@@ -13,6 +13,7 @@ import base64
 import hashlib
 import json
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -25,6 +26,7 @@ import pytest
 
 from fuzzygrasp.client.synthetic import synthetic_scene
 from fuzzygrasp.client.testing import ServiceProcess
+from fuzzygrasp.service.planner.overlay import RULE_COLOURS
 from fuzzygrasp.service.transports.viewer import STATIC_DIR
 from fuzzygrasp.service.transports.viewer.samples import SAMPLES, _scene, sample
 
@@ -121,6 +123,16 @@ def test_the_page_its_files_and_samples_are_served_with_a_strict_policy(svc):
     assert httpx.get(svc.http_url + "/viewer/samples/box/rgb.tiff").status_code == 404
     paths = httpx.get(svc.http_url + "/openapi.json").json()["paths"]
     assert not [p for p in paths if p.startswith("/viewer")]
+
+
+def test_the_page_colours_candidates_as_the_overlay_does():
+    js = (STATIC_DIR / "draw2d.js").read_text()
+    block = re.search(r"RULE_COLOURS = \{(.*?)\}", js, re.S)
+    assert block is not None
+    colours = {
+        k: tuple(int(h[i : i + 2], 16) for i in (0, 2, 4)) for k, h in re.findall(r'(\w+): "#(\w{6})"', block[1])
+    }
+    assert colours == RULE_COLOURS
 
 
 def test_vendored_three_is_the_npm_files():
@@ -279,6 +291,22 @@ def _check_rows(rows: list[list[str]], grasps: list[dict]) -> None:
             close(t, x, 3)
 
 
+def _labels_off_objects(layout: dict, labels_png: dict, n_candidates: int) -> None:
+    """Each label box on the 2-D canvas shows no object pixel (the service's labels image) and none overlap."""
+    lab = cv2.imdecode(np.frombuffer(base64.b64decode(labels_png["data"]), np.uint8), cv2.IMREAD_UNCHANGED)
+    cx, cy = layout["crop"][:2]
+    scale = layout["scale"]
+    boxes = layout["boxes"]
+    assert 0 < len(boxes) <= n_candidates
+    for i, (x0, y0, w, h) in enumerate(boxes):
+        ys, xs = np.mgrid[y0 : y0 + h, x0 : x0 + w]
+        u = np.floor(cx + (xs + 0.5) / scale).astype(int)
+        v = np.floor(cy + (ys + 0.5) / scale).astype(int)
+        assert not lab[v, u].any(), f"label {i} lies on an object"
+        for a0, b0, a1, b1 in boxes[:i]:
+            assert x0 + w <= a0 or a0 + a1 <= x0 or y0 + h <= b0 or b0 + b1 <= y0, "labels overlap"
+
+
 def test_uploaded_sample_plans_as_the_api_does_and_both_views_are_drawn(page, svc, artefacts, tmp_path):
     name = "ring"
     s = sample(name)
@@ -318,6 +346,8 @@ def test_uploaded_sample_plans_as_the_api_does_and_both_views_are_drawn(page, sv
     for rule in rules:
         assert _near(view2d, colours[rule]) > 20, f"no {rule}-coloured candidate in the 2-D view"
     assert _near(view2d, "#00dcdc") > 50, "the chosen K's ellipses"
+    layout = page.page.evaluate("() => window.viewer.layout2d")
+    _labels_off_objects(layout, want["diagnostics"]["labels"], len(want["candidates"]))
     assert page.errors() == []
 
 
@@ -326,15 +356,18 @@ def test_clicking_a_row_highlights_its_grasp_in_both_views(page, artefacts):
     page.page.click("#load-sample")
     page.page.wait_for_selector(SETTLED, timeout=90000)
     assert page.page.get_attribute("body", "data-status") == "done"
+    row = "#grasps tbody tr[data-rank='1']"
+    page.page.click(row)
     page.page.wait_for_timeout(300)
-    before2, before3 = page.shot("#view2d", artefacts / "a.png"), page.shot("#view3d", artefacts / "b.png")
-    page.page.click("#grasps tbody tr[data-rank='1']")
-    page.page.wait_for_timeout(300)
-    assert page.page.get_attribute("#grasps tbody tr[data-rank='1']", "class") == "selected"
+    assert page.page.get_attribute(row, "class") == "selected"
     after2 = page.shot("#view2d", artefacts / "viewer_2d_clutter_selected.png")
     after3 = page.shot("#view3d", artefacts / "viewer_3d_clutter_selected.png")
-    assert _near(after2, "#00a0ff", 30) > _near(before2, "#00a0ff", 30) + 30, "the selected rectangle is drawn"
-    assert _near(after3, "#ffd000", 40) > _near(before3, "#ffd000", 40) + 30, "the selected gripper turns yellow"
+    page.page.click(row)  # a second click clears the highlight; the 3-D camera stays where the first put it
+    page.page.wait_for_timeout(300)
+    assert page.page.get_attribute(row, "class") == ""
+    plain2, plain3 = page.shot("#view2d", artefacts / "a.png"), page.shot("#view3d", artefacts / "b.png")
+    assert _near(after2, "#00a0ff", 30) > _near(plain2, "#00a0ff", 30) + 30, "the selected rectangle is drawn"
+    assert _near(after3, "#ffd000", 40) > _near(plain3, "#ffd000", 40) + 30, "the selected gripper turns yellow"
     (artefacts / "a.png").unlink()
     (artefacts / "b.png").unlink()
     page.page.mouse.move(1300, 300)
@@ -347,7 +380,7 @@ def test_clicking_a_row_highlights_its_grasp_in_both_views(page, artefacts):
     page.page.mouse.wheel(0, -300)
     page.page.wait_for_timeout(300)
     orbited = page.shot("#view3d", artefacts / "viewer_3d_clutter_orbited.png")
-    assert np.abs(orbited.astype(int) - after3.astype(int)).mean() > 3, "orbit and zoom move the camera"
+    assert np.abs(orbited.astype(int) - plain3.astype(int)).mean() > 3, "orbit and zoom move the camera"
     assert page.errors() == []
 
 

@@ -5,6 +5,7 @@
 import * as THREE from "./vendor/three/three.module.js";
 
 const MAX_POINTS = 160000;
+const SELECTED = 0xffd000; // the highlighted gripper
 
 export class Scene3D {
   constructor(canvas) {
@@ -19,11 +20,13 @@ export class Scene3D {
     this.root.rotation.x = Math.PI; // optical (y down, z forward) -> three.js (y up, looking along -z)
     this.scene.add(this.root);
     this.scene.add(new THREE.AmbientLight(0xffffff, 0.8));
-    const sun = new THREE.DirectionalLight(0xffffff, 0.9);
-    sun.position.set(0.3, 1, 0.6);
-    this.scene.add(sun);
+    const headlight = new THREE.DirectionalLight(0xffffff, 0.9); // from the viewer, so what faces it is lit
+    headlight.position.set(0.2, 0.4, 1);
+    this.camera.add(headlight);
+    this.scene.add(this.camera);
     this.cloud = null;
     this.grippers = [];
+    this.selectedMaterial = new THREE.MeshBasicMaterial({ color: SELECTED });
     this.target = new THREE.Vector3(0, 0, -1);
     this.radius = 1; this.theta = 0; this.phi = Math.PI / 2;
     this._dirty = false;
@@ -98,12 +101,16 @@ export class Scene3D {
     return g;
   }
 
+  // The highlighted gripper is drawn unlit in one flat colour, so it reads the same from every side.
+  _setMaterial(g, m) {
+    g.traverse((o) => { if (o.isMesh) o.material = m; });
+  }
+
   highlight(index) {
     this.grippers.forEach((g, i) => {
       const m = g.userData.material;
-      const on = index === null || index === i;
-      m.color.set(index === i ? 0xffd000 : g.userData.viable ? 0x30d050 : 0xe04040);
-      m.opacity = on ? 0.95 : 0.25;
+      m.opacity = index === null ? 0.95 : 0.25;
+      this._setMaterial(g, index === i ? this.selectedMaterial : m);
       g.scale.setScalar(index === i ? 1.15 : 1);
     });
     if (index !== null && this.grippers[index]) {

@@ -21,7 +21,7 @@ let view = null; // what is drawn: {frame, labels, resp, depth, rgba, intr, grip
 let selected = null;
 let scene = null;
 
-const state = { lastResponse: null, lastError: null, lastRequest: null, cloudPoints: 0, ruleColours: RULE_COLOURS };
+const state = { lastResponse: null, lastError: null, lastRequest: null, cloudPoints: 0, ruleColours: RULE_COLOURS, layout2d: null };
 window.viewer = state;
 
 function setStatus(s, text) {
@@ -180,7 +180,7 @@ function redraw2d() {
   const widthFactor = 2.5;
   const c = $("view2d"), dpr = window.devicePixelRatio || 1;
   const w = Math.max(320, (c.parentElement.clientWidth - 12) * dpr);
-  draw2d(c, view.frame, view.resp, {
+  state.layout2d = draw2d(c, view.frame, view.resp, {
     maxWidth: w,
     maxHeight: 0.75 * w,
     labels: view.labels,
