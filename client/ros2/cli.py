@@ -61,6 +61,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--poses-topic", default=t.poses, help=f"PoseArray out (default {t.poses})")
     g.add_argument("--markers-topic", default=t.markers, help=f"MarkerArray out (default {t.markers})")
     g.add_argument("--service-name", default=t.service, help=f"PlanGrasps service (default {t.service})")
+    g.add_argument(
+        "--background-color-topic",
+        default="",
+        help="the empty table's colour image, planned with every frame (default none; needs the depth one too)",
+    )
+    g.add_argument(
+        "--background-depth-topic", default="", help="the empty table's aligned depth, same stamp as its colour"
+    )
     g = p.add_argument_group("planning")
     g.add_argument(
         "--service",
@@ -169,6 +177,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 poses=args.poses_topic,
                 markers=args.markers_topic,
                 service=args.service_name,
+                background_color=args.background_color_topic,
+                background_depth=args.background_depth_topic,
             ),
             depth_scale_m=args.depth_scale_m,
             stamp_slop_s=args.stamp_slop_ms / 1000.0,

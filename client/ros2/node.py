@@ -3,7 +3,9 @@
 :class:`GraspNode` subscribes to colour, aligned depth and camera info, pairs them by stamp, and
 plans the newest frame (a frame that arrives while one is planned replaces any frame still waiting:
 stale frames are dropped, never queued). Each planned frame is published, in the colour image's
-``frame_id`` and stamp, as a ``GraspArray``, a ``PoseArray`` (ranked) and a ``MarkerArray``; the
+``frame_id`` and stamp, as a ``GraspArray``, a ``PoseArray`` (ranked) and a ``MarkerArray``. With
+background topics (the empty table, colour and depth of one stamp), the newest such pair goes with
+every frame, so the planner subtracts it as the paper does; the
 ``GraspArray`` names the colour image's sequence number and counts the frames paired since the
 previous one that got no grasps (replaced while waiting, refused or failed), as the SDK's streams count.
 With ``in_flight`` > 1, that many newest frames are planned at once (replicas and workers then raise
@@ -37,7 +39,7 @@ from fuzzygrasp.client.ros2.convert import (
     stamp_ns,
 )
 from fuzzygrasp.client.ros2.pairing import LatestSlot, Paired, StampPairer
-from fuzzygrasp.client.ros2.rmw import RosNode, now_ns
+from fuzzygrasp.client.ros2.rmw import DEFAULT_QOS, RosNode, now_ns
 from fuzzygrasp.client.ros2.types import (
     CAMERA_INFO,
     GRASP_ARRAY,
@@ -73,7 +75,10 @@ class Received(NamedTuple):
 
 @dataclass(frozen=True)
 class Topics:
-    """Topic and service names; the inputs default to the RealSense ROS 2 driver's (realsense2_camera 4.5x)."""
+    """Topic and service names; the inputs default to the RealSense ROS 2 driver's (realsense2_camera 4.5x).
+
+    ``background_color`` / ``background_depth``: the empty table's images, both or neither ("" = none).
+    """
 
     color: str = REALSENSE_COLOR
     depth: str = REALSENSE_DEPTH
@@ -82,10 +87,18 @@ class Topics:
     poses: str = "/grasps/poses"
     markers: str = "/grasps/markers"
     service: str = "/plan_grasps"
+    background_color: str = ""
+    background_depth: str = ""
 
     def __post_init__(self) -> None:
         for name in ("color", "depth", "camera_info", "grasps", "poses", "markers", "service"):
             check_name(getattr(self, name), name.replace("_", " "))
+        if bool(self.background_color) != bool(self.background_depth):
+            missing = "background_depth" if self.background_color else "background_color"
+            raise ValueError(f"{missing} topic is empty: give both background topics or neither")
+        for name in ("background_color", "background_depth"):
+            if getattr(self, name):
+                check_name(getattr(self, name), name.replace("_", " "))
 
 
 @dataclass(frozen=True)
@@ -151,7 +164,10 @@ class GraspNode:
         self._stats_lock = threading.Lock()
         self._service_key = ""
         self.node: RosNode | None = None
-        self._pairer = StampPairer(int(round(self.options.stamp_slop_s * 1e9)))
+        slop_ns = int(round(self.options.stamp_slop_s * 1e9))
+        self._pairer = StampPairer(slop_ns)
+        self._background_pairer = StampPairer(slop_ns, needs_info=False)
+        self._background: Paired | None = None  # the newest empty-table pair (camera_info None)
         self._frames: LatestSlot[tuple[int, Paired]] = LatestSlot()  # (frame number from 1, frame)
         self._frame_count = 0
         self._last_answered = 0  # the frame number of the last GraspArray published
@@ -183,6 +199,20 @@ class GraspNode:
         node.subscription(
             t.camera_info, CAMERA_INFO, lambda m, _a: self._offer(self._pairer.add_camera_info(stamp_ns(m.header), m))
         )
+        if t.background_color:
+            bg = self._background_pairer
+            node.subscription(
+                t.background_color,
+                IMAGE,
+                lambda m, _a: self._set_background(bg.add_color(stamp_ns(m.header), m)),
+                DEFAULT_QOS,
+            )
+            node.subscription(
+                t.background_depth,
+                IMAGE,
+                lambda m, _a: self._set_background(bg.add_depth(stamp_ns(m.header), m)),
+                DEFAULT_QOS,
+            )
         self._service_key = node.service(t.service, PLAN_GRASPS, self._on_query)
         loops = [(self._plan_loop, f"grasp-ros2-plan-{i}") for i in range(self.options.in_flight)]
         for target, name in [*loops, (self._serve_loop, "grasp-ros2-service")]:
@@ -199,6 +229,11 @@ class GraspNode:
                 self.stats.frames_paired += 1
                 self._frame_count += 1
                 self._frames.put((self._frame_count, frame))
+
+    def _set_background(self, pair: Paired | None) -> None:
+        if pair is not None:
+            self._background = pair  # one reference swap: a frame sees the old pair or the new one
+            log.info("background set from stamp %d ns", pair.stamp_ns)
 
     def _plan_loop(self) -> None:
         while not self._stop.is_set():
@@ -220,8 +255,17 @@ class GraspNode:
         assert self.node is not None
         throttle = self.node.throttle
         color: Received = frame.color
+        bg = self._background
         try:
-            req = self._request(FrameInputs(color.msg, frame.depth, frame.camera_info))
+            req = self._request(
+                FrameInputs(
+                    color.msg,
+                    frame.depth,
+                    frame.camera_info,
+                    None if bg is None else bg.color,
+                    None if bg is None else bg.depth,
+                )
+            )
         except Ros2InputError as e:
             self._count("frames_skipped")
             throttle.warning(f"frame:{e.field}", f"skipped a frame (stamp {frame.stamp_ns} ns): {e.field}: {e.message}")

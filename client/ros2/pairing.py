@@ -7,8 +7,9 @@ them together, as the RealSense driver does), each pair waits for the info of it
 may deliver the three topics in any order, and a frame never gets another frame's intrinsics);
 until then, the newest info serves (a camera that publishes its info on its own clock). Emitting
 the newest complete pair discards every older colour and depth, so a late message never makes a
-stale frame. :class:`LatestSlot` hands frames to the planner: a new
-frame replaces one not yet taken (counted in ``dropped``), so planning always starts on the newest.
+stale frame. With ``needs_info=False`` it pairs colour and depth alone (the empty-table images).
+:class:`LatestSlot` hands frames to the planner: a new frame replaces one not yet taken (counted in
+``dropped``), so planning always starts on the newest.
 """
 
 from __future__ import annotations
@@ -36,10 +37,10 @@ class Paired:
 class StampPairer:
     """Thread-safe; ``add_*`` return a :class:`Paired` when the message completes one, else None."""
 
-    def __init__(self, slop_ns: int = 0, keep: int = 8) -> None:
+    def __init__(self, slop_ns: int = 0, keep: int = 8, *, needs_info: bool = True) -> None:
         if slop_ns < 0 or keep < 1:
             raise ValueError(f"slop_ns must be >= 0 and keep >= 1, got {slop_ns}, {keep}")
-        self.slop_ns, self.keep = int(slop_ns), int(keep)
+        self.slop_ns, self.keep, self.needs_info = int(slop_ns), int(keep), bool(needs_info)
         self._color: OrderedDict[int, Any] = OrderedDict()
         self._depth: OrderedDict[int, Any] = OrderedDict()
         self._info: OrderedDict[int, Any] = OrderedDict()
@@ -68,7 +69,7 @@ class StampPairer:
             return self._match()
 
     def _match(self) -> Paired | None:
-        if not self._info:
+        if self.needs_info and not self._info:
             return None
         for c in sorted(self._color, reverse=True):
             d = min(self._depth, key=lambda s: abs(s - c), default=None)
@@ -77,9 +78,9 @@ class StampPairer:
             info = self._info.get(c)
             if info is not None:
                 self._info_stamped = True
-            elif self._info_stamped:
-                continue  # its own info is on the way
-            else:
+            elif self.needs_info:
+                if self._info_stamped:
+                    continue  # its own info is on the way
                 info = self._info[next(reversed(self._info))]
             out = Paired(c, self._color[c], self._depth[d], info)
             newest = max(c, d)

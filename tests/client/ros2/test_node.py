@@ -16,7 +16,7 @@ import pytest
 import zenoh
 from xxhash import xxh3_128_intdigest
 
-from fuzzygrasp.client.ros2.node import GraspNode, NodeOptions
+from fuzzygrasp.client.ros2.node import GraspNode, NodeOptions, Topics
 from fuzzygrasp.client.testing import ServiceProcess, service_available, wait_for
 from tests.client.ros2 import robot
 
@@ -362,6 +362,60 @@ def test_with_two_in_flight_an_older_result_never_follows_a_newer_one(router, gr
         gate.set()
         node.close()
         session.close()
+
+
+def test_background_topics_go_with_every_frame(router, grasp_client, robot_session, msgs, scene):
+    bg_topics = {"color": "/table/empty/color", "depth": "/table/empty/depth"}
+    requests = []
+
+    def recording(req):
+        requests.append(req)
+        return grasp_client.plan_request(req, deadline_s=20.0)
+
+    topics = Topics(background_color=bg_topics["color"], background_depth=bg_topics["depth"])
+    session = zenoh.open(robot.config("client", connect=[router[1]]))
+    node = GraspNode(session, recording, NodeOptions(topics=topics)).start()
+    outputs = Outputs(robot_session, msgs.ts)
+    camera = Camera(robot_session, msgs, scene)
+    bg_pubs = {k: robot_session.declare_publisher(robot.key(t, "sensor_msgs/msg/Image")) for k, t in bg_topics.items()}
+    try:
+        assert wait_for(lambda: len(_tokens(robot_session)) == 10, 10.0), _tokens(robot_session)  # two more MS
+        bg_stamp = 50_000_000_000
+        bg_depth_mm = np.round(scene.background_depth_m * 1000).astype(np.uint16)
+        stamp = None
+        for i in range(20):  # the background first, then frames, until a frame is planned with it
+            bg_pubs["depth"].put(
+                msgs.cdr(msgs.image(bg_depth_mm, "16UC1", bg_stamp), "sensor_msgs/msg/Image"),
+                attachment=robot.attachment(i + 1),
+            )
+            bg_pubs["color"].put(
+                msgs.cdr(msgs.image(scene.background_rgb, "rgb8", bg_stamp), "sensor_msgs/msg/Image"),
+                attachment=robot.attachment(i + 1),
+            )
+            stamp = bg_stamp + (i + 1) * 33_000_000
+            camera.frame(stamp)
+            if len(outputs.for_stamp(stamp, 3.0)) == 3 and requests[-1].background_rgb is not None:
+                break
+        else:
+            raise AssertionError(f"no frame was planned with the background ({len(requests)} requests)")
+        req = requests[-1]
+        assert req.background_depth is not None
+        assert (req.background_rgb.width, req.background_rgb.height) == (
+            scene.intrinsics.width,
+            scene.intrinsics.height,
+        )
+        got = np.frombuffer(req.background_depth.data, np.uint16).reshape(scene.intrinsics.height, -1)
+        assert np.array_equal(got, bg_depth_mm)  # the empty table's depth, as published
+    finally:
+        node.close()
+        session.close()
+
+
+def test_topics_refuse_half_a_background_and_bad_names():
+    with pytest.raises(ValueError, match="background_depth"):
+        Topics(background_color="/table/color")
+    with pytest.raises(ValueError, match="fully qualified"):
+        Topics(background_color="table", background_depth="/table/depth")
 
 
 def test_node_options_refuse_bad_values():

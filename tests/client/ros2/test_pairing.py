@@ -136,3 +136,11 @@ def test_latest_slot_take_wakes_on_put_and_on_close():
     slot.close()
     t.join(5)
     assert got == ["x", None] and not t.is_alive()
+
+
+def test_without_camera_info_colour_and_depth_pair_alone():
+    p = StampPairer(needs_info=False)
+    assert p.add_color(4, "c4") is None
+    f = p.add_depth(4, "d4")
+    assert f is not None and (f.stamp_ns, f.color, f.depth, f.camera_info) == (4, "c4", "d4", None)
+    assert p.add_depth(5, "d5") is None  # no colour of that stamp
