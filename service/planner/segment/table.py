@@ -13,7 +13,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from .._cache import BoundedCache
 from ..types import CameraIntrinsics, PlannerParams, RGBDFrame
+from ._scratch import Scratch, scratch
 from .components import Segmentation, _cc, _from_stats
 from .plane import RansacSpec, fit_plane
 
@@ -31,17 +33,6 @@ def _plane_tuple(plane: np.ndarray) -> tuple[float, float, float, float]:
     """(a, b, c, d) of a fitted plane as Python floats, as :class:`Segmentation` keeps it."""
     a, b, c, d = (float(x) for x in plane)
     return a, b, c, d
-
-
-def _plane_heights(z: np.ndarray, intr: CameraIntrinsics, plane: np.ndarray) -> np.ndarray:
-    a, b, c, d = (float(x) for x in plane)
-    h, w = z.shape
-    ru = (a / intr.fx) * (np.arange(w, dtype=np.float32) - np.float32(intr.cx))
-    rv = (b / intr.fy) * (np.arange(h, dtype=np.float32) - np.float32(intr.cy)) + np.float32(c)
-    ray = ru[None, :].astype(np.float32) + rv[:, None].astype(np.float32)
-    out = z * ray
-    out += np.float32(d)
-    return out
 
 
 _SURF_DEG = 4  # degree of the support surface's height correction polynomial in (u, v)
@@ -72,9 +63,11 @@ def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, 
         return None
     s = fit.samples
     h, w = z.shape
-    uo, vo, pts, wgt, tol = s.u_px, s.v_px, s.points_m, s.weights, fit.tol_m
+    pts, wgt, tol = s.points_m, s.weights, fit.tol_m
     plane = np.array(fit.plane)
-    basis = _poly_basis(uo, vo, w, h)
+    basis = _grid_basis(h, w, s.rows_px, s.cols_px)
+    if basis.shape[0] != pts.shape[0]:
+        basis = basis[s.valid.ravel()]
     r = pts @ plane[:3] + plane[3]
     inl = np.abs(r) < 2 * tol
     coef = np.zeros(basis.shape[1])
@@ -83,30 +76,141 @@ def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, 
     for _ in range(6):
         if np.count_nonzero(inl) < 3 * basis.shape[1]:
             break
-        bw = basis[inl] * wgt[inl, None]
-        coef = np.linalg.solve(bw.T @ basis[inl] + ridge, bw.T @ r[inl])
+        bi = basis[inl]
+        bw = bi * wgt[inl][:, None]
+        coef = np.linalg.solve(bw.T @ bi + ridge, bw.T @ r[inl])
         r2 = r - basis @ coef
         sigma = max(1.4826 * float(np.median(np.abs(r2[inl]))), 0.0003)
         inl = np.abs(r2) < max(3 * sigma, 0.0015)
     return plane, coef, sigma, s
 
 
-def _support_heights(z: np.ndarray, intr: CameraIntrinsics, plane: np.ndarray, coef: np.ndarray) -> np.ndarray:
-    """Height of every pixel above the fitted support surface, metres (float32)."""
+_BASES: BoundedCache = BoundedCache(16)  # keyed by image size and sample grid
+
+
+def _grid_key(h: int, w: int, rows: np.ndarray, cols: np.ndarray) -> tuple[int, ...]:
+    return (h, w, rows.size, cols.size, int(rows[0]), int(rows[-1]), int(cols[0]), int(cols[-1]))
+
+
+def _grid_basis(h: int, w: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """:func:`_poly_basis` of every pixel of a sample grid, row-major (read-only, cached)."""
+    key = ("basis",) + _grid_key(h, w, rows, cols)
+    b = _BASES.get(key)
+    if b is None:
+        uo, vo = (a.ravel() for a in np.meshgrid(cols.astype(np.float64), rows.astype(np.float64)))
+        b = _poly_basis(uo, vo, w, h)
+        b.setflags(write=False)
+        _BASES[key] = b
+    return b
+
+
+def _grid_centre_weights(h: int, w: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Centre weights of a sample grid's pixels (len(rows) x len(cols); read-only, cached)."""
+    key = ("centre",) + _grid_key(h, w, rows, cols)
+    cw = _BASES.get(key)
+    if cw is None:
+        uu, vv = np.meshgrid(cols, rows)
+        cw = np.exp(-0.5 * (((uu - w / 2) / (0.3 * w)) ** 2 + ((vv - h / 2) / (0.3 * h)) ** 2))
+        cw.setflags(write=False)
+        _BASES[key] = cw
+    return cw
+
+
+def _support_heights(
+    z: np.ndarray, intr: CameraIntrinsics, plane: np.ndarray, coef: np.ndarray, scr: Scratch
+) -> np.ndarray:
+    """Height of every pixel above the fitted support surface, metres (float32, a new array).
+
+    ``h = z (A u + B v + C) + d`` minus the correction polynomial, one term in u at a time
+    (its products in a scratch array).
+    """
     h, w = z.shape
-    out = _plane_heights(z, intr, plane)
+    a, b, c, d = (float(x) for x in plane)
+    ru = (a / intr.fx) * (np.arange(w, dtype=np.float32) - np.float32(intr.cx))
+    rv = (b / intr.fy) * (np.arange(h, dtype=np.float32) - np.float32(intr.cy)) + np.float32(c)
+    tmp = scr.array("heights", (h, w), np.float32)
+    np.add(ru[None, :], rv[:, None], out=tmp)  # the ray term
+    out = np.multiply(z, tmp)
+    out += np.float32(d)
     x = (np.arange(w, dtype=np.float64) - w / 2) / w
     y = (np.arange(h, dtype=np.float64) - h / 2) / h
     terms = _poly_terms()
     for i in range(_SURF_DEG + 1):
         col = sum(c * y**j for (ii, j), c in zip(terms, coef) if ii == i)  # (H,)
-        out -= (x**i).astype(np.float32)[None, :] * np.asarray(col, np.float32)[:, None]
+        np.multiply((x**i).astype(np.float32)[None, :], np.asarray(col, np.float32)[:, None], out=tmp)
+        out -= tmp
     return out
 
 
 def _odd(k: float) -> int:
     k = max(3, int(round(k)))
     return k if k % 2 else k + 1
+
+
+def _labels(m: np.ndarray) -> tuple[int, np.ndarray]:
+    """8-connected component labels without stats (16-bit; 32-bit past 65535 components), as :func:`_cc`'s."""
+    try:
+        return cv2.connectedComponents(m, connectivity=8, ltype=cv2.CV_16U)
+    except cv2.error:
+        return cv2.connectedComponents(m, connectivity=8, ltype=cv2.CV_32S)
+
+
+def _object_pixels(
+    scr: Scratch,
+    rgb: np.ndarray,
+    valid: np.ndarray,
+    invalid: np.ndarray,
+    hgt: np.ndarray,
+    col: np.ndarray,
+    ct: float,
+    ib: float,
+    chroma_b: np.ndarray,
+    cht: float,
+    hi: float,
+    lo: float,
+    sigma: float,
+) -> np.ndarray:
+    """The object test of :func:`_segment_plane` per pixel (bool, a scratch array of ``valid``'s shape).
+
+    ``col``: the table's colour (RGB/255), ``ct`` the colour distance that is unlike it; ``ib``,
+    ``chroma_b``: its brightness and chromaticity, ``cht`` the chromaticity distance of another hue;
+    ``hi``/``lo``: the height bars (m). Colour distances are taken in 0..255 units with OpenCV
+    (numpy's reductions over a last axis of 3 are ~10x slower), in scratch arrays.
+    """
+    h, w = valid.shape
+    rgbf = scr.array("rgbf", (h, w, 3), np.float32)
+    np.copyto(rgbf, rgb, casting="unsafe")
+    c3 = scr.array("colour3", (h, w, 3), np.float32)
+    c1 = scr.array("colour1", (h, w), np.float32)
+    c255 = (col * 255).astype(np.float32)
+    # a per-channel scalar (cv2's stubs take only arrays for src2)
+    dcol = cv2.subtract(rgbf, (float(c255[0]), float(c255[1]), float(c255[2]), 0.0), dst=c3)  # type: ignore[call-overload]
+    dcol = cv2.multiply(dcol, dcol, dst=dcol)
+    cdist2 = cv2.transform(dcol, _ONES13, dst=c1)
+    odd_colour = np.greater(cdist2, np.float32((ct * 255) ** 2), out=scr.array("odd", (h, w), bool))
+    inten = cv2.transform(rgbf, _ONES13, dst=scr.array("inten", (h, w), np.float32))  # r + g + b
+    # ||rgb / I - chroma_b||^2 > cht^2  <=>  ||rgb - chroma_b I||^2 > cht^2 I^2
+    e = cv2.transform(rgbf, (np.eye(3) - chroma_b[:, None] * np.ones((1, 3))).astype(np.float32), dst=c3)
+    e = cv2.multiply(e, e, dst=e)
+    chd2 = cv2.transform(e, _ONES13, dst=c1)
+    lim = np.multiply(inten, np.float32(cht * cht), out=scr.array("limit", (h, w), np.float32))
+    lim *= inten
+    obj = np.greater(chd2, lim, out=scr.array("object", (h, w), bool))
+    t = scr.array("test", (h, w), bool)
+    obj &= np.greater(inten, np.float32(0.06 * 255), out=t)
+    obj |= np.less(inten, np.float32(0.45 * ib * 255), out=t)  # strong
+    floor_ok = np.greater(hgt, np.float32(-3 * sigma - 0.002), out=t)  # not a hole / the floor beyond
+    floor_ok |= invalid
+    obj &= floor_ok
+    odd_h = np.greater(hgt, lo, out=t)
+    odd_h &= valid
+    odd_h |= invalid
+    odd_h &= odd_colour
+    obj |= odd_h
+    high = np.greater(hgt, hi, out=t)
+    high &= valid
+    obj |= high
+    return obj
 
 
 _PLANE_WORK_PX = 640  # the no-background way runs on a grid decimated to about this many px across
@@ -137,13 +241,20 @@ def segment_plane(frame: RGBDFrame, intr: CameraIntrinsics, params: PlannerParam
             width=ws,
             height=hs,
         )
-    return _segment_plane(rgb, z, intr, params, step, (frame.height, frame.width))
+    with scratch() as scr:
+        return _segment_plane(rgb, z, intr, params, step, (frame.height, frame.width), scr)
 
 
 def _segment_plane(
-    rgb: np.ndarray, z: np.ndarray, intr: CameraIntrinsics, params: PlannerParams, step: int, full_hw: tuple[int, int]
+    rgb: np.ndarray,
+    z: np.ndarray,
+    intr: CameraIntrinsics,
+    params: PlannerParams,
+    step: int,
+    full_hw: tuple[int, int],
+    scr: Scratch,
 ) -> Segmentation:
-    """:func:`segment_plane` on the (decimated) grid; ``full_hw``: the frame's size.
+    """:func:`segment_plane` on the (decimated) grid; ``full_hw``: the frame's size; ``scr``: its scratch arrays.
 
     The table is the plane component holding most centre-weighted sample inliers, filled to
     its convex hull. Object pixels inside it: higher than max(6 mm, 4 sigma); or higher than
@@ -155,9 +266,15 @@ def _segment_plane(
     size is implausible (sqrt(area) outside 8 mm .. 0.8 m).
     """
     h, w = z.shape
-    valid = np.isfinite(z) & (z > 0)
+    valid = scr.array("valid", (h, w), bool)
+    invalid = scr.array("invalid", (h, w), bool)
+    np.isfinite(z, out=valid)
+    valid &= np.greater(z, 0, out=invalid)
+    np.logical_not(valid, out=invalid)
     empty = np.zeros(full_hw, np.int32)
-    zc = np.where(valid, z, np.float32(0)).astype(np.float32, copy=False)
+    zc = scr.array("depth", (h, w), np.float32)
+    np.copyto(zc, z)
+    np.copyto(zc, np.float32(0), where=invalid)
     fit = fit_support_plane(zc, valid, intr, params.seed)
     if fit is None:
         return Segmentation(
@@ -166,20 +283,20 @@ def _segment_plane(
     plane, coef, sigma, samples = fit
     plane4 = _plane_tuple(plane)
     vs, us, ok = samples.rows_px, samples.cols_px, samples.valid
-    hgt = _support_heights(zc, intr, plane, coef)
+    hgt = _support_heights(zc, intr, plane, coef, scr)
     band = max(3 * sigma, 0.0015)
     k = _odd(3 * full_hw[1] / 640 / step)  # 3 full-res px at 640 wide, >= 3 grid px
     # a 3x3 cross on a decimated grid (a square would erase 2-3 px thin parts), squares otherwise
     kern = cv2.getStructuringElement(cv2.MORPH_CROSS if step > 1 and k == 3 else cv2.MORPH_RECT, (k, k))
-    on_plane = (valid & (np.abs(hgt) < band)).view(np.uint8) * np.uint8(255)
-    on_plane = cv2.morphologyEx(on_plane, cv2.MORPH_OPEN, kern)
-    n, lab, stats = _cc(on_plane)
+    on_plane = scr.array("on_plane", (h, w), bool)
+    np.less(np.abs(hgt, out=scr.array("heights", (h, w), np.float32)), band, out=on_plane)
+    on_plane &= valid
+    n, lab = _labels(cv2.morphologyEx(on_plane.view(np.uint8), cv2.MORPH_OPEN, kern))
     if n < 2:
         return Segmentation(empty, (), "plane", plane4, "the support plane has no extent")
     # the table: the plane component holding most centre-weighted grid inliers
     gl = lab[np.ix_(vs, us)]
-    uu, vv = np.meshgrid(us, vs)
-    cw = np.exp(-0.5 * (((uu - w / 2) / (0.3 * w)) ** 2 + ((vv - h / 2) / (0.3 * h)) ** 2))
+    cw = _grid_centre_weights(h, w, vs, us)
     votes = np.bincount(gl.ravel(), weights=cw.ravel(), minlength=n)
     votes[0] = 0
     table = int(np.argmax(votes))
@@ -195,33 +312,21 @@ def _segment_plane(
     col = np.median(samp, axis=0)
     spread = float(np.median(np.linalg.norm(samp - col, axis=1))) * 1.4826
     ct = max(0.12, 4 * spread)
-    # per-pixel colour tests in 0..255 units with cv2.transform for the channel sums
-    # (faster than numpy's reductions over a last axis of 3)
-    rgbf = rgb.astype(np.float32)
-    c255 = (col * 255).astype(np.float32)
-    # a per-channel scalar (cv2's stubs take only arrays for src2)
-    dcol = cv2.subtract(rgbf, (float(c255[0]), float(c255[1]), float(c255[2]), 0.0))  # type: ignore[call-overload]
-    cdist2 = cv2.transform(cv2.multiply(dcol, dcol), _ONES13)
-    odd_colour = cdist2 > np.float32((ct * 255) ** 2)
     # strong colour cue, robust to shading: much darker than the table, or another hue
     ib = float(col.sum())
     chroma_b = col / max(ib, 1e-6)
     cs = samp / np.maximum(samp.sum(axis=1, keepdims=True), 1e-6)
     cspread = float(np.median(np.linalg.norm(cs - chroma_b, axis=1))) * 1.4826
     cht = max(0.05, 5 * cspread)
-    inten = cv2.transform(rgbf, _ONES13)  # r + g + b
-    # ||rgb / I - chroma_b||^2 > cht^2  <=>  ||rgb - chroma_b I||^2 > cht^2 I^2
-    e = cv2.transform(rgbf, (np.eye(3) - chroma_b[:, None] * np.ones((1, 3))).astype(np.float32))
-    chd2 = cv2.transform(cv2.multiply(e, e), _ONES13)
-    strong = (inten < np.float32(0.45 * ib * 255)) | (
-        (chd2 > np.float32(cht * cht) * inten * inten) & (inten > np.float32(0.06 * 255))
-    )
     hi = max(0.006, 4 * sigma)
     lo = max(0.002, 1.5 * sigma)
-    floor_ok = ~valid | (hgt > np.float32(-3 * sigma - 0.002))  # not a hole / the floor beyond
-    obj = (valid & (hgt > hi)) | (odd_colour & ((valid & (hgt > lo)) | ~valid)) | (strong & floor_ok)
-    m = cv2.bitwise_and(obj.view(np.uint8) * np.uint8(255), region)
-    m = cv2.morphologyEx(m, cv2.MORPH_OPEN, kern)
+    # object pixels exist only inside the table's region: the tests run over its bounding box
+    x0, y0, bw, bh = cv2.boundingRect(region)
+    box = (slice(y0, y0 + bh), slice(x0, x0 + bw))
+    obj = _object_pixels(scr, rgb[box], valid[box], invalid[box], hgt[box], col, ct, ib, chroma_b, cht, hi, lo, sigma)
+    in_region = np.zeros((h, w), np.uint8)
+    in_region[box] = cv2.bitwise_and(obj.view(np.uint8), region[box])
+    m = cv2.morphologyEx(in_region, cv2.MORPH_OPEN, kern)
     m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, kern)
     ke = _odd(0.02 * max(w, h))
     inner = cv2.erode(
@@ -290,8 +395,8 @@ def _segment_plane(
         why = ", ".join(f"{k} ({v})" for k, v in refused.items())
         seg = Segmentation(seg.labels, (), "plane", seg.support_plane, f"{seg.message}; component(s) refused: {why}")
     # hgt is not used below: NaN where depth is invalid, in place
-    hfull: np.ndarray = hgt.astype(np.float32, copy=False)
-    hfull[~valid] = np.float32(np.nan)
+    hfull: np.ndarray = hgt
+    np.copyto(hfull, np.float32(np.nan), where=invalid)
     if step > 1:
         hfull = cv2.resize(hfull, (w * step, h * step), interpolation=cv2.INTER_NEAREST)[: full_hw[0], : full_hw[1]]
         if hfull.shape != full_hw:

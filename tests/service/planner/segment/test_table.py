@@ -134,3 +134,93 @@ def test_plane_heights_output():
     assert abs(np.nanmedian(hm[table])) < 0.002
     bg, _ = render()
     assert segment(fr, INTR, PlannerParams(), background=bg).height_m is None
+
+
+def _object_pixels_reference(rgb, valid, hgt, col, ct, ib, chroma_b, cht, hi, lo, sigma):
+    """The object test written out in whole-array numpy (the formulas of docs/decisions.md)."""
+    rgbf = rgb.astype(np.float32)
+    c255 = (col * 255).astype(np.float32)
+    d = rgbf - c255
+    odd_colour = (d * d).sum(axis=-1, dtype=np.float64) > np.float64(np.float32((ct * 255) ** 2))
+    inten = rgbf.sum(axis=-1)
+    e = rgbf - chroma_b.astype(np.float64) * inten[..., None]
+    chd2 = (e * e).sum(axis=-1)
+    strong = (inten < np.float32(0.45 * ib * 255)) | ((chd2 > cht * cht * inten * inten) & (inten > 0.06 * 255))
+    floor_ok = ~valid | (hgt > np.float32(-3 * sigma - 0.002))
+    return (valid & (hgt > hi)) | (odd_colour & ((valid & (hgt > lo)) | ~valid)) | (strong & floor_ok)
+
+
+def test_object_pixels_agree_with_the_whole_array_formulas():
+    from fuzzygrasp.service.planner.segment._scratch import scratch
+    from fuzzygrasp.service.planner.segment.table import _object_pixels
+
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, (60, 80, 3), dtype=np.uint8)
+    rgb[:20] = TABLE_RGB  # some table, some near it, some dark
+    rgb[20:30] = np.clip(rng.normal(TABLE_RGB, 12, (10, 80, 3)), 0, 255).astype(np.uint8)
+    rgb[30:35] = 10
+    hgt = rng.normal(0.0, 0.01, (60, 80)).astype(np.float32)
+    valid = rng.random((60, 80)) > 0.1
+    col = np.asarray(TABLE_RGB, np.float32) / 255
+    ib = float(col.sum())
+    args = dict(col=col, ct=0.12, ib=ib, chroma_b=col / ib, cht=0.05, hi=0.006, lo=0.002, sigma=0.001)
+    ref = _object_pixels_reference(rgb, valid, hgt, **args)
+    with scratch() as scr:
+        got = _object_pixels(scr, rgb, valid, ~valid, hgt, **args).copy()
+    # float32 in OpenCV vs float64 here: equal away from the thresholds, so only rounding ties may differ
+    assert 0.05 < ref.mean() < 0.95
+    assert np.count_nonzero(got != ref) <= 2
+
+
+def test_labels_without_stats_equal_the_labels_with_stats():
+    from fuzzygrasp.service.planner.segment.components import _cc
+    from fuzzygrasp.service.planner.segment.table import _labels
+
+    rng = np.random.default_rng(1)
+    many = np.zeros((480, 640), np.uint8)
+    many[::2, ::2] = 1  # 76800 components: past 16-bit labels
+    for m in ((rng.random((120, 160)) < 0.45).astype(np.uint8), many):
+        n, lab = _labels(m)
+        n2, lab2, _ = _cc(m)
+        assert n == n2 and np.array_equal(lab, lab2)
+    assert _labels(many)[0] == 76801
+
+
+def test_scratch_sets_are_not_shared_while_held_and_are_reused_after():
+    from fuzzygrasp.service.planner.segment import _scratch
+
+    with _scratch.scratch() as a, _scratch.scratch() as b:
+        assert a is not b
+        x = a.array("t", (4, 5), np.float32)
+        assert x.shape == (4, 5) and x.dtype == np.float32 and x.flags.c_contiguous
+        y = a.array("t", (2, 3), np.float32)
+        assert np.shares_memory(x, y)  # one array per name and dtype, grown as needed
+        assert not np.shares_memory(x, b.array("t", (4, 5), np.float32))
+    with _scratch.scratch() as c:
+        assert c is a or c is b
+    held = [_scratch.scratch() for _ in range(_scratch.MAX_KEPT + 3)]
+    for s in held:
+        s.__exit__(None, None, None)
+    assert len(_scratch._FREE) <= _scratch.MAX_KEPT
+
+
+def test_plane_results_do_not_depend_on_earlier_frames_or_threads():
+    from concurrent.futures import ThreadPoolExecutor
+
+    a, _ = render([BOX, DISC], noise_m=0.001, seed=8)
+    b, _ = render([BOX], tilt_deg=20.0, noise_m=0.002, seed=9)
+    small = RGBDFrame(np.ascontiguousarray(b.rgb[:240, :320]), np.ascontiguousarray(b.depth_m[:240, :320]))
+    small_intr = type(INTR)(fx=INTR.fx, fy=INTR.fy, cx=160.0, cy=120.0, width=320, height=240)
+    first = segment(a, INTR, PlannerParams())
+    segment(small, small_intr, PlannerParams())
+    segment(b, INTR, PlannerParams())
+    again = segment(a, INTR, PlannerParams())
+    assert np.array_equal(first.labels, again.labels)
+    assert np.array_equal(first.height_m, again.height_m, equal_nan=True)
+    with ThreadPoolExecutor(4) as ex:
+        runs = list(ex.map(lambda fr: segment(fr, INTR, PlannerParams()), [a, b] * 4))
+    ref_b = segment(b, INTR, PlannerParams())
+    for i, r in enumerate(runs):
+        ref = first if i % 2 == 0 else ref_b
+        assert np.array_equal(r.labels, ref.labels)
+        assert np.array_equal(r.height_m, ref.height_m, equal_nan=True)
