@@ -64,7 +64,7 @@ export class Scene3D {
     for (let i = 2; i < pos.length; i += 3 * 17) zs.push(pos[i]);
     zs.sort((a, b) => a - b);
     const zmed = zs.length ? zs[zs.length >> 1] : 1;
-    const size = Math.max(0.0015, 1.6 * step * zmed / intr.fx);
+    const size = Math.max(0.0015, 1.3 * step * zmed / intr.fx);
     this.cloud = new THREE.Points(geo, new THREE.PointsMaterial({ size, vertexColors: true, sizeAttenuation: true }));
     this.root.add(this.cloud);
     this.points = pos.length / 3;
