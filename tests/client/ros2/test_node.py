@@ -429,27 +429,19 @@ def test_node_options_refuse_bad_values():
             NodeOptions(**kw)
 
 
-def test_cli_joins_the_graph_and_leaves_on_sigterm(router, service, robot_session):
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "fuzzygrasp.client.ros2",
-            "--connect",
-            router[1],
-            "--service",
-            service.zenoh_url,
-            "--domain",
-            "3",
-            "--node-name",
-            "arm_grasps",
-            "--namespace",
-            "/robot1",
-        ],
+def _start_cli(*args: str) -> subprocess.Popen:
+    """grasp-ros2 in a subprocess, its stdout and stderr piped as text."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "fuzzygrasp.client.ros2", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def test_cli_joins_the_graph_and_leaves_on_sigterm(router, service, robot_session):
+    graph = ["--connect", router[1], "--domain", "3", "--node-name", "arm_grasps", "--namespace", "/robot1"]
+    proc = _start_cli(*graph, "--service", service.zenoh_url)
     try:
         line = proc.stdout.readline()
         assert line.startswith("ready node=/robot1/arm_grasps domain=3 zid="), (line, proc.stderr.read())
@@ -479,22 +471,7 @@ def test_one_router_carries_the_ros_graph_and_the_planning_service(router, robot
         extra_args=["--zenoh-mode", "client", "--zenoh-listen", ""],  # no port of its own
     )
     with attached:
-        proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "fuzzygrasp.client.ros2",
-                "--connect",
-                router[1],
-                "--service",
-                f"zenoh://{router[1]}?mode=client",
-                "--domain",
-                "4",
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        proc = _start_cli("--connect", router[1], "--service", f"zenoh://{router[1]}?mode=client", "--domain", "4")
         try:
             line = proc.stdout.readline()
             assert line.startswith("ready node=/grasp_ros2 domain=4"), (line, proc.stderr.read())
