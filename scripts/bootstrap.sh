@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-DEB_PKGS=(libusb-1.0-0 libosmesa6 libegl1 libgl1 libgomp1)
+# chromium: the viewer's browser tests (Playwright drives the system browser; nothing is downloaded).
+DEB_PKGS=(libusb-1.0-0 libosmesa6 libegl1 libgl1 libgomp1 chromium)
 missing=()
 for p in "${DEB_PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p")
