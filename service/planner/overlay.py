@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
@@ -27,6 +28,7 @@ from .types import Candidate, FitTrace, PlannerParams, PlanResult, RGBDFrame
 __all__ = ["RULE_COLOURS", "Overlay", "OverlayStyle", "crop_box_px", "draw_overlay", "render_overlay"]
 
 RGB = tuple[int, int, int]
+_F = TypeVar("_F", float, np.ndarray)
 #: colour of a candidate by the first rule it broke ("proper": none), RGB
 RULE_COLOURS: dict[str, RGB] = {
     "proper": (255, 255, 255),
@@ -83,8 +85,8 @@ class Overlay:
     label_boxes_px: tuple[tuple[int, int, int, int], ...]
     unplaced_labels: tuple[str, ...]
 
-    def to_picture_px(self, u: float, v: float) -> tuple[float, float]:
-        """Frame pixel (u, v) -> picture pixel (x, y), pixel centres at integers in both."""
+    def to_picture_px(self, u: _F, v: _F) -> tuple[_F, _F]:
+        """Frame pixel (u, v) -> picture pixel (x, y), pixel centres at integers in both (floats or arrays)."""
         return (
             (u - self.crop_px[0] + 0.5) * self.scale - 0.5 + self.offset_px[0],
             (v - self.crop_px[1] + 0.5) * self.scale - 0.5 + self.offset_px[1],
@@ -168,7 +170,7 @@ def render_overlay(
     crop = np.ascontiguousarray(rgb[v0:v1, u0:u1])
     pic = cv2.resize(crop, (pw, ph), interpolation=cv2.INTER_CUBIC if scale > 1 else cv2.INTER_AREA)
     ox = max(0, (style.min_width_px - pw) // 2)
-    img = np.full((ph, max(pw, style.min_width_px), 3), _PANEL, np.uint8)
+    img = _filled(ph, max(pw, style.min_width_px))
     img[:, ox : ox + pw] = pic
     over = Overlay(img, box, scale, (ox, 0), ph, (), ())
 
@@ -194,6 +196,14 @@ def render_overlay(
     if style.key:
         img = np.concatenate([img, _key(img.shape[1], result, references, unplaced, box, scale)], axis=0)
     return Overlay(img, box, scale, (ox, 0), ph, tuple(boxes), tuple(unplaced))
+
+
+def _filled(height: int, width: int, colour: RGB = _PANEL) -> np.ndarray:
+    import cv2
+
+    img = np.empty((height, width, 3), np.uint8)
+    cv2.rectangle(img, (0, 0), (width - 1, height - 1), colour, -1)
+    return img
 
 
 def _shown_fits(result: PlanResult) -> list[FitTrace]:
@@ -243,11 +253,13 @@ def _draw_masks(
     up = cv2.resize(lab, size, interpolation=cv2.INTER_NEAREST)
     view = img[off[1] : off[1] + size[1], off[0] : off[0] + size[0]]
     for i in range(1, int(up.max()) + 1):
-        region = up == i
-        tint = np.array(_TINTS[(i - 1) % len(_TINTS)], np.float32)
-        view[region] = (0.62 * view[region] + 0.38 * tint).astype(np.uint8)
-        contours, _ = cv2.findContours(region.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        cv2.drawContours(view, contours, -1, tuple(int(x) for x in tint), 1, cv2.LINE_AA)
+        region = (up == i).astype(np.uint8)
+        tint = _TINTS[(i - 1) % len(_TINTS)]
+        cv2.copyTo(
+            cv2.addWeighted(view, 0.62, _filled(region.shape[0], region.shape[1], tint), 0.38, 0.0), region, view
+        )
+        contours, _ = cv2.findContours(region, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(view, contours, -1, tint, 1, cv2.LINE_AA)
     occupied = np.zeros(img.shape[:2], bool)
     occupied[off[1] : off[1] + size[1], off[0] : off[0] + size[0]] = up > 0
     return occupied
@@ -258,8 +270,10 @@ def _draw_points_and_ellipses(img: np.ndarray, result: PlanResult, params: Plann
 
     r = max(1, round(0.45 * scale))
     for ob in result.objects:
-        for u, v in np.asarray(ob.points_px, float):
-            cv2.circle(img, _fp(P(u, v)), r << _SHIFT, POINTS, -1, cv2.LINE_AA, _SHIFT)
+        pts = np.asarray(ob.points_px, float).reshape(-1, 2)
+        x, y = P(pts[:, 0], pts[:, 1])
+        for fx, fy in np.rint(np.stack([x, y], axis=1) * (1 << _SHIFT)).astype(int).tolist():
+            cv2.circle(img, (fx, fy), r << _SHIFT, POINTS, -1, cv2.LINE_AA, _SHIFT)
     for fit in _shown_fits(result):
         for mu, cov in zip(fit.means_px, fit.covariances_px2):
             lmax, lmin, ang = eig2(cov)
@@ -353,7 +367,7 @@ def _key(
     lines += [f"label without room: {t}" for t in unplaced]
     u0, v0, u1, v1 = box
     lines.append(f"frame u {u0}-{u1}, v {v0}-{v1} px, shown x{scale:.2f}")
-    panel = np.full(((len(rows) + len(lines)) * _LINE_H + 12, width, 3), _PANEL, np.uint8)
+    panel = _filled((len(rows) + len(lines)) * _LINE_H + 12, width)
     y = 6 + _LINE_H // 2
     for row in rows:
         x = 10
