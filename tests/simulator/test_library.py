@@ -2,6 +2,7 @@
 its catalogue size and is either graspable from above (a geometric check, not the planner) or
 marked not graspable with a reason that holds."""
 
+import dataclasses
 import math
 
 import mujoco
@@ -12,6 +13,7 @@ from hypothesis import strategies as st
 
 from fuzzygrasp.simulator import antipodal as A
 from fuzzygrasp.simulator import library as L
+from fuzzygrasp.simulator import shapes as S
 from fuzzygrasp.simulator import world as W
 from fuzzygrasp.simulator.catalogue import ROBOSUITE_COPY_DIR, catalogue
 from fuzzygrasp.simulator.objects import (
@@ -194,8 +196,9 @@ def test_a_ball_is_graspable_where_a_chord_within_the_cone_fits(d_m, dx, dy):
     there = A.find_grasp(points + [dx, dy, 0.3], normals, 0.3)
     assert (here is None) == (there is None) == (shortest_m > WIDEST_M)
     if here is not None and there is not None:
-        assert there.width_m == pytest.approx(here.width_m, abs=1e-9)
-        assert np.allclose(np.array(there.center_m) - here.center_m, [dx, dy, 0.3], atol=1e-9)
+        # the same grasp, up to which of the nearly tied samples is taken as the contact
+        assert there.width_m == pytest.approx(here.width_m, abs=A.SAMPLE_SPACING_M)
+        assert np.allclose(np.array(there.center_m) - here.center_m, [dx, dy, 0.3], atol=A.SAMPLE_SPACING_M)
 
 
 def test_a_plate_thinner_than_the_tips_clearance_is_not_graspable():
@@ -222,3 +225,105 @@ def test_bad_samples_are_refused():
         A.find_grasp(np.zeros((4, 3)), np.zeros((3, 3)), 0.0)
     with pytest.raises(A.GraspCheckError, match="points_m and normals"):
         A.find_grasp(np.zeros((0, 3)), np.zeros((0, 3)), 0.0)
+
+
+# -- the generator's geometry (simulator/shapes.py) and its refusals ---------------------------------
+
+
+def _mujoco_volume_m3(mesh: S.Mesh, scale=(1.0, 1.0, 1.0)) -> float:
+    """MuJoCo's own volume of the mesh: the mass it gives the geom at density 1."""
+    verts = " ".join(S.fmt_number(float(x)) for x in mesh.vertices_m.ravel())
+    faces = " ".join(str(int(i)) for i in mesh.faces.ravel())
+    xml = f"""<mujoco><asset><mesh name="m" vertex="{verts}" face="{faces}" scale="{" ".join(map(str, scale))}"/>
+      </asset><worldbody><body name="o"><geom type="mesh" mesh="m" density="1"/></body></worldbody></mujoco>"""
+    model, _ = _free_body(xml)
+    return float(model.body_mass[1])
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(3, 12), st.floats(0.003, 0.05), st.floats(0.005, 0.2), st.sampled_from(["xy", "yz", "xz"]))
+def test_a_prism_has_its_polygon_s_area_times_its_length(n, radius_m, length_m, plane):
+    outline = S.regular_polygon(n, radius_m)
+    mesh = S.prism("p", outline, length_m, plane)
+    area = 0.5 * n * radius_m**2 * math.sin(2 * math.pi / n)
+    assert mesh.volume_m3 == pytest.approx(area * length_m, rel=1e-9)  # > 0: every face points outward
+    assert _mujoco_volume_m3(mesh) == pytest.approx(mesh.volume_m3, rel=1e-3)
+    extrusion = "xyz".index(({"x", "y", "z"} - set(plane)).pop())
+    span = mesh.vertices_m.max(axis=0) - mesh.vertices_m.min(axis=0)
+    assert span[extrusion] == pytest.approx(length_m, abs=1e-12)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(0.01, 0.1), st.floats(0.01, 0.1), st.floats(0.01, 0.2))
+def test_a_frustum_has_the_volume_of_its_cone(d_bottom_m, d_top_m, height_m):
+    mesh = S.frustum("f", d_bottom_m, d_top_m, height_m, segments=48)
+    polygon = 48 / (2 * math.pi) * math.sin(2 * math.pi / 48)  # a 48-gon's area over its circle's
+    R, r = d_bottom_m / 2, d_top_m / 2
+    cone = math.pi * height_m / 3 * (R * R + R * r + r * r)
+    assert mesh.volume_m3 == pytest.approx(cone * polygon, rel=1e-9)
+    assert _mujoco_volume_m3(mesh) == pytest.approx(mesh.volume_m3, rel=1e-3)
+    assert mesh.vertices_m[:, 2].min() == 0.0 and mesh.vertices_m[:, 2].max() == pytest.approx(height_m)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.sampled_from(["box", "cylinder", "capsule", "sphere", "ellipsoid"]),
+    st.tuples(*[st.floats(0.004, 0.08)] * 3),
+    st.tuples(*[st.floats(-1.0, 1.0)] * 4).filter(lambda q: np.linalg.norm(q) > 0.1),
+)
+def test_a_part_s_bounds_and_volume_are_those_mujoco_compiles(kind, size, quat):
+    q = tuple(float(v) for v in np.asarray(quat) / np.linalg.norm(quat))
+    a, b, c = (round(v, 4) for v in size)  # as written to the file, to the micrometre
+    part = {
+        "box": S.box(a, b, c, quat=q),
+        "cylinder": S.Part("cylinder", (a / 2, b / 2), (0.0, 0.0, 0.0), q),
+        "capsule": S.Part("capsule", (a / 2, b / 2), (0.0, 0.0, 0.0), q),
+        "sphere": S.sphere(a),
+        "ellipsoid": S.Part("ellipsoid", (a / 2, b / 2, c / 2), (0.0, 0.0, 0.0), q),
+    }[kind]
+    size_attr = " ".join(S.fmt_number(v) for v in part.size)
+    quat_attr = " ".join(S.fmt_number(v) for v in part.quat)
+    pos_attr = " ".join(S.fmt_number(v) for v in part.pos)
+    model, data = _free_body(
+        f'<mujoco><worldbody><body name="o"><geom type="{kind}" size="{size_attr}" pos="{pos_attr}" '
+        f'quat="{quat_attr}" density="1"/></body></worldbody></mujoco>'
+    )
+    assert float(model.body_mass[1]) == pytest.approx(part.volume_m3, rel=1e-4)
+    points, _ = A.surface_samples(model, data, "o", spacing_m=0.0005)
+    lo, hi = part.bounds_m()
+    assert np.all(points.min(axis=0) >= lo - 1e-5) and np.all(points.max(axis=0) <= hi + 1e-5)
+    assert np.allclose(points.min(axis=0), lo, atol=3e-4) and np.allclose(points.max(axis=0), hi, atol=3e-4)
+
+
+@given(st.floats(-10.0, 10.0))
+def test_numbers_are_written_to_a_micrometre_without_negative_zero(x):
+    text = S.fmt_number(x)
+    assert abs(float(text) - x) <= 5e-7
+    assert text != "-0" and not text.endswith(".") and ("." not in text or not text.endswith("0"))
+
+
+def test_bad_parts_and_meshes_are_refused():
+    with pytest.raises(S.ShapeError, match="sizes must be > 0"):
+        S.box(0.01, 0.0, 0.01)
+    with pytest.raises(S.ShapeError, match="convex polygon"):
+        S.prism("flat", np.array([[0.0, 0.0], [0.01, 0.0], [0.02, 0.0]]), 0.01)
+    with pytest.raises(S.ShapeError, match="84-byte header"):
+        S.stl_triangles(b"solid")
+    with pytest.raises(S.ShapeError, match="truncated"):
+        S.stl_triangles(bytes(80) + np.uint32(3).tobytes() + bytes(50))
+    with pytest.raises(S.ShapeError, match="profile"):
+        S.revolution("r", np.array([[0.0, 0.01], [0.01, 0.01], [0.02, 0.0]]))
+
+
+def test_the_generator_refuses_an_entry_that_misses_its_size_or_mass():
+    good = CATALOGUE["wooden_block"]
+    L.validate(good)
+    with pytest.raises(S.ShapeError, match="wooden_block: its parts span"):
+        L.validate(dataclasses.replace(good, size_mm=(40.0, 40.0, 45.0)))
+    with pytest.raises(S.ShapeError, match="lowest point"):
+        L.validate(dataclasses.replace(good, parts=(S.box(0.04, 0.04, 0.04, z=0.03),)))
+    with pytest.raises(S.ShapeError, match="mark it not graspable"):
+        L.validate(dataclasses.replace(good, mass_kg=2.0))  # more than friction 0.45 holds
+    with pytest.raises(S.ShapeError, match="graspable must be empty or 'no: <reason>'"):
+        L.validate(dataclasses.replace(good, graspable="too big"))
+    assert L.holdable_mass_kg(0.5) == pytest.approx(2 * 0.5 * W.GRIP_FORCE_N / (9.81 * L.PAYLOAD_SAFETY))
