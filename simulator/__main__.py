@@ -2,7 +2,7 @@
 
     grasp-sim trials --objects DIR|builtin|paper --trials 10 --seed S --transport zenoh|http
                      --service ADDR --calib-error 0.005,2.0 --json OUT.json --report DIR
-                     [--planner fuzzy|standard|k1|random[,more...]] [--no-noise] [--hold-s 3]
+                     [--planner fuzzy|standard|k1|random|grconvnet[,more...]] [--no-noise] [--hold-s 3]
     grasp-sim demo [--trials 2] [--report DIR]
     grasp-sim clutter --scene packed|pile --rounds 20 [--no-background] ...  (simulator/clutter_report.py)
 

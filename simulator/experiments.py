@@ -238,6 +238,9 @@ def markdown_report(summaries: dict[str, dict], config: dict) -> str:
         "Random baseline: a random rectangle on the object's pixels (depth background subtraction), "
         "uniform angle, 2-7 cm opening, posed in the simulator (approach along the local table normal, "
         "finger tips down to the table).",
+        "GR-ConvNet: the authors' Cornell model (onnxruntime, in the simulator), centre 224x224 crop and "
+        "post-processing as its repository; its grasp top-down from its rectangle and the depth at its centre, "
+        "finger tips 1.5 cm below that point (the guarded descent stops them on the table).",
         "",
         "Overlays: `overlays/` (green = opening edges, red = plates). Chart: `success.png`.",
         "",

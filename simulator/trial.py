@@ -336,6 +336,13 @@ def service_planner(params: dict[str, str | int]) -> PlannerFn:
     return plan
 
 
+def plan_grconvnet(req: PlanRequest) -> PlanOutput:
+    """GR-ConvNet in this process (:mod:`fuzzygrasp.simulator.peers.planner`; onnxruntime loads on first use)."""
+    from fuzzygrasp.simulator.peers.planner import plan_grconvnet as plan
+
+    return plan(req)
+
+
 #: The planners a trial can run, by name; each returns ranked camera-frame grasps (``PlannerFn``).
 #: ``standard`` is also what ``compare_standard`` re-sends each fuzzy frame to.
 PLANNERS: dict[str, PlannerFn] = {
@@ -343,9 +350,10 @@ PLANNERS: dict[str, PlannerFn] = {
     "standard": service_planner({"em_variant": "standard"}),
     "k1": service_planner({"k_max": 1}),
     "random": plan_random,
+    "grconvnet": plan_grconvnet,
 }
 #: The planners that need no service client.
-CLIENT_SIDE_PLANNERS: set[str] = {"random"}
+CLIENT_SIDE_PLANNERS: set[str] = {"random", "grconvnet"}
 
 
 def register_planner(name: str, fn: PlannerFn, client_side: bool = True) -> None:

@@ -6,10 +6,14 @@ to plate), y = along the plates, z = approach, pointing into the object; the ori
 is midway between the finger tips. Where the paper is silent: with a support plane
 the gripper comes down along the support's normal (as S(R) and the reachable top
 assume), else along minus the top surface's normal (else the optical axis); the
-tips go down to the support, at most ``gripper.finger_depth_m`` below the object's
-top, under the point where the centre pixel's ray meets the top, re-centred across
-the closing line on the object's 3-D extent; the opening is the rectangle's width on
-the top, capped at the gripper's maximum. See docs/decisions.md, "Grasp pose".
+tips go ``gripper.finger_depth_m`` below the object's top, or, when the support is
+within that reach, :data:`SUPPORT_PRESS_M` into the support: a flat object is gripped
+only from the support up and no hand-eye calibration is good to a few millimetres,
+so the pose leaves the last millimetres to the controller's force-guarded descent,
+which stops on the support. The tips are under the point where the centre pixel's
+ray meets the top, re-centred across the closing line on the object's 3-D extent;
+the opening is the rectangle's width on the top, capped at the gripper's maximum.
+See docs/decisions.md, "Grasp pose".
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from .types import CameraIntrinsics, GraspRectangle, GripperSpec
 
 __all__ = [
     "SURFACE_TOLERANCE_M",
+    "SUPPORT_PRESS_M",
     "back_project",
     "project",
     "surface_normal",
@@ -34,6 +39,8 @@ __all__ = [
 ]
 
 SURFACE_TOLERANCE_M = 0.01
+#: How far into the support the tips aim when the support is within the fingers' reach (m).
+SUPPORT_PRESS_M = 0.01
 #: The object's top under a rectangle: this percentile of its heights above the support there.
 _TOP_PERCENTILE = 90.0
 #: The grid of object pixels whose 3-D extent across the closing line centres the grasp.
@@ -181,6 +188,13 @@ def _recentre(top: np.ndarray, x: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return top + x * (0.5 * (float(lo) + float(hi)))
 
 
+def _tips_below_top(support_below_top_m: float, reach_m: float) -> float:
+    """How far below the top the tips go along the approach (module doc)."""
+    if support_below_top_m <= reach_m:
+        return max(support_below_top_m, 0.0) + SUPPORT_PRESS_M
+    return reach_m
+
+
 def grasp_pose(
     rect: GraspRectangle,
     ref_depth_m: float,
@@ -235,7 +249,7 @@ def grasp_pose(
         top = _on_plane(u, v, intr, up, h_top - d_sup)
         if top is None:
             top = _ray(u, v, intr) * ref_depth_m
-        depth_below_top = min(max(h_top, 0.0), gripper.finger_depth_m)
+        depth_below_top = _tips_below_top(h_top, gripper.finger_depth_m)
     else:
         n = surface_normal(rect, view, intr, ref_depth_m)
         z = -n if n is not None else np.array([0.0, 0.0, 1.0])
@@ -243,7 +257,7 @@ def grasp_pose(
         z_sup = support_depth(rect, view, intr)
         # the support under the centre ray, measured along the approach; none found: the fingers' reach
         h = (z_sup - ref_depth_m) * float(_ray(u, v, intr) @ z) if z_sup is not None else math.inf
-        depth_below_top = min(max(h, 0.0), gripper.finger_depth_m)
+        depth_below_top = _tips_below_top(h, gripper.finger_depth_m)
     # the opening: the rectangle's short sides where their rays meet the plane of the top (normal z)
     o = rect.opening_dir
     half = 0.5 * rect.width_px

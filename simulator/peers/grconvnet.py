@@ -14,6 +14,8 @@ the peer's own top-down grasp (``inference/grasp_generator.py``): position = cen
 pixel back-projected at its depth, approach straight down the robot's vertical as its
 calibration ``T_base_camera_est`` puts it (the optical axis without one), opening =
 the rectangle's width at that depth. A peak without depth is dropped, as there.
+``tip_depth_m`` moves the position that far along the approach: the repository sends
+its robot the surface point and leaves the fingers' depth to the robot's side.
 """
 
 from __future__ import annotations
@@ -212,8 +214,11 @@ def grasp_from_rect(
     intrinsics: Intrinsics,
     T_base_camera_est: np.ndarray | None = None,
     max_opening_m: float | None = None,
+    tip_depth_m: float = 0.0,
 ) -> GraspInfo | None:
     """The peer's top-down 7-D grasp of a rectangle (module doc), camera optical frame; None without depth."""
+    if not (math.isfinite(tip_depth_m) and tip_depth_m >= 0):
+        raise PeerInputError("tip_depth_m", f"must be finite and >= 0 (metres), got {tip_depth_m!r}")
     u, v = rect.center_px
     iu, iv = int(round(u)), int(round(v))
     h, w = np.shape(depth_m)
@@ -223,8 +228,8 @@ def grasp_from_rect(
     if not (math.isfinite(d) and d > 0):
         return None
     fx, fy, cx, cy = intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy
-    pos = (d * (u - cx) / fx, d * (v - cy) / fy, d)
     z = _approach_camera(T_base_camera_est)
+    pos = np.array([d * (u - cx) / fx, d * (v - cy) / fy, d]) + tip_depth_m * z
     ca, sa = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
     opening = np.array([ca / fx, sa / fy, 0.0])  # the opening's 3-D direction at a constant depth
     x = opening - float(opening @ z) * z
@@ -312,6 +317,7 @@ class GRConvNet:
         T_base_camera_est: np.ndarray | None = None,
         max_grasps: int = DEFAULT_MAX_GRASPS,
         max_opening_m: float | None = None,
+        tip_depth_m: float = 0.0,
     ) -> list[GraspInfo]:
         """Ranked 7-D grasps (camera optical frame) of one RGB-D frame (z-depth, metres, 0 = missing)."""
         t0 = time.perf_counter()
@@ -324,7 +330,7 @@ class GRConvNet:
         depth = np.asarray(depth_m)
         grasps = []
         for rect, q in self.detect(rgb, depth, max_grasps):
-            g = grasp_from_rect(rect, q, depth, intrinsics, T_base_camera_est, max_opening_m)
+            g = grasp_from_rect(rect, q, depth, intrinsics, T_base_camera_est, max_opening_m, tip_depth_m)
             if g is not None:
                 grasps.append(g)
         self.last_timings_ms["plan"] = (time.perf_counter() - t0) * 1e3
@@ -350,5 +356,5 @@ def plan(
     T_base_camera_est: np.ndarray | None = None,
     **options: Any,
 ) -> list[GraspInfo]:
-    """``default_model().plan(...)``; ``options``: ``max_grasps``, ``max_opening_m``."""
+    """``default_model().plan(...)``; ``options``: ``max_grasps``, ``max_opening_m``, ``tip_depth_m``."""
     return default_model().plan(rgb, depth_m, intrinsics, T_base_camera_est, **options)

@@ -285,6 +285,29 @@ def test_grasp_pose_properties(u, v, angle, width_px, d, rx, ry, rz):
     assert g.width_m == pytest.approx(dz * width_px * np.linalg.norm(opening))
 
 
+@settings(max_examples=25, deadline=None)
+@given(st.floats(0.0, 0.08), st.floats(-0.5, 0.5), st.floats(-math.pi, math.pi))
+def test_tip_depth_moves_the_grasp_along_its_approach_only(tip_depth_m, rx, rz):
+    depth = np.full((480, 640), 0.7, np.float32)
+    T = np.eye(4)
+    T[:3, :3] = _rot(math.pi + rx, 0.0, rz)
+    rect = RectPx(center_px=(350.0, 200.0), angle_rad=0.4, width_px=50.0, height_px=25.0)
+    g0 = gc.grasp_from_rect(rect, 0.6, depth, K640, T)
+    g = gc.grasp_from_rect(rect, 0.6, depth, K640, T, tip_depth_m=tip_depth_m)
+    assert g0 is not None and g is not None
+    z = quaternion_to_rotation(g.quaternion_xyzw)[:, 2]
+    np.testing.assert_allclose(np.subtract(g.position_m, g0.position_m), tip_depth_m * z, atol=1e-12)
+    assert g.quaternion_xyzw == g0.quaternion_xyzw and g.width_m == g0.width_m
+
+
+@pytest.mark.parametrize("bad", [-0.01, float("nan"), float("inf")])
+def test_a_bad_tip_depth_is_refused_naming_the_field(bad):
+    rect = RectPx(center_px=(350.0, 200.0), angle_rad=0.0, width_px=50.0, height_px=25.0)
+    with pytest.raises(gc.PeerInputError) as e:
+        gc.grasp_from_rect(rect, 0.6, np.full((480, 640), 0.7, np.float32), K640, tip_depth_m=bad)
+    assert e.value.field == "tip_depth_m"
+
+
 def test_grasp_pose_without_calibration_follows_the_optical_axis_and_caps_the_opening():
     depth = np.full((480, 640), 0.6, np.float32)
     rect = RectPx(center_px=(400.0, 300.0), angle_rad=0.0, width_px=117.0, height_px=58.5)
@@ -402,3 +425,48 @@ def test_cornell_centre_crop_matches_the_peers_readme(net):
     print(f"GR-ConvNet, Cornell centre crop: {correct}/{n} = {correct / n:.0%}")
     assert n == 50
     assert correct >= 38, f"{correct}/{n}: below the peer README's 38/50"
+
+
+def test_the_trial_planner_runs_the_peer_on_the_trial_frame(net, monkeypatch):
+    """``--planner grconvnet``: the peer's own grasps, tips PEER_TIP_DEPTH_M down, as trial candidates."""
+    from fuzzygrasp.simulator.peers.planner import PEER_TIP_DEPTH_M, plan_grconvnet
+    from fuzzygrasp.simulator.trial import CLIENT_SIDE_PLANNERS, PLANNERS, PlanRequest
+    from fuzzygrasp.simulator.world import MAX_OPENING_M
+
+    monkeypatch.setenv(gc.PEERS_DIR_ENV, str(net.model_path.parent))
+    assert "grconvnet" in PLANNERS and "grconvnet" in CLIENT_SIDE_PLANNERS
+    rgb, depth = _box_scene()
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    req = PlanRequest(rgb, depth, rgb, depth, K640, np.random.default_rng(0), T_base_camera_est=T)
+    out = plan_grconvnet(req)
+    want = net.plan(rgb, depth, K640, T, max_opening_m=MAX_OPENING_M, tip_depth_m=PEER_TIP_DEPTH_M)
+    assert out.candidates and len(out.candidates) == len(want)
+    for c, g in zip(out.candidates, want, strict=True):
+        assert c.source == "grconvnet" and c.quality == g.quality and c.center_px == g.rect.center_px
+        assert c.grasp.position_m == g.position_m and c.grasp.width_m == g.width_m
+    assert out.candidates[0].grasp.position_m[2] == pytest.approx(0.61 + PEER_TIP_DEPTH_M)
+    assert out.plan_ms is not None and out.plan_ms > 0
+
+
+@pytest.mark.slow
+def test_grasp_sim_trials_with_the_peer_needs_no_service(net, monkeypatch, tmp_path, box_xml):
+    import shutil
+
+    from fuzzygrasp.simulator.__main__ import main
+
+    monkeypatch.setenv(gc.PEERS_DIR_ENV, str(net.model_path.parent))
+    objs = tmp_path / "objs"
+    objs.mkdir()
+    shutil.copy(box_xml, objs / "box.xml")
+    out = tmp_path / "o.json"
+    assert (
+        main(
+            ["trials", "--objects", str(objs), "--trials", "2", "--planner", "grconvnet", "--json", str(out), "--quiet"]
+        )
+        == 0
+    )
+    data = json.loads(out.read_text())
+    assert data["per_object"]["box"]["trials"] == 2 and data["config"]["execution"] == "service_pose"
+    log = data["trial_log"]
+    assert all(e["planner"] == "grconvnet" and e["reason"] != "service_error" for e in log), log

@@ -54,9 +54,9 @@ def test_pose_axes_and_tips_down_to_the_support():
     assert abs(float(x[:2] @ rect.opening_dir)) == pytest.approx(1.0, abs=1e-6)
     np.testing.assert_allclose(np.cross(x, y), z, atol=1e-9)
     # the bar is 2.5 cm tall (top at 0.825 m, table at 0.85 m), less than the fingers' reach:
-    # the finger tips go down to the table, under the centre (the bar is symmetric about it)
+    # the finger tips aim SUPPORT_PRESS_M into the table, under the centre (the bar is symmetric about it)
     assert d == pytest.approx(0.825, abs=1e-6)
-    assert pos[2] == pytest.approx(0.85, abs=1e-3)
+    assert pos[2] == pytest.approx(0.85 + ps.SUPPORT_PRESS_M, abs=1e-3)
     np.testing.assert_allclose(ps.project(np.asarray(pos), INTR), rect.center_px, atol=0.5)
     # the opening is the rectangle's width on the top (top-down: Eq. 1 at the top's depth)
     assert width == pytest.approx(rc.metric_width(rect, d, INTR), rel=1e-6)
@@ -68,7 +68,7 @@ def test_width_is_capped_and_support_plane_is_used():
     _, _, width, _ = ps.grasp_pose(wide, d, view, INTR, GripperSpec(max_opening_m=0.05))
     assert width == 0.05
     pos, _, _, R = ps.grasp_pose(rect, d, view, INTR, GripperSpec(), support_plane=sc.table_plane)
-    assert pos[2] == pytest.approx(0.85, abs=1e-3)
+    assert pos[2] == pytest.approx(0.85 + ps.SUPPORT_PRESS_M, abs=1e-3)
     assert R[:, 2] == pytest.approx([0, 0, 1], abs=1e-6)
 
 
@@ -102,9 +102,9 @@ def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
         # straight below (along the approach) the top point on the centre row
         uv = ps.project(np.asarray(pos) - fd * R[:, 2], INTR)
         assert abs(uv[0] - 319.5) < 0.6 and uv[1] == pytest.approx(240.0, abs=1e-9)
-    # fingers longer than the object is tall: down to the support
+    # fingers longer than the object is tall: SUPPORT_PRESS_M into the support
     pos, _, _, _ = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=0.3), support_plane=plane)
-    assert pos[2] == pytest.approx(1.0, abs=1e-9)
+    assert pos[2] == pytest.approx(1.0 + ps.SUPPORT_PRESS_M, abs=1e-9)
     # off the optical axis the reach is measured along the approach (top-down, z), not along the ray
     off = GraspRectangle((500.0, 240.0), 0.0, 50.0, 25.0)
     m2 = np.zeros_like(m)
@@ -115,3 +115,61 @@ def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
     )
     assert R[:, 2] == pytest.approx([0, 0, 1], abs=1e-6)
     assert pos[2] - 0.75 == pytest.approx(0.04, abs=1e-9)
+
+
+def _oblique_box_scene(yaw: float, cx_m: float, cy_m: float, half=(0.02, 0.03, 0.025)):
+    """A box on a table seen from 0.93 m at ~36 deg from the vertical: depth by ray casting (camera frame),
+    the box's mask, the table plane (camera frame) and the box in the table frame (x right, y away, z up)."""
+    o = np.array([0.0, -0.55, 0.75])  # the camera in the table frame, looking at the table frame's origin
+    zc = -o / np.linalg.norm(o)
+    xc = np.array([1.0, 0.0, 0.0])
+    yc = np.cross(zc, xc)
+    R = np.column_stack([xc, yc, zc])  # table <- camera
+    v, u = np.mgrid[0:480, 0:640].astype(float)
+    rays = np.stack([(u - INTR.cx) / INTR.fx, (v - INTR.cy) / INTR.fy, np.ones_like(u)], -1) @ R.T
+    t_table = -o[2] / rays[..., 2]
+    c, s = math.cos(yaw), math.sin(yaw)
+    Rb = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # table <- box
+    ob = Rb.T @ (o - np.array([cx_m, cy_m, half[2]]))
+    db = rays @ Rb
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (-np.asarray(half) - ob) / db
+        t2 = (np.asarray(half) - ob) / db
+    t_near = np.nanmax(np.minimum(t1, t2), axis=-1)
+    t_far = np.nanmin(np.maximum(t1, t2), axis=-1)
+    hit = (t_near <= t_far) & (t_near > 0)
+    t = np.where(hit, t_near, t_table)
+    depth = (t * (rays @ zc)).astype(np.float32)  # z-depth: the hit point's camera z (rays have camera z = 1)
+    n_cam = R.T @ np.array([0.0, 0.0, 1.0])
+    plane = (*n_cam, -float(n_cam @ (R.T @ (-o))))
+    return hit, depth, plane, R, o, Rb
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(-math.pi / 2, math.pi / 2), st.floats(-0.08, 0.08), st.floats(-0.06, 0.06))
+def test_an_oblique_view_puts_the_grasp_on_the_box_not_on_its_image_centroid(yaw, cx_m, cy_m):
+    """The rectangle's centre (the mask's centroid) is pulled toward the camera by the visible side face; the
+    grasp must still close across the box's middle, come down along the table's normal and reach the table."""
+    mask, depth, plane, R, o, Rb = _oblique_box_scene(yaw, cx_m, cy_m)
+    vs, us = np.nonzero(mask)
+    centre = (float(us.mean()), float(vs.mean()))
+    closing_t = Rb[:, 0]  # across the box's 4 cm side
+    # the closing line in the image: project the box's top centre +- the closing direction
+    top_t = np.array([cx_m, cy_m, 0.05])
+    a, b = (ps.project(R.T @ (top_t + s_ * 0.03 * closing_t - o), INTR) for s_ in (-1.0, 1.0))
+    ang = math.atan2(b[1] - a[1], b[0] - a[0])
+    w_px = float(np.linalg.norm(b - a))
+    rect = GraspRectangle(centre, ang, w_px, w_px / 2)
+    view = ObjectView(mask, depth)
+    d = rc.object_depth_at(rect, view)
+    pos, quat, width, Rg = ps.grasp_pose(rect, d, view, INTR, GripperSpec(), support_plane=plane)
+    p_t = R @ np.asarray(pos) + o  # the grasp in the table frame
+    z_t = R @ Rg[:, 2]
+    np.testing.assert_allclose(z_t, [0.0, 0.0, -1.0], atol=1e-6)  # straight down the table's normal
+    off = p_t[:2] - np.array([cx_m, cy_m])
+    across = float(off @ closing_t[:2])
+    assert abs(across) <= 0.002, f"{across * 1000:.1f} mm off the box's middle across the closing line"
+    assert p_t[2] == pytest.approx(0.05 - GripperSpec().finger_depth_m, abs=0.003)  # 4 cm down from the 5 cm top
+    # the naive point, the centroid's ray on the top, is biased: the test has a bias to remove
+    naive = R @ ps.back_project(*centre, float(depth[int(round(centre[1])), int(round(centre[0]))]), INTR) + o
+    assert float(np.linalg.norm(naive[:2] - [cx_m, cy_m])) > 0.003

@@ -74,7 +74,7 @@ def test_the_7d_pose_lies_under_the_rectangle_along_the_approach(kind, yaw, seed
             t = 0.0
         else:
             t = float(pos @ n) / float(z @ n)
-        assert -1e-6 <= t <= GripperSpec().finger_depth_m + 1e-6
+        assert -1e-6 <= t <= GripperSpec().finger_depth_m + ps.SUPPORT_PRESS_M + 1e-6
         uv = ps.project(pos - t * z, sc.intrinsics)
         assert abs(float((uv - c) @ rect.opening_dir)) <= rect.width_px / 2
         # gripper x projects along the rectangle's opening; z approaches away from the camera
