@@ -18,7 +18,7 @@ import dataclasses
 import time
 import uuid
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from urllib.parse import parse_qs
 
 import numpy as np
@@ -37,6 +37,9 @@ from fuzzygrasp.client.schema import (
     encode_request,
     encode_request_parts,
 )
+
+if TYPE_CHECKING:
+    from fuzzygrasp.client._framestream import AsyncFrameStream, FrameStream
 
 __all__ = ["GraspClient", "AsyncGraspClient", "build_request"]
 
@@ -69,15 +72,18 @@ def build_request(
     depth_m: np.ndarray,
     intrinsics: Intrinsics,
     *,
-    background_rgb: np.ndarray | None = None,
-    background_depth_m: np.ndarray | None = None,
+    background_rgb: np.ndarray | Image | None = None,
+    background_depth_m: np.ndarray | Image | None = None,
     mask: np.ndarray | None = None,
     gripper: GripperSpec | None = None,
     params: Mapping[str, ParamValue] | None = None,
     deadline_s: float | None = None,
     request_id: str | None = None,
 ) -> PlanRequest:
-    """Validate numpy inputs and build a :class:`PlanRequest` (shares their memory); raises InvalidRequest."""
+    """Validate numpy inputs and build a :class:`PlanRequest` (shares their memory); raises InvalidRequest.
+
+    An :class:`Image` is taken as it is for any image (a frame stream converts its background once).
+    """
     if not isinstance(intrinsics, Intrinsics):
         raise InvalidRequest("intrinsics", f"must be a client.Intrinsics, got {type(intrinsics).__name__}")
     rgb_img = _image("rgb", rgb, "rgb8", "pass uint8 HxWx3 in RGB order")
@@ -368,6 +374,57 @@ class GraspClient(_Base):
         body, deadline, req = self._prepare(req, deadline_s)
         return self._check(req, self._t.request(body, self.content_type, deadline, self._rebuild(req)))
 
+    def stream(
+        self,
+        camera: str,
+        intrinsics: Intrinsics,
+        *,
+        background_rgb: np.ndarray | None = None,
+        background_depth_m: np.ndarray | None = None,
+        gripper: GripperSpec | None = None,
+        params: Mapping[str, ParamValue] | None = None,
+        deadline_s: float | None = None,
+    ) -> FrameStream:
+        """Open a frame stream of ``camera`` (Zenoh only): the newest frame is planned, older ones dropped.
+
+        Parameters
+        ----------
+        camera : str
+            The stream's name, 1-64 characters of ``[A-Za-z0-9_.-]`` (one sender per camera).
+        intrinsics : Intrinsics
+            The camera's, for every frame.
+        background_rgb, background_depth_m : ndarray, optional
+            The empty table, sent with every frame (the service keeps no state).
+        gripper, params : optional
+            As for :meth:`plan`, for every frame.
+        deadline_s : float, optional
+            Each frame's deadline and the default wait for a result; None: ``timeout_s``.
+
+        Returns
+        -------
+        FrameStream
+            ``send(rgb, depth_m)`` puts a frame (never waits for planning); iterating it, or
+            ``result()``, gives the newest :class:`~fuzzygrasp.client.stream.StreamResult`, which says
+            which frame it answers and how many were dropped before it.
+
+        Raises
+        ------
+        InvalidRequest
+            A bad input, or an HTTP client.
+        """
+        from fuzzygrasp.client._framestream import FrameStream  # noqa: PLC0415 - zenoh only
+
+        return FrameStream(
+            self,
+            camera,
+            intrinsics,
+            background_rgb=background_rgb,
+            background_depth_m=background_depth_m,
+            gripper=gripper,
+            params=params,
+            deadline_s=deadline_s,
+        )
+
     def close(self) -> None:
         self._t.close()
 
@@ -409,6 +466,34 @@ class AsyncGraspClient(_Base):
         """Send a ready :class:`PlanRequest`; see :meth:`GraspClient.plan_request`."""
         body, deadline, req = self._prepare(req, deadline_s)
         return self._check(req, await self._t.request_async(body, self.content_type, deadline, self._rebuild(req)))
+
+    def stream(
+        self,
+        camera: str,
+        intrinsics: Intrinsics,
+        *,
+        background_rgb: np.ndarray | None = None,
+        background_depth_m: np.ndarray | None = None,
+        gripper: GripperSpec | None = None,
+        params: Mapping[str, ParamValue] | None = None,
+        deadline_s: float | None = None,
+    ) -> AsyncFrameStream:
+        """A frame stream whose results are awaited (``async for``); call it inside the running loop.
+
+        See :meth:`GraspClient.stream`.
+        """
+        from fuzzygrasp.client._framestream import AsyncFrameStream  # noqa: PLC0415 - zenoh only
+
+        return AsyncFrameStream(
+            self,
+            camera,
+            intrinsics,
+            background_rgb=background_rgb,
+            background_depth_m=background_depth_m,
+            gripper=gripper,
+            params=params,
+            deadline_s=deadline_s,
+        )
 
     async def aclose(self) -> None:
         if hasattr(self._t, "aclose"):

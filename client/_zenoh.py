@@ -390,6 +390,18 @@ class ZenohTransport:
         except Exception:  # discovery is an optimisation; the shared key still works
             pass
 
+    @property
+    def session(self) -> Any:
+        """The zenoh session (frame streams declare their token, publisher and subscriber on it)."""
+        if self._closed:
+            raise ConnectionError_("the zenoh session is closed")
+        return self._session
+
+    @property
+    def zenoh(self) -> Any:
+        """The ``zenoh`` module this transport uses."""
+        return self._zenoh
+
     # ------------------------------------------------------------ discovery
     def _on_alive(self, sample: Any) -> None:
         key = str(sample.key_expr)

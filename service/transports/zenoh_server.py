@@ -5,7 +5,8 @@ payload and hands it to the pool's central queue; the reply goes out from
 the pool's completion (a reader thread), so a slow plan never holds up the
 delivery of other queries. The replica's liveliness token is withdrawn
 first on shutdown. Keys, config and reply format: :mod:`.zenoh_common`; the
-workers' own keys: :mod:`fuzzygrasp.service.runtime.worker_zenoh`.
+workers' own keys: :mod:`fuzzygrasp.service.runtime.worker_zenoh`; frame
+streams, on the same session and pool: :mod:`.zenoh_stream`.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from fuzzygrasp.service.transports.zenoh_common import (
     replica_key,
     reply_err,
 )
+from fuzzygrasp.service.transports.zenoh_stream import StreamServer
 
 __all__ = ["PLAN_KEY", "ZenohServer", "alive_key", "build_config", "replica_key"]
 
@@ -55,6 +57,7 @@ class ZenohServer:
         self._lock = threading.Lock()
         self._in_flight = 0
         self._idle = threading.Condition(self._lock)
+        self.streams: StreamServer | None = None
 
     # ---------------------------------------------------------------- life
     def start(self) -> None:
@@ -63,11 +66,17 @@ class ZenohServer:
         for key in (PLAN_KEY, replica_key(rid)):
             self._queryables.append(self.session.declare_queryable(key, self._make_callback(key), complete=False))
         self._token = self.session.liveliness().declare_token(alive_key(rid))
+        self.streams = StreamServer(
+            self.session, rid, self.pool, self.metrics, self.is_closing, self.settings.max_body_bytes
+        )
+        self.streams.start()
 
     def withdraw(self) -> None:
-        """Stop advertising this replica (liveliness token first, then the shared key)."""
+        """Stop advertising this replica (liveliness token first, then the shared key) and taking streams."""
         dispose(self._token, "undeclare")
         self._token = None
+        if self.streams is not None:
+            self.streams.withdraw()
 
     def wait_idle(self, timeout: float) -> bool:
         end = time.monotonic() + timeout
@@ -77,10 +86,12 @@ class ZenohServer:
                 if left <= 0:
                     return False
                 self._idle.wait(min(left, 0.1))
-        return True
+        return self.streams is None or self.streams.wait_idle(max(0.0, end - time.monotonic()))
 
     def close(self) -> None:
         self.withdraw()
+        if self.streams is not None:
+            self.streams.close()
         for q in self._queryables:
             dispose(q, "undeclare")
         self._queryables.clear()
