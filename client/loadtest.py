@@ -5,14 +5,17 @@
     grasp-loadtest --transport zenoh --clients 4 --duration 10 --json out/zenoh.json
     grasp-loadtest --transport http --requests 200 --frames synthetic --json out/http.json
     grasp-loadtest --transport zenoh --service tcp/127.0.0.1:7447,tcp/127.0.0.1:7448 --duration 20
+    grasp-loadtest --stream --rate 30 --duration 30 --json out/stream.json
 
 Bounded: it stops after ``--requests`` answers or ``--duration`` seconds
 (whichever comes first; with ``--requests`` alone the time cap is
 ``--max-duration``, 300 s), then lets the in-flight requests finish within
 their deadline. Loopback only unless ``--allow-remote``. ``--clients N``
 asyncio tasks share one AsyncGraspClient, each with one request in flight.
-Frames: ``synthetic`` (:mod:`fuzzygrasp.client.synthetic`) or a directory of
-``.npz`` files (:func:`load_frames`). The report: :func:`run_load`.
+``--stream``: one frame stream (:meth:`AsyncGraspClient.stream`) fed at
+``--rate`` Hz for ``--duration`` seconds, its results read as they come
+(:func:`run_stream`). Frames: ``synthetic`` (:mod:`fuzzygrasp.client.synthetic`)
+or a directory of ``.npz`` files (:func:`load_frames`). The report: :func:`run_load`.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import collections
 import dataclasses
 import ipaddress
 import json
+import os
 import re
 import sys
 import time
@@ -31,13 +35,13 @@ from typing import Any
 
 import numpy as np
 
-from fuzzygrasp.client._client import AsyncGraspClient, build_request
-from fuzzygrasp.client.errors import GraspError, PlanningError
+from fuzzygrasp.client._client import AsyncGraspClient, _with_deadline, build_request
+from fuzzygrasp.client.errors import GraspError, PlanningError, Timeout
 from fuzzygrasp.client.schema import Intrinsics, PlanRequest, PlanResponse
 from fuzzygrasp.client.synthetic import synthetic_scene
 from fuzzygrasp.client.testing import percentile
 
-__all__ = ["main", "run_load", "load_frames", "is_loopback"]
+__all__ = ["main", "run_load", "run_stream", "load_frames", "is_loopback"]
 
 DEFAULT_ZENOH = "tcp/127.0.0.1:7447"
 DEFAULT_HTTP = "http://127.0.0.1:8000"
@@ -334,6 +338,200 @@ def run_load(
     }
 
 
+@dataclasses.dataclass
+class _StreamStats:
+    latencies_ms: list[float] = dataclasses.field(default_factory=list)
+    plan_ms: list[float] = dataclasses.field(default_factory=list)
+    held_ms: list[float] = dataclasses.field(default_factory=list)
+    planned_at: list[float] = dataclasses.field(default_factory=list)  # seconds into the window of each result
+    errors: collections.Counter[str] = dataclasses.field(default_factory=collections.Counter)
+    replicas: collections.Counter[str] = dataclasses.field(default_factory=collections.Counter)
+    dropped_reported: int = 0
+    sent: int = 0
+    late_slots: int = 0  # send times skipped because the sender itself fell a period behind
+    last_seq: int = -1
+
+
+async def _stream(
+    url: str,
+    binary: bool,
+    rate_hz: float,
+    duration_s: float,
+    frames: list[PlanRequest],
+    camera: str,
+    deadline_s: float,
+    warmup: int,
+    quiet: bool,
+) -> tuple[_StreamStats, float]:
+    st = _StreamStats()
+    reqs = [_with_deadline(r, deadline_s * 1000.0) for r in frames]
+    async with AsyncGraspClient(url, binary=binary, timeout_s=deadline_s) as gc:
+        async with gc.stream(camera, reqs[0].intrinsics, deadline_s=deadline_s) as s:
+            if not await s.wait_taken(10.0):
+                raise SystemExit(f"no replica took the stream {camera!r} within 10 s; is grasp-service running?")
+            for i in range(warmup):  # planner caches, the result path; not counted
+                s.send_request(reqs[i % len(reqs)])
+                try:
+                    await s.result()
+                except GraspError:
+                    pass
+            first = s.send_request(reqs[0])  # the measured frames start here
+            st.sent, last_sent = 1, first
+            t0 = time.perf_counter()
+            stop_at = t0 + duration_s
+            period = 1.0 / rate_hz
+
+            async def sender() -> None:
+                nonlocal last_sent
+                slot = 1
+                while True:
+                    target = t0 + slot * period
+                    now = time.perf_counter()
+                    if target >= stop_at:
+                        return
+                    if target > now:
+                        await asyncio.sleep(target - now)
+                    elif now - target > period:  # a period behind: skip to the current slot, no burst
+                        skip = int((now - target) / period)
+                        st.late_slots += skip
+                        slot += skip
+                    last_sent = s.send_request(reqs[slot % len(reqs)])
+                    st.sent += 1
+                    slot += 1
+
+            async def receiver() -> None:
+                t_print = t0
+                while True:
+                    sending = not send_task.done()
+                    try:
+                        r = await s.result(timeout_s=deadline_s if sending else min(deadline_s, 1.0))
+                    except Timeout:
+                        if sending:
+                            continue
+                        return  # the tail got no answer: those frames count as dropped
+                    if r.sequence < first:
+                        continue
+                    st.dropped_reported += r.dropped
+                    st.last_seq = r.sequence
+                    if r.ok and r.response is not None:
+                        st.latencies_ms.append(r.latency_ms)
+                        st.held_ms.append(r.held_ms)
+                        st.planned_at.append(time.perf_counter() - t0)
+                        st.replicas[r.replica_id or "?"] += 1
+                        plan = r.response.timings_ms.get("plan")
+                        if plan is not None:
+                            st.plan_ms.append(plan)
+                    else:
+                        st.errors[f"PlanningError:{r.error.code if r.error else 'internal'}"] += 1
+                    if not quiet and time.perf_counter() - t_print >= 1.0:
+                        t_print = time.perf_counter()
+                        print(
+                            f"[{t_print - t0:6.1f}s/{duration_s:.1f}s] {st.sent} sent, "
+                            f"{len(st.latencies_ms)} planned, {sum(st.errors.values())} errors",
+                            file=sys.stderr,
+                            flush=True,
+                        )
+                    if not sending and r.sequence >= last_sent:
+                        return
+
+            send_task = asyncio.create_task(sender())
+            recv_task = asyncio.create_task(receiver())
+            await send_task
+            elapsed = time.perf_counter() - t0
+            await recv_task
+    return st, elapsed
+
+
+def _worst_second(times: list[float], window_s: float) -> int | None:
+    """The fewest of ``times`` (seconds into the window) in any whole second of it (None: shorter than a second)."""
+    n = int(window_s)
+    if n < 1:
+        return None
+    counts = [0] * n
+    for t in times:
+        k = int(t)
+        if 0 <= k < n:
+            counts[k] += 1
+    return min(counts)
+
+
+def run_stream(
+    *,
+    rate_hz: float = 30.0,
+    duration_s: float = 10.0,
+    frames: str = "synthetic",
+    service: str | None = None,
+    camera: str = "loadtest",
+    deadline_s: float = 1.0,
+    binary: bool = True,
+    allow_remote: bool = False,
+    warmup: int = 3,
+    size: tuple[int, int] = (640, 480),
+    use_background: bool = True,
+    quiet: bool = True,
+) -> dict[str, Any]:
+    """Feed one frame stream at ``rate_hz`` for ``duration_s`` seconds and report what came back.
+
+    Returns
+    -------
+    dict
+        ``rate_hz_sent`` / ``rate_hz_planned`` (frames sent / results with grasps, per second of the
+        sending window), ``frames_sent``, ``frames_planned``, ``dropped`` (sent frames that got no
+        result: superseded while the planners were busy, or lost), ``errors``, ``latency_ms``
+        {p50, p99, mean, max} from each frame's stamp (taken before it is encoded) to its result's
+        arrival; also ``worst_second_planned`` (the fewest results in any whole second),
+        ``dropped_reported`` (the sum of the results' ``dropped``), ``late_slots`` (send times the
+        sender itself missed), ``plan_ms_p50``, ``held_ms_p50``, ``errors_by_kind``, ``replicas``,
+        ``frame_size``, ``background`` and ``loadavg`` (1, 5, 15 min, after the run).
+    """
+    if not 0 < rate_hz <= 1000:
+        raise SystemExit("--rate must be in (0, 1000] Hz")
+    if not 0 < duration_s <= MAX_DURATION_S:
+        raise SystemExit(f"--duration must be in (0, {MAX_DURATION_S:.0f}] s")
+    if not 0 < deadline_s <= 600:
+        raise SystemExit("--deadline-s must be in (0, 600]")
+    service = service or DEFAULT_ZENOH
+    bad = [h for h in _hosts("zenoh", service) if not is_loopback(h)]
+    if bad and not allow_remote:
+        raise SystemExit(f"refusing non-loopback address(es) {bad}; pass --allow-remote if you mean it")
+    reqs = load_frames(frames, size, use_background)
+    url = "zenoh://" + service.removeprefix("zenoh://")
+    st, elapsed = asyncio.run(_stream(url, binary, rate_hz, duration_s, reqs, camera, deadline_s, warmup, quiet))
+    lat, planned, errors = st.latencies_ms, len(st.latencies_ms), sum(st.errors.values())
+    return {
+        "mode": "stream",
+        "camera": camera,
+        "service": service,
+        "encoding": "binary" if binary else "json",
+        "frames": frames,
+        "frame_size": [reqs[0].intrinsics.width, reqs[0].intrinsics.height],
+        "background": reqs[0].background_rgb is not None,
+        "duration_s": round(elapsed, 3),
+        "rate_hz_target": rate_hz,
+        "rate_hz_sent": round(st.sent / elapsed, 3) if elapsed > 0 else 0.0,
+        "rate_hz_planned": round(planned / elapsed, 3) if elapsed > 0 else 0.0,
+        "frames_sent": st.sent,
+        "frames_planned": planned,
+        "dropped": st.sent - planned - errors,
+        "errors": errors,
+        "latency_ms": {
+            "p50": _pct(lat, 50),
+            "p99": _pct(lat, 99),
+            "mean": round(float(np.mean(lat)), 3) if lat else None,
+            "max": round(max(lat), 3) if lat else None,
+        },
+        "worst_second_planned": _worst_second(st.planned_at, elapsed),
+        "dropped_reported": st.dropped_reported,
+        "late_slots": st.late_slots,
+        "plan_ms_p50": _pct(st.plan_ms, 50),
+        "held_ms_p50": _pct(st.held_ms, 50),
+        "errors_by_kind": dict(st.errors),
+        "replicas": dict(sorted(st.replicas.items())),
+        "deadline_s": deadline_s,
+        "loadavg": [round(x, 2) for x in os.getloadavg()],
+    }
+
+
 def _size(s: str) -> tuple[int, int]:
     try:
         w, h = (int(x) for x in s.lower().split("x"))
@@ -351,6 +549,9 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     ap.add_argument("--transport", choices=["zenoh", "http"], default="zenoh")
+    ap.add_argument("--stream", action="store_true", help="one frame stream at --rate Hz (zenoh) instead of requests")
+    ap.add_argument("--rate", type=float, default=30.0, help="--stream: frames per second sent (default 30)")
+    ap.add_argument("--camera", default="loadtest", help="--stream: the stream's camera name (default loadtest)")
     ap.add_argument("--clients", type=int, default=1, help="concurrent requests in flight (default 1)")
     ap.add_argument(
         "--duration", type=float, default=None, help="seconds to run (default 10, or the cap with --requests)"
@@ -365,13 +566,41 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help=f"zenoh endpoint(s) (comma list, default {DEFAULT_ZENOH}) or HTTP URL (default {DEFAULT_HTTP})",
     )
-    ap.add_argument("--deadline-s", type=float, default=5.0, help="per-call deadline (default 5)")
+    ap.add_argument(
+        "--deadline-s", type=float, default=None, help="per-call deadline (default 5; --stream: per frame, default 1)"
+    )
     ap.add_argument("--encoding", choices=["binary", "json"], default="binary")
     ap.add_argument("--warmup", type=int, default=2, help="uncounted requests first (default 2)")
     ap.add_argument("--allow-remote", action="store_true", help="allow non-loopback service addresses")
     ap.add_argument("--json", dest="json_out", default=None, help="write the report here")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
+    if a.stream:
+        if a.transport != "zenoh":
+            ap.error("--stream needs --transport zenoh")
+        report = run_stream(
+            rate_hz=a.rate,
+            duration_s=a.duration if a.duration is not None else 10.0,
+            frames=a.frames,
+            service=a.service,
+            camera=a.camera,
+            deadline_s=a.deadline_s if a.deadline_s is not None else 1.0,
+            binary=a.encoding == "binary",
+            allow_remote=a.allow_remote,
+            warmup=max(0, a.warmup),
+            size=a.size,
+            use_background=not a.no_background,
+            quiet=a.quiet,
+        )
+        lat = report["latency_ms"]
+        print(
+            f"stream {report['camera']}: sent {report['frames_sent']} ({report['rate_hz_sent']} Hz), planned "
+            f"{report['frames_planned']} ({report['rate_hz_planned']} Hz, worst second "
+            f"{report['worst_second_planned']}), dropped {report['dropped']}, errors {report['errors_by_kind'] or 0}; "
+            f"latency p50 {lat['p50']} p99 {lat['p99']} ms; plan p50 {report['plan_ms_p50']} ms"
+        )
+        _write(a.json_out, report)
+        return 0 if report["frames_planned"] > 0 else 1
     report = run_load(
         a.transport,
         clients=a.clients,
@@ -379,7 +608,7 @@ def main(argv: list[str] | None = None) -> int:
         requests=a.requests,
         frames=a.frames,
         service=a.service,
-        deadline_s=a.deadline_s,
+        deadline_s=a.deadline_s if a.deadline_s is not None else 5.0,
         binary=a.encoding == "binary",
         allow_remote=a.allow_remote,
         warmup=max(0, a.warmup),
@@ -395,11 +624,15 @@ def main(argv: list[str] | None = None) -> int:
         f"p99 {lat['p99']} ms; plan p50 {report['plan_ms_p50']} ms; overhead p50 {report['overhead_ms_p50']} ms; "
         f"errors {report['errors_by_kind'] or 0}; replicas {report['replicas']}"
     )
-    if a.json_out:
-        out = Path(a.json_out)
+    _write(a.json_out, report)
+    return 0 if report["ok"] > 0 else 1
+
+
+def _write(path: str | None, report: dict[str, Any]) -> None:
+    if path:
+        out = Path(path)
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")
-    return 0 if report["ok"] > 0 else 1
 
 
 if __name__ == "__main__":

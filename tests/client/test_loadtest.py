@@ -1,4 +1,5 @@
-"""The load tool: bounded runs against stand-in zenoh replicas, loopback policy, .npz frames."""
+"""The load tool: bounded runs against stand-in zenoh replicas, loopback policy, .npz frames;
+``--stream`` against a real service (the stand-ins plan no streams)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from fuzzygrasp.client.loadtest import is_loopback, load_frames, main, run_load
+from fuzzygrasp.client.loadtest import is_loopback, load_frames, main, run_load, run_stream
 from fuzzygrasp.client.synthetic import synthetic_scene
+from fuzzygrasp.client.testing import ServiceProcess
 from tests.client.helpers import REPO
 
 
@@ -113,3 +115,52 @@ def test_cli_help_runs():
         timeout=60,
     )
     assert out.returncode == 0 and "--transport" in out.stdout and "--allow-remote" in out.stdout
+
+
+STREAM_KEYS = {"rate_hz_sent", "rate_hz_planned", "frames_sent", "frames_planned", "dropped", "errors", "latency_ms"}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_stream_mode_reports_rates_drops_and_latency(tmp_path):
+    out = tmp_path / "stream.json"
+    with ServiceProcess(workers=1, http=False) as svc:
+        rc = main(
+            [
+                "--stream",
+                "--rate",
+                "20",
+                "--duration",
+                "1.5",
+                "--size",
+                "64x48",
+                "--service",
+                svc.zenoh_endpoint,
+                "--json",
+                str(out),
+                "--quiet",
+            ]
+        )
+        r2 = run_stream(rate_hz=200, duration_s=0.5, size=(160, 120), service=svc.zenoh_endpoint, camera="fast")
+    assert rc == 0
+    r = json.loads(out.read_text())
+    assert STREAM_KEYS <= set(r) and set(r["latency_ms"]) >= {"p50", "p99"}
+    assert r["frame_size"] == [64, 48] and r["background"] is True and r["errors"] == 0
+    assert 20 <= r["frames_sent"] <= 31 and 10 < r["rate_hz_sent"] <= 21
+    assert 0 < r["frames_planned"] <= r["frames_sent"]
+    assert r["dropped"] == r["frames_sent"] - r["frames_planned"] - r["errors"]
+    assert 0 < r["latency_ms"]["p50"] <= r["latency_ms"]["p99"] < 1000
+    assert r["replicas"] == {svc.replica_id: r["frames_planned"]}
+    # every frame the service did not plan is either reported by a later result or one of the tail's
+    for rep in (r, r2):
+        assert rep["dropped_reported"] <= rep["dropped"]
+    assert r2["camera"] == "fast" and r2["frames_planned"] > 0 and r2["errors"] == 0
+
+
+def test_stream_mode_refuses_bad_arguments():
+    with pytest.raises(SystemExit):
+        run_stream(service="tcp/10.1.2.3:7447")
+    with pytest.raises(SystemExit):
+        run_stream(rate_hz=0)
+    with pytest.raises(SystemExit):
+        main(["--stream", "--transport", "http"])
