@@ -415,6 +415,26 @@ def test_float_tiff_depth_and_a_jpeg_colour_image(page, svc, artefacts, tmp_path
     assert page.errors() == []
 
 
+def test_dropped_files_plan_as_picked_ones_do(page, svc):
+    name = "box"
+    for slot, (fname, data) in _files(name).items():
+        drop = page.page.evaluate_handle(
+            """([name, b64]) => {
+                const dt = new DataTransfer();
+                dt.items.add(new File([Uint8Array.from(atob(b64), (c) => c.charCodeAt(0))], name));
+                return dt;
+            }""",
+            [fname, base64.b64encode(data).decode()],
+        )
+        page.page.dispatch_event(f"label.drop[data-slot={slot}]", "drop", {"dataTransfer": drop})
+        page.page.wait_for_selector(f"#name-{slot}:has-text('{fname}')")  # the page reads the file
+        assert f"{len(data)} bytes" in page.page.inner_text(f"#name-{slot}")
+    page.intrinsics(sample(name).intrinsics, sample(name).depth_scale_m)
+    assert page.plan() == "done", page.page.inner_text("#error")
+    _check_rows(page.rows(), _post(svc.http_url, _body(name)).json()["grasps"])
+    assert page.errors() == []
+
+
 def test_an_invalid_upload_shows_the_services_error(page, svc, artefacts, tmp_path):
     name = "box"
     files = _files(name)
