@@ -5,7 +5,11 @@ request counts and timeouts on everything. ``latency`` (:func:`measure_latency`)
 per payload, the in-process handler and then sequential round trips with one
 worker over every Zenoh path, the SDK and HTTP, alternating request by request;
 overhead = round trip - the ``plan`` time the service reported for that same
-request. ``throughput`` / ``throughput_sdk`` (:func:`measure_throughput`):
+request. The reference in the same series is ``bare_echo``: a plain zenoh
+queryable in a process of its own (connected like a planner worker) that reads
+the payload with ``to_bytes`` and replies at once with the response bytes the
+service gave for it; each SDK overhead is also given as a ratio to its round
+trip (:func:`ratios_to_echo`). ``throughput`` / ``throughput_sdk`` (:func:`measure_throughput`):
 requests/s with 1 and 2 workers under 4 concurrent clients. The machine may be
 shared: re-run for figures to quote.
 """
@@ -15,10 +19,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import select
+import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -102,13 +110,116 @@ def _series(call: Callable[[], tuple[bytes, str]], n: int) -> dict[str, float]:
     return _alternating({"x": call}, n)["x"]
 
 
+ECHO_KEY = "grasp/v1/bench/echo"
+BARE = "bare_echo"  # the name of the bare zenoh query/reply in a series (nothing planned: overhead = round trip)
+
+
+def _echo_config(endpoint: str) -> Any:
+    """The echo's session, configured as a planner worker's (``worker_config``): a peer listening on a
+    free loopback port, connected to the replica."""
+    import zenoh
+
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("listen/endpoints", '["tcp/127.0.0.1:0"]')
+    conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    return conf
+
+
+def _echo_serve(endpoint: str, replies_dir: str) -> int:
+    """Run the bare echo until stdin closes: ``ECHO_KEY`` (complete), on zenoh's own thread, replies with
+    the bytes of ``<replies_dir>/<request length>.bin`` (empty when there is none)."""
+    import zenoh
+
+    replies = {int(f.stem): f.read_bytes() for f in Path(replies_dir).glob("*.bin")}
+
+    def on_query(q: Any) -> None:
+        body = q.payload.to_bytes() if q.payload is not None else b""
+        q.reply(ECHO_KEY, replies.get(len(body), b""), encoding=CONTENT_TYPE_BINARY)
+        q.drop()
+
+    with zenoh.open(_echo_config(endpoint)) as session:
+        qa = session.declare_queryable(ECHO_KEY, zenoh.handlers.Callback(on_query, None, indirect=False), complete=True)
+        print("ready", flush=True)
+        sys.stdin.read()
+        qa.undeclare()
+    return 0
+
+
+class EchoProcess:
+    """The bare echo (:func:`_echo_serve`) in a subprocess; ``replies``: request length -> reply bytes."""
+
+    def __init__(self, endpoint: str, replies: dict[int, bytes], timeout_s: float = 30.0) -> None:
+        self._dir = tempfile.TemporaryDirectory(prefix="grasp-echo-")
+        for n, body in replies.items():
+            Path(self._dir.name, f"{n}.bin").write_bytes(body)
+        cmd = [sys.executable, "-m", "fuzzygrasp.service.tools.transport_bench", "--echo-serve", endpoint]
+        self.proc = subprocess.Popen(
+            [*cmd, "--echo-replies", self._dir.name], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+        )
+        assert self.proc.stdout is not None
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and self.proc.poll() is None:
+            if select.select([self.proc.stdout], [], [], 0.2)[0] and self.proc.stdout.readline().strip() == "ready":
+                return
+        self.close()
+        raise RuntimeError(f"the bare zenoh echo did not start within {timeout_s} s")
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                assert self.proc.stdin is not None
+                self.proc.stdin.close()
+                self.proc.wait(10)
+            except Exception:
+                self.proc.kill()
+                self.proc.wait(10)
+        self._dir.cleanup()
+
+
+def _wait_echo(session: Any, timeout_s: float = 20.0) -> None:
+    """Until a query on ``ECHO_KEY`` is answered (the echo's queryable has reached this session)."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if any(r.ok is not None for r in session.get(ECHO_KEY, payload=b"", timeout=1)):
+            return
+        time.sleep(0.05)
+    raise RuntimeError(f"the bare zenoh echo did not answer within {timeout_s} s")
+
+
+def ratios_to_echo(series: dict[str, dict[str, Any]]) -> dict[str, float]:
+    """Each path's overhead p50 over the bare echo's round trip p50 in the same series."""
+    echo = series[BARE]["rtt_ms_p50"]
+    return {k: v["overhead_ms_p50"] / echo for k, v in series.items() if k != BARE}
+
+
+def summary(lat: dict[str, Any]) -> list[str]:
+    """One line per payload: the SDK's Zenoh overhead, the bare query/reply of the same bytes, their ratio
+    (target <= 1.25x), and HTTP binary's overhead (target <= 5 ms); from :func:`measure_latency`'s result."""
+    out = []
+    for p, d in lat.get("payloads", {}).items():
+        sdk = lat.get("sdk_paths", {}).get(p, {})
+        ratios = lat.get("sdk_ratio_to_bare_echo", {}).get(p, {})
+        if BARE not in sdk:
+            continue
+        paths = ", ".join(f"{k} {sdk[k]['overhead_ms_p50']:.2f} ms ({ratios[k]:.2f}x)" for k in ratios)
+        http = d.get("http_binary", {}).get("overhead_ms_p50", float("nan"))
+        out.append(
+            f"{p}: SDK zenoh overhead p50 {paths}; bare zenoh query/reply {sdk[BARE]['rtt_ms_p50']:.2f} ms "
+            f"(target <= 1.25x); http_binary overhead {http:.2f} ms (target <= 5 ms)"
+        )
+    return out
+
+
 def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[str, Any]]:
     """``n`` timed round trips of each call (after 3 warm-ups), interleaved request by request.
 
     The round trip ends when the reply's bytes are in hand (decoding the response
     is not timed), except for a call that returns a decoded :class:`PlanResponse`
     (the SDK), whose decode is inside; ``loadavg_1m`` is the 1-minute load average
-    at the end of the series (the machine may be shared).
+    at the end of the series (the machine may be shared). The :data:`BARE` call
+    plans nothing: its plan and decode count 0, its overhead is its round trip.
     """
     acc: dict[str, tuple[list[float], ...]] = {k: ([], [], [], [], []) for k in calls}
     for i in range(n + 3):
@@ -116,10 +227,12 @@ def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[
             t = time.perf_counter()
             got = call()
             dt = (time.perf_counter() - t) * 1e3
-            resp = got if isinstance(got, PlanResponse) else decode_response(*got)
             if i < 3:
                 continue  # warm-up
-            tm = resp.timings_ms
+            if name == BARE:
+                tm = {"plan": 0.0, "decode": 0.0}
+            else:
+                tm = (got if isinstance(got, PlanResponse) else decode_response(*got)).timings_ms
             p = tm.get("plan", float("nan"))
             rtt, plan, over, dec, wire = acc[name]
             rtt.append(dt)
@@ -160,17 +273,20 @@ def _wait_direct(session, replica_id: str, workers: int, timeout: float = 20.0) 
     raise RuntimeError(f"the workers' zenoh keys did not appear within {timeout} s (is --zenoh-direct on?)")
 
 
-def _in_process(body: bytes, n: int) -> dict[str, float]:
+def _in_process(body: bytes, n: int) -> tuple[dict[str, float], bytes]:
+    """The handler in this process: its p50 and the plan's, and the response bytes (the echo's reply)."""
     from fuzzygrasp.service.request.handler import plan_bytes
 
     tot, pl = [], []
+    reply = b""
     for i in range(n + 3):
         t = time.perf_counter()
         r = plan_bytes(body, CONTENT_TYPE_BINARY, None, {})
         if i >= 3:
             tot.append((time.perf_counter() - t) * 1e3)
             pl.append(r.timings_ms["plan"])
-    return {"handler_ms_p50": percentile(tot, 50), "plan_ms_p50": percentile(pl, 50)}
+        reply = bytes(r.body)
+    return {"handler_ms_p50": percentile(tot, 50), "plan_ms_p50": percentile(pl, 50)}, reply
 
 
 def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, ...] | None = None) -> dict[str, Any]:
@@ -191,7 +307,9 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
     -------
     dict
         Under ``payloads``, per payload: ``in_process`` (:func:`plan_bytes` in this
-        process, and the planner's own ``plan`` time); ``zenoh`` / ``zenoh_shm`` on
+        process, and the planner's own ``plan`` time); ``bare_echo`` (the bare zenoh
+        query/reply of the same payload, the reference: nothing planned, its overhead
+        is its round trip); ``zenoh`` / ``zenoh_shm`` on
         ``grasp/v1/plan`` (I/O process -> pool -> worker); ``zenoh_direct`` /
         ``zenoh_direct_shm`` on the worker's own key (``--zenoh-direct``: no I/O
         process, no slot copy, no pipe); ``zenoh_direct_shmref`` (the request in a
@@ -203,9 +321,11 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
         ``http_json``. Each path: ``rtt_ms_p50``, ``plan_ms_p50``,
         ``overhead_ms_p50/p90``, ``decode_ms_p50`` (the worker's decode and checks),
         ``transport_ms_p50`` (the rest of the overhead, encoding the response
-        included) and ``loadavg_1m``. ``sdk_paths``: the whole
+        included) and ``loadavg_1m``. ``ratio_to_bare_echo``: each Zenoh path's
+        overhead p50 over ``bare_echo``'s round trip p50. ``sdk_paths``: the whole
         ``GraspClient.plan_request`` by reference, by Zenoh's shared memory and by
-        plain bytes. The first payload's figures are also at the top level. Plain
+        plain bytes, with its own ``bare_echo`` series; ``sdk_ratio_to_bare_echo``
+        their ratios. The first payload's figures are also at the top level. Plain
         ``zenoh`` already travels over shared memory on loopback (Zenoh's default
         ``transport_optimization``).
     """
@@ -214,19 +334,23 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
     payloads = payloads or (("background",) if background else ("plain",))
     bodies = {p: encode_request(_request(payload=p), True) for p in payloads}
     out: dict[str, Any] = {"payloads": {}}
+    replies: dict[int, bytes] = {}
     for p, b in bodies.items():
-        out["payloads"][p] = {"frame": _FRAMES[p], "bytes_binary": len(b), "in_process": _in_process(b, n)}
+        in_process, replies[len(b)] = _in_process(b, n)
+        out["payloads"][p] = {"frame": _FRAMES[p], "bytes_binary": len(b), "in_process": in_process}
     with ServiceProcess(workers=1, extra_args=["--zenoh-direct"]) as svc:
         import zenoh
 
         from fuzzygrasp.client.transport import ShmRefWriter, ShmWriter, ZenohTransport
 
+        echo = EchoProcess(svc.zenoh_endpoint, replies)
         zs = _zenoh_session(svc.zenoh_endpoint)
         shm = ShmWriter(zenoh)
         refs = ShmRefWriter()
         sdk = ZenohTransport([svc.zenoh_endpoint])  # the SDK's defaults: worker keys, same-host references
         try:
             wkey = _wait_direct(zs, svc.replica_id, 1)[0]
+            _wait_echo(zs)
             end = time.monotonic() + 10
             while not sdk.workers(svc.replica_id) and time.monotonic() < end:
                 time.sleep(0.05)
@@ -234,6 +358,7 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
 
             def zenoh_calls(b: bytes) -> dict[str, Callable[[], Any]]:
                 return {
+                    BARE: _echo_call(zs, b),
                     "zenoh": lambda: _zenoh_call(zs, "grasp/v1/plan", b, CONTENT_TYPE_BINARY),
                     "zenoh_shm": lambda: _zenoh_call(zs, "grasp/v1/plan", shm.payload(b), CONTENT_TYPE_BINARY),
                     "zenoh_direct": lambda: _zenoh_call(zs, wkey, b, CONTENT_TYPE_BINARY),
@@ -247,13 +372,16 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
                 res["zenoh_direct_shmref"]["shm_ref_used"] = refs.used
                 res["zenoh_shm"].update(shm_used=shm.used, shm_fallbacks=shm.fallbacks, shm_reason=shm.reason)
                 out["payloads"][p].update(res)
+                out["payloads"][p]["ratio_to_bare_echo"] = ratios_to_echo(res)
             for p in bodies:
                 out["payloads"][p]["sdk"]["worker_calls"] = sdk.worker_calls
-            out["sdk_paths"] = _sdk_paths(svc, payloads, n)
+            out["sdk_paths"] = _sdk_paths(svc, payloads, n, zs)
+            out["sdk_ratio_to_bare_echo"] = {p: ratios_to_echo(v) for p, v in out["sdk_paths"].items()}
         finally:
             refs.close()
             sdk.close()
             zs.close()
+            echo.close()
         with httpx.Client(base_url=svc.http_url, timeout=10) as hc:
 
             def http(body: bytes, ct: str) -> Callable[[], tuple[bytes, str]]:
@@ -274,14 +402,20 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
     return out
 
 
+def _echo_call(session: Any, body: bytes) -> Callable[[], tuple[bytes, str]]:
+    """The bare echo of ``body`` as a call of no arguments."""
+    return lambda: _zenoh_call(session, ECHO_KEY, body, CONTENT_TYPE_BINARY)
+
+
 def _plan_call(client: Any, req: Any) -> Callable[[], Any]:
     """``client.plan_request(req)`` as a call of no arguments."""
     return lambda: client.plan_request(req)
 
 
-def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int) -> dict[str, Any]:
+def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int, zs: Any) -> dict[str, Any]:
     """The whole SDK call (a PlanRequest to its decoded response) three ways, alternating request by
-    request: its defaults (the same-host reference), zenoh's own shared memory, and plain bytes."""
+    request with the bare echo (``zs``: a plain session) of the same bytes: its defaults (the same-host
+    reference), zenoh's own shared memory, and plain bytes."""
     from fuzzygrasp.client import GraspClient
 
     url = f"zenoh://{svc.zenoh_endpoint}"
@@ -295,7 +429,9 @@ def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int) -> dict[s
         out: dict[str, Any] = {}
         for p in payloads:
             req = _request(payload=p)
-            out[p] = _alternating({k: _plan_call(c, req) for k, c in clients.items()}, n)
+            calls: dict[str, Callable[[], Any]] = {BARE: _echo_call(zs, encode_request(req, True))}
+            calls.update({k: _plan_call(c, req) for k, c in clients.items()})
+            out[p] = _alternating(calls, n)
         return out
     finally:
         for c in clients.values():
@@ -430,7 +566,11 @@ def main(argv: list[str] | None = None) -> int:
         "--no-background", action="store_true", help="latency: colour + depth only (2.1 MB), same as --payloads plain"
     )
     ap.add_argument("--json", help="write the results here too")
+    ap.add_argument("--echo-serve", metavar="ENDPOINT", help=argparse.SUPPRESS)  # the bare echo's own process
+    ap.add_argument("--echo-replies", metavar="DIR", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.echo_serve:
+        return _echo_serve(a.echo_serve, a.echo_replies or ".")
     payloads = ("plain",) if a.no_background else tuple(p.strip() for p in a.payloads.split(",") if p.strip())
     bad = [p for p in payloads if p not in _FRAMES]
     if bad:
@@ -452,6 +592,8 @@ def main(argv: list[str] | None = None) -> int:
     res["loadavg_after"] = list(os.getloadavg())  # other jobs on the 2 cores: scaling needs a quiet machine
     text = json.dumps(res, indent=2)
     print(text)
+    if "latency" in res:
+        print("\n".join(summary(res["latency"])), file=sys.stderr)
     if a.json:
         with open(a.json, "w") as f:
             f.write(text)

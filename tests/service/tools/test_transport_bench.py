@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from fuzzygrasp.service.tools.transport_bench import measure_latency
+from fuzzygrasp.service.tools.transport_bench import BARE, measure_latency, summary
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
@@ -22,7 +22,19 @@ def test_latency_bench_reports_every_path_for_both_payloads():
             assert r["decode_ms_p50"] > 0 and "loadavg_1m" in r
         assert d["zenoh_direct_shmref"]["shm_ref_used"] >= 4
         assert d["sdk"]["rtt_ms_p50"] > d["sdk"]["plan_ms_p50"] > 0 and d["sdk"]["worker_calls"] >= 4
+        echo = d["bare_echo"]  # the reference: a plain zenoh query/reply of the same bytes, nothing planned
+        assert echo["n"] == 1 and echo["plan_ms_p50"] == 0 and echo["overhead_ms_p50"] == echo["rtt_ms_p50"] > 0
+        ratios = d["ratio_to_bare_echo"]
+        assert BARE not in ratios and ratios["zenoh"] == pytest.approx(
+            d["zenoh"]["overhead_ms_p50"] / echo["rtt_ms_p50"]
+        )
     for name in ("kinect", "background"):
-        assert set(out["sdk_paths"][name]) == {"reference", "zenoh_shm", "bytes"}
-        assert all(r["rtt_ms_p50"] > r["plan_ms_p50"] > 0 for r in out["sdk_paths"][name].values())
+        paths = out["sdk_paths"][name]
+        assert set(paths) == {BARE, "reference", "zenoh_shm", "bytes"}
+        assert all(r["rtt_ms_p50"] > r["plan_ms_p50"] > 0 for k, r in paths.items() if k != BARE)
+        ratios = out["sdk_ratio_to_bare_echo"][name]
+        assert set(ratios) == {"reference", "zenoh_shm", "bytes"} and all(v > 0 for v in ratios.values())
     assert "http_json" in out and out["zenoh"] == out["payloads"]["kinect"]["zenoh"]  # first payload on top
+    lines = summary(out)  # what grasp-transport-bench prints beside the JSON
+    assert len(lines) == 2 and lines[0].startswith("kinect: SDK zenoh overhead p50 reference ")
+    assert "bare zenoh query/reply" in lines[1] and "http_binary overhead" in lines[1]
