@@ -173,22 +173,24 @@ def _robosuite(
     )
 
 
-def _hex_nut() -> LibraryObject:
-    """M20 nut (DIN 934): 30 mm across flats, 16 mm thick, a hexagonal 20 mm bore as six convex
-    trapezoid prisms (one mesh, turned six times)."""
-    r_out = 0.015 / math.cos(math.pi / 6)
-    r_in = 0.010 / math.cos(math.pi / 6)
-    a0, a1 = -math.pi / 6, math.pi / 6  # one side of both hexagons, facing +x
+def _polygon_ring(
+    name: str, sides: int, apothem_out_m: float, apothem_in_m: float, thickness_m: float
+) -> tuple[Mesh, tuple[Part, ...]]:
+    """A flat regular ``sides``-gon ring lying on z = 0, a flat of both polygons facing +x: one
+    convex trapezoid prism (its mesh) turned ``sides`` times, as MuJoCo collides a mesh as its hull."""
+    half = math.pi / sides
+    r_out, r_in = apothem_out_m / math.cos(half), apothem_in_m / math.cos(half)
     outline = np.array(
-        [
-            [r_in * math.cos(a0), r_in * math.sin(a0)],
-            [r_out * math.cos(a0), r_out * math.sin(a0)],
-            [r_out * math.cos(a1), r_out * math.sin(a1)],
-            [r_in * math.cos(a1), r_in * math.sin(a1)],
-        ]
+        [[r * math.cos(a), r * math.sin(a)] for r, a in ((r_in, -half), (r_out, -half), (r_out, half), (r_in, half))]
     )
-    seg = S.prism("hex_nut_m20_side", outline, 0.016, "xy")
-    parts = tuple(S.mesh_part(seg, (0.0, 0.0, 0.008), S.yaw(k * math.pi / 3)) for k in range(6))
+    seg = S.prism(name, outline, thickness_m, "xy")
+    parts = tuple(S.mesh_part(seg, (0.0, 0.0, thickness_m / 2), S.yaw(2 * k * half)) for k in range(sides))
+    return seg, parts
+
+
+def _hex_nut() -> LibraryObject:
+    """M20 nut (DIN 934): 30 mm across flats, 16 mm thick, a hexagonal 20 mm bore."""
+    seg, parts = _polygon_ring("hex_nut_m20_side", 6, 0.015, 0.010, 0.016)
     return LibraryObject(
         "hex_nut_m20",
         "Hex nut M20 (DIN 934), lying flat",
@@ -197,6 +199,24 @@ def _hex_nut() -> LibraryObject:
         parts,
         meshes=(seg,),
         notes=("The 20 mm bore is hexagonal (six convex sides).",),
+    )
+
+
+def _round_nut() -> LibraryObject:
+    """robosuite's nut-assembly round nut (``objects/round-nut.xml``): its eight boxes are an
+    octagonal ring (apothems 31.2 and 53.7 mm) that overlap at the corners, re-cut as eight
+    trapezoid prisms; its handle box starts at the ring's outer flat instead of inside it."""
+    seg, ring = _polygon_ring("round_nut_side", 8, 0.0537, 0.0312, 0.020)
+    handle = S.box(0.03155, 0.03175, 0.020, 0.0537 + 0.03155 / 2, 0.0)
+    return LibraryObject(
+        "round_nut",
+        "Round nut with handle (robosuite nut-assembly), PLA",
+        (139.0, 107.4, 20.0),
+        "pla",
+        (*ring, handle),
+        meshes=(seg,),
+        source=f"robosuite {ROBOSUITE_VERSION} objects/round-nut.xml (MIT), re-cut without overlap",
+        notes=("The ring is octagonal, as robosuite draws it.",),
     )
 
 
@@ -400,6 +420,7 @@ def catalogue() -> tuple[LibraryObject, ...]:
     add(LibraryObject("door_wedge", "Rubber door wedge", (120.0, 40.0, 30.0), "rubber", (S.mesh_part(wedge),),
                       meshes=(wedge,)))
     add(_hex_nut())
+    add(_round_nut())
 
     # -- other compound shapes -------------------------------------------------------------------
     add(LibraryObject("wooden_spoon", "Wooden spoon, lying", (258.0, 44.0, 12.0), "beech", (
