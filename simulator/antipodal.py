@@ -5,11 +5,13 @@ points with outward normals, about ``SAMPLE_SPACING_M`` apart; points inside ano
 same body are dropped. :func:`find_grasp` then searches top-down parallel-jaw grasps of the
 simulated Rethink gripper: a horizontal closing direction, an offset across it and a finger-tip
 height. The tip band (the tips' width and height) meets the object at its extreme samples along the
-closing line, the two contacts. A grasp counts when their distance fits the opening, both normals
-lie within the friction cone about the closing line, the tips stay above the table, and no sample
-lies where a finger descends open and closes, or under the palm. An edge carries its faces'
-normals, so a diagonal grip on a box is refused while the aligned one is found: the check errs
-toward "not graspable".
+closing line, the two contacts. A grasp counts when their distance fits the opening, each contact
+faces its pad within the friction cone or is a support inside the tip band (an edge or a vertex,
+which the pad's plane holds whatever its faces' slopes), the tips stay above the table, and no
+sample lies where a finger descends open and closes, or under the palm. A contact on the band's
+rim has the surface's normal, so a ball held below its equator, or a slope steeper than the cone,
+is refused. The cone is half the tip's friction, the same safety factor of 2 as the library's
+payload limit: the check errs toward "not graspable".
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ goods and assembled things whose inside is not one material (a full can, a Rubik
 typical mass of the product. Friction is the material's (dry, against a hard surface). An object
 the gripper cannot pick from above carries the reason (``graspable``), written into its file as
 the ``fuzzygrasp:graspable`` mark (see :mod:`fuzzygrasp.simulator.objects`). Five objects reuse
-robosuite's MIT-licensed meshes, copied into the library with the licence, and one its square nut.
+robosuite's MIT-licensed meshes, copied into the library with the licence; two more are its
+nut-assembly nuts.
 """
 
 from __future__ import annotations
