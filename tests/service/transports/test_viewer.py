@@ -456,6 +456,18 @@ def test_an_invalid_upload_shows_the_services_error(page, svc, artefacts, tmp_pa
     assert len(page.errors()) == 1  # only Chromium's line about the refused fetch
 
 
+def test_a_service_that_does_not_answer_is_said_so(page):
+    page.page.route("**/v1/plan", lambda route: route.abort())
+    page.page.select_option("#sample", "box")
+    page.page.click("#load-sample")
+    page.page.wait_for_selector(SETTLED, timeout=90000)
+    assert page.page.get_attribute("body", "data-status") == "error"
+    assert page.page.inner_text("#status") == "The service could not be reached."
+    assert page.page.inner_text("#error").startswith("The service did not answer:")
+    assert page.page.evaluate("() => window.viewer.lastError.code") == "network"
+    assert page.errors(allow="net::ERR_FAILED") == []
+
+
 @pytest.fixture(scope="module")
 def svc_token() -> Iterator[ServiceProcess]:
     with ServiceProcess(workers=1, zenoh=False, env={"GRASP_AUTH_TOKEN": TOKEN}) as s:

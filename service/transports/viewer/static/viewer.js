@@ -172,7 +172,7 @@ function fail(text, err) {
   for (const id of ["grasps", "candidates", "timings"]) $(id).tBodies[0].replaceChildren();
   $("message").textContent = "";
   showError(text);
-  setStatus("error", "The service refused the request.");
+  setStatus("error", err ? "The service refused the request." : "The service could not be reached.");
 }
 
 function redraw2d() {
