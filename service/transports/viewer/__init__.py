@@ -16,7 +16,7 @@ from fastapi import FastAPI, Request
 from fastapi.responses import FileResponse, JSONResponse, RedirectResponse, Response
 from fastapi.staticfiles import StaticFiles
 
-from .samples import SAMPLES, sample, sample_index
+from .samples import SAMPLES, sample, sample_index, sample_parts
 
 __all__ = ["STATIC_DIR", "VIEWER_PATH", "mount_viewer", "PAGE_HEADERS"]
 
@@ -47,19 +47,19 @@ def mount_viewer(app: FastAPI) -> None:
         return FileResponse(STATIC_DIR / "index.html", media_type="text/html", headers=PAGE_HEADERS)
 
     @app.get(VIEWER_PATH + "/samples.json", include_in_schema=False)
-    def viewer_samples() -> Response:  # sync: FastAPI runs it in a thread (the first call builds the samples)
+    async def viewer_samples() -> Response:
         return JSONResponse(sample_index("samples"), headers={"Cache-Control": "no-cache"})
 
     @app.get(VIEWER_PATH + "/samples/{name}/{filename}", include_in_schema=False)
-    def viewer_sample_file(name: str, filename: str) -> Response:
+    def viewer_sample_file(name: str, filename: str) -> Response:  # sync: run in a thread (renders on first call)
         part, _, ext = filename.partition(".")
         if name not in SAMPLES:
             return _not_found(f"no sample named like that; known: {', '.join(SAMPLES)}")
-        s = sample(name)
-        got = s.files.get(part)
-        if got is None or _MEDIA.get(ext) != got[1]:
-            return _not_found(f"sample {name} has {', '.join(s.files)} (.png or .tiff as listed in samples.json)")
-        return Response(got[0], media_type=got[1], headers={"Cache-Control": "max-age=3600"})
+        parts = sample_parts(name)
+        if _MEDIA.get(ext) is None or parts.get(part) != _MEDIA[ext]:
+            return _not_found(f"sample {name} has {', '.join(parts)} (.png or .tiff as listed in samples.json)")
+        data, media = sample(name).files[part]
+        return Response(data, media_type=media, headers={"Cache-Control": "max-age=3600"})
 
 
 def _not_found(message: str) -> Response:

@@ -1,9 +1,10 @@
-"""The viewer's sample frames: synthetic RGB-D scenes made on first request, as files (numpy and zlib only).
+"""The viewer's sample frames: synthetic RGB-D scenes rendered on first request, as files (numpy and zlib only).
 
 Made from :mod:`fuzzygrasp.client.synthetic` (no dataset file is copied or shipped): each sample
 is the files a user would drop on the page (an RGB PNG, a 16-bit millimetre depth PNG or a float
 metre TIFF, optionally the empty table's pair) and their intrinsics, so the page plans a sample
-through exactly the path of an upload. Deterministic (fixed seeds); each is built once per process.
+through exactly the path of an upload. Deterministic (fixed seeds); each is rendered once per process,
+when its files are first asked for: the index (intrinsics, file names) is known without rendering.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SAMPLES", "Sample", "sample", "sample_index"]
+__all__ = ["SAMPLES", "Sample", "sample", "sample_index", "sample_parts"]
 
 MM = 0.001  # the depth scale of the 16-bit PNGs, metres per unit
 
@@ -33,13 +34,36 @@ class Sample:
     files: dict[str, tuple[bytes, str]]
 
 
-# name -> (title, builder); titles say what the planner should show
+# name -> title (what the planner should show)
 SAMPLES: dict[str, str] = {
     "box": "a box with the empty table (background subtraction, K = 1)",
     "t": "a hammer-like T with the empty table (K = 2), depth as a float TIFF in metres",
     "ring": "a roll of tape with the empty table (K = 3, the paper's worked example)",
     "clutter": "a bar, a T and a ring, no background (single-frame support-plane mode)",
 }
+# what the index lists without building a sample: its intrinsics (the scene is rendered with them) and files
+_FX_PX = {"box": 615.0}  # a RealSense D435 at 640x480; the shapes scenes' camera otherwise
+_WIDTH, _HEIGHT = 640, 480
+
+
+def _camera(name: str) -> Any:
+    from fuzzygrasp.client.synthetic import default_intrinsics
+
+    return default_intrinsics(_WIDTH, _HEIGHT, _FX_PX.get(name, 570.0))
+
+
+def _intrinsics(name: str) -> dict[str, float | int]:
+    i = _camera(name)
+    return {"fx": i.fx, "fy": i.fy, "cx": i.cx, "cy": i.cy, "width": i.width, "height": i.height}
+
+
+def sample_parts(name: str) -> dict[str, str]:
+    """Part name -> media type of the files of sample ``name``."""
+    depth = "image/tiff" if name == "t" else "image/png"
+    parts = {"rgb": "image/png", "depth": depth}
+    if name != "clutter":
+        parts |= {"background_rgb": "image/png", "background_depth": depth}
+    return parts
 
 
 def _chunk(kind: bytes, data: bytes) -> bytes:
@@ -94,11 +118,11 @@ def _mm(depth_m: np.ndarray) -> np.ndarray:
 
 
 def _scene(name: str) -> Any:
-    from fuzzygrasp.client.synthetic import ObjectSpec, default_intrinsics, shapes_scene, synthetic_scene
+    from fuzzygrasp.client.synthetic import ObjectSpec, shapes_scene, synthetic_scene
 
+    intr = _camera(name)
     if name == "box":
-        return synthetic_scene(noise_m=0.001, seed=3)
-    intr = default_intrinsics()
+        return synthetic_scene(intr.width, intr.height, fx=intr.fx, fy=intr.fy, noise_m=0.001, seed=3)
     if name == "t":
         return shapes_scene("T", (300.0, 250.0), 0.4, seed=11, intrinsics=intr)
     if name == "ring":
@@ -113,39 +137,33 @@ def _scene(name: str) -> Any:
 
 @functools.lru_cache(maxsize=len(SAMPLES))
 def sample(name: str) -> Sample:
-    """The sample ``name`` (a key of :data:`SAMPLES`); KeyError for any other name."""
+    """The sample ``name`` (a key of :data:`SAMPLES`), rendered on first call; KeyError for any other name."""
     if name not in SAMPLES:
         raise KeyError(name)
     sc = _scene(name)
-    i = sc.intrinsics
-    files: dict[str, tuple[bytes, str]] = {"rgb": (_png(sc.rgb), "image/png")}
-    if name == "t":
-        files["depth"] = (_tiff(sc.depth_m), "image/tiff")
-    else:
-        files["depth"] = (_png(_mm(sc.depth_m)), "image/png")
-    if name != "clutter":
-        files["background_rgb"] = (_png(sc.background_rgb), "image/png")
-        if name == "t":
-            files["background_depth"] = (_tiff(sc.background_depth_m), "image/tiff")
+    arrays = {"rgb": sc.rgb, "depth": sc.depth_m, "background_rgb": sc.background_rgb}
+    arrays["background_depth"] = sc.background_depth_m
+    files: dict[str, tuple[bytes, str]] = {}
+    for part, media in sample_parts(name).items():
+        a = arrays[part]
+        if media == "image/tiff":
+            files[part] = (_tiff(a), media)
         else:
-            files["background_depth"] = (_png(_mm(sc.background_depth_m)), "image/png")
-    intr = {"fx": i.fx, "fy": i.fy, "cx": i.cx, "cy": i.cy, "width": i.width, "height": i.height}
-    return Sample(name, SAMPLES[name], intr, MM, files)
+            files[part] = (_png(a if a.dtype == np.uint8 else _mm(a)), media)
+    return Sample(name, SAMPLES[name], _intrinsics(name), MM, files)
 
 
 def sample_index(base_url: str) -> list[dict[str, Any]]:
-    """What the page lists: per sample its name, title, intrinsics, depth scale and file URLs under ``base_url``."""
-    out = []
-    for name, title in SAMPLES.items():
-        s = sample(name)
-        ext = {"image/png": "png", "image/tiff": "tiff"}
-        out.append(
-            {
-                "name": name,
-                "title": title,
-                "intrinsics": s.intrinsics,
-                "depth_scale_m": s.depth_scale_m,
-                "files": {part: f"{base_url}/{name}/{part}.{ext[mt]}" for part, (_, mt) in s.files.items()},
-            }
-        )
-    return out
+    """What the page lists, without rendering: per sample its name, title, intrinsics, depth scale and
+    file URLs under ``base_url``."""
+    ext = {"image/png": "png", "image/tiff": "tiff"}
+    return [
+        {
+            "name": name,
+            "title": title,
+            "intrinsics": _intrinsics(name),
+            "depth_scale_m": MM,
+            "files": {part: f"{base_url}/{name}/{part}.{ext[mt]}" for part, mt in sample_parts(name).items()},
+        }
+        for name, title in SAMPLES.items()
+    ]

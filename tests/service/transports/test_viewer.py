@@ -28,7 +28,7 @@ from fuzzygrasp.client.synthetic import synthetic_scene
 from fuzzygrasp.client.testing import ServiceProcess
 from fuzzygrasp.service.planner.overlay import RULE_COLOURS
 from fuzzygrasp.service.transports.viewer import STATIC_DIR
-from fuzzygrasp.service.transports.viewer.samples import SAMPLES, _scene, sample
+from fuzzygrasp.service.transports.viewer.samples import SAMPLES, _scene, sample, sample_parts
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
 
@@ -161,6 +161,9 @@ def test_sample_files_decode_to_their_scene(name):
         want = np.nan_to_num(sc.depth_m, nan=0.0).astype(np.float64)
         assert d.dtype == np.uint16 and np.abs(d * s.depth_scale_m - want).max() <= 0.0005 + 1e-6  # mm, rounded
     assert (s.intrinsics["width"], s.intrinsics["height"]) == (sc.rgb.shape[1], sc.rgb.shape[0])
+    i = sc.intrinsics
+    assert s.intrinsics == {"fx": i.fx, "fy": i.fy, "cx": i.cx, "cy": i.cy, "width": i.width, "height": i.height}
+    assert {p: mt for p, (_, mt) in s.files.items()} == sample_parts(name)
     assert ("background_rgb" in s.files) == (name != "clutter")
 
 
