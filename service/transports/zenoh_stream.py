@@ -6,14 +6,16 @@ Decided here (protocol: :mod:`fuzzygrasp.client.stream`):
   live stream (a sender's liveliness token) that :func:`owner_of` gives it over the live
   streamer tokens; a stream it no longer wins is unsubscribed. The (un)subscribing runs on a
   thread of its own, never inside a zenoh callback.
-* Latest wins: at most ``pool.n`` frames of a stream are with the pool; a frame that arrives
-  when they are all taken replaces the one waiting (which is dropped, never queued), and the
-  waiting frame goes to the pool when a result comes back. The received sample's bytes are
-  read only when the frame goes to the pool.
-* Results go out in sequence order: one that comes back after a newer frame's result is not
-  published. They are put with congestion control DROP, so a subscriber that stops reading
-  cannot stall the pool's completions; a result lost so is counted in the next one's ``dropped``. ``dropped`` counts the sequence numbers skipped since the previous result; a
-  sequence number lower than the newest seen starts the count afresh (a restarted sender).
+* Latest wins: one frame of a stream is with the pool at a time (:data:`IN_FLIGHT_PER_STREAM`:
+  two in parallel lose more frames to contention and to results overtaken by a newer one than
+  they gain); a frame that arrives meanwhile replaces the one waiting (which is dropped, never
+  queued), and the waiting frame goes to the pool when the result comes back. The received
+  sample's bytes are read only when the frame goes to the pool.
+* Results go out in sequence order (a result overtaken by a newer frame's is not published).
+  ``dropped`` counts the sequence numbers skipped since the previous result; a sequence number
+  lower than the newest seen starts the count afresh (a restarted sender). Results are put with
+  congestion control DROP, so a subscriber that stops reading cannot stall the pool's
+  completions; a result lost so is counted in the next one's ``dropped`` by the SDK.
 * A frame that cannot be planned (too big, wrong media type, pool full) gets an error result;
   one whose attachment is unreadable has no sequence to answer and is logged and skipped.
 * Bounded: at most :data:`MAX_SENDERS` live sender tokens are tracked and :data:`MAX_STREAMS`
@@ -66,6 +68,7 @@ log = logging.getLogger("service.zenoh")
 _LOG_EVERY = 100  # unreadable frames / ignored tokens: the first of each run of this many is logged
 MAX_STREAMS = 16  # streams one replica plans at once (each may hold a frame of up to max_body_bytes)
 MAX_SENDERS = 1024  # live sender tokens (cameras) one replica keeps track of
+IN_FLIGHT_PER_STREAM = 1  # frames of one stream with the pool at once
 _INFO_FIELDS = frozenset({"attachment", "sequence", "stamp_ns"})  # the field names a skipped frame may log
 _RESULT_CONGESTION = zenoh.CongestionControl.DROP  # a subscriber that stops reading never stalls the pool
 
@@ -112,7 +115,7 @@ class StreamServer:
         self.metrics = metrics
         self.is_closing = is_closing
         self.max_body_bytes = max_body_bytes
-        self.per_stream = max(1, int(pool.n))
+        self.per_stream = IN_FLIGHT_PER_STREAM
         self._lock = threading.Lock()
         self._idle = threading.Condition(self._lock)
         self._streamers: set[str] = set()

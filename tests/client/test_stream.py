@@ -184,7 +184,7 @@ def test_an_http_client_cannot_stream(small_scene):
 # ------------------------------------------------------------------ the SDK against a service
 @pytest.fixture(scope="module")
 def svc():
-    with ServiceProcess(workers=1, http=False, extra_args=["--work-budget", "100", "--request-timeout-s", "20"]) as s:
+    with ServiceProcess(workers=2, http=False, extra_args=["--work-budget", "100", "--request-timeout-s", "20"]) as s:
         yield s
 
 
@@ -234,7 +234,8 @@ def test_a_frame_gets_grasps_that_name_it(svc, scene):
 @pytest.mark.slow
 @pytest.mark.timeout(120)
 def test_frames_sent_while_planning_lags_are_dropped_not_queued(svc, scene):
-    """A slow frame holds the one planner; of the ten sent meanwhile only the newest is planned."""
+    """A slow frame is planned; of the ten sent meanwhile only the newest is, after it (one frame of a
+    stream with the pool at a time, though a second worker is idle)."""
     from tests.service.e2e_helpers import zenoh_session
 
     published: list[dict] = []
