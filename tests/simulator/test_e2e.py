@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from fuzzygrasp.client.testing import ServiceProcess, ServiceStartError, service_available
+from fuzzygrasp.simulator.executor import RETHINK, commanded_tcp, pose_error
 from fuzzygrasp.simulator.objects import BUILTIN_DIR
 from fuzzygrasp.simulator.trial import TrialConfig, TrialRunner
 from fuzzygrasp.simulator.world import make_world
@@ -48,6 +49,15 @@ def test_full_trial_against_real_service(service, mouse_runner, transport):
     assert rec.candidate is not None and rec.candidate.source == "service"
     assert rec.success, f"{rec.reason}: {rec.message}"
     assert rec.wall_s < 20
+    # executed verbatim: the service's pose through the believed calibration and the TCP offset
+    ex = rec.execution
+    assert ex is not None and ex.grasp_camera == rec.candidate.grasp and ex.tcp_reached_base is not None
+    want = commanded_tcp(ex.grasp_camera, rec.T_base_camera_est, RETHINK, ex.symmetric_flip)
+    np.testing.assert_allclose(ex.tcp_commanded_base, want, atol=1e-9)
+    a = want[:3, 2]
+    off = ex.tcp_reached_base[:3, 3] - want[:3, 3]
+    assert float(np.linalg.norm(off - (off @ a) * a)) <= 0.002  # on the approach line (a touch may stop it short)
+    assert np.degrees(pose_error(ex.tcp_reached_base, want)[1]) <= 1.0
 
 
 def test_trials_cli_over_zenoh_writes_json_and_report(service, tmp_path, box_xml):

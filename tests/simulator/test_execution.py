@@ -193,3 +193,44 @@ def test_a_trial_records_the_returned_commanded_and_reached_pose(box_xml):
         == EXECUTION
         == "service_pose"
     )
+
+
+@pytest.mark.slow
+def test_a_registered_planner_runs_in_a_trial_and_is_executed_verbatim(box_xml):
+    """register_planner: a client-side planner returning one fixed grasp above the box's middle."""
+    from fuzzygrasp.simulator.trial import (
+        CLIENT_SIDE_PLANNERS,
+        PLANNERS,
+        Candidate,
+        PlanOutput,
+        PlanRequest,
+        register_planner,
+    )
+
+    world = W.make_world(box_xml)
+    T_true = T_base_camera(world.model, world.data)
+
+    def over_the_box(req: PlanRequest) -> PlanOutput:
+        assert req.T_base_camera_est is not None and req.client is None
+        box = world.data.body(world.object_body)
+        tips = np.array([box.xpos[0], box.xpos[1], W.TABLE_TOP_Z + 0.02])
+        c, s = box.xmat.reshape(3, 3)[:2, 0]
+        g = _camera_grasp(T_true, tips, np.array([c, s, 0.0]), 0.04)
+        return PlanOutput([Candidate(g, (0.0, 0.0), 0.0, 1.0, 0.5, 1.0, 1, "over_the_box")], plan_ms=0.0)
+
+    with pytest.raises(ValueError, match="planner name"):
+        register_planner("a,b", over_the_box)
+    register_planner("over_the_box", over_the_box)
+    runner = TrialRunner(world, "box")
+    try:
+        rec = runner.run(None, np.random.default_rng([12, 0]), TrialConfig(planner="over_the_box", noise=False))
+    finally:
+        runner.close()
+        PLANNERS.pop("over_the_box")
+        CLIENT_SIDE_PLANNERS.discard("over_the_box")
+    assert rec.candidate is not None and rec.candidate.source == "over_the_box"
+    ex = rec.execution
+    np.testing.assert_allclose(
+        ex.tcp_commanded_base, _expected_tcp(ex.grasp_camera, rec.T_base_camera_est, ex.symmetric_flip), atol=1e-9
+    )
+    assert rec.success, rec.message
