@@ -123,14 +123,14 @@ export class Scene3D {
     this.render();
   }
 
-  // Look at ``p`` (optical frame) from near the real camera, turned a little for depth.
+  // Look at ``p`` (optical frame) from the real camera's side, tilted towards the image's top edge.
   _home(p) {
     const w = p.clone();
     this.root.updateMatrixWorld(true);
     this.root.localToWorld(w);
     this.target.copy(w);
-    this.radius = Math.max(0.15, w.length() * 0.6);
-    this.theta = 0.35; this.phi = Math.PI / 2 - 0.45;
+    this.radius = Math.max(0.15, w.length() * 0.5);
+    this.theta = 0.3; this.phi = Math.PI / 2 - 0.85; // ~50 degrees off the optical axis: grippers seen side-on
     this._place();
   }
 
