@@ -2,9 +2,10 @@
 
 For K = 1, 2, ..., ``params.k_max``: fit (K = 1 closed form; K >= 2 fuzzy or
 standard EM per ``params.em_variant``), one rectangle per component (Eq. 21-22)
-shaped to the gripper, the rules (width <= max opening, plates free of every
-object, S(R) > ``params.quality_threshold``); stop at the first K with a proper
-rectangle. Each object has its own seeded streams, one for the fit and one for
+shaped to the gripper, the rules (the opening within the gripper's, read per
+``params.width_rule``: by default the object's span between S(R)'s contacts plus
+clearance; plates free of every object; S(R) > ``params.quality_threshold``);
+stop at the first K with a proper rectangle. Each object has its own seeded streams, one for the fit and one for
 the S(R) draws; S(R) is computed only where it can matter; an object is planned
 on the band its fingers reach below its top. Grasps rank viable first, each
 group by S(R). See docs/decisions.md, "Planner pipeline".
@@ -75,6 +76,7 @@ def _score_fallback(
     ref_depths: dict,
     view: ObjectView,
     intrinsics: CameraIntrinsics,
+    gripper: GripperSpec,
     rng_q: np.random.Generator,
     params: PlannerParams,
     up,
@@ -91,11 +93,22 @@ def _score_fallback(
         return
     rects = [candidates[j].rect for j in todo]
     d_ats = [ref_depths[id(candidates[j])] for j in todo]
-    scores = _q.quality_batch(rects, view, intrinsics, rng_q, params.n_pairs, d_ats, up)
-    for j, s, d_at in zip(todo, scores, d_ats):
+    if params.width_rule == "contacts":  # rule 1 from the contacts too, for the record (no widening: not viable)
+        scores, spans = _q.quality_batch(rects, view, intrinsics, rng_q, params.n_pairs, d_ats, up, spans=True)
+    else:
+        scores = _q.quality_batch(rects, view, intrinsics, rng_q, params.n_pairs, d_ats, up)
+        spans = [float("nan")] * len(todo)
+    for j, s, d_at, span in zip(todo, scores, d_ats, spans):
         c = candidates[j]
         s = float(s)
         fails = c.failures
+        wf = (
+            None
+            if span != span
+            else _rect.width_failure(span + 2.0 * gripper.clearance_m, gripper, "the object's span plus clearance")
+        )
+        if wf is not None and not any(f.rule == "width" for f in fails):
+            fails = (wf,) + fails
         if not s > params.quality_threshold:
             fails = fails + (
                 RuleFailure(
@@ -181,6 +194,7 @@ def plan(
     ref_depths: dict[int, float] = {}
     notes: list[str] = []
     views: list[ObjectView] = []
+    by_contacts = params.width_rule == "contacts"
     for obj_id, m in enumerate(masks, start=1):
         t0 = time.perf_counter()
         rng = np.random.default_rng([params.seed, obj_id])
@@ -241,8 +255,8 @@ def plan(
                 rect = _rect.rectangle_from_gaussian(mix.means_px[i], mix.covariances_px2[i], params)
                 d_at = _rect.object_depth_at(rect, view)
                 if d_at is not None:
-                    rect = _rect.fit_gripper(rect, d_at, view, intrinsics, gripper)
-                width_m, _, fails = _rect.check_geometry(rect, d_at, view, intrinsics, gripper)
+                    rect = _rect.fit_gripper(rect, d_at, view, intrinsics, gripper, widen=not by_contacts)
+                width_m, _, fails = _rect.check_geometry(rect, d_at, view, intrinsics, gripper, not by_contacts)
                 rects.append(rect)
                 d_ats.append(d_at)
                 widths.append(width_m)
@@ -251,24 +265,21 @@ def plan(
             tm["rectangles"] += t1 - t0
             # S(R) only where it can matter (params.score_all_candidates); one batched call per K, same draws
             need = [i for i in range(k) if d_ats[i] is not None and (not fails_k[i] or params.score_all_candidates)]
-            scores = (
-                dict(
-                    zip(
-                        need,
-                        _q.quality_batch(
-                            [rects[i] for i in need],
-                            view,
-                            intrinsics,
-                            rng_q,
-                            params.n_pairs,
-                            [d_ats[i] for i in need],
-                            up,
-                        ),
-                    )
-                )
-                if need
-                else {}
-            )
+            scores = {}
+            if need:
+                args = ([rects[i] for i in need], view, intrinsics, rng_q, params.n_pairs, [d_ats[i] for i in need], up)
+                if by_contacts:  # rule 1 from the contacts S(R) finds (rectangles.contact_width_rule)
+                    s_list, spans = _q.quality_batch(*args, spans=True)
+                    for i, span in zip(need, spans):
+                        d_at = d_ats[i]
+                        assert d_at is not None  # need: only rectangles with depth
+                        rect, extra = _rect.contact_width_rule(rects[i], span, d_at, view, intrinsics, gripper)
+                        if rect is not rects[i]:  # widened to the need
+                            rects[i], widths[i] = rect, _rect.metric_width(rect, d_at, intrinsics)
+                        fails_k[i].extend(extra)
+                else:
+                    s_list = _q.quality_batch(*args)
+                scores = dict(zip(need, s_list))
             any_proper = False
             for i in range(k):
                 fails = fails_k[i]
@@ -296,7 +307,7 @@ def plan(
         traces.append(ObjectTrace(obj_id, pts, tuple(fits), chosen, border))
         if chosen is None:
             notes.append(f"object {obj_id}: no proper rectangle for K = 1..{max(em_iters[obj_id], default=0)}")
-            _score_fallback(candidates, obj_id, ref_depths, view, intrinsics, rng_q, params, up)
+            _score_fallback(candidates, obj_id, ref_depths, view, intrinsics, gripper, rng_q, params, up)
     t0 = time.perf_counter()
     grasps = []
     for c in candidates:

@@ -8,8 +8,10 @@ the first object pixels they meet before the centre line, and each normal is the
 outward normal of the mask outline there. Both go to 3-D in the plane through the
 object's top parallel to the support (without a support: Eq. 1 at the contact's
 depth). ``s = max(0, -n1.d) * max(0, n2.d)``, d = unit(p2 - p1) (Eq. 23); a line
-with a missing contact, or whose plate starts on the object, scores 0. See
-docs/decisions.md, "Grasp quality S(R)".
+with a missing contact, or whose plate starts on the object, scores 0. The same
+contacts give the opening the object needs (``quality_batch(..., spans=True)``): the
+widest contact-to-contact distance of the lines that found both, plus one sample
+step. See docs/decisions.md, "Grasp quality S(R)".
 """
 
 from __future__ import annotations
@@ -86,6 +88,11 @@ def _steps(n: int) -> np.ndarray:
     return a
 
 
+def _n_steps(width_px: float) -> int:
+    """Samples on a half-line of a rectangle ``width_px`` wide, its short side and centre line included."""
+    return max(2, min(int(math.ceil(width_px / 2.0)), MAX_STEPS) + 1)
+
+
 def _steps_matrix(widths: list[float]) -> np.ndarray:
     """Per rectangle, the samples from its short side to its centre line (1 .. 0 times w/2, float32).
 
@@ -93,7 +100,7 @@ def _steps_matrix(widths: list[float]) -> np.ndarray:
     so a padded sample reads the same pixel as the row's last real sample and
     the first hit of every row is unchanged.
     """
-    nsteps = [max(2, min(int(math.ceil(w / 2.0)), MAX_STEPS) + 1) for w in widths]
+    nsteps = [_n_steps(w) for w in widths]
     out = np.zeros((len(widths), max(nsteps)), np.float32)
     for i, (w, ns) in enumerate(zip(widths, nsteps)):
         np.multiply(_steps(ns), np.float32(w / 2), out=out[i, :ns])
@@ -251,15 +258,47 @@ def quality_batch(
     angle_jitter_rad: float = ANGLE_JITTER_RAD,
     shift_fraction: float = SHIFT_FRACTION,
     detail: bool = False,
+    spans: bool = False,
 ):
     """S(R) of several rectangles of one object: a list of floats (and a batched QualityDetail when ``detail``).
 
     Equal to calling :func:`quality` on each rectangle in turn with the same
-    ``rng`` (same draws, same order); vectorised over all pairs at once.
+    ``rng`` (same draws, same order); vectorised over all pairs at once. With
+    ``spans`` (and not ``detail``) it returns ``(S, spans_m)``: per rectangle the
+    object's span between the plates, the largest distance between the two
+    contacts of the lines that found both (in the grasp plane with a support,
+    else between their Eq. 1 points) plus one sample step at the rectangle's
+    depth (a contact is the first object sample, up to a step inside the
+    outline); NaN when no line found both.
     """
+    c1, c2, ok, scores, dist = _score_lines(
+        rects, view, intr, rng, n_pairs, ref_depths_m, up, angle_jitter_rad, shift_fraction
+    )
+    S = scores.mean(axis=1).tolist()
+    if detail:
+        return S, QualityDetail(c1, c2, ok, scores)
+    if spans:
+        return S, [_span(r, d[k], float(z), intr) for r, d, k, z in zip(rects, dist, ok, ref_depths_m)]
+    return S
+
+
+def _span(rect: GraspRectangle, dist_m: np.ndarray, depth_m: float, intr: CameraIntrinsics) -> float:
+    """The largest contact distance of one rectangle's lines plus one sample step (metres); NaN with none."""
+    if not dist_m.size:
+        return float("nan")
+    step_px = rect.width_px / 2 / (_n_steps(rect.width_px) - 1)
+    m_per_px = depth_m * math.hypot(math.cos(rect.angle_rad) / intr.fx, math.sin(rect.angle_rad) / intr.fy)
+    return float(dist_m.max()) + step_px * m_per_px
+
+
+def _score_lines(
+    rects, view: ObjectView, intr: CameraIntrinsics, rng, n_pairs, ref_depths_m, up, angle_jitter_rad, shift_fraction
+):
+    """Contacts, Eq. 23 and the contact distance (m; 0 where a line found no pair) of every line: (c1, c2, ok, scores, dist)."""
     nr, n = len(rects), n_pairs
     c1, c2, ok = find_contacts_batch(rects, view, rng, n, angle_jitter_rad, shift_fraction)
     scores = np.zeros((nr, n))
+    dist = np.zeros((nr, n))
     idx = np.flatnonzero(ok)  # into the flattened (R, n)
     k = idx.size
     if k:
@@ -267,16 +306,14 @@ def quality_batch(
         iu, iv = cc[:, 0], cc[:, 1]
         gx, gy = view.outline_gradient(iu, iv)  # minus the outward outline normal, unnormalised
         if up is None:
-            sc = _scores_camera(cc, gx, gy, view, intr, np.asarray(ref_depths_m, np.float64)[idx // n], k)
+            sc, nd2 = _scores_camera(cc, gx, gy, view, intr, np.asarray(ref_depths_m, np.float64)[idx // n], k)
         else:
-            sc = _scores_plane(
+            sc, nd2 = _scores_plane(
                 cc, gx, gy, rects, intr, np.asarray(ref_depths_m, np.float64), idx // n, k, np.asarray(up, np.float64)
             )
         scores.reshape(-1)[idx] = sc
-    S = scores.mean(axis=1).tolist()
-    if detail:
-        return S, QualityDetail(c1, c2, ok, scores)
-    return S
+        dist.reshape(-1)[idx] = np.sqrt(nd2)
+    return c1, c2, ok, scores, dist
 
 
 def _eq23(c1n, c2n, nn, nd2, k):
@@ -305,7 +342,8 @@ def _scores_camera(cc, gx, gy, view: ObjectView, intr: CameraIntrinsics, ref, k)
     dz = d[k:] - d[:k]
     c1n = nx[:k] * dx + ny[:k] * dy
     c2n = nx[k:] * dx + ny[k:] * dy
-    return _eq23(c1n, c2n, nx * nx + ny * ny, dx * dx + dy * dy + dz * dz, k)
+    nd2 = dx * dx + dy * dy + dz * dz
+    return _eq23(c1n, c2n, nx * nx + ny * ny, nd2, k), nd2
 
 
 def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k, up):
@@ -363,4 +401,6 @@ def _scores_plane(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid, k,
     dy = (y[k:] - y[:k]) * cst
     c1n = nx[:k] * dx + ny[:k] * dy
     c2n = nx[k:] * dx + ny[k:] * dy
-    return _eq23(c1n, c2n, nn, dx * dx + dy * dy, k)
+    nd2 = dx * dx + dy * dy
+    nd2 = np.where(okr[:k] & okr[k:], nd2, 0.0)  # a contact whose ray misses the plane: no distance
+    return _eq23(c1n, c2n, nn, nd2, k), nd2

@@ -6,7 +6,12 @@ of Sigma_i's smallest eigenvalue: ``width_px = f * 2 * sqrt(lambda_min)`` (f =
 the paper is silent: the object's depth at a rectangle is the median valid depth
 of its object pixels under it; each plate is a footprint *outside* its short
 side, and collides when more than ``COLLISION_TOLERANCE`` of it lies on any
-object. See docs/decisions.md, "Rectangles and the geometric rules".
+object. The width rule has two readings (``params.width_rule``): ``"eq21"``, the
+paper's (the rectangle's width against the maximum opening), and ``"contacts"``
+(beyond the paper): the opening the object needs between the contacts S(R) finds,
+plus ``gripper.clearance_m`` each side (:func:`width_failure`), with the plates
+checked where the gripper opens, the rectangle's width capped at the maximum.
+See docs/decisions.md, "Rectangles and the geometric rules".
 """
 
 from __future__ import annotations
@@ -30,6 +35,9 @@ __all__ = [
     "plate_footprints",
     "plate_overlap",
     "check_geometry",
+    "commanded_width_px",
+    "width_failure",
+    "contact_width_rule",
     "fit_gripper",
     "object_extent_px",
 ]
@@ -119,12 +127,17 @@ def plate_footprints(rect: GraspRectangle, thickness_px: float, length_px: float
     return out
 
 
-def plate_overlap(rect: GraspRectangle, view: ObjectView, thickness_px: float, length_px: float) -> float:
-    """Largest fraction of one plate's footprint on any object (beyond the image: the border pixel)."""
+def plate_overlap(
+    rect: GraspRectangle, view: ObjectView, thickness_px: float, length_px: float, opening_px: float | None = None
+) -> float:
+    """Largest fraction of one plate's footprint on any object (beyond the image: the border pixel).
+
+    The plates' inner faces are ``opening_px`` apart (default: the rectangle's width).
+    """
     ns = max(2, int(math.ceil(thickness_px)) + 1)
     nt = max(2, int(math.ceil(length_px)) + 1)
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
-    hw = rect.width_px / 2
+    hw = (rect.width_px if opening_px is None else opening_px) / 2
     fi = view.plates_index(rect.center_px, c, s, hw, thickness_px, length_px, ns, nt)
     return int(np.count_nonzero(view.collide_flat[fi], axis=1).max()) / (ns * nt)
 
@@ -155,11 +168,18 @@ def object_extent_px(rect: GraspRectangle, view: ObjectView, length_px: float, r
 
 
 def fit_gripper(
-    rect: GraspRectangle, depth_m: float, view: ObjectView, intr: CameraIntrinsics, gripper: GripperSpec
+    rect: GraspRectangle,
+    depth_m: float,
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    gripper: GripperSpec,
+    widen: bool = True,
 ) -> GraspRectangle:
     """The rectangle as the gripper occupies it: the plates' real length, and the opening with clearance.
 
     ``height_px`` becomes ``max(Eq. 22, gripper.plate_length_m at depth_m)``. With
+    ``widen`` (the ``"eq21"`` reading; ``"contacts"`` applies its clearance in
+    :func:`contact_width_rule`) and
     ``gripper.clearance_m > 0`` the opening is raised to the object's extent between
     the plates (:func:`object_extent_px`) plus the clearance on each side, capped at
     the gripper's maximum opening; when that need itself exceeds the maximum, the
@@ -187,7 +207,7 @@ def fit_gripper(
     ppm_p = px_per_m(rect.angle_rad + math.pi / 2, depth_m, intr)
     h = max(rect.height_px, gripper.plate_length_m * ppm_p)
     w = rect.width_px
-    if gripper.clearance_m > 0:
+    if widen and gripper.clearance_m > 0:
         ppm_o = px_per_m(rect.angle_rad, depth_m, intr)
         max_px = gripper.max_opening_m * ppm_o
         clear_px = gripper.clearance_m * ppm_o
@@ -200,37 +220,97 @@ def fit_gripper(
     return GraspRectangle(rect.center_px, rect.angle_rad, w, h)
 
 
+def width_failure(need_m: float, gripper: GripperSpec, what: str = "opening") -> RuleFailure | None:
+    """Rule 1 of Sect. 4.3: a ``width`` failure when ``need_m`` exceeds the gripper's maximum opening, else None."""
+    if not need_m > gripper.max_opening_m:
+        return None
+    return RuleFailure(
+        "width",
+        need_m,
+        gripper.max_opening_m,
+        f"{what} {need_m * 1000:.1f} mm exceeds the gripper's {gripper.max_opening_m * 1000:.1f} mm",
+    )
+
+
+def commanded_width_px(rect: GraspRectangle, depth_m: float, intr: CameraIntrinsics, gripper: GripperSpec) -> float:
+    """The opening the gripper comes down with, in pixels: the rectangle's width, capped at the maximum opening."""
+    return min(rect.width_px, gripper.max_opening_m * px_per_m(rect.angle_rad, depth_m, intr))
+
+
 def check_geometry(
-    rect: GraspRectangle, depth_at: float | None, view: ObjectView, intr: CameraIntrinsics, gripper: GripperSpec
+    rect: GraspRectangle,
+    depth_at: float | None,
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    gripper: GripperSpec,
+    width_rule: bool = True,
 ) -> tuple[float, float, list[RuleFailure]]:
     """Rules 1-2 of Sect. 4.3 (width, plate collision) and the depth precondition.
 
     Returns (width_m, collision_fraction, failures). ``width_m`` is NaN when
-    there is no depth.
+    there is no depth. ``width_rule=False`` (the ``"contacts"`` reading, whose
+    width rule needs S(R)'s contacts) skips rule 1 and puts the plates at the
+    commanded opening (:func:`commanded_width_px`) instead of the rectangle's sides.
     """
     failures: list[RuleFailure] = []
     if depth_at is None:
         failures.append(RuleFailure("depth", 0.0, 0.0, "no valid depth on the object under the rectangle"))
         return float("nan"), float("nan"), failures
     width_m = metric_width(rect, depth_at, intr)
-    if width_m > gripper.max_opening_m:
-        failures.append(
-            RuleFailure(
-                "width",
-                width_m,
-                gripper.max_opening_m,
-                f"opening {width_m * 1000:.1f} mm exceeds the gripper's {gripper.max_opening_m * 1000:.1f} mm",
-            )
-        )
+    fail = width_failure(width_m, gripper) if width_rule else None
+    if fail is not None:
+        failures.append(fail)
     ppm_open = px_per_m(rect.angle_rad, depth_at, intr)
     ppm_plate = px_per_m(rect.angle_rad + math.pi / 2, depth_at, intr)
     thickness = gripper.plate_width_m * ppm_open
     length = max(rect.height_px, gripper.plate_length_m * ppm_plate)
-    frac = plate_overlap(rect, view, thickness, length)
+    opening = None if width_rule else commanded_width_px(rect, depth_at, intr, gripper)
+    frac = plate_overlap(rect, view, thickness, length, opening)
     if frac > COLLISION_TOLERANCE:
+        where = " at the gripper's maximum opening" if opening is not None and opening < rect.width_px else ""
         failures.append(
             RuleFailure(
-                "collision", frac, COLLISION_TOLERANCE, f"{frac * 100:.0f}% of a plate's footprint lies on the object"
+                "collision",
+                frac,
+                COLLISION_TOLERANCE,
+                f"{frac * 100:.0f}% of a plate's footprint lies on the object{where}",
             )
         )
     return width_m, frac, failures
+
+
+def contact_width_rule(
+    rect: GraspRectangle,
+    span_m: float,
+    depth_m: float,
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    gripper: GripperSpec,
+) -> tuple[GraspRectangle, list[RuleFailure]]:
+    """Rule 1 in the ``"contacts"`` reading: the opening the object needs, from S(R)'s contacts.
+
+    The need is ``span_m`` (the object between the contacts,
+    ``quality.quality_batch(..., spans=True)``) plus
+    ``gripper.clearance_m`` each side; with no span (no line found both contacts)
+    it is the rectangle's width. A need above the maximum opening is a ``width``
+    failure. A need above the rectangle's width widens the rectangle to it (the
+    gripper must open that far), and the plates are checked again there.
+
+    Returns
+    -------
+    (GraspRectangle, list of RuleFailure)
+        The rectangle (``rect`` itself unless widened) and the failures this rule adds.
+    """
+    if span_m != span_m:
+        need_m, what = metric_width(rect, depth_m, intr), "opening"
+    else:
+        need_m, what = span_m + 2.0 * gripper.clearance_m, "the object's span plus clearance"
+    fail = width_failure(need_m, gripper, what)
+    if fail is not None:
+        return rect, [fail]
+    need_px = need_m * px_per_m(rect.angle_rad, depth_m, intr)
+    if need_px <= rect.width_px:
+        return rect, []
+    wide = GraspRectangle(rect.center_px, rect.angle_rad, need_px, rect.height_px)
+    _, _, fails = check_geometry(wide, depth_m, view, intr, gripper, width_rule=False)
+    return wide, fails

@@ -189,7 +189,9 @@ class GripperSpec:
         Free space wanted between each plate and the object as the gripper comes
         down: the opening is at least the object's extent between the plates plus
         twice this, and an object for which that exceeds ``max_opening_m`` is too
-        wide. 0 keeps Eq. 21's width and rule.
+        wide (``PlannerParams.width_rule``: ``"contacts"`` measures the extent
+        between S(R)'s contacts; ``"eq21"`` widens the rectangle to it, and 0 keeps
+        Eq. 21's width and rule).
 
     Notes
     -----
@@ -218,6 +220,7 @@ class GripperSpec:
 
 
 EMVariant = Literal["fuzzy", "standard"]
+WidthRule = Literal["contacts", "eq21"]
 
 
 @dataclass(frozen=True)
@@ -263,6 +266,11 @@ class PlannerParams:
         Also compute S(R) of rectangles that already broke the width or collision
         rule (by default their ``quality`` is NaN and only the rules they broke are
         listed; it saves time).
+    width_rule : {"contacts", "eq21"}, default "contacts"
+        Rule 1 of Sect. 4.3: ``"contacts"`` (beyond the paper) compares the opening
+        the object needs between the contacts S(R) finds, plus the gripper's
+        clearance, with the maximum opening; ``"eq21"`` compares the rectangle's
+        width (the paper's reading). The rectangle is Eq. 21's in both.
     """
 
     weight_color: float = 0.6
@@ -283,6 +291,7 @@ class PlannerParams:
     max_objects: int = 8
     seed: int = 0
     score_all_candidates: bool = False
+    width_rule: WidthRule = "contacts"
 
     def __post_init__(self) -> None:
         for name in ("weight_color", "weight_depth"):
@@ -302,6 +311,8 @@ class PlannerParams:
             raise PlannerInputError("params.fuzziness", f"m must be in (1, 10], got {self.fuzziness}")
         if self.em_variant not in ("fuzzy", "standard"):
             raise PlannerInputError("params.em_variant", f"must be 'fuzzy' or 'standard', got {self.em_variant!r}")
+        if self.width_rule not in ("contacts", "eq21"):
+            raise PlannerInputError("params.width_rule", f"must be 'contacts' or 'eq21', got {self.width_rule!r}")
         _finite_positive("params.em_tol", self.em_tol)
         if not isinstance(self.score_all_candidates, bool):
             raise PlannerInputError(

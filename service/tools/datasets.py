@@ -9,11 +9,15 @@ opening). Cornell (real Kinect v1, 640x480): ``pcdNNNNr.png`` RGB,
 ``_stereo_depth.tiff`` (z, metres), ``_mask.png``, ``_grasps.txt`` lines
 ``x;y;theta;w;h`` (theta: the opening's direction from +x toward +y, degrees);
 focal length :data:`JACQUARD_FOCAL_PX`. Neither dataset ships intrinsics: both
-are parameters. See docs/decisions.md, "Dataset evaluation".
+are parameters. :func:`split_halves` cuts a dataset into a tuning and a held-out
+half by a hash of each frame's key (Cornell: the frame; Jacquard: the object, so
+a held-out object is never seen), never by hand. See docs/decisions.md,
+"Dataset evaluation".
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 from dataclasses import dataclass, field
@@ -35,9 +39,12 @@ __all__ = [
     "read_jacquard_grasps",
     "load_jacquard",
     "iter_jacquard",
+    "frame_names",
     "rect_iou",
     "angle_diff_deg",
     "rect_correct",
+    "split_key",
+    "split_halves",
     "DatasetError",
 ]
 
@@ -179,12 +186,18 @@ def load_cornell(
     return Sample(m.group(1), frame, intr, gts)
 
 
-def iter_cornell(root: Path, **kw):
+def _cornell_files(root: Path) -> list[Path]:
     files = sorted(Path(root).glob("pcd*r.png"))
     if not files:
         raise DatasetError(f"{root}: no pcdNNNNr.png files")
-    for f in files:
-        yield load_cornell(f, **kw)
+    return files
+
+
+def iter_cornell(root: Path, names=None, **kw):
+    """Every frame of a Cornell folder in name order; ``names``: only those frames."""
+    for f in _cornell_files(root):
+        if names is None or f.name[: -len("r.png")] in names:
+            yield load_cornell(f, **kw)
 
 
 # --- Jacquard ----------------------------------------------------------------------
@@ -243,9 +256,51 @@ def load_jacquard(
     return Sample(rgb_path.name[: -len("_RGB.png")], frame, intr, gts, mask)
 
 
-def iter_jacquard(root: Path, **kw):
+def _jacquard_files(root: Path) -> list[Path]:
     files = sorted(Path(root).rglob("*_RGB.png"))
     if not files:
         raise DatasetError(f"{root}: no *_RGB.png files")
-    for f in files:
-        yield load_jacquard(f, **kw)
+    return files
+
+
+def iter_jacquard(root: Path, names=None, **kw):
+    """Every scene under a Jacquard folder in path order; ``names``: only those scenes."""
+    for f in _jacquard_files(root):
+        if names is None or f.name[: -len("_RGB.png")] in names:
+            yield load_jacquard(f, **kw)
+
+
+def frame_names(dataset: str, root: Path) -> list[str]:
+    """The frame names (``Sample.name``) of a dataset folder, without reading the frames."""
+    if dataset == "cornell":
+        return [f.name[: -len("r.png")] for f in _cornell_files(root)]
+    if dataset == "jacquard":
+        return [f.name[: -len("_RGB.png")] for f in _jacquard_files(root)]
+    raise DatasetError(f"unknown dataset {dataset!r}; expected 'cornell' or 'jacquard'")
+
+
+# --- the tuning / held-out split ---------------------------------------------------
+
+
+def split_key(dataset: str, name: str) -> str:
+    """What a half holds whole: the frame (Cornell, ``pcdNNNN``) or the object (Jacquard, ``<scene>_<object>``)."""
+    if dataset == "cornell":
+        return name
+    if dataset == "jacquard":
+        scene, sep, obj = name.partition("_")
+        if not sep or not obj:
+            raise DatasetError(f"{name!r}: not a Jacquard frame name <scene>_<object>")
+        return obj
+    raise DatasetError(f"unknown dataset {dataset!r}; expected 'cornell' or 'jacquard'")
+
+
+def split_halves(dataset: str, names) -> dict[str, str]:
+    """Frame name -> ``"A"`` or ``"B"``: the keys (:func:`split_key`) ranked by their SHA-256, the first half A.
+
+    Deterministic, balanced to one key, and blind to the frames' content; it
+    depends on the set of keys present (adding frames may move others).
+    """
+    names = list(names)
+    keys = sorted({split_key(dataset, n) for n in names}, key=lambda k: hashlib.sha256(k.encode()).hexdigest())
+    half_a = set(keys[: (len(keys) + 1) // 2])
+    return {n: "A" if split_key(dataset, n) in half_a else "B" for n in names}

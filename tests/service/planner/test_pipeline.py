@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fuzzygrasp.client.synthetic import ObjectSpec
-from fuzzygrasp.service.planner import GripperSpec, PlannerParams, PlanResult, plan
+from fuzzygrasp.service.planner import GripperSpec, PlannerInputError, PlannerParams, PlanResult, plan
 from tests.service.planner._scenes import make_scene, scene
 
 
@@ -35,7 +35,8 @@ def test_bar_k1_grasp_at_centre_across_the_minor_axis(i):
 
 @pytest.mark.parametrize("i", [0, 1, 2])
 def test_T_needs_k2_and_grasps_the_handle(i):
-    sc, r = _case("T", i)
+    """The paper's hammer (Table 1, K = 2), in the paper's width rule."""
+    sc, r = _case("T", i, width_rule="eq21")
     assert r.k_chosen == {1: 2}
     k1 = [c for c in r.candidates if c.k == 1]
     assert len(k1) == 1 and [f.rule for f in k1[0].failures] == ["width"]
@@ -55,7 +56,8 @@ def test_T_needs_k2_and_grasps_the_handle(i):
 
 @pytest.mark.parametrize("i", [1, 2, 3])  # poses whose K = 3 fit is the paper's (half of random poses, seeds 0-29)
 def test_ring_k1_too_wide_k2_fails_k3_proper(i):
-    sc, r = _case("ring", i)
+    """The paper's worked example (Sect. 4.3), in the paper's width rule."""
+    sc, r = _case("ring", i, width_rule="eq21")
     by_k = {k: [c for c in r.candidates if c.k == k] for k in (1, 2, 3)}
     assert [f.rule for f in by_k[1][0].failures] == ["width"]
     assert by_k[1][0].width_m > GripperSpec().max_opening_m
@@ -100,7 +102,7 @@ def test_deterministic():
 
 def test_background_segmentation_path():
     sc = scene("T", (300.0, 250.0), 1.0, 7)
-    r = plan(sc.frame, sc.intrinsics, background=sc.background)
+    r = plan(sc.frame, sc.intrinsics, params=PlannerParams(width_rule="eq21"), background=sc.background)
     assert r.segmentation_method == "background" and r.n_objects == 1
     assert r.k_chosen == {1: 2} and r.viable
 
@@ -156,8 +158,8 @@ def test_no_proper_k_scores_every_candidate_and_ranks_by_s_r_without_being_asked
 
 
 def test_s_r_is_skipped_for_rectangles_that_already_failed_unless_asked():
-    sc, lazy = _case("T", 0)
-    _, full = _case("T", 0, score_all_candidates=True)
+    sc, lazy = _case("T", 0, width_rule="eq21")
+    _, full = _case("T", 0, score_all_candidates=True, width_rule="eq21")
     k1_lazy = next(c for c in lazy.candidates if c.k == 1)
     k1_full = next(c for c in full.candidates if c.k == 1)
     assert math.isnan(k1_lazy.quality) and [f.rule for f in k1_lazy.failures] == ["width"]
@@ -177,3 +179,63 @@ def test_s_r_draws_have_their_own_stream_so_scoring_more_leaves_the_fits_alone()
     assert [(c.k, c.component, c.rect) for c in lazy.candidates] == [
         (c.k, c.component, c.rect) for c in full.candidates
     ]
+
+
+# --- rule 1 in the "contacts" reading (the default; beyond the paper) -------------------------------------
+
+
+def _box_case(width_m, i, **kw):
+    ob = ObjectSpec("box", (320.0 + 15 * (i % 3) - 15, 240.0 + 10 * (i % 2)), 0.5 * i - 0.7, (0.12, width_m, 0.04))
+    sc = make_scene(ob, seed=20 + i)
+    return sc, plan(sc.frame, sc.intrinsics, params=PlannerParams(seed=i, **kw), mask=sc.mask)
+
+
+@pytest.mark.parametrize("width_m", [0.02, 0.05, 0.065, 0.075])
+@pytest.mark.parametrize("i", [0, 1])
+def test_boxes_the_gripper_can_open_are_grasped_across_their_short_side(width_m, i):
+    sc, r = _box_case(width_m, i)
+    assert r.viable
+    g = r.best
+    assert _angle_diff(g.candidate.rect.angle_rad, sc.objects[0].yaw_rad + math.pi / 2) < math.radians(8)
+    assert width_m < g.width_m <= GripperSpec().max_opening_m  # the gripper opens past the box, within its range
+
+
+@pytest.mark.parametrize("i", [0, 1])
+def test_eq21_reading_refuses_a_box_wider_than_half_the_opening(i):
+    """The paper's rule: 5 sigma of a 65 mm side is 94 mm > 85 mm, at every K (the issue's refusals)."""
+    _, r = _box_case(0.065, i, width_rule="eq21")
+    assert not r.viable and all(any(f.rule == "width" for f in c.failures) for c in r.candidates if c.k == 1)
+
+
+@pytest.mark.parametrize("i", [0, 1])
+def test_a_box_wider_than_the_opening_is_refused(i):
+    _, r = _box_case(0.095, i)
+    assert not r.viable
+    k1 = next(c for c in r.candidates if c.k == 1)
+    assert {f.rule for f in k1.failures} & {"width", "collision"}  # its span, or the plates at the max opening
+
+
+def test_a_clearance_refuses_a_box_whose_span_plus_clearance_exceeds_the_opening():
+    sc, fits = _box_case(0.07, 0)
+    assert fits.viable
+    refused = plan(sc.frame, sc.intrinsics, GripperSpec(clearance_m=0.01), PlannerParams(seed=0), mask=sc.mask)
+    k1 = next(c for c in refused.candidates if c.k == 1)
+    w = next(f for f in k1.failures if f.rule == "width")
+    assert w.value > 0.07 + 0.02 - 0.003 and w.limit == 0.085  # the span (~70 mm) plus 2 x 10 mm
+
+
+@pytest.mark.parametrize("i", [0, 1, 2])
+def test_contacts_reading_grasps_the_T_across_its_handle_at_k1(i):
+    """The T's K = 1 rectangle is wider than the gripper, but the handle between its contacts is 25 mm."""
+    sc, r = _case("T", i)
+    assert r.k_chosen == {1: 1}
+    g = r.best
+    assert g.viable and g.quality > 0.8
+    assert _angle_diff(g.candidate.rect.angle_rad, sc.objects[0].yaw_rad + math.pi / 2) < math.radians(6)
+    assert g.width_m > 0.025
+
+
+def test_width_rule_is_validated():
+    with pytest.raises(PlannerInputError) as e:
+        PlannerParams(width_rule="wide")
+    assert e.value.field == "params.width_rule"

@@ -32,7 +32,7 @@ def test_rotating_the_scene_rotates_the_grasp(yaw):
 def test_rotating_the_T_keeps_the_grasp_on_the_handle(yaw):
     yaw = round(yaw, 3)
     sc = scene("T", (320.0, 240.0), yaw, 2)
-    r = plan(sc.frame, sc.intrinsics, mask=sc.mask)
+    r = plan(sc.frame, sc.intrinsics, params=PlannerParams(width_rule="eq21"), mask=sc.mask)  # the paper's K = 2
     assert r.k_chosen == {1: 2}
     d = np.asarray(r.best.candidate.rect.center_px) - (320.0, 240.0)
     assert d @ [math.cos(yaw), math.sin(yaw)] < 0  # the handle side

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fuzzygrasp.service.planner import CameraIntrinsics, GraspRectangle
 from fuzzygrasp.service.planner import quality as q
@@ -268,7 +270,8 @@ def _scores_plane_3d(cc, gx, gy, rects, intr: CameraIntrinsics, ref_depths, rid,
     dx, dy, dz = px[k:] - px[:k], py[k:] - py[:k], pz[k:] - pz[:k]
     c1n = nx[:k] * dx + ny[:k] * dy + nz[:k] * dz
     c2n = nx[k:] * dx + ny[k:] * dy + nz[k:] * dz
-    return q._eq23(c1n, c2n, nn, dx * dx + dy * dy + dz * dz, k)
+    d2 = np.where(okr[:k] & okr[k:], dx * dx + dy * dy + dz * dz, 0.0)
+    return q._eq23(c1n, c2n, nn, d2, k), d2
 
 
 @pytest.mark.parametrize("up", [(0.0, 0.0, -1.0), (0.0, 0.6, -0.8), (0.3, -0.5, -0.81), (0.95, 0.1, -0.29)])
@@ -288,7 +291,48 @@ def test_plane_scores_in_plane_coordinates_equal_the_3d_form(up):
     gx, gy = rng.normal(size=2 * k) * 10, rng.normal(size=2 * k) * 10
     gx[:5] = gy[:5] = 0.0  # undefined normals score 0 either way
     depths = rng.uniform(0.4, 1.2, 3)
-    got = q._scores_plane(cc, gx, gy, rects, intr, depths, rid, k, up)
-    ref = _scores_plane_3d(cc, gx, gy, rects, intr, depths, rid, k, up)
+    got, nd2 = q._scores_plane(cc, gx, gy, rects, intr, depths, rid, k, up)
+    ref, ref_d2 = _scores_plane_3d(cc, gx, gy, rects, intr, depths, rid, k, up)
     assert np.count_nonzero(ref > 0.05) > 20
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
+    # the contact distance (the span of the width rule) is the 3-D distance in that plane
+    assert np.count_nonzero(nd2 > 0) > 100
+    np.testing.assert_allclose(nd2, ref_d2, rtol=1e-9, atol=1e-15)
+
+
+# --- the span between the contacts (rule 1, "contacts" reading) -------------------------------------------
+
+
+def _rotated_box(w_px, length_px, angle, centre=(320.0, 240.0)):
+    """A box ``w_px`` wide across ``angle`` (the opening direction) and ``length_px`` along the plates."""
+    import cv2
+
+    o = np.array([math.cos(angle), math.sin(angle)])
+    p = np.array([-o[1], o[0]])
+    c = np.asarray(centre)
+    pts = [c + sa * w_px / 2 * o + sb * length_px / 2 * p for sa, sb in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    m = np.zeros((480, 640), np.uint8)
+    cv2.fillConvexPoly(m, np.rint(np.array(pts) * 16).astype(np.int32), 1, lineType=cv2.LINE_8, shift=4)
+    return m.astype(bool)
+
+
+def test_spans_come_with_the_same_draws_and_scores_as_quality_batch():
+    view = _view(_box())
+    rects = [GraspRectangle((320, 240), 0.0, 58.0, 29.0), GraspRectangle((100, 100), 0.0, 20.0, 10.0)]
+    s, spans = q.quality_batch(rects, view, INTR, np.random.default_rng(4), 100, [0.8, 0.8], spans=True)
+    assert s == q.quality_batch(rects, view, INTR, np.random.default_rng(4), 100, [0.8, 0.8])
+    assert math.isnan(spans[1])  # off the object: no line found both contacts
+    assert 40 * 0.8 / 570 <= spans[0] <= 42 * 0.8 / 570
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(8.0, 60.0), st.floats(-math.pi / 2, math.pi / 2), st.integers(0, 1000))
+def test_span_of_a_box_is_its_width_within_a_pixel_and_the_jitter(w_px, angle, seed):
+    """Across a box, the span is its width: at least the width less a pixel (the outline's rasterisation),
+    at most the width seen along a line turned by the jitter, plus two pixels and one sample step."""
+    m = _rotated_box(w_px, 4.0 * w_px + 40.0, angle)
+    rect = GraspRectangle((320.0, 240.0), angle, 1.44 * w_px + 4.0, 0.72 * w_px + 2.0)  # Eq. 21-like
+    _, (span_m,) = q.quality_batch([rect], _view(m), INTR, np.random.default_rng(seed), 100, [0.8], spans=True)
+    span_px = span_m * 570.0 / 0.8
+    step = rect.width_px / 2 / (q._n_steps(rect.width_px) - 1)
+    assert w_px - 1.0 <= span_px <= w_px / math.cos(q.ANGLE_JITTER_RAD) + 2.0 + step

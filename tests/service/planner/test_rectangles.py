@@ -101,3 +101,55 @@ def test_grid_index_picks_the_pixels_of_rect_grid(angle):
     for row, sgn in zip(both, (-1.0, 1.0)):
         one = view.grid_index(r.center_px, c, s, (sgn * 11.5, sgn * 18.0), (-14.0, 14.0), 8, 29)
         assert sorted(row.tolist()) == sorted(one.tolist())
+
+
+# --- rule 1 in the "contacts" reading (beyond the paper) -------------------------------------------------
+
+BAR_M = 20 * 0.82 / 570.0  # the bar's 20 px at its depth
+
+
+def test_width_failure_names_the_need_and_the_limit():
+    g = GripperSpec(max_opening_m=0.085)
+    assert rc.width_failure(0.085, g) is None and rc.width_failure(float("nan"), g) is None
+    f = rc.width_failure(0.0851, g, "span")
+    assert f.rule == "width" and f.value == 0.0851 and f.limit == 0.085
+    assert f.message == "span 85.1 mm exceeds the gripper's 85.0 mm"
+
+
+def test_contacts_rule_passes_what_fits_and_refuses_span_plus_clearance_beyond_the_opening():
+    m, view = _bar_view()
+    wide = GraspRectangle((320, 240), math.pi / 2, 100.0, 15.0)  # Eq. 21-like: 144 mm, wider than the gripper
+    assert rc.metric_width(wide, 0.82, INTR) > 0.085
+    r, fails = rc.contact_width_rule(wide, BAR_M, 0.82, view, INTR, GripperSpec())
+    assert r is wide and fails == []  # the 29 mm bar fits the 85 mm opening: Eq. 21's rectangle stays
+    r, fails = rc.contact_width_rule(wide, BAR_M, 0.82, view, INTR, GripperSpec(clearance_m=0.03))
+    assert r is wide and [f.rule for f in fails] == ["width"] and fails[0].value == pytest.approx(BAR_M + 0.06)
+    _, fails = rc.contact_width_rule(wide, float("nan"), 0.82, view, INTR, GripperSpec())
+    assert [f.rule for f in fails] == ["width"]  # no contacts: Eq. 21's width decides
+    assert fails[0].value == pytest.approx(rc.metric_width(wide, 0.82, INTR))
+
+
+def test_contacts_rule_widens_a_rectangle_narrower_than_the_need():
+    m, view = _bar_view()
+    narrow = GraspRectangle((320, 240), math.pi / 2, 24.0, 15.0)
+    r, fails = rc.contact_width_rule(narrow, BAR_M, 0.82, view, INTR, GripperSpec(clearance_m=0.005))
+    assert not fails and r.center_px == narrow.center_px and r.angle_rad == narrow.angle_rad
+    assert r.width_px == pytest.approx((BAR_M + 0.01) * 570.0 / 0.82)  # span + 2 x clearance, in pixels
+    assert r.height_px == narrow.height_px
+
+
+def test_contacts_reading_puts_the_plates_at_the_commanded_opening():
+    """A neighbour just outside the 85 mm opening, inside Eq. 21's wider sides: only the real plates meet it."""
+    m, _ = _bar_view()
+    other = np.zeros_like(m)
+    other[272:278, 300:340] = True  # 32-38 px below the centre: where a plate of an 85 mm opening comes down
+    d = np.full(m.shape, 0.85, np.float32)
+    d[m | other] = 0.82
+    view = ObjectView(m, d, m | other)
+    wide = GraspRectangle((320, 240), math.pi / 2, 100.0, 15.0)
+    g = GripperSpec()
+    assert rc.commanded_width_px(wide, 0.82, INTR, g) == pytest.approx(0.085 * 570.0 / 0.82)
+    _, frac, fails = rc.check_geometry(wide, 0.82, view, INTR, g, width_rule=False)
+    assert frac > 0.05 and [f.rule for f in fails] == ["collision"] and "maximum opening" in fails[0].message
+    _, frac, fails = rc.check_geometry(wide, 0.82, view, INTR, g)  # the paper's reading: plates at its sides
+    assert frac == 0.0 and [f.rule for f in fails] == ["width"]

@@ -33,7 +33,7 @@ def test_run_bench_structure():
         assert set(c["stages_ms"]) == {"segment", "fit", "rectangles", "quality", "pose", "total"}
         assert c["sklearn_ratio"] > 0  # the ratio itself is a benchmark figure, not a test
         assert "peer_ratio" not in c
-    assert rep["cases"][0]["K"] == 1 and rep["cases"][1]["K"] == 2
+    assert rep["cases"][0]["K"] == 1 and rep["cases"][1]["K"] == 1  # the T's handle fits between its contacts
     assert rep["single_frame_cases"] == [] and set(rep["single_frame_skipped"]) == {"cornell", "sim"}
     assert "skipped" in rep["peer"]
 

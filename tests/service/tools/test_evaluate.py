@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import json
 import math
 from pathlib import Path
@@ -23,6 +24,8 @@ from fuzzygrasp.service.tools.datasets import (
     rect_correct,
     rect_from_corners,
     rect_iou,
+    split_halves,
+    split_key,
 )
 
 DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
@@ -264,6 +267,74 @@ def test_cli_rejects_a_bad_gripper(tmp_path, capsys):
 def test_cli_rejects_true_mask_on_cornell(tmp_path):
     _write_cornell(tmp_path)
     assert ev.main(["cornell", str(tmp_path), "--json", str(tmp_path / "x.json"), "--diagnostic-true-mask"]) == 2
+
+
+# --- the tuning / held-out split and the seeds -------------------------------------------------------------
+
+
+def test_split_halves_are_a_deterministic_balanced_partition():
+    names = [f"pcd{n:04d}" for n in range(100, 150)]
+    h = split_halves("cornell", names)
+    assert set(h) == set(names) and set(h.values()) == {"A", "B"}
+    assert sum(v == "A" for v in h.values()) == 25
+    assert split_halves("cornell", list(reversed(names))) == h  # the order of the frames does not matter
+    odd = split_halves("cornell", names[:7])
+    assert sum(v == "A" for v in odd.values()) == 4
+
+
+def test_jacquard_halves_hold_each_object_whole():
+    objs = ["1a9f", "1d78", "2206", "244c", "2f48"]
+    names = [f"{i}_{o}" for o in objs for i in range(4 + len(o) % 2)]
+    h = split_halves("jacquard", names)
+    for o in objs:
+        assert len({h[n] for n in names if n.endswith("_" + o)}) == 1  # an object is never in both halves
+    assert sorted(collections.Counter(h[f"0_{o}"] for o in objs).values()) == [2, 3]
+    assert split_key("jacquard", "3_2206") == "2206" and split_key("cornell", "pcd0101") == "pcd0101"
+    with pytest.raises(DatasetError):
+        split_key("jacquard", "noobject")
+    with pytest.raises(DatasetError):
+        split_key("graspnet", "x")
+
+
+def _grasp(width_px, width_m):
+    from fuzzygrasp.service.planner import Candidate, Grasp
+
+    r = GraspRectangle((50.0, 60.0), 0.3, width_px, 20.0)
+    c = Candidate(r, 0.9, 1, 0, 1, width_m)
+    return Grasp((0.0, 0.0, 0.8), (0.0, 0.0, 0.0, 1.0), min(width_m, 0.085), 0.9, 1, True, c)
+
+
+def test_the_scored_rectangle_opens_no_wider_than_the_gripper():
+    g = ev.GripperSpec(max_opening_m=0.085)
+    narrow = _grasp(40.0, 0.06)
+    assert ev.grasp_rectangle(narrow, g) is narrow.candidate.rect
+    wide = ev.grasp_rectangle(_grasp(80.0, 0.12), g)
+    assert wide.width_px == pytest.approx(80.0 * 0.085 / 0.12)
+    assert wide.center_px == (50.0, 60.0) and wide.angle_rad == pytest.approx(0.3) and wide.height_px == 20.0
+
+
+def test_cli_split_and_seeds(tmp_path, capsys):
+    for n in ("0007", "0008", "0009"):
+        _write_cornell(tmp_path, n)
+    halves = split_halves("cornell", ["pcd0007", "pcd0008", "pcd0009"])
+    out = tmp_path / "r.json"
+    args = ["cornell", str(tmp_path), "--fx", "50", "--cx", "32", "--cy", "24", "--seed", "5", "--seeds", "3"]
+    assert ev.main([*args, "--json", str(out), "--split", "A"]) == 0
+    rep = json.loads(out.read_text())
+    names_a = sorted(n for n, v in halves.items() if v == "A")
+    assert rep["split"] == "A" and rep["n"] == len(names_a) == 2
+    assert rep["seeds"] == [5, 6, 7] and len(rep["accuracy_per_seed"]) == 3
+    assert sorted({r["name"] for r in rep["per_frame"]}) == names_a and len(rep["per_frame"]) == 2 * 3
+    assert [r["seed"] for r in rep["per_frame"][:3]] == [5, 6, 7]
+    assert rep["accuracy"] == pytest.approx(sum(rep["accuracy_per_seed"]) / 3)
+    assert rep["correct"] == sum(r["correct"] for r in rep["per_frame"])
+    assert rep["width_rule"] == "contacts"
+    assert "over 3 seeds" in capsys.readouterr().out
+    assert ev.main([*args, "--json", str(out), "--split", "B", "--width-rule", "eq21"]) == 0
+    rep_b = json.loads(out.read_text())
+    assert [r["name"] for r in rep_b["per_frame"]] == [n for n, v in sorted(halves.items()) if v == "B"] * 3
+    assert rep_b["width_rule"] == "eq21"
+    assert ev.main([*args, "--json", str(out), "--seeds", "0"]) == 2
 
 
 # --- the real frames -----------------------------------------------------------------------------------

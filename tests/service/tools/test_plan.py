@@ -63,13 +63,13 @@ def test_background_run_writes_json_overlay_and_cloud(files, capsys):
         "--cloud",
         str(files / "c.ply"),
     )
-    assert res["viable"] and res["k_chosen"] == {"1": 2} and res["segmentation_method"] == "background"
+    assert res["viable"] and res["k_chosen"] == {"1": 1} and res["segmentation_method"] == "background"  # T's handle
     g = res["grasps"][0]
     assert g["viable"] and g["object_id"] == 1 and len(g["position_m"]) == 3 and len(g["quaternion_xyzw"]) == 4
     assert abs(np.linalg.norm(g["quaternion_xyzw"]) - 1) < 1e-9 and 0 < g["width_m"] <= 0.085
     assert g["quality"] > 0.7 and len(g["rect"]["corners_px"]) == 4
-    assert {c["k"] for c in res["candidates"]} == {1, 2}
-    assert any(f["rule"] == "width" for f in res["candidates"][0]["failures"])
+    assert {c["k"] for c in res["candidates"]} == {1}
+    assert res["candidates"][0]["failures"] == []  # proper at K = 1: the handle fits between the contacts
     assert set(res["timings_ms"]) >= {"segment", "fit", "rectangles", "quality", "pose", "total"}
     assert res["em_iterations"]["1"]["1"] == 0
     img = cv2.imread(str(files / "o.png"))
