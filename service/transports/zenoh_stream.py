@@ -18,9 +18,9 @@ Decided here (protocol: :mod:`fuzzygrasp.client.stream`):
   completions; a result lost so is counted in the next one's ``dropped`` by the SDK.
 * A frame that cannot be planned (too big, wrong media type, pool full) gets an error result;
   one whose attachment is unreadable has no sequence to answer and is logged and skipped.
-* Bounded: at most :data:`MAX_SENDERS` live sender tokens are tracked and :data:`MAX_STREAMS`
-  streams owned (each holds one waiting frame at most); cameras past either cap are not
-  planned here (logged) until room frees up.
+* Bounded: at most :data:`MAX_SENDERS` live sender tokens are tracked (a token past the cap is
+  ignored, logged, until it is declared again) and :data:`MAX_STREAMS` streams owned (each
+  holds one waiting frame at most; a stream past that cap is logged and taken when one ends).
 """
 
 from __future__ import annotations
