@@ -63,11 +63,9 @@ def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, 
         return None
     s = fit.samples
     h, w = z.shape
-    pts, wgt, tol = s.points_m, s.weights, fit.tol_m
+    uo, vo, pts, wgt, tol = s.u_px, s.v_px, s.points_m, s.weights, fit.tol_m
     plane = np.array(fit.plane)
-    basis = _grid_basis(h, w, s.rows_px, s.cols_px)
-    if basis.shape[0] != pts.shape[0]:
-        basis = basis[s.valid.ravel()]
+    basis = _poly_basis(uo, vo, w, h)
     r = pts @ plane[:3] + plane[3]
     inl = np.abs(r) < 2 * tol
     coef = np.zeros(basis.shape[1])
@@ -85,34 +83,22 @@ def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, 
     return plane, coef, sigma, s
 
 
-_BASES: BoundedCache = BoundedCache(16)  # keyed by image size and sample grid
+_CENTRE_WEIGHTS: BoundedCache = BoundedCache(16)  # keyed by image size and sample grid
 
 
 def _grid_key(h: int, w: int, rows: np.ndarray, cols: np.ndarray) -> tuple[int, ...]:
     return (h, w, rows.size, cols.size, int(rows[0]), int(rows[-1]), int(cols[0]), int(cols[-1]))
 
 
-def _grid_basis(h: int, w: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """:func:`_poly_basis` of every pixel of a sample grid, row-major (read-only, cached)."""
-    key = ("basis",) + _grid_key(h, w, rows, cols)
-    b = _BASES.get(key)
-    if b is None:
-        uo, vo = (a.ravel() for a in np.meshgrid(cols.astype(np.float64), rows.astype(np.float64)))
-        b = _poly_basis(uo, vo, w, h)
-        b.setflags(write=False)
-        _BASES[key] = b
-    return b
-
-
 def _grid_centre_weights(h: int, w: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     """Centre weights of a sample grid's pixels (len(rows) x len(cols); read-only, cached)."""
-    key = ("centre",) + _grid_key(h, w, rows, cols)
-    cw = _BASES.get(key)
+    key = _grid_key(h, w, rows, cols)
+    cw = _CENTRE_WEIGHTS.get(key)
     if cw is None:
         uu, vv = np.meshgrid(cols, rows)
         cw = np.exp(-0.5 * (((uu - w / 2) / (0.3 * w)) ** 2 + ((vv - h / 2) / (0.3 * h)) ** 2))
         cw.setflags(write=False)
-        _BASES[key] = cw
+        _CENTRE_WEIGHTS[key] = cw
     return cw
 
 
@@ -129,7 +115,7 @@ def _support_heights(
     ru = (a / intr.fx) * (np.arange(w, dtype=np.float32) - np.float32(intr.cx))
     rv = (b / intr.fy) * (np.arange(h, dtype=np.float32) - np.float32(intr.cy)) + np.float32(c)
     tmp = scr.array("heights", (h, w), np.float32)
-    np.add(ru[None, :], rv[:, None], out=tmp)  # the ray term
+    np.add(ru.astype(np.float32)[None, :], rv.astype(np.float32)[:, None], out=tmp)  # the ray term, in float32
     out = np.multiply(z, tmp)
     out += np.float32(d)
     x = (np.arange(w, dtype=np.float64) - w / 2) / w
@@ -271,14 +257,17 @@ def _segment_plane(
     np.isfinite(z, out=valid)
     valid &= np.greater(z, 0, out=invalid)
     np.logical_not(valid, out=invalid)
-    empty = np.zeros(full_hw, np.int32)
     zc = scr.array("depth", (h, w), np.float32)
     np.copyto(zc, z)
     np.copyto(zc, np.float32(0), where=invalid)
     fit = fit_support_plane(zc, valid, intr, params.seed)
     if fit is None:
         return Segmentation(
-            empty, (), "plane", None, "no support plane found: too little valid depth, or no plane facing the camera"
+            np.zeros(full_hw, np.int32),
+            (),
+            "plane",
+            None,
+            "no support plane found: too little valid depth, or no plane facing the camera",
         )
     plane, coef, sigma, samples = fit
     plane4 = _plane_tuple(plane)
@@ -288,12 +277,12 @@ def _segment_plane(
     k = _odd(3 * full_hw[1] / 640 / step)  # 3 full-res px at 640 wide, >= 3 grid px
     # a 3x3 cross on a decimated grid (a square would erase 2-3 px thin parts), squares otherwise
     kern = cv2.getStructuringElement(cv2.MORPH_CROSS if step > 1 and k == 3 else cv2.MORPH_RECT, (k, k))
-    on_plane = scr.array("on_plane", (h, w), bool)
-    np.less(np.abs(hgt, out=scr.array("heights", (h, w), np.float32)), band, out=on_plane)
-    on_plane &= valid
-    n, lab = _labels(cv2.morphologyEx(on_plane.view(np.uint8), cv2.MORPH_OPEN, kern))
+    # |h| < band, in one pass: inRange is inclusive, so its bounds are the float32 just inside +-band
+    inside = float(np.nextafter(np.float32(band), np.float32(0)))
+    on_plane = cv2.bitwise_and(cv2.inRange(hgt, -inside, inside), valid.view(np.uint8))
+    n, lab = _labels(cv2.morphologyEx(on_plane, cv2.MORPH_OPEN, kern))
     if n < 2:
-        return Segmentation(empty, (), "plane", plane4, "the support plane has no extent")
+        return Segmentation(np.zeros(full_hw, np.int32), (), "plane", plane4, "the support plane has no extent")
     # the table: the plane component holding most centre-weighted grid inliers
     gl = lab[np.ix_(vs, us)]
     cw = _grid_centre_weights(h, w, vs, us)

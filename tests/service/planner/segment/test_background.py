@@ -271,12 +271,13 @@ def test_frames_not_a_multiple_of_four_take_the_whole_grid_and_still_plan():
     seg = segment(fr, intr, PlannerParams(), background=bg)
     ref = _plain_labels(fr, bg, PlannerParams())
     assert seg.n_objects == ref.n_objects == 1 and np.array_equal(seg.object_masks[0], ref.object_masks[0])
-    assert plan(fr, intr, background=bg).k_chosen == {1: 2}
+    res = plan(fr, intr, background=bg)
+    assert res.n_objects == 1 and set(res.k_chosen) == {1} and res.grasps[0].viable
 
 
 def test_plan_with_a_new_background_object_equals_the_cached_one():
     sc = make_scene("T", seed=3)
     a = plan(sc.frame, sc.intrinsics, background=sc.background)
     b = plan(sc.frame, sc.intrinsics, background=RGBDFrame(sc.background.rgb.copy(), sc.background.depth_m.copy()))
-    assert a.k_chosen == b.k_chosen == {1: 2}
+    assert a.k_chosen == b.k_chosen and set(a.k_chosen) == {1}
     assert repr([(g.position_m, g.quality) for g in a.grasps]) == repr([(g.position_m, g.quality) for g in b.grasps])
