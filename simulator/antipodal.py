@@ -7,11 +7,12 @@ simulated Rethink gripper: a horizontal closing direction, an offset across it a
 height. The tip band (the tips' width and height) meets the object at its extreme samples along the
 closing line, the two contacts. A grasp counts when their distance fits the opening, each contact
 faces its pad within the friction cone or is a support inside the tip band (an edge or a vertex,
-which the pad's plane holds whatever its faces' slopes), the tips stay above the table, and no
-sample lies where a finger descends open and closes, or under the palm. A contact on the band's
-rim has the surface's normal, so a ball held below its equator, or a slope steeper than the cone,
-is refused. The cone is half the tip's friction, the same safety factor of 2 as the library's
-payload limit: the check errs toward "not graspable".
+which the pad's plane holds whatever its faces' slopes), the two contact patches face each other
+over a few millimetres in width and height (collinear squeezing forces), the tips stay above the
+table, and no sample lies where a finger descends open and closes, or under the palm. A contact on
+the band's rim has the surface's normal, so a ball held below its equator, or a slope steeper than
+the cone, is refused. The cone is half the tip's friction, the same safety factor of 2 as the
+library's payload limit: the check errs toward "not graspable".
 """
 
 from __future__ import annotations
@@ -31,13 +32,22 @@ TIP_HALF_WIDTH_M = 0.004
 #: Half width of the whole finger across the closing line (its bar is 10 mm wide).
 FINGER_HALF_WIDTH_M = 0.005
 #: The gripper base's collision geom: how far above the tips' lowest point it starts, and its half
-#: extents along and across the closing line.
+#: extents along and across the closing line; the object must stay ``PALM_MARGIN_M`` below it (the
+#: arm reaches its target to within a few millimetres).
 PALM_ABOVE_TIP_M = 0.0539
+PALM_MARGIN_M = 0.005
 PALM_HALF_LENGTH_M = 0.05
 PALM_HALF_WIDTH_M = 0.033
-#: The tips stay this far above the table (a force-guarded descent stops short of it).
+#: The tips stay this far above the table (a force-guarded descent stops short of it), and must
+#: overlap each contact by at least ``MIN_CONTACT_HEIGHT_M``: in the simulator a 4 mm plate slips
+#: from tips 2 mm above the table, a 5 mm one holds.
 TIP_CLEARANCE_M = 0.002
-#: The object must be this much narrower than the widest opening; a controller opens the fingers
+MIN_CONTACT_HEIGHT_M = 0.0025
+#: The two contacts must face each other over this much of the tip's width, so that the arm's few
+#: millimetres of error across the closing line still leave the tips on them.
+MIN_CONTACT_WIDTH_M = 0.004
+#: The object must be this much narrower than the widest opening and wider than the narrowest (the
+#: fingers must press on it before their limit); a controller opens the fingers
 #: ``OPEN_MARGIN_M`` wider than the object before it descends (capped at the widest opening).
 OPENING_SLACK_M = 0.002
 OPEN_MARGIN_M = 0.012
@@ -247,18 +257,37 @@ def _xyz(p: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
-def _holds(band: np.ndarray, depth: np.ndarray, normal_along: np.ndarray, v, z, s, z_t, cos_cone) -> bool:
-    """Whether a pad pressing on the band's samples nearest to it (``depth`` = distance from its
-    plane) holds: one of them faces it within the friction cone, or lies inside the band, where
-    the pad's plane supports the object (an edge or a vertex, whose normals include the pad's)."""
+def _contact(
+    band: np.ndarray, depth: np.ndarray, normal_along: np.ndarray, v, z, s, z_t, cos_cone
+) -> np.ndarray | None:
+    """The samples a pad touches when it presses on the band (``depth`` = distance from its
+    plane, the nearest within ``SUPPORT_TOLERANCE_M``) if it holds there: one of them faces it
+    within the friction cone, or lies inside the band, where the pad's plane supports the object
+    (an edge or a vertex, whose normals include the pad's); None otherwise."""
     touch = band[depth[band] <= depth[band].min() + SUPPORT_TOLERANCE_M]
     if np.any(normal_along[touch] >= cos_cone):
-        return True
+        return touch
     m = INTERIOR_MARGIN_M
     inner = (
         (z[touch] >= z_t + m) & (z[touch] <= z_t + TIP_HEIGHT_M - m) & (np.abs(v[touch] - s) <= TIP_HALF_WIDTH_M - m)
     )
-    return bool(np.any(inner))
+    return touch if np.any(inner) else None
+
+
+def _facing(a: np.ndarray, b: np.ndarray, v, z, z_t) -> bool:
+    """Whether two contact patches face each other across the closing line: in some height row
+    (``SAMPLE_SPACING_M`` tall) at least ``MIN_CONTACT_HEIGHT_M`` above the tips, their extents
+    across overlap by ``MIN_CONTACT_WIDTH_M``, so that the squeezing forces can be collinear there
+    (no couple to turn the object out of the fingers)."""
+    a = a[z[a] >= z_t + MIN_CONTACT_HEIGHT_M]
+    b = b[z[b] >= z_t + MIN_CONTACT_HEIGHT_M]
+    rows_a = np.floor((z[a] - z_t) / SAMPLE_SPACING_M).astype(int)
+    rows_b = np.floor((z[b] - z_t) / SAMPLE_SPACING_M).astype(int)
+    for row in np.intersect1d(rows_a, rows_b):
+        va, vb = v[a][rows_a == row], v[b][rows_b == row]
+        if min(va.max(), vb.max()) - max(va.min(), vb.min()) >= MIN_CONTACT_WIDTH_M:
+            return True
+    return False
 
 
 def _yaw_order(points_m: np.ndarray) -> np.ndarray:
@@ -285,6 +314,7 @@ def find_grasp(
     z = P[:, 2] - table_z_m
     cos_cone = 1.0 / math.sqrt(1.0 + CONE_FRICTION**2)
     widest = max_opening_m - OPENING_SLACK_M
+    narrowest = MIN_OPENING_M + OPENING_SLACK_M
     heights = np.arange(TIP_CLEARANCE_M, max(TIP_CLEARANCE_M, float(z.max())), SEARCH_STEP_M)
     for yaw in _yaw_order(P):
         d = np.array([math.cos(yaw), math.sin(yaw), 0.0])
@@ -302,15 +332,14 @@ def find_grasp(
             bands = in_tip & (fz >= heights[:, None]) & (fz <= heights[:, None] + TIP_HEIGHT_M)
             lo = np.where(bands, fu, np.inf).min(axis=1)
             hi = np.where(bands, fu, -np.inf).max(axis=1)
-            for k in np.flatnonzero((hi - lo > MIN_OPENING_M) & (hi - lo <= widest)):
+            for k in np.flatnonzero((hi - lo >= narrowest) & (hi - lo <= widest)):
                 z_t = heights[k]
                 band = np.flatnonzero(bands[k])
                 i1, i2 = band[np.argmin(fu[band])], band[np.argmax(fu[band])]
                 width = fu[i2] - fu[i1]
-                if not (
-                    _holds(band, fu - fu[i1], -fn, fv, fz, s, z_t, cos_cone)
-                    and _holds(band, fu[i2] - fu, fn, fv, fz, s, z_t, cos_cone)
-                ):
+                near = _contact(band, fu - fu[i1], -fn, fv, fz, s, z_t, cos_cone)
+                far = _contact(band, fu[i2] - fu, fn, fv, fz, s, z_t, cos_cone)
+                if near is None or far is None or not _facing(near, far, fv, fz, z_t):
                     continue
                 c = 0.5 * (fu[i1] + fu[i2])
                 outer = 0.5 * min(width + OPEN_MARGIN_M, max_opening_m) + FINGER_FOOTPRINT_M
@@ -322,7 +351,7 @@ def find_grasp(
                     continue
                 palm = max(PALM_HALF_LENGTH_M, outer)
                 pu, pz = u[p0:p1], zz[p0:p1]
-                if np.any((pz >= z_t + PALM_ABOVE_TIP_M) & (np.abs(pu - c) < palm)):
+                if np.any((pz >= z_t + PALM_ABOVE_TIP_M - PALM_MARGIN_M) & (np.abs(pu - c) < palm)):
                     continue
                 centre = c * d + s * e
                 a, b = P[order[f0 + i1]], P[order[f0 + i2]]

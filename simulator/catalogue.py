@@ -357,8 +357,8 @@ def catalogue() -> tuple[LibraryObject, ...]:
                       mass_kg=0.52, mass_note="typical: 500 ml of water + 20 g bottle", meshes=(shoulder,)))
     add(LibraryObject("food_can", "Food can, 400 g, full", (73.0, 73.0, 110.0), "steel", (S.cylinder(0.073, 0.110),),
                       mass_kg=0.46, mass_note="typical: 400 g of food + 60 g tin-plate can", rgba=(0.7, 0.72, 0.75, 1.0),
-                      notes=("73 mm across, wider than the gripper's 70.8 mm opening: it is graspable only by a chord",
-                             "off its axis.")))
+                      graspable="no: 73 mm across, wider than the gripper's 70.8 mm opening; a chord off its axis "
+                                "fits, but the tips would touch it on their edges only"))
     add(LibraryObject("tennis_ball", "Tennis ball", (67.0, 67.0, 67.0), "felt", (S.sphere(0.067),), mass_kg=0.058,
                       mass_note="ITF rules: 56.0-59.4 g", rolls=True))
     add(LibraryObject("golf_ball", "Golf ball", (42.7, 42.7, 42.7), "ionomer", (S.sphere(0.0427),), mass_kg=0.0459,
@@ -376,7 +376,9 @@ def catalogue() -> tuple[LibraryObject, ...]:
     # -- thin plates -----------------------------------------------------------------------------
     add(LibraryObject("credit_card", "Payment card, lying", (85.6, 54.0, 0.76), "pvc", (S.box(0.0856, 0.054, 0.00076),),
                       graspable="no: 0.76 mm thick; the finger tips cannot close on its edges from above"))
-    add(LibraryObject("ruler", "Wooden ruler, 15 cm", (170.0, 30.0, 4.0), "beech", (S.box(0.170, 0.030, 0.004),)))
+    add(LibraryObject("ruler", "Wooden ruler, 15 cm", (170.0, 30.0, 4.0), "beech", (S.box(0.170, 0.030, 0.004),),
+                      graspable="no: 4 mm thick; the finger tips, 2 mm above the table, let a plate this thin slip "
+                                "(5 mm of steel holds)"))
     add(LibraryObject("steel_plate", "Steel plate 100 x 50 x 5 mm", (100.0, 50.0, 5.0), "steel", (S.box(0.100, 0.050, 0.005),)))
     add(LibraryObject("spanner", "Open-end spanner, 13 mm", (160.0, 30.0, 6.0), "steel", (
         S.box(0.100, 0.014, 0.005), S.box(0.030, 0.030, 0.006, -0.065), S.box(0.030, 0.030, 0.006, 0.065),
@@ -390,7 +392,9 @@ def catalogue() -> tuple[LibraryObject, ...]:
         S.box(0.075, 0.025, 0.020, 0.0, 0.0125), S.box(0.025, 0.025, 0.020, 0.0, -0.0125),
     )))
     add(LibraryObject("angle_bracket", "Aluminium angle 40 x 40 x 4 mm, 50 mm long, one flange down", (50.0, 40.0, 40.0),
-                      "aluminium", (S.box(0.050, 0.040, 0.004), S.box(0.050, 0.004, 0.036, 0.0, 0.018, 0.022))))
+                      "aluminium", (S.box(0.050, 0.040, 0.004), S.box(0.050, 0.004, 0.036, 0.0, 0.018, 0.022)),
+                      graspable="no: its 4 mm flanges are too thin to pinch from above, and lengthwise its L-shaped "
+                                "ends do not face each other over the tips' width"))
     add(LibraryObject("t_bracket", "Aluminium T-profile 40 x 40 x 4 mm, 50 mm long, flange down", (50.0, 40.0, 40.0),
                       "aluminium", (S.box(0.050, 0.040, 0.004), S.box(0.050, 0.004, 0.036, 0.0, 0.0, 0.022))))
 
@@ -410,7 +414,9 @@ def catalogue() -> tuple[LibraryObject, ...]:
     hexagon = S.prism("pencil", S.regular_polygon(6, 0.0075 / math.sqrt(3)), 0.175, "yz")
     add(LibraryObject("pencil", "Hexagonal pencil, lying on a face", (175.0, 8.66, 7.5), "cedar",
                       (S.mesh_part(hexagon, (0.0, 0.0, 0.00375)),), mass_kg=0.006,
-                      mass_note="typical: cedar, graphite core and paint", meshes=(hexagon,)))
+                      mass_note="typical: cedar, graphite core and paint", meshes=(hexagon,),
+                      graspable="no: lying, it is widest at an edge 3.75 mm up, less than the 2.5 mm of contact the "
+                                "check wants above tips 2 mm over the table"))
     tri = S.prism("chocolate_bar", np.array([[-0.018, 0.0], [0.018, 0.0], [0.0, 0.018 * math.sqrt(3)]]), 0.200, "yz")
     add(LibraryObject("chocolate_bar", "Triangular chocolate bar, 100 g in its carton", (200.0, 36.0, 31.18), "paperboard",
                       (S.mesh_part(tri),), mass_kg=0.110, mass_note="100 g of chocolate + 10 g carton",

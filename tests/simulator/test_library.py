@@ -164,14 +164,14 @@ def _grasp(xml):
 
 @settings(max_examples=25, deadline=None)
 @given(
-    st.floats(0.008, 0.09),
-    st.floats(0.008, 0.15),
-    st.floats(0.004, 0.045),
+    st.floats(0.011, 0.09),
+    st.floats(0.011, 0.15),
+    st.floats(A.TIP_CLEARANCE_M + A.MIN_CONTACT_HEIGHT_M + 0.001, 0.045),
     st.floats(-math.pi, math.pi),
 )
 def test_a_box_is_graspable_exactly_when_a_side_fits_the_opening(lx, ly, lz, yaw):
     narrow = min(lx, ly)
-    assume(abs(narrow - WIDEST_M) > 0.002 and narrow > W.MIN_OPENING_M + 0.002)
+    assume(abs(narrow - WIDEST_M) > 0.002 and narrow > W.MIN_OPENING_M + A.OPENING_SLACK_M + 0.001)
     grasp, points = _grasp(BOX.format(x=lx / 2, y=ly / 2, z=lz / 2, yaw=yaw))
     assert (grasp is not None) == (narrow < WIDEST_M)
     if grasp is not None:
@@ -201,10 +201,17 @@ def test_a_ball_is_graspable_where_a_chord_within_the_cone_fits(d_m, dx, dy):
         assert np.allclose(np.array(there.center_m) - here.center_m, [dx, dy, 0.3], atol=A.SAMPLE_SPACING_M)
 
 
-def test_a_plate_thinner_than_the_tips_clearance_is_not_graspable():
-    grasp, _ = _grasp(BOX.format(x=0.04, y=0.02, z=0.0005, yaw=0.0))
-    assert grasp is None
-    assert _grasp(BOX.format(x=0.04, y=0.02, z=0.002, yaw=0.0))[0] is not None
+def test_a_plate_is_graspable_when_it_rises_far_enough_above_the_tips():
+    thinnest_m = A.TIP_CLEARANCE_M + A.MIN_CONTACT_HEIGHT_M
+    assert _grasp(BOX.format(x=0.04, y=0.02, z=0.0005, yaw=0.0))[0] is None  # a 1 mm card
+    assert _grasp(BOX.format(x=0.04, y=0.02, z=(thinnest_m - 0.0005) / 2, yaw=0.0))[0] is None
+    assert _grasp(BOX.format(x=0.04, y=0.02, z=(thinnest_m + 0.0005) / 2, yaw=0.0))[0] is not None
+
+
+def test_a_bar_narrower_than_the_closed_fingers_is_not_graspable():
+    narrowest_m = W.MIN_OPENING_M + A.OPENING_SLACK_M
+    assert _grasp(BOX.format(x=0.05, y=(narrowest_m - 0.001) / 2, z=0.01, yaw=0.0))[0] is None
+    assert _grasp(BOX.format(x=0.05, y=(narrowest_m + 0.001) / 2, z=0.01, yaw=0.0))[0] is not None
 
 
 def test_a_slope_steeper_than_the_friction_cone_is_not_held():

@@ -1,10 +1,11 @@
 <!-- Written from simulator/catalogue.py by `python -m fuzzygrasp.simulator.library` (option write):
      edit the catalogue, not this file.
      Aluminium angle 40 x 40 x 4 mm, 50 mm long, one flange down: 50 x 40 x 40 mm, 0.041 kg (aluminium 2700 kg/m^3 x 15.2 cm^3),
-     aluminium, friction 0.45. Source: generated. -->
+     aluminium, friction 0.45. Source: generated.
+     Not graspable: its 4 mm flanges are too thin to pinch from above, and lengthwise its L-shaped ends do not face each other over the tips' width. -->
 <mujoco model="angle_bracket">
   <custom>
-    <text name="fuzzygrasp:graspable" data="yes"/>
+    <text name="fuzzygrasp:graspable" data="no: its 4 mm flanges are too thin to pinch from above, and lengthwise its L-shaped ends do not face each other over the tips' width"/>
   </custom>
   <worldbody>
     <body name="angle_bracket">

@@ -2,11 +2,10 @@
      edit the catalogue, not this file.
      Food can, 400 g, full: 73 x 73 x 110 mm, 0.46 kg (typical: 400 g of food + 60 g tin-plate can),
      steel, friction 0.4. Source: generated.
-     73 mm across, wider than the gripper's 70.8 mm opening: it is graspable only by a chord
-     off its axis. -->
+     Not graspable: 73 mm across, wider than the gripper's 70.8 mm opening; a chord off its axis fits, but the tips would touch it on their edges only. -->
 <mujoco model="food_can">
   <custom>
-    <text name="fuzzygrasp:graspable" data="yes"/>
+    <text name="fuzzygrasp:graspable" data="no: 73 mm across, wider than the gripper's 70.8 mm opening; a chord off its axis fits, but the tips would touch it on their edges only"/>
   </custom>
   <worldbody>
     <body name="food_can">

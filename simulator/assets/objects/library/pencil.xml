@@ -1,10 +1,11 @@
 <!-- Written from simulator/catalogue.py by `python -m fuzzygrasp.simulator.library` (option write):
      edit the catalogue, not this file.
      Hexagonal pencil, lying on a face: 175 x 8.66 x 7.5 mm, 0.006 kg (typical: cedar, graphite core and paint),
-     cedar, friction 0.45. Source: generated. -->
+     cedar, friction 0.45. Source: generated.
+     Not graspable: lying, it is widest at an edge 3.75 mm up, less than the 2.5 mm of contact the check wants above tips 2 mm over the table. -->
 <mujoco model="pencil">
   <custom>
-    <text name="fuzzygrasp:graspable" data="yes"/>
+    <text name="fuzzygrasp:graspable" data="no: lying, it is widest at an edge 3.75 mm up, less than the 2.5 mm of contact the check wants above tips 2 mm over the table"/>
   </custom>
   <asset>
     <mesh name="pencil" file="meshes/pencil.obj"/>
