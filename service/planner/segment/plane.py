@@ -17,6 +17,7 @@ import numpy as np
 
 from .._cache import BoundedCache
 from ..types import CameraIntrinsics
+from ._scratch import scratch
 
 __all__ = [
     "MIN_NORMAL_Z",
@@ -145,20 +146,24 @@ def _best_inliers(
     """The inliers (bool over the samples) of the hypothesis (unit normals ``nrm``, offsets ``dd``) with the
     most centre-weighted votes, the first of equals. float64: the N x hypotheses residuals by one matrix
     product; float32: written out per coordinate, without BLAS (on the larger grid its threads cost more
-    than they give)."""
+    than they give), in scratch arrays (:mod:`._scratch`)."""
     if dtype == np.float64:
         res = np.abs(pts @ nrm.T + dd[None, :])
         return res[:, int(np.argmax(wgt @ (res < tol)))] < tol
     p: np.ndarray = pts.astype(dtype)
     n: np.ndarray = nrm.astype(dtype)
-    res = p[:, 0:1] * n[None, :, 0]
-    res += p[:, 1:2] * n[None, :, 1]
-    res += p[:, 2:3] * n[None, :, 2]
-    res += dd[None, :].astype(dtype)
-    np.abs(res, out=res)
-    t = dtype(tol)
-    votes = np.einsum("n,ni->i", wgt.astype(dtype), (res < t).astype(dtype))
-    return res[:, int(np.argmax(votes))] < t
+    shape = (p.shape[0], n.shape[0])
+    with scratch() as scr:  # the N x hypotheses arrays are reused from call to call
+        res = np.multiply(p[:, 0:1], n[None, :, 0], out=scr.array("residuals", shape, dtype))
+        tmp = scr.array("products", shape, dtype)
+        res += np.multiply(p[:, 1:2], n[None, :, 1], out=tmp)
+        res += np.multiply(p[:, 2:3], n[None, :, 2], out=tmp)
+        res += dd[None, :].astype(dtype)
+        np.abs(res, out=res)
+        t = dtype(tol)
+        np.copyto(tmp, np.less(res, t, out=scr.array("inliers", shape, bool)))
+        votes = np.einsum("n,ni->i", wgt.astype(dtype), tmp)
+        return res[:, int(np.argmax(votes))] < t
 
 
 def refit_plane(points_m: np.ndarray) -> tuple[float, float, float, float] | None:
