@@ -122,8 +122,11 @@ def _support_heights(
     y = (np.arange(h, dtype=np.float64) - h / 2) / h
     terms = _poly_terms()
     for i in range(_SURF_DEG + 1):
-        col = sum(c * y**j for (ii, j), c in zip(terms, coef) if ii == i)  # (H,)
-        np.multiply((x**i).astype(np.float32)[None, :], np.asarray(col, np.float32)[:, None], out=tmp)
+        col = np.asarray(sum(c * y**j for (ii, j), c in zip(terms, coef) if ii == i), np.float32)  # (H,)
+        if i == 0:  # x**0 = 1: the product is the column itself
+            out -= col[:, None]
+            continue
+        np.multiply((x**i).astype(np.float32)[None, :], col[:, None], out=tmp)
         out -= tmp
     return out
 
