@@ -5,16 +5,16 @@ OUT.json maps each planner to its summary (``scene``, ``rounds``, ``per_round``,
 ``successes``, ``gsr``, ``placed``, ``cleared``, ``dr``, ``failures``, ``plan_ms_p50``,
 ``config``, and the round log). The report folder holds ``report.md`` and ``index.html`` (a table
 per scene and planner beside the published single-view figures of VGN and GIGA, the rounds),
-``chart.png`` (GSR and DR per planner, OpenCV) and ``steps/<planner>_r<RR>_s<SS>.png``: each
-step's frame cropped to the grasps and scaled up, every viable grasp the planner returned
-(white, plates grey) and the one executed (opening edges green, plates yellow), the outcome in a
-band above the picture.
+``chart.png`` (GSR and DR per planner, OpenCV) and ``steps/<planner>_r<RR>_s<SS>.png``: what
+the planner saw at each step (:mod:`fuzzygrasp.simulator.report_pictures`: the frame cropped to
+the objects, their segmentation, the chosen K's Gaussians, every candidate coloured by the rule
+it broke, the grasp executed with green opening edges and yellow plates, the outcome in the key);
+``index.html`` links each step's thumbnail to its picture.
 """
 
 from __future__ import annotations
 
 import argparse
-import html
 import json
 import sys
 from collections.abc import Callable
@@ -32,62 +32,17 @@ PUBLISHED = {
     "pile": {"VGN": (60.7, 44.0), "GIGA": (69.8, 51.1)},
 }
 DEFAULT_SERVICE = {"zenoh": "zenoh://tcp/127.0.0.1:7447", "http": "http://127.0.0.1:8000"}
-STEP_PICTURE_H = 480
-_BAND_H = 34
-_WHITE, _GREY, _GREEN, _YELLOW = (255, 255, 255), (150, 150, 150), (0, 200, 0), (0, 230, 255)  # BGR
 
 
 # --------------------------------------------------------------------------- pictures
-def _corners(c: Any) -> np.ndarray:
-    a = np.array([np.cos(c.angle_rad), np.sin(c.angle_rad)]) * c.width_px / 2
-    b = np.array([-np.sin(c.angle_rad), np.cos(c.angle_rad)]) * c.height_px / 2
-    ctr = np.asarray(c.center_px, float)
-    return np.array([ctr - a - b, ctr + a - b, ctr + a + b, ctr - a + b])
+def step_picture(rec: StepRecord, response: Any = None) -> np.ndarray:
+    """The step's picture (BGR uint8): ``response`` (the service's PlanResponse with diagnostics;
+    None: the step's viable candidates) drawn by :func:`fuzzygrasp.simulator.report_pictures.picture_bgr`."""
+    from fuzzygrasp.simulator.report_pictures import picture_bgr
 
-
-def _crop_box(rec: StepRecord, shape: tuple[int, ...], margin_px: int = 40, min_px: int = 160) -> tuple[int, ...]:
-    H, W = shape[:2]
-    boxes = [_corners(c) for c in rec.candidates]
-    if rec.roi_px is not None:
-        u0, v0, u1, v1 = rec.roi_px
-        boxes.append(np.array([[u0, v0], [u1, v1]], float))
-    if not boxes:
-        return 0, 0, W, H
-    P = np.concatenate(boxes)
-    (u0, v0), (u1, v1) = P.min(axis=0) - margin_px, P.max(axis=0) + margin_px
-    cu, cv = (u0 + u1) / 2, (v0 + v1) / 2
-    half = max(u1 - u0, v1 - v0, min_px) / 2
-    x0, y0 = int(np.clip(cu - half, 0, W - 1)), int(np.clip(cv - half, 0, H - 1))
-    return x0, y0, int(np.clip(cu + half, x0 + 1, W)), int(np.clip(cv + half, y0 + 1, H))
-
-
-def step_picture(rec: StepRecord) -> np.ndarray:
-    """The step's picture (BGR uint8), as the module docstring describes."""
-    import cv2
-
-    rgb = rec.rgb if rec.rgb is not None else np.zeros((480, 640, 3), np.uint8)
-    x0, y0, x1, y1 = _crop_box(rec, rgb.shape)
-    scale = STEP_PICTURE_H / (y1 - y0)
-    img = cv2.resize(
-        cv2.cvtColor(rgb[y0:y1, x0:x1], cv2.COLOR_RGB2BGR), (int(round((x1 - x0) * scale)), STEP_PICTURE_H)
-    )
-    shown = [c for c in rec.candidates if c is not rec.executed] + ([rec.executed] if rec.executed else [])
-    for c in shown:
-        chosen = c is rec.executed
-        pts = np.round((_corners(c) - [x0, y0]) * scale).astype(np.int32)
-        for k in range(4):  # p1-p2 and p3-p0 are the plates
-            color = (_YELLOW if k % 2 else _GREEN) if chosen else (_GREY if k % 2 else _WHITE)
-            p, q = (int(v) for v in pts[k]), (int(v) for v in pts[(k + 1) % 4])
-            cv2.line(img, tuple(p), tuple(q), color, 3 if chosen else 1, cv2.LINE_AA)
     outcome = "OK " + (rec.removed or "") if rec.success else (rec.reason or "")
-    label = (
-        f"round {rec.round} step {rec.step}: {outcome}  ({len(rec.candidates)} viable, {len(rec.on_table)} on table)"
-    )
-    band = np.full((_BAND_H, img.shape[1], 3), 255, np.uint8)
-    cv2.putText(
-        band, label[: max(20, img.shape[1] // 9)], (8, 23), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA
-    )
-    return np.vstack([band, img])
+    note = f"round {rec.round} step {rec.step}: {outcome} ({len(rec.candidates)} viable, {len(rec.on_table)} on table)"
+    return picture_bgr(rec.rgb, response, rec.candidates, rec.executed, [note])
 
 
 def chart(summaries: dict[str, dict], path: Path) -> None:
@@ -169,25 +124,23 @@ def markdown(summaries: dict[str, dict]) -> str:
 
 
 def write_html(report_dir: Path, summaries: dict[str, dict], pictures: dict[str, list[str]]) -> Path:
-    e = html.escape
-    out = ["<!doctype html><meta charset='utf-8'><title>grasp-sim clutter</title>",
-           "<style>body{font-family:sans-serif}td,th{border:1px solid #ccc;padding:3px 6px}"
-           "table{border-collapse:collapse}img.s{height:180px;margin:2px}</style>",
-           "<h1>grasp-sim clutter</h1><table><tr>" + "".join(f"<th>{e(h)}</th>" for h in HEADER) + "</tr>"]  # fmt: skip
-    out += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in table_rows(summaries)]
-    out.append("</table><p><img src='chart.png' alt='chart'></p>")
+    """index.html: report.md's text and table, the chart, then each planner's rounds with a thumbnail
+    of every step linking to its picture."""
+    from fuzzygrasp.simulator.report_html import Gallery, Thumb, write_index
+
+    galleries = []
     for p, s in summaries.items():
-        out.append(f"<h2>{e(p)}</h2>")
+        galleries.append(Gallery(p, level=2))
         for rnd in s["round_log"]:
-            out.append(
-                f"<h3>round {rnd['round']}: {rnd['cleared']}/{rnd['placed']} cleared, ended: {e(rnd['end'])}</h3>"
-                f"<p>{e(', '.join(rnd['objects']))}</p>"
-            )
             prefix = f"steps/{p}_r{rnd['round']:02d}_"
-            out += [f"<img class='s' src='{e(f)}' alt='{e(f)}'>" for f in pictures.get(p, []) if f.startswith(prefix)]
-    path = report_dir / "index.html"
-    path.write_text("\n".join(out) + "\n")
-    return path
+            thumbs = [
+                Thumb(f, f.removeprefix(prefix).removesuffix(".png"))
+                for f in pictures.get(p, [])
+                if f.startswith(prefix)
+            ]
+            title = f"round {rnd['round']}: {rnd['cleared']}/{rnd['placed']} cleared, ended: {rnd['end']}"
+            galleries.append(Gallery(title, thumbs, ", ".join(rnd["objects"])))
+    return write_index(report_dir, "grasp-sim clutter", markdown(summaries), galleries, images=["chart.png"])
 
 
 def write_report(report_dir: Path, summaries: dict[str, dict], pictures: dict[str, list[str]]) -> None:
@@ -285,15 +238,16 @@ def _run(args: argparse.Namespace, addr: str) -> dict[str, dict]:
         bar.set_postfix_str(f"{planner} r{rec.round} s{rec.step}: {'ok' if rec.success else rec.reason}")
         if steps_dir is not None:
             name = f"{planner}_r{rec.round:02d}_s{rec.step:02d}.png"
-            cv2.imwrite(str(steps_dir / name), step_picture(rec))
+            cv2.imwrite(str(steps_dir / name), step_picture(rec, client.take() if client is not None else None))
             pictures.setdefault(planner, []).append(f"steps/{name}")
 
     client = None
     try:
         if any(p not in CLIENT_SIDE_PLANNERS for p in args.planner):
             from fuzzygrasp.client import GraspClient
+            from fuzzygrasp.simulator.report_pictures import DiagnosingClient
 
-            client = GraspClient(addr, timeout_s=args.timeout_s)
+            client = DiagnosingClient(GraspClient(addr, timeout_s=args.timeout_s))
         config = config_dict(base, str(args.objects), args.transport, addr)
         out = run_benchmark(base, args.planner, objects, client, config, on_step, lambda p, r: bar.update(1))
     finally:

@@ -6,8 +6,11 @@ equal placements, calibration errors and sensor noise, so planners compare on th
 Report folder: ``report.md`` (Table 2 style success per object + overall; Table 1 style planning
 time and K per object, fuzzy vs standard EM, measured by re-sending each captured frame with
 ``params={"em_variant": "standard"}``; baselines when run), ``overlays/<planner>_<object>_<ii>.png``
-(the rectangle tried on the captured RGB: opening edges green, plates red), and ``success.png``
-(bar chart drawn with OpenCV).
+(what the planner saw, :mod:`fuzzygrasp.simulator.report_pictures`: the frame cropped to the object,
+its segmentation, the chosen K's Gaussians, every candidate coloured by the rule it broke, the
+grasp executed with green opening edges and yellow plates, the outcome in the key),
+``success.png`` (bar chart drawn with OpenCV) and ``index.html`` (the tables, the chart and each
+trial's thumbnail linking to its picture).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fuzzygrasp.simulator.objects import ObjectFile
+from fuzzygrasp.simulator.report_pictures import DiagnosingClient
 from fuzzygrasp.simulator.trial import CLIENT_SIDE_PLANNERS, EXECUTION, TrialConfig, TrialRecord, TrialRunner
 from fuzzygrasp.simulator.world import make_world
 
@@ -118,28 +122,22 @@ def summarize(records: dict[str, list[TrialRecord]]) -> dict:
 
 
 # --------------------------------------------------------------------------- report
-def draw_overlay(rec: TrialRecord) -> np.ndarray:
-    import cv2
-
-    img = cv2.cvtColor(rec.rgb, cv2.COLOR_RGB2BGR) if rec.rgb is not None else np.zeros((480, 640, 3), np.uint8)
-    c = rec.candidate
-    if c is not None:
-        a = np.array([np.cos(c.angle_rad), np.sin(c.angle_rad)]) * c.width_px / 2
-        b = np.array([-np.sin(c.angle_rad), np.cos(c.angle_rad)]) * c.height_px / 2
-        ctr = np.array(c.center_px)
-        p = np.array([ctr - a - b, ctr + a - b, ctr + a + b, ctr - a + b])
-        pts = np.round(p).astype(np.int32)
-        for k in range(4):
-            color = (0, 0, 255) if k % 2 == 1 else (0, 200, 0)  # p1-p2 and p3-p0 are the plates
-            cv2.line(img, tuple(int(x) for x in pts[k]), tuple(int(x) for x in pts[(k + 1) % 4]), color, 2, cv2.LINE_AA)
-    label = f"{rec.object_name}: {'OK' if rec.success else rec.reason}"
+def trial_notes(planner: str, index: int, rec: TrialRecord) -> list[str]:
+    """The lines a trial's picture gives in its key: which trial, its outcome, K and planning time."""
+    head = f"{planner} / {rec.object_name} #{index}: {'OK' if rec.success else rec.reason}"
     if rec.k is not None:
-        label += f"  K={rec.k}"
+        head += f", K = {rec.k}"
     if rec.plan_ms is not None:
-        label += f"  {rec.plan_ms:.1f} ms"
-    cv2.putText(img, label, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (0, 0, 0), 3, cv2.LINE_AA)
-    cv2.putText(img, label, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.7, (255, 255, 255), 1, cv2.LINE_AA)
-    return img
+        head += f", planned in {rec.plan_ms:.1f} ms"
+    return [head] + ([rec.message] if rec.message and not rec.success else [])
+
+
+def draw_overlay(planner: str, index: int, rec: TrialRecord) -> np.ndarray:
+    """The trial's picture (BGR), :func:`fuzzygrasp.simulator.report_pictures.picture_bgr`."""
+    from fuzzygrasp.simulator.report_pictures import picture_bgr
+
+    tried = [rec.candidate] if rec.candidate is not None else []
+    return picture_bgr(rec.rgb, rec.response, tried, rec.candidate, trial_notes(planner, index, rec))
 
 
 def bar_chart(series: dict[str, dict[str, float]], path: Path, title: str = "grasp success per object") -> None:
@@ -242,7 +240,9 @@ def markdown_report(summaries: dict[str, dict], config: dict) -> str:
         "post-processing as its repository; its grasp top-down from its rectangle and the depth at its centre, "
         "finger tips 1.5 cm below that point (the guarded descent stops them on the table).",
         "",
-        "Overlays: `overlays/` (green = opening edges, red = plates). Chart: `success.png`.",
+        "Overlays: `overlays/` (the grasp executed: green = opening edges, yellow = plates; the other "
+        "candidates coloured by the rule they broke, key under each picture). Chart: `success.png`. "
+        "Thumbnails of every trial: `index.html`.",
         "",
     ]
     return "\n".join(lines)
@@ -256,16 +256,25 @@ def write_report(
     report_dir.mkdir(parents=True, exist_ok=True)
     ov = report_dir / "overlays"
     ov.mkdir(exist_ok=True)
+    from fuzzygrasp.simulator.report_html import Gallery, Thumb, write_index
+
+    galleries = []
     for planner, per in records.items():
         for name, recs in per.items():
+            thumbs = []
             for i, r in enumerate(recs):
-                cv2.imwrite(str(ov / f"{planner}_{name}_{i:02d}.png"), draw_overlay(r))
+                f = f"{planner}_{name}_{i:02d}.png"
+                cv2.imwrite(str(ov / f), draw_overlay(planner, i, r))
+                thumbs.append(Thumb(f"overlays/{f}", f"#{i} " + ("OK" if r.success else str(r.reason))))
+            galleries.append(Gallery(f"{planner} / {name}", thumbs))
     bar_chart(
         {p: {n: s["success_rate"] for n, s in summ["per_object"].items()} for p, summ in summaries.items()},
         report_dir / "success.png",
     )
     md = report_dir / "report.md"
-    md.write_text(markdown_report(summaries, config))
+    text = markdown_report(summaries, config)
+    md.write_text(text)
+    write_index(report_dir, "grasp-sim report", text, galleries, images=["success.png"])
     return md
 
 
@@ -315,17 +324,18 @@ def run_experiment(
     bar = tqdm(total=total, desc="trials", unit="trial", disable=not progress, dynamic_ncols=True)
     records: dict[str, dict[str, list[TrialRecord]]] = {}
     summaries: dict[str, dict] = {}
-    client: GraspClient | None = None
+    client: DiagnosingClient | None = None
     t0 = time.perf_counter()
     try:
         if any(p not in CLIENT_SIDE_PLANNERS for p in cfg.planners) and client_factory is not None:
-            client = client_factory()
+            client = DiagnosingClient(client_factory())  # the report's pictures: what the planner saw
         for planner in cfg.planners:
             tcfg = TrialConfig(**{**asdict(cfg.trial), "planner": planner})
             per: dict[str, list[TrialRecord]] = {}
             for j, obj in enumerate(objects):
 
                 def tick(rec: TrialRecord, planner=planner) -> None:
+                    rec.response = client.take() if client is not None else None
                     bar.set_postfix_str(f"{planner}/{rec.object_name}: {'ok' if rec.success else rec.reason}")
                     bar.update(1)
 

@@ -158,6 +158,7 @@ class TrialRecord:
     message: str = ""
     warnings: dict[str, int] = field(default_factory=dict)  # MuJoCo warning counters (empty = clean)
     rgb: np.ndarray | None = field(default=None, repr=False)
+    response: Any = field(default=None, repr=False)  # the service's PlanResponse with diagnostics, for the report
 
 
 # --------------------------------------------------------------------------- calibration

@@ -230,7 +230,7 @@ def test_a_pile_round_over_http_without_the_background_on_its_own_service(tmp_pa
     assert "| pile | fuzzy | no | 1 |" in (rep / "report.md").read_text()
 
 
-def test_step_picture_draws_the_executed_grasp_above_a_text_band(packed):
+def test_step_picture_draws_the_executed_grasp_and_the_outcome_in_the_key(packed):
     from fuzzygrasp.simulator.clutter_report import step_picture
     from fuzzygrasp.simulator.executor import CameraGrasp
     from fuzzygrasp.simulator.trial import Candidate
@@ -242,11 +242,16 @@ def test_step_picture_draws_the_executed_grasp_above_a_text_band(packed):
     other = Candidate(g, (300.0, 260.0), -0.5, 30.0, 15.0, 0.5, 1, "service")
     rec = StepRecord(0, 0, ("x",), [other, chosen], chosen, success=True, removed="x", roi_px=packed.roi_px(), rgb=rgb)
     img = step_picture(rec)
-    assert img.shape[0] == 480 + 34 and img.dtype == np.uint8
-    assert (img[:34] == 255).mean() > 0.8, "the label sits in a white band above the picture"
-    body = img[34:]
-    green = (body[..., 1] > 180) & (body[..., 0] < 60) & (body[..., 2] < 60)
-    assert green.sum() > 50, "the executed grasp's opening edges are drawn in green"
+    assert img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8
+    assert img.shape[1] >= 560 and img.shape[0] > 480, "cropped to the grasps, scaled up, a key under it"
+    failed = step_picture(StepRecord(0, 1, ("x",), [other, chosen], None, reason="ik", rgb=rgb))
+
+    def count(im, bgr):
+        return int(np.all(im == bgr, axis=2).sum())
+
+    # the key shows both colours once; the executed grasp adds its opening edges (green) and plates (yellow)
+    assert count(img, (0, 220, 0)) > count(failed, (0, 220, 0)) + 50, "the executed grasp's opening edges"
+    assert count(img, (0, 230, 255)) > count(failed, (0, 230, 255)) + 50, "and its plates"
 
 
 def test_roi_covers_every_object_on_the_table(packed):

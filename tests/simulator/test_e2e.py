@@ -106,6 +106,8 @@ def test_trials_cli_over_zenoh_writes_json_and_report(service, tmp_path, box_xml
     assert "| box |" in md and "Table 1" in md and "Table 2" in md
     assert (rep / "success.png").stat().st_size > 1000
     assert len(list((rep / "overlays").glob("*.png"))) == 4
+    html = (rep / "index.html").read_text()  # the tables, and each trial's thumbnail linking to its picture
+    assert "Table 2" in html and "href='overlays/fuzzy_box_00.png'" in html and "overlays/random_box_01.png" in html
 
 
 def test_scissors_trials_that_the_old_gripper_model_missed(service):
