@@ -1,9 +1,10 @@
 """The pictures of the simulator's reports: what the planner saw, drawn by the SDK from the service's answer.
 
-:class:`DiagnosingClient` wraps the SDK client a run plans with: the first ``plan()`` after each
-:meth:`~DiagnosingClient.take` (the trial's or step's own planner; not the standard-EM re-send a
-trial makes for Table 1) also asks for the diagnostics (labels and every fit's Gaussians) and is
-kept; ``take()`` hands it over. :func:`picture_bgr` draws it with
+:class:`DiagnosingClient` wraps the SDK client a run plans with and remembers the first ``plan()``
+after each :meth:`~DiagnosingClient.take` (the trial's or step's own planner; not the standard-EM
+re-send a trial makes for Table 1). ``take()`` sends that request again asking for the
+diagnostics (labels and every fit's Gaussians): the planner is seeded, so the answer is the same
+plan, and the call the trial timed stays the plain one. :func:`picture_bgr` draws the answer with
 :func:`fuzzygrasp.client.overlay.render_plan` (the paper's Fig. 6/8 style), the grasp the robot
 executed drawn as the chosen one. A client-side planner has no answer: its candidates are drawn
 as one (proper rectangles with the K and S(R) it reported), so every picture has one style.
@@ -17,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from fuzzygrasp.client import GraspInfo, PlanResponse, RectPx, build_request
+from fuzzygrasp.client import GraspError, GraspInfo, PlanResponse, RectPx, build_request
 from fuzzygrasp.client.schema import CandidateInfo, DiagnosticsOptions
 from fuzzygrasp.simulator.trial import Candidate
 
@@ -25,29 +26,33 @@ __all__ = ["DiagnosingClient", "candidates_response", "picture_bgr"]
 
 
 class DiagnosingClient:
-    """A :class:`fuzzygrasp.client.GraspClient` whose first plan after each :meth:`take` carries the
-    diagnostics; everything else is the wrapped client's."""
+    """A :class:`fuzzygrasp.client.GraspClient` that remembers the first plan after each :meth:`take`
+    and, at ``take()``, asks for it again with diagnostics; everything else is the wrapped client's."""
 
     def __init__(self, client: Any) -> None:
         self._client = client
-        self._kept: PlanResponse | None = None
-        self._ask = True
+        self._first: tuple[tuple[Any, ...], dict[str, Any]] | None = None
 
     def plan(self, rgb: np.ndarray, depth_m: np.ndarray, intrinsics: Any, **kw: Any) -> PlanResponse:
-        """``GraspClient.plan`` with the same arguments; the first call after :meth:`take` asks for diagnostics."""
-        if not self._ask:
-            return self._client.plan(rgb, depth_m, intrinsics, **kw)
-        deadline_s = kw.pop("deadline_s", None)
-        kw["deadline_s"] = deadline_s if deadline_s is not None else self._client.timeout_s
-        req = replace(build_request(rgb, depth_m, intrinsics, **kw), diagnostics=DiagnosticsOptions())
-        resp = self._client.plan_request(req)
-        self._kept, self._ask = resp, False
+        """``GraspClient.plan`` with the same arguments (remembered when it is the first since :meth:`take`)."""
+        resp = self._client.plan(rgb, depth_m, intrinsics, **kw)
+        if self._first is None:
+            self._first = ((rgb, depth_m, intrinsics), dict(kw))
         return resp
 
     def take(self) -> PlanResponse | None:
-        """The answer with diagnostics since the last call (None: no service plan since), and re-arm."""
-        resp, self._kept, self._ask = self._kept, None, True
-        return resp
+        """The first plan since the last call, planned again with diagnostics (None: there was none,
+        or the service refused it again); then the next plan is the first."""
+        first, self._first = self._first, None
+        if first is None:
+            return None
+        args, kw = first
+        kw["deadline_s"] = kw.get("deadline_s") or self._client.timeout_s
+        try:
+            req = replace(build_request(*args, **kw), diagnostics=DiagnosticsOptions())
+            return self._client.plan_request(req)
+        except GraspError:  # the picture falls back to the candidates the trial kept
+            return None
 
     def close(self) -> None:
         self._client.close()

@@ -98,8 +98,9 @@ def test_bad_inputs_name_their_field(kw, field):
     assert e.value.field == field
 
 
-def test_the_diagnosing_client_asks_once_per_take():
-    """Against a real service: the first plan after take() carries diagnostics, the next does not."""
+def test_the_diagnosing_client_replans_the_first_plan_with_diagnostics_at_take():
+    """Against a real service: take() answers the first plan since the last take() again, with
+    diagnostics and the same grasps; the plans themselves go out as they are."""
     from fuzzygrasp.client import GraspClient
     from fuzzygrasp.client.synthetic import synthetic_scene
     from fuzzygrasp.client.testing import ServiceProcess
@@ -110,14 +111,16 @@ def test_the_diagnosing_client_asks_once_per_take():
     with ServiceProcess(workers=1) as svc:
         dc = DiagnosingClient(GraspClient(svc.http_url, timeout_s=30.0))
         try:
+            assert dc.take() is None, "nothing planned yet"
             first = dc.plan(s.rgb, s.depth_m, s.intrinsics, **kw)
             second = dc.plan(s.rgb, s.depth_m, s.intrinsics, params={"em_variant": "standard"}, **kw)
-            assert first.diagnostics is not None and first.diagnostics.labels is not None
-            assert second.diagnostics is None
-            assert dc.take() is first and dc.take() is None
-            assert dc.plan(s.rgb, s.depth_m, s.intrinsics, **kw).diagnostics is not None
+            assert first.diagnostics is None and second.diagnostics is None
+            again = dc.take()
+            assert again is not None and again.diagnostics is not None and again.diagnostics.labels is not None
+            assert again.grasps == first.grasps and again.candidates == first.candidates
+            assert dc.take() is None
         finally:
             dc.close()
-    img = picture_bgr(s.rgb, first, notes=["a note"])
+    img = picture_bgr(s.rgb, again, notes=["a note"])
     assert img.dtype == np.uint8 and img.shape[1] >= 560
     assert np.all(img == (0, 220, 0), axis=2).sum() > 60, "the best grasp's opening edges (and the key's swatch)"
