@@ -257,37 +257,34 @@ def _xyz(p: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
-def _contact(
-    band: np.ndarray, depth: np.ndarray, normal_along: np.ndarray, v, z, s, z_t, cos_cone
-) -> np.ndarray | None:
-    """The samples a pad touches when it presses on the band (``depth`` = distance from its
-    plane, the nearest within ``SUPPORT_TOLERANCE_M``) if it holds there: one of them faces it
-    within the friction cone, or lies inside the band, where the pad's plane supports the object
-    (an edge or a vertex, whose normals include the pad's); None otherwise."""
-    touch = band[depth[band] <= depth[band].min() + SUPPORT_TOLERANCE_M]
-    if np.any(normal_along[touch] >= cos_cone):
-        return touch
-    m = INTERIOR_MARGIN_M
-    inner = (
-        (z[touch] >= z_t + m) & (z[touch] <= z_t + TIP_HEIGHT_M - m) & (np.abs(v[touch] - s) <= TIP_HALF_WIDTH_M - m)
-    )
-    return touch if np.any(inner) else None
+def _held(touch: np.ndarray, facing: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Per tip height (rows of ``touch``, the samples the pad touches): whether one of them faces
+    the pad within the friction cone (``facing``), or lies inside the band (``inner``), where the
+    pad's plane supports the object (an edge or a vertex, whose normals include the pad's)."""
+    return np.any(touch & (facing[None, :] | inner), axis=1)
 
 
-def _facing(a: np.ndarray, b: np.ndarray, v, z, z_t) -> bool:
-    """Whether two contact patches face each other across the closing line: in some height row
-    (``SAMPLE_SPACING_M`` tall) at least ``MIN_CONTACT_HEIGHT_M`` above the tips, their extents
-    across overlap by ``MIN_CONTACT_WIDTH_M``, so that the squeezing forces can be collinear there
-    (no couple to turn the object out of the fingers)."""
+_ROWS = int(math.ceil(TIP_HEIGHT_M / SAMPLE_SPACING_M)) + 1
+
+
+def _facing(a: np.ndarray, b: np.ndarray, v: np.ndarray, z: np.ndarray, z_t: float) -> bool:
+    """Whether two contact patches (sample indices) face each other across the closing line: in
+    some height row (``SAMPLE_SPACING_M`` tall) at least ``MIN_CONTACT_HEIGHT_M`` above the tips,
+    their extents across overlap by ``MIN_CONTACT_WIDTH_M``, so that the squeezing forces can be
+    collinear there (no couple to turn the object out of the fingers)."""
     a = a[z[a] >= z_t + MIN_CONTACT_HEIGHT_M]
     b = b[z[b] >= z_t + MIN_CONTACT_HEIGHT_M]
-    rows_a = np.floor((z[a] - z_t) / SAMPLE_SPACING_M).astype(int)
-    rows_b = np.floor((z[b] - z_t) / SAMPLE_SPACING_M).astype(int)
-    for row in np.intersect1d(rows_a, rows_b):
-        va, vb = v[a][rows_a == row], v[b][rows_b == row]
-        if min(va.max(), vb.max()) - max(va.min(), vb.min()) >= MIN_CONTACT_WIDTH_M:
-            return True
-    return False
+    if a.size == 0 or b.size == 0:
+        return False
+    ends = []
+    for patch in (a, b):
+        rows = np.clip(np.floor((z[patch] - z_t) / SAMPLE_SPACING_M).astype(int), 0, _ROWS - 1)
+        lo, hi = np.full(_ROWS, np.inf), np.full(_ROWS, -np.inf)
+        np.minimum.at(lo, rows, v[patch])
+        np.maximum.at(hi, rows, v[patch])
+        ends.append((lo, hi))
+    (lo_a, hi_a), (lo_b, hi_b) = ends
+    return bool(np.any(np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b) >= MIN_CONTACT_WIDTH_M))
 
 
 def _yaw_order(points_m: np.ndarray) -> np.ndarray:
@@ -332,14 +329,23 @@ def find_grasp(
             bands = in_tip & (fz >= heights[:, None]) & (fz <= heights[:, None] + TIP_HEIGHT_M)
             lo = np.where(bands, fu, np.inf).min(axis=1)
             hi = np.where(bands, fu, -np.inf).max(axis=1)
-            for k in np.flatnonzero((hi - lo >= narrowest) & (hi - lo <= widest)):
+            fits = np.flatnonzero((hi - lo >= narrowest) & (hi - lo <= widest))
+            if fits.size == 0:
+                continue
+            # which pads hold, at every fitting height at once
+            fb, z_ts = bands[fits], heights[fits][:, None]
+            m = INTERIOR_MARGIN_M
+            inner = (fz >= z_ts + m) & (fz <= z_ts + TIP_HEIGHT_M - m) & (np.abs(fv - s) <= TIP_HALF_WIDTH_M - m)
+            touch_near = fb & (fu <= lo[fits][:, None] + SUPPORT_TOLERANCE_M)
+            touch_far = fb & (fu >= hi[fits][:, None] - SUPPORT_TOLERANCE_M)
+            held = _held(touch_near, -fn >= cos_cone, inner) & _held(touch_far, fn >= cos_cone, inner)
+            for j in np.flatnonzero(held):
+                k = fits[j]
                 z_t = heights[k]
                 band = np.flatnonzero(bands[k])
                 i1, i2 = band[np.argmin(fu[band])], band[np.argmax(fu[band])]
                 width = fu[i2] - fu[i1]
-                near = _contact(band, fu - fu[i1], -fn, fv, fz, s, z_t, cos_cone)
-                far = _contact(band, fu[i2] - fu, fn, fv, fz, s, z_t, cos_cone)
-                if near is None or far is None or not _facing(near, far, fv, fz, z_t):
+                if not _facing(np.flatnonzero(touch_near[j]), np.flatnonzero(touch_far[j]), fv, fz, z_t):
                     continue
                 c = 0.5 * (fu[i1] + fu[i2])
                 outer = 0.5 * min(width + OPEN_MARGIN_M, max_opening_m) + FINGER_FOOTPRINT_M

@@ -184,18 +184,18 @@ def test_a_box_is_graspable_exactly_when_a_side_fits_the_opening(lx, ly, lz, yaw
 
 
 @settings(max_examples=8, deadline=None)
-@given(st.floats(0.015, 0.085), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5))
-def test_a_ball_is_graspable_where_a_chord_within_the_cone_fits(d_m, dx, dy):
-    # off its centre a chord of the ball is shorter, its normals steeper: the shortest chord whose
-    # normals lie in the cone is d x cos(cone), and that must fit the opening
-    shortest_m = d_m / math.sqrt(1.0 + A.CONE_FRICTION**2)
-    assume(abs(shortest_m - WIDEST_M) > 0.002)
+@given(st.floats(0.015, 0.08), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5))
+def test_a_ball_is_graspable_when_it_fits_the_opening_wherever_it_lies(d_m, dx, dy):
+    # off its centre a chord of the ball is shorter, but the pads then touch it at their edges only,
+    # where the two contacts do not face each other: only the ball's diameter counts
+    assume(abs(d_m - WIDEST_M) > 0.002)
     model, data = _free_body(SPHERE.format(r=d_m / 2))
     points, normals = A.surface_samples(model, data, "o")
     here = A.find_grasp(points, normals, 0.0)
-    there = A.find_grasp(points + [dx, dy, 0.3], normals, 0.3)
-    assert (here is None) == (there is None) == (shortest_m > WIDEST_M)
-    if here is not None and there is not None:
+    assert (here is None) == (d_m > WIDEST_M)
+    if here is not None:
+        there = A.find_grasp(points + [dx, dy, 0.3], normals, 0.3)
+        assert there is not None
         # the same grasp, up to which of the nearly tied samples is taken as the contact
         assert there.width_m == pytest.approx(here.width_m, abs=A.SAMPLE_SPACING_M)
         assert np.allclose(np.array(there.center_m) - here.center_m, [dx, dy, 0.3], atol=A.SAMPLE_SPACING_M)
