@@ -1,6 +1,7 @@
 """Planner benchmark, one core: ``grasp-bench --json OUT.json [--runs 200]``.
 
-Background cases (bar K=1, T K=2, ring K=3): ``--runs`` plans each with the
+Background cases (bar, T, ring: K = 1, 2, 3 in the paper's reading of the
+width rule, ``CASES``): ``--runs`` plans each with the
 background frame (full pipeline: segmentation, fit, rectangles, S(R), pose),
 over 10 rendered synthetic 640x480 scenes with different noise and yaw and a
 different planner seed per run; per-stage and whole-plan p50/p90 in
