@@ -1,6 +1,6 @@
 """``grasp-sim`` (= ``python -m fuzzygrasp.simulator``).
 
-    grasp-sim trials --objects DIR|builtin|paper --trials 10 --seed S --transport zenoh|http
+    grasp-sim trials --objects DIR|builtin|paper|library --trials 10 --seed S --transport zenoh|http
                      --service ADDR --calib-error 0.005,2.0 --json OUT.json --report DIR
                      [--planner fuzzy|standard|k1|random|grconvnet[,more...]] [--no-noise] [--hold-s 3]
     grasp-sim demo [--trials 2] [--report DIR]
@@ -49,7 +49,8 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument(
         "--objects",
         default="builtin",
-        help="'builtin', 'paper' (the 7 objects of the paper's tables) or a directory of object MJCF files",
+        help="'builtin' (the paper's 9 objects), 'paper' (the 7 of its tables), 'library' (the object library, "
+        "simulator/assets/objects/library) or a directory of object MJCF files; objects marked not graspable are skipped",
     )
     t.add_argument("--trials", type=int, default=10)
     t.add_argument("--seed", type=int, default=0)
@@ -80,7 +81,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def run_trials(args: argparse.Namespace, service: str | None = None) -> dict:
     from fuzzygrasp.simulator.experiments import ExperimentConfig, markdown_report, run_experiment, write_report
-    from fuzzygrasp.simulator.objects import discover
+    from fuzzygrasp.simulator.objects import discover, split_graspable
     from fuzzygrasp.simulator.trial import TrialConfig
 
     addr = (
@@ -92,7 +93,12 @@ def run_trials(args: argparse.Namespace, service: str | None = None) -> dict:
         raise SystemExit(f"--service: a zenoh address looks like zenoh://tcp/127.0.0.1:7447, got {addr!r}")
     if args.transport == "http" and not addr.startswith("http"):
         raise SystemExit(f"--service: an http address looks like http://127.0.0.1:8000, got {addr!r}")
-    objects = discover(args.objects)
+    objects, skipped = split_graspable(discover(args.objects))
+    if skipped:
+        names = ", ".join(o.name for o in skipped)
+        print(f"--objects {args.objects}: skipping {len(skipped)} marked not graspable: {names}", file=sys.stderr)
+    if not objects:
+        raise SystemExit(f"--objects {args.objects}: every object is marked not graspable")
     tcfg = TrialConfig(
         calib_t_m=args.calib_error[0],
         calib_rot_deg=args.calib_error[1],
