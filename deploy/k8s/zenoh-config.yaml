@@ -26,6 +26,12 @@ data:
     /// - default_permission deny: planners may only answer grasp/**, robots may only ask grasp/**,
     ///   both only touch liveliness under grasp/v1/alive/**; the admin space and every other key
     ///   are closed. router-usrpwd.json5 has the same rules for username/password identities.
+    /// - Frame streams (fuzzygrasp.client.stream) are the only pub/sub: a robot holds the token of
+    ///   and puts frames on grasp/v1/stream/<camera> (and sees whether a planner subscribes to them:
+    ///   the SDK's FrameStream.is_taken) and subscribes to .../<camera>/grasps; a planner
+    ///   holds grasp/v1/streamers/<id>, watches both prefixes' tokens, subscribes to the frames and
+    ///   puts the results. Neither may put what the other puts: a robot cannot forge results or
+    ///   announce itself a streamer, a planner cannot put frames or hold a camera's token.
     {
       mode: "router",
       listen: {
@@ -107,6 +113,76 @@ data:
             messages: ["liveliness_token"],
             key_exprs: ["grasp/v1/alive/**"],
           },
+          {
+            id: "planner-stream-frames",
+            permission: "allow",
+            flows: ["ingress"],
+            messages: ["declare_subscriber"],
+            key_exprs: ["grasp/v1/stream/*"],
+          },
+          {
+            id: "planner-stream-results",
+            permission: "allow",
+            flows: ["ingress"],
+            messages: ["put"],
+            key_exprs: ["grasp/v1/stream/*/grasps"],
+          },
+          {
+            id: "planner-streamer",
+            permission: "allow",
+            flows: ["ingress"],
+            messages: ["liveliness_token"],
+            key_exprs: ["grasp/v1/streamers/*"],
+          },
+          {
+            id: "planner-watch-streams",
+            permission: "allow",
+            flows: ["ingress"],
+            messages: ["declare_liveliness_subscriber", "liveliness_query"],
+            key_exprs: ["grasp/v1/stream/*", "grasp/v1/streamers/*"],
+          },
+          {
+            id: "planner-receive-frames",
+            permission: "allow",
+            flows: ["egress"],
+            messages: ["put"],
+            key_exprs: ["grasp/v1/stream/*"],
+          },
+          {
+            id: "planner-see-streams",
+            permission: "allow",
+            flows: ["egress"],
+            messages: ["liveliness_token"],
+            key_exprs: ["grasp/v1/stream/*", "grasp/v1/streamers/*"],
+          },
+          {
+            id: "robot-stream-send",
+            permission: "allow",
+            flows: ["ingress"],
+            messages: ["put", "liveliness_token"],
+            key_exprs: ["grasp/v1/stream/*"],
+          },
+          {
+            id: "robot-stream-subscribe",
+            permission: "allow",
+            flows: ["ingress"],
+            messages: ["declare_subscriber"],
+            key_exprs: ["grasp/v1/stream/*/grasps"],
+          },
+          {
+            id: "robot-see-taken",
+            permission: "allow",
+            flows: ["egress"],
+            messages: ["declare_subscriber"],
+            key_exprs: ["grasp/v1/stream/*"],
+          },
+          {
+            id: "robot-receive-results",
+            permission: "allow",
+            flows: ["egress"],
+            messages: ["put"],
+            key_exprs: ["grasp/v1/stream/*/grasps"],
+          },
         ],
         subjects: [
           { id: "planner", cert_common_names: ["grasp-planner"] },
@@ -115,12 +191,31 @@ data:
         policies: [
           {
             id: "planners",
-            rules: ["planner-answer", "planner-receive-queries", "planner-alive"],
+            rules: [
+              "planner-answer",
+              "planner-receive-queries",
+              "planner-alive",
+              "planner-stream-frames",
+              "planner-stream-results",
+              "planner-streamer",
+              "planner-watch-streams",
+              "planner-receive-frames",
+              "planner-see-streams",
+            ],
             subjects: ["planner"],
           },
           {
             id: "robots",
-            rules: ["robot-ask", "robot-receive-replies", "robot-watch-alive", "robot-see-alive"],
+            rules: [
+              "robot-ask",
+              "robot-receive-replies",
+              "robot-watch-alive",
+              "robot-see-alive",
+              "robot-stream-send",
+              "robot-stream-subscribe",
+              "robot-see-taken",
+              "robot-receive-results",
+            ],
             subjects: ["robot"],
           },
         ],
@@ -136,7 +231,10 @@ data:
     ///   second of the router's return; timeout_ms -1 + exit_on_failure false: a replica started
     ///   before the router waits for it instead of exiting.
     /// - Mutual TLS with the planner certificate (CN=grasp-planner): the router's access control
-    ///   lets this identity answer grasp/** and declare liveliness under grasp/v1/alive/**, nothing else.
+    ///   lets this identity answer grasp/**, declare liveliness under grasp/v1/alive/**, and plan
+    ///   streams: hold grasp/v1/streamers/<id>, watch the tokens under grasp/v1/stream/* and
+    ///   grasp/v1/streamers/*, subscribe to grasp/v1/stream/<camera>, put .../<camera>/grasps;
+    ///   nothing else.
     ///   Paths are the container mount points (Secret grasp-zenoh-certs).
     /// The service's --zenoh-connect / --zenoh-listen / --zenoh-mode flags override these fields.
     {
@@ -180,7 +278,9 @@ data:
     ///   second of the router's return; timeout_ms -1 + exit_on_failure false: a robot started
     ///   before the router waits for it instead of exiting.
     /// - Mutual TLS with the robot certificate (CN=grasp-robot): the router's access control
-    ///   lets this identity ask grasp/** and watch liveliness under grasp/v1/alive/**, nothing else.
+    ///   lets this identity ask grasp/**, watch liveliness under grasp/v1/alive/**, and stream:
+    ///   hold the token of and put frames on grasp/v1/stream/<camera>, subscribe to
+    ///   grasp/v1/stream/<camera>/grasps; nothing else.
     ///   Paths are the container mount points (Secret grasp-zenoh-certs).
     /// A robot outside the cluster replaces tls/zenoh-router:7447 by the router's public address.
     {

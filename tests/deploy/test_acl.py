@@ -255,6 +255,12 @@ def test_service_and_sdk_through_the_tls_router(tls_router: int, certs_dir: Path
         with GraspClient(url, timeout_s=3.0) as c:
             answers = {c.plan_request(make_request(deadline_s=3.0)).replica_id for _ in range(6)}
             assert answers == {"tls1"}
+            req = make_request(deadline_s=3.0)
+            with c.stream("tls-cam", req.intrinsics) as s:  # a frame stream through the same router
+                assert s.wait_taken(10.0)  # the robot sees the replica's subscriber (matching status)
+                seq = s.send_request(req)
+                result = s.result(10.0)
+                assert (result.sequence, result.replica_id, result.error) == (seq, "tls1", None)
         # the impostor is up (its ready line printed) but never reachable
         assert bad.alive()
         with GraspClient(f"zenoh://{endpoint}?mode=client&config={svc_cfg}", timeout_s=1.0) as c:
@@ -263,3 +269,68 @@ def test_service_and_sdk_through_the_tls_router(tls_router: int, certs_dir: Path
     finally:
         good.stop()
         bad.stop()
+
+
+STREAM = "grasp/v1/stream/cam1"
+RESULTS = STREAM + "/grasps"
+
+
+def watch(sessions: Sessions, s: zenoh.Session, key: str) -> list[bytes]:
+    """Subscribe ``s`` to ``key``; returns the list of payloads it receives."""
+    got: list[bytes] = []
+    sessions.keep(s.declare_subscriber(key, lambda smp: got.append(smp.payload.to_bytes())))
+    return got
+
+
+def tokens(s: zenoh.Session, key: str) -> list[str]:
+    """The distinct live tokens under ``key`` (a session may see its own twice: locally and via the router)."""
+    return sorted({str(r.ok.key_expr) for r in s.liveliness().get(key, timeout=1.0) if r.ok is not None})
+
+
+def put_until(s: zenoh.Session, key: str, got: list[bytes], payload: bytes) -> list[bytes]:
+    """Put ``payload`` until it arrives in ``got`` (a subscriber's declaration propagates asynchronously)."""
+    return eventually(lambda: s.put(key, payload) or payload in got)  # type: ignore[func-returns-value]
+
+
+def test_tls_streams(tls_router: int, certs_dir: Path, sessions: Sessions) -> None:
+    """A robot streams frames to a planner and gets its results; neither may play the other's part."""
+    planner = tls_session(tls_router, certs_dir, "planner")
+    planner2 = tls_session(tls_router, certs_dir, "planner")
+    robot = tls_session(tls_router, certs_dir, "robot")
+    robot2 = tls_session(tls_router, certs_dir, "robot")
+    sessions.keep(planner, planner2, robot, robot2)
+    lv = planner.liveliness()
+    seen: list[str] = []
+    sessions.keep(
+        lv.declare_token("grasp/v1/streamers/p1"),
+        planner2.liveliness().declare_token("grasp/v1/streamers/p2"),
+        robot.liveliness().declare_token(STREAM),
+        lv.declare_subscriber("grasp/v1/stream/*", lambda smp: seen.append(str(smp.key_expr)), history=True),
+    )
+    frames = watch(sessions, planner, STREAM)
+    results = watch(sessions, robot, RESULTS)
+    # the planner sees the sender's token and the other streamer's, by subscriber and by query
+    assert eventually(lambda: seen) == [STREAM]
+    assert tokens(planner, "grasp/v1/stream/*") == [STREAM]
+    assert eventually(lambda: tokens(planner, "grasp/v1/streamers/*")) == [
+        "grasp/v1/streamers/p1",
+        "grasp/v1/streamers/p2",
+    ]
+    pub = robot.declare_publisher(STREAM)
+    sessions.keep(pub)
+    assert eventually(lambda: pub.matching_status.matching)  # the robot sees its stream taken
+    assert put_until(robot, STREAM, frames, b"frame-1")  # a frame reaches the planner
+    assert put_until(planner, RESULTS, results, b"result-1")  # its result reaches the robot
+    # a robot may neither forge results nor announce itself a streamer, nor read others' frames
+    snoop = watch(sessions, robot2, STREAM)
+    robot2.put(RESULTS, b"forged")
+    sessions.keep(robot2.liveliness().declare_token("grasp/v1/streamers/fake"))
+    # a planner may not put frames, nor hold a sender's token
+    planner2.put(STREAM, b"planner-frame")
+    sessions.keep(planner2.liveliness().declare_token("grasp/v1/stream/cam2"))
+    assert put_until(robot, STREAM, frames, b"frame-2")  # positive control: the path still works
+    assert put_until(planner, RESULTS, results, b"result-2")
+    time.sleep(0.3)
+    assert b"forged" not in results and b"planner-frame" not in frames and snoop == []
+    assert tokens(planner, "grasp/v1/streamers/*") == ["grasp/v1/streamers/p1", "grasp/v1/streamers/p2"]
+    assert tokens(planner, "grasp/v1/stream/*") == [STREAM]

@@ -448,6 +448,10 @@ def _cfg(name: str) -> dict:
     return json.loads(str(zenoh.Config.from_file(str(ZENOH_DIR / name))))
 
 
+# what the ACL rules may name besides grasp/** (queries): liveliness and frame streams
+_ACL_PREFIXES = ("grasp/v1/alive/", "grasp/v1/stream/", "grasp/v1/streamers/")
+
+
 def test_router_configs_deny_by_default_and_share_rules() -> None:
     tls, usr = _cfg("router.json5"), _cfg("router-usrpwd.json5")
     for c in (tls, usr):
@@ -456,7 +460,7 @@ def test_router_configs_deny_by_default_and_share_rules() -> None:
         assert acl["enabled"] is True and acl["default_permission"] == "deny"
         for rule in acl["rules"]:
             assert rule["permission"] == "allow"
-            assert all(k == "grasp/**" or k.startswith("grasp/v1/alive/") for k in rule["key_exprs"])
+            assert all(k == "grasp/**" or k.startswith(_ACL_PREFIXES) for k in rule["key_exprs"])
     assert tls["access_control"]["rules"] == usr["access_control"]["rules"]
     assert tls["access_control"]["policies"] == usr["access_control"]["policies"]
     assert tls["transport"]["link"]["protocols"] == ["tls"]
