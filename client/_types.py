@@ -421,9 +421,8 @@ def check_request(req: PlanRequest) -> None:
 
     Raises SchemaError on negative depth (-inf included) or a depth image
     without a single valid (finite, > 0) pixel. Decision: cheap enough to run on
-    both sides (the service never trusts the client) -- two NaN-ignoring
-    reductions per raw 32FC1 image, no temporaries; only an image whose largest
-    value is +inf needs the exact (masked) test.
+    both sides (the service never trusts the client): no temporaries, and a raw
+    32FC1 image is read once unless 0 is its smallest value (:func:`_check_depth_f32`).
     """
     for path in ("depth", "background_depth"):
         img: Image | None = getattr(req, path)
@@ -436,14 +435,27 @@ def check_request(req: PlanRequest) -> None:
             raise SchemaError(path, "has no valid pixel (all 0); check the depth stream")
 
 
+_NEGATIVE = "has negative depth; depth is metres along +z, invalid pixels 0 or NaN"
+_NO_VALID = "has no valid pixel (all 0/NaN/inf); check the depth stream and its units"
+
+
 def _check_depth_f32(path: str, d: np.ndarray) -> None:
+    """Negative depth or no valid pixel in a 32FC1 image: SchemaError naming ``path``.
+
+    Decided here: one NaN-ignoring ``fmin`` pass decides unless the smallest value is 0 (a
+    minimum in (0, inf) is itself a valid pixel, one below 0 a negative one, NaN or +inf
+    means there is none); only then does ``fmax`` look for a valid pixel, and only a largest
+    value of +inf takes the masked test.
+    """
     with np.errstate(invalid="ignore"):
         lo = np.fmin.reduce(d, axis=None)  # NaN only when every pixel is NaN
+        if lo > 0 and lo < np.inf:
+            return
         if lo < 0:
-            raise SchemaError(path, "has negative depth; depth is metres along +z, invalid pixels 0 or NaN")
-        hi = np.fmax.reduce(d, axis=None)
+            raise SchemaError(path, _NEGATIVE)
+        hi = np.fmax.reduce(d, axis=None) if lo == 0 else lo
         if not hi > 0 or (hi == np.inf and not np.logical_and(d > 0, d < np.inf).any()):
-            raise SchemaError(path, "has no valid pixel (all 0/NaN/inf); check the depth stream and its units")
+            raise SchemaError(path, _NO_VALID)
 
 
 # ----------------------------------------------------------------- response

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fuzzygrasp.client.errors import SchemaError
 from fuzzygrasp.client.schema import (
@@ -230,6 +231,46 @@ def test_check_request_depth_pixels():
     zeros16 = PlanRequest("r", _req().rgb, Image.from_array(np.zeros((12, 16), np.uint16)), _req().intrinsics)
     with pytest.raises(SchemaError, match="no valid pixel"):
         check_request(zeros16)
+
+
+# float32 values that sit on the check's edges: both zeros, both NaNs, both infinities, the
+# smallest subnormal and normal, the largest finite, and ordinary depths of both signs
+_EDGE_F32 = np.array(
+    [0.0, -0.0, np.nan, -np.nan, np.inf, -np.inf, 1e-45, -1e-45, 1.2e-38, 3.4e38, -3.4e38, 0.5, -0.5, 2.0],
+    np.float32,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.integers(0, len(_EDGE_F32) - 1), min_size=1, max_size=40),
+    st.sampled_from(["depth", "background_depth"]),
+)
+def test_check_request_depth_f32_matches_the_definition(picks, path):
+    """Refused iff a pixel is < 0 (negative) or none is finite and > 0 (no valid pixel), naming the image."""
+    vals = _EDGE_F32[picks]
+    d = np.resize(vals, (12, 16)) if len(vals) > 1 else np.full((12, 16), vals[0], np.float32)
+    d = np.ascontiguousarray(d, np.float32)
+    good = np.full((12, 16), 0.5, np.float32)
+    base = _req()
+    imgs = {"depth": good, "background_depth": good, path: d}
+    req = PlanRequest(
+        "r",
+        base.rgb,
+        Image.from_array(imgs["depth"]),
+        base.intrinsics,
+        background_rgb=base.rgb,
+        background_depth=Image.from_array(imgs["background_depth"]),
+    )
+    with np.errstate(invalid="ignore"):
+        negative = bool((d < 0).any())
+        valid = bool((np.isfinite(d) & (d > 0)).any())
+    if negative or not valid:
+        with pytest.raises(SchemaError, match="negative" if negative else "no valid pixel") as e:
+            check_request(req)
+        assert e.value.field == path
+    else:
+        check_request(req)
 
 
 def _json_req() -> dict:
