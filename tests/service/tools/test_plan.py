@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
+from fuzzygrasp.service.planner.pose import SUPPORT_PRESS_M
 from fuzzygrasp.service.tools.plan import main
 from tests.service.planner._scenes import make_scene
 
@@ -105,7 +106,8 @@ def test_float_depth_files_are_metres(files, depth):
     )
     res = json.loads(out.read_text())
     assert res["segmentation_method"] == "mask" and res["viable"]
-    assert 0.8 < res["grasps"][0]["position_m"][2] < 0.85
+    # metres, not millimetres: near the T (table at 0.85 m); the tips may aim up to SUPPORT_PRESS_M into the table
+    assert 0.8 < res["grasps"][0]["position_m"][2] <= 0.85 + SUPPORT_PRESS_M + 1e-6
 
 
 @pytest.mark.parametrize(
