@@ -11,6 +11,8 @@ eclipse-zenoh lazily (``pip install fuzzygrasp[client]``). Example::
 
 from __future__ import annotations
 
+from typing import Any
+
 from fuzzygrasp.client._client import AsyncGraspClient, GraspClient, build_request
 from fuzzygrasp.client.errors import (
     ConnectionError_,
@@ -36,6 +38,7 @@ from fuzzygrasp.client.schema import (
     RectPx,
     RuleFailureInfo,
 )
+from fuzzygrasp.client.stream import StreamResult
 
 __all__ = [
     "GraspClient",
@@ -61,4 +64,17 @@ __all__ = [
     "PlanningError",
     "InvalidRequest",
     "SchemaError",
+    "StreamResult",
+    "FrameStream",
+    "AsyncFrameStream",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``FrameStream`` / ``AsyncFrameStream`` (what ``GraspClient.stream`` returns), loaded on first use:
+    they need the Zenoh transport's module, which ``import fuzzygrasp.client`` does not load."""
+    if name in ("FrameStream", "AsyncFrameStream"):
+        from fuzzygrasp.client import _framestream  # noqa: PLC0415 - lazy on purpose: `import client` stays light
+
+        return getattr(_framestream, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

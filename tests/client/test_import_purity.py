@@ -29,6 +29,7 @@ import json, sys
 import numpy as np
 import fuzzygrasp.client
 from fuzzygrasp.client import Image, Intrinsics, PlanRequest, GraspClient, AsyncGraspClient, build_request
+from fuzzygrasp.client import StreamResult
 from fuzzygrasp.client.schema import encode_request, decode_request, encode_response, decode_response, PlanResponse
 from fuzzygrasp.client.synthetic import synthetic_scene
 import fuzzygrasp.client.loadtest
@@ -50,6 +51,29 @@ def test_import_client_is_light():
     assert "fuzzygrasp.client" in loaded and "numpy" in loaded
     bad = sorted(loaded & set(FORBIDDEN))
     assert not bad, f"import client pulled in {bad}"
+
+
+def test_stream_classes_are_exported() -> None:
+    """``fuzzygrasp.client`` names the stream classes; the two that need the Zenoh module load on first use."""
+    script = """
+import sys
+import fuzzygrasp.client as c
+lazy_loaded = "fuzzygrasp.client._framestream" in sys.modules
+from fuzzygrasp.client import AsyncFrameStream, FrameStream, StreamResult
+from fuzzygrasp.client import _framestream, stream
+assert (FrameStream, AsyncFrameStream, StreamResult) == (_framestream.FrameStream, _framestream.AsyncFrameStream,
+                                                         stream.StreamResult)
+assert {"FrameStream", "AsyncFrameStream", "StreamResult"} <= set(c.__all__)
+try:
+    c.NoSuchName
+except AttributeError:
+    pass
+else:
+    raise SystemExit("no AttributeError")
+print("ok", lazy_loaded)
+"""
+    out = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == "ok False", out.stderr + out.stdout
 
 
 def test_no_forbidden_imports_in_source():
