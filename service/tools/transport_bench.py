@@ -106,7 +106,7 @@ def _by_reference(session, key: str, refs, body: bytes) -> tuple[bytes, str]:
         refs.release(seg, True)
 
 
-def _series(call: Callable[[], tuple[bytes, str]], n: int) -> dict[str, float]:
+def _series(call: Callable[[], Any], n: int) -> dict[str, float]:
     return _alternating({"x": call}, n)["x"]
 
 
@@ -204,10 +204,12 @@ def summary(lat: dict[str, Any]) -> list[str]:
         if BARE not in sdk:
             continue
         paths = ", ".join(f"{k} {sdk[k]['overhead_ms_p50']:.2f} ms ({ratios[k]:.2f}x)" for k in ratios)
-        http = d.get("http_binary", {}).get("overhead_ms_p50", float("nan"))
+        hb = d.get("http_binary", {})
+        http = hb.get("overhead_ms_p50", float("nan"))
+        split = ", ".join(f"{k[5:]} {hb[k + '_ms_p50']:.2f}" for k in HTTP_PARTS if k + "_ms_p50" in hb)
         out.append(
             f"{p}: SDK zenoh overhead p50 {paths}; bare zenoh query/reply {sdk[BARE]['rtt_ms_p50']:.2f} ms "
-            f"(target <= 1.25x); http_binary overhead {http:.2f} ms (target <= 5 ms)"
+            f"(target <= 1.25x); http_binary overhead {http:.2f} ms (target <= 5 ms{'; ' + split if split else ''})"
         )
     return out
 
@@ -220,8 +222,11 @@ def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[
     (the SDK), whose decode is inside; ``loadavg_1m`` is the 1-minute load average
     at the end of the series (the machine may be shared). The :data:`BARE` call
     plans nothing: its plan and decode count 0, its overhead is its round trip.
+    A call that also returns the reply's ``Server-Timing`` header (HTTP) gets
+    :func:`_http_split` of it too.
     """
     acc: dict[str, tuple[list[float], ...]] = {k: ([], [], [], [], []) for k in calls}
+    http: dict[str, dict[str, list[float]]] = {}
     for i in range(n + 3):
         for name, call in calls.items():
             t = time.perf_counter()
@@ -232,7 +237,10 @@ def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[
             if name == BARE:
                 tm = {"plan": 0.0, "decode": 0.0}
             else:
-                tm = (got if isinstance(got, PlanResponse) else decode_response(*got)).timings_ms
+                tm = (got if isinstance(got, PlanResponse) else decode_response(got[0], got[1])).timings_ms
+            if isinstance(got, tuple) and len(got) == 3:
+                for k, v in _http_split(dt, tm, got[2]).items():
+                    http.setdefault(name, {}).setdefault(k, []).append(v)
             p = tm.get("plan", float("nan"))
             rtt, plan, over, dec, wire = acc[name]
             rtt.append(dt)
@@ -254,9 +262,34 @@ def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[
             "decode_ms_p50": percentile(dec, 50),
             "transport_ms_p50": percentile(wire, 50),
             "loadavg_1m": load,
+            **{f"{part}_ms_p50": percentile(xs, 50) for part, xs in http.get(k, {}).items()},
         }
         for k, (rtt, plan, over, dec, wire) in acc.items()
     }
+
+
+HTTP_PARTS = ("http_body_read", "http_to_worker", "http_outside_route")
+
+
+def _http_split(rtt_ms: float, timings_ms: dict[str, float], server_timing: str | None) -> dict[str, float]:
+    """Where an HTTP round trip's overhead went, from the service's ``Server-Timing`` (``read``, ``total``).
+
+    ``http_body_read``: the route reading the body; ``http_to_worker``: the rest of the route's time
+    less the worker's decode, plan and encode (the pool's hand-over both ways); ``http_outside_route``:
+    the round trip less the route's total (the client's send and receive, the server's HTTP parsing
+    and response writing). {} when the header is missing or unreadable.
+    """
+    st: dict[str, float] = {}
+    for item in (server_timing or "").split(","):
+        name, _, dur = item.strip().partition(";dur=")
+        try:
+            st[name] = float(dur)
+        except ValueError:
+            continue
+    if "read" not in st or "total" not in st:
+        return {}
+    worker = sum(timings_ms.get(k, 0.0) for k in ("decode", "plan", "encode"))
+    return dict(zip(HTTP_PARTS, (st["read"], st["total"] - st["read"] - worker, rtt_ms - st["total"]), strict=True))
 
 
 def _wait_direct(session, replica_id: str, workers: int, timeout: float = 20.0) -> list[str]:
@@ -321,7 +354,8 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
         ``http_json``. Each path: ``rtt_ms_p50``, ``plan_ms_p50``,
         ``overhead_ms_p50/p90``, ``decode_ms_p50`` (the worker's decode and checks),
         ``transport_ms_p50`` (the rest of the overhead, encoding the response
-        included) and ``loadavg_1m``. ``ratio_to_bare_echo``: each Zenoh path's
+        included) and ``loadavg_1m``; HTTP paths also ``http_body_read_ms_p50``,
+        ``http_to_worker_ms_p50`` and ``http_outside_route_ms_p50`` (:func:`_http_split`). ``ratio_to_bare_echo``: each Zenoh path's
         overhead p50 over ``bare_echo``'s round trip p50. ``sdk_paths``: the whole
         ``GraspClient.plan_request`` by reference, by Zenoh's shared memory and by
         plain bytes, with its own ``bare_echo`` series; ``sdk_ratio_to_bare_echo``
@@ -384,11 +418,11 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
             echo.close()
         with httpx.Client(base_url=svc.http_url, timeout=10) as hc:
 
-            def http(body: bytes, ct: str) -> Callable[[], tuple[bytes, str]]:
-                def call() -> tuple[bytes, str]:
+            def http(body: bytes, ct: str) -> Callable[[], tuple[bytes, str, str | None]]:
+                def call() -> tuple[bytes, str, str | None]:
                     r = hc.post("/v1/plan", content=body, headers={"content-type": ct})
                     r.raise_for_status()
-                    return r.content, r.headers["content-type"]
+                    return r.content, r.headers["content-type"], r.headers.get("server-timing")
 
                 return call
 

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from fuzzygrasp.service.tools.transport_bench import BARE, measure_latency, summary
+from fuzzygrasp.service.tools.transport_bench import BARE, HTTP_PARTS, _http_split, measure_latency, summary
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
@@ -34,7 +34,22 @@ def test_latency_bench_reports_every_path_for_both_payloads():
         assert all(r["rtt_ms_p50"] > r["plan_ms_p50"] > 0 for k, r in paths.items() if k != BARE)
         ratios = out["sdk_ratio_to_bare_echo"][name]
         assert set(ratios) == {"reference", "zenoh_shm", "bytes"} and all(v > 0 for v in ratios.values())
+        hb = d["http_binary"]  # where HTTP's overhead went, from the service's Server-Timing
+        assert all(hb[f"{k}_ms_p50"] == hb[f"{k}_ms_p50"] for k in HTTP_PARTS), hb  # present, not NaN
+        assert hb["http_body_read_ms_p50"] > 0 and hb["http_outside_route_ms_p50"] > 0
+        assert hb["http_body_read_ms_p50"] + hb["http_outside_route_ms_p50"] < hb["overhead_ms_p50"]
     assert "http_json" in out and out["zenoh"] == out["payloads"]["kinect"]["zenoh"]  # first payload on top
     lines = summary(out)  # what grasp-transport-bench prints beside the JSON
     assert len(lines) == 2 and lines[0].startswith("kinect: SDK zenoh overhead p50 reference ")
     assert "bare zenoh query/reply" in lines[1] and "http_binary overhead" in lines[1]
+    assert "body_read " in lines[1] and "outside_route " in lines[1]
+
+
+def test_http_split_from_server_timing():
+    """The route's read and total against the worker's own timings; nothing when the header says nothing."""
+    tm = {"queue": 0.1, "decode": 1.0, "plan": 5.0, "encode": 0.5}
+    got = _http_split(12.0, tm, "read;dur=2.000, total;dur=9.500, decode;dur=1.000")
+    assert got == pytest.approx({"http_body_read": 2.0, "http_to_worker": 1.0, "http_outside_route": 2.5})
+    assert _http_split(12.0, tm, None) == {}
+    assert _http_split(12.0, tm, "read;dur=2.0") == {}  # no total
+    assert _http_split(12.0, tm, "read;dur=x, total;dur=9.5") == {}  # unreadable read
