@@ -388,7 +388,9 @@ def target_grasp(target: GraspTarget) -> CameraGrasp:
     """The scripted target as a grasp in the base frame (T_base_camera = identity)."""
     T = np.eye(4)
     T[:3, :3] = rotation_topdown(target.closing_dir_base)
-    T[:3, 3] = np.asarray(target.position_base, float) - (TOUCH_SEARCH_M if target.touch_down else 0.0) * T[:3, 2]
+    T[:3, 3] = (
+        np.asarray(target.position_base, float) + (TOUCH_SEARCH_M if target.touch_down else 0.0) * T[:3, 2]
+    )  # z = approach, down
     G = T @ np.linalg.inv(TCP_OFFSET)
     width = max(0.0, target.opening_m - OPENING_MARGIN_M)
     x, y, z = (float(v) for v in G[:3, 3])
