@@ -12,9 +12,11 @@ OUT ?= out
 $(STAMP): requirements.lock pyproject.toml scripts/bootstrap.sh
 	bash scripts/bootstrap.sh
 
-## demo: service + simulator on loopback; prints the table, writes $(OUT)/demo
+## demo: service + simulator on loopback; prints the table, writes $(OUT)/demo; then one short clutter round
 demo: $(STAMP)
 	$(PY) -m fuzzygrasp.simulator demo --trials 2 --report $(OUT)/demo
+	$(PY) -m fuzzygrasp.simulator clutter --start-service --scene packed --objects builtin --per-round 3 --rounds 1 \
+	  --report $(OUT)/demo/clutter
 
 ## test: the whole suite (slow tests included, as CI runs it)
 test: $(STAMP)
