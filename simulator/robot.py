@@ -1,7 +1,9 @@
 """Baxter's left arm: inverse kinematics (simulator/ik.py), joint position servos and the gripper.
 
-IK tries several seeds (the current pose, ``LEFT_READY``, then seeded random poses) and keeps the
-converged solution nearest the reference pose; a target no seed reaches returns an
+IK tries several seeds (the current pose, ``LEFT_READY``, then random poses) and keeps the
+converged solution nearest the reference pose; the random poses come from the caller's ``rng`` or
+else the arm's own seeded generator, which every solve advances (so a result may depend on the
+solves before it; pass ``rng`` where it must not); a target no seed reaches returns an
 :class:`IKResult` with ``ok=False`` and the residuals (:meth:`Arm.solve_or_raise` raises
 :class:`IKError`). Top-down grasps try both signs of the closing direction: the gripper is
 symmetric.
@@ -136,8 +138,11 @@ class Arm:
         q_seed: np.ndarray | None = None,
         n_random: int = 6,
         iters: int = 150,
+        rng: np.random.Generator | None = None,
     ) -> IKResult:
-        """IK for the grip site; tries seeds until one converges (nearest to q_seed wins)."""
+        """IK for the grip site; tries seeds until one converges (nearest to q_seed wins).
+
+        The ``n_random`` random seeds are drawn from ``rng``, else from the arm's own generator."""
         p_target = np.asarray(p_target, float)
         if p_target.shape != (3,) or not np.all(np.isfinite(p_target)):
             raise ValueError("p_target: must be a finite 3-vector (m, base frame)")
@@ -151,7 +156,8 @@ class Arm:
             raise ValueError("R_target: must be a 3x3 rotation matrix (base frame)")
         q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
         seeds = [q_ref, np.array(LEFT_READY)]
-        seeds += [self._rng.uniform(self.lo * 0.8, self.hi * 0.8) for _ in range(n_random)]
+        gen = self._rng if rng is None else rng
+        seeds += [gen.uniform(self.lo * 0.8, self.hi * 0.8) for _ in range(n_random)]
         best_fail: IKResult | None = None
         oks: list[IKResult] = []
         for s in seeds:
@@ -176,19 +182,25 @@ class Arm:
         )
 
     def solve_topdown(
-        self, p_target: np.ndarray, closing_dir_base: np.ndarray, q_seed: np.ndarray | None = None
+        self,
+        p_target: np.ndarray,
+        closing_dir_base: np.ndarray,
+        q_seed: np.ndarray | None = None,
+        rng: np.random.Generator | None = None,
     ) -> IKResult:
         """Top-down IK; tries both signs of the (symmetric) closing direction."""
         c = np.asarray(closing_dir_base, float)
         q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
-        results = [self.solve(p_target, rotation_topdown(s * c), q_seed=q_ref) for s in (1.0, -1.0)]
+        results = [self.solve(p_target, rotation_topdown(s * c), q_seed=q_ref, rng=rng) for s in (1.0, -1.0)]
         oks = [r for r in results if r.ok]
         if oks:
             return min(oks, key=lambda r: float(np.linalg.norm(r.q - q_ref)))
         return min(results, key=lambda r: r.pos_err_m)
 
-    def solve_or_raise(self, p_target: np.ndarray, R_target: np.ndarray) -> np.ndarray:
-        r = self.solve(p_target, R_target)
+    def solve_or_raise(
+        self, p_target: np.ndarray, R_target: np.ndarray, rng: np.random.Generator | None = None
+    ) -> np.ndarray:
+        r = self.solve(p_target, R_target, rng=rng)
         if not r.ok:
             raise IKError(r)
         return r.q

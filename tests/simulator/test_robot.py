@@ -57,7 +57,7 @@ def test_ik_reaches_table_poses(arm, x, y):
     for z in (W.TABLE_TOP_Z + 0.018, W.TABLE_TOP_Z + 0.14):
         yaw = 0.3 + 2.0 * x + y
         c = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        r = arm.solve_topdown(np.array([x, y, z]), c)
+        r = arm.solve_topdown(np.array([x, y, z]), c, rng=np.random.default_rng(0))
         assert r.ok, r.message
         _, R = arm.fk(r.q)
         assert_solution(arm, r, np.array([x, y, z]), R)
@@ -65,23 +65,57 @@ def test_ik_reaches_table_poses(arm, x, y):
         assert abs(abs(float(R[:, 0] @ c)) - 1) < 1e-3  # closing along c (either sign)
 
 
-# Derandomized: a few poses at the edge of the workspace are out of reach of every seed (about 1 in
-# 100); a fixed draw keeps the test deterministic while still covering the region.
-@settings(max_examples=20, deadline=None, derandomize=True)
-@given(
-    st.floats(*W.PLACEMENT_REGION[:2]),
-    st.floats(*W.PLACEMENT_REGION[2:]),
-    st.floats(0.018, 0.2),
-    st.floats(-np.pi, np.pi),
-    st.floats(0.0, np.deg2rad(20)),
-    st.integers(0, 2**31 - 1),
-)
-def test_ik_reaches_seeded_poses_over_the_workspace(arm, x, y, dz, yaw, tilt_rad, seed):
-    rng = np.random.default_rng(seed)
-    R_t = rotation(rng.normal(size=3), tilt_rad) @ rotation_topdown(np.array([np.cos(yaw), np.sin(yaw), 0.0]))
-    p_t = np.array([x, y, W.TABLE_TOP_Z + dz])
+#: The workspace sample: poses over the placement region, 1.8 to 20 cm above the table, any yaw,
+#: tipped up to 20 deg about a random axis. A fixed draw (not hypothesis: even with
+#: ``derandomize=True`` its draws mix in number constants mined from every project module imported
+#: so far, so earlier test modules changed the examples) and each pose solved with its own seeded
+#: generator (not the module's shared Arm, whose generator every solve advances).
+WORKSPACE_SAMPLE_SEED = 20261217
+N_WORKSPACE_POSES = 60
+#: The edge of the workspace: grasps tipped more than about 12 deg near the torso side of the region
+#: (x >= 0.69 m, y <= 0.2 m) can need the elbow inside the base. Of 3000 poses drawn from the
+#: sample's distribution, 10 were out of reach of 20 generators x 8 seeds (each one reachable
+#: top-down), about 1 in 300; 8 more were missed by their first generator only.
+EDGE_POSE = (0.75, 0.125, 0.125, 0.0, 0.25, 1)  # x, y, dz (m), yaw, tilt (rad), axis seed: CI's shrunk failure
+
+
+def tilted_pose(x, y, dz, yaw, tilt_rad, axis_seed) -> tuple[np.ndarray, np.ndarray]:
+    """Target (p, R): top-down closing along yaw, tipped tilt_rad about a random axis."""
+    axis = np.random.default_rng(axis_seed).normal(size=3)
+    R = rotation(axis, tilt_rad) @ rotation_topdown(np.array([np.cos(yaw), np.sin(yaw), 0.0]))
+    return np.array([x, y, W.TABLE_TOP_Z + dz]), R
+
+
+def workspace_pose(i: int) -> tuple[np.ndarray, np.ndarray]:
+    g = np.random.default_rng([WORKSPACE_SAMPLE_SEED, i])
+    x, y = g.uniform(*W.PLACEMENT_REGION[:2]), g.uniform(*W.PLACEMENT_REGION[2:])
+    dz, yaw, tilt_rad = g.uniform(0.018, 0.2), g.uniform(-np.pi, np.pi), g.uniform(0.0, np.deg2rad(20))
+    return tilted_pose(x, y, dz, yaw, tilt_rad, g.integers(2**31))
+
+
+@pytest.mark.parametrize("i", range(N_WORKSPACE_POSES))
+def test_ik_reaches_seeded_poses_over_the_workspace(arm, i):
+    p_t, R_t = workspace_pose(i)
     arm.world.reset_home()
-    assert_solution(arm, arm.solve(p_t, R_t, q_seed=np.array(LEFT_READY)), p_t, R_t)
+    r = arm.solve(p_t, R_t, q_seed=np.array(LEFT_READY), rng=np.random.default_rng([WORKSPACE_SAMPLE_SEED, i]))
+    assert_solution(arm, r, p_t, R_t)
+
+
+def test_tilted_poses_beside_the_torso_are_refused_as_self_colliding(arm):
+    """EDGE_POSE is out of reach: from 300 seeds IK hit it exactly 65 times, every time with the
+    elbow (baxter_left_e0) into the base link, and stalled >= 0.8 mm short (held off the base by the
+    self-collision constraint) the rest. The same point is reached top-down and tipped 12 deg."""
+    x, y, dz, yaw, tilt_rad, axis_seed = EDGE_POSE
+    p_t, R_t = tilted_pose(*EDGE_POSE)
+    arm.world.reset_home()
+    r = arm.solve(p_t, R_t, q_seed=np.array(LEFT_READY), rng=np.random.default_rng(0))
+    assert not r.ok
+    assert "unreachable" in r.message and "self-colliding" in r.message
+    assert r.pos_err_m <= IK_POS_TOL_M and r.rot_err_rad <= IK_ROT_TOL_RAD  # reached, then refused
+    assert arm.self_collision(r.q) is not None
+    for tilt in (0.0, np.deg2rad(12)):
+        p, R = tilted_pose(x, y, dz, yaw, tilt, axis_seed)
+        assert_solution(arm, arm.solve(p, R, q_seed=np.array(LEFT_READY), rng=np.random.default_rng(0)), p, R)
 
 
 @settings(max_examples=25, deadline=None)
@@ -101,7 +135,7 @@ def test_ik_never_leaves_the_joint_limits(arm, p, axis, angle, u):
     q_iterate = arm.ik.config.data.qpos[arm.qadr]  # the QP's own iterate, before the final clip
     slack_rad = 1e-5  # daqp meets constraints to its primal tolerance, 1e-6
     assert np.all(q_iterate >= arm.lo - slack_rad) and np.all(q_iterate <= arm.hi + slack_rad)
-    r = arm.solve(np.asarray(p), rotation(axis, angle), q_seed=q0, n_random=1, iters=40)
+    r = arm.solve(np.asarray(p), rotation(axis, angle), q_seed=q0, n_random=1, iters=40, rng=np.random.default_rng(0))
     assert np.all(r.q >= arm.lo) and np.all(r.q <= arm.hi)
 
 
@@ -109,7 +143,7 @@ def test_finger_tips_may_reach_into_the_table(arm):
     """Guarded descents aim the finger tips below the table; only the gripper body must stay off it."""
     p_t = np.array([0.68, 0.2, W.TABLE_TOP_Z + W.FINGERTIP_BELOW_EEF_M - 0.008])
     R_t = rotation_topdown(np.array([1.0, 0.3, 0.0]))
-    assert_solution(arm, arm.solve(p_t, R_t, q_seed=np.array(LEFT_READY)), p_t, R_t)
+    assert_solution(arm, arm.solve(p_t, R_t, q_seed=np.array(LEFT_READY), rng=np.random.default_rng(0)), p_t, R_t)
 
 
 @pytest.mark.parametrize("depth_m", [0.04, 0.06, 0.1])
@@ -117,7 +151,7 @@ def test_targets_under_the_table_are_refused_with_the_gripper_kept_above_it(arm,
     p_t = np.array([0.68, 0.2, W.TABLE_TOP_Z - depth_m])
     R_t = rotation_topdown(np.array([1.0, 0.3, 0.0]))
     arm.world.reset_home()
-    r = arm.solve(p_t, R_t, q_seed=np.array(LEFT_READY))
+    r = arm.solve(p_t, R_t, q_seed=np.array(LEFT_READY), rng=np.random.default_rng(0))
     assert not r.ok
     assert "unreachable" in r.message
     run = arm.ik.run(arm.world.data.qpos, np.array(LEFT_READY), p_t, R_t, 150)
@@ -127,7 +161,7 @@ def test_targets_under_the_table_are_refused_with_the_gripper_kept_above_it(arm,
 
 def test_servos_track_the_ik_solution(arm):
     target = np.array([0.66, 0.2, W.TABLE_TOP_Z + 0.1])
-    r = arm.solve_topdown(target, np.array([0.0, 1.0, 0.0]))
+    r = arm.solve_topdown(target, np.array([0.0, 1.0, 0.0]), rng=np.random.default_rng(0))
     assert r.ok
     arm.world.reset_home()
     arm.move_joints(r.q, 1.5, settle_s=0.5)
@@ -137,12 +171,12 @@ def test_servos_track_the_ik_solution(arm):
 
 @pytest.mark.parametrize("target", [(1.5, 0.2, 0.0), (0.68, 0.17, -0.9), (0.0, 0.0, 0.0), (-1.2, 0.3, 0.2)])
 def test_unreachable_fails_explicitly(arm, target):
-    r = arm.solve_topdown(np.array(target), np.array([1.0, 0.0, 0.0]))
+    r = arm.solve_topdown(np.array(target), np.array([1.0, 0.0, 0.0]), rng=np.random.default_rng(0))
     assert not r.ok
     assert r.pos_err_m > 2e-3 or "self-colliding" in r.message or "table" in r.message
     assert "unreachable" in r.message
     with pytest.raises(IKError) as ei:
-        arm.solve_or_raise(np.array(target), rotation_topdown(np.array([1.0, 0.0, 0.0])))
+        arm.solve_or_raise(np.array(target), rotation_topdown(np.array([1.0, 0.0, 0.0])), rng=np.random.default_rng(0))
     assert ei.value.result.ok is False
 
 
