@@ -123,7 +123,9 @@ def run_trials(args: argparse.Namespace, service: str | None = None) -> dict:
 
         return GraspClient(addr, timeout_s=args.timeout_s)
 
-    out, records, summaries = run_experiment(cfg, objects, factory, progress=not args.quiet)
+    out, records, summaries = run_experiment(
+        cfg, objects, factory, progress=not args.quiet, pictures=args.report is not None
+    )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=2, sort_keys=True))

@@ -316,8 +316,12 @@ def run_experiment(
     objects: list[ObjectFile],
     client_factory: Callable[[], GraspClient] | None,
     progress: bool = True,
+    pictures: bool = True,
 ) -> tuple[dict, dict[str, dict[str, list[TrialRecord]]], dict[str, dict]]:
-    """Every planner x object x trial. Returns (OUT.json dict, records, per-planner summaries)."""
+    """Every planner x object x trial. Returns (OUT.json dict, records, per-planner summaries).
+
+    ``pictures``: re-plan each trial's request once with diagnostics for the report's picture
+    (outside the timed call); False when no report is written."""
     from tqdm import tqdm
 
     total = len(cfg.planners) * len(objects) * cfg.trials
@@ -335,7 +339,7 @@ def run_experiment(
             for j, obj in enumerate(objects):
 
                 def tick(rec: TrialRecord, planner=planner) -> None:
-                    rec.response = client.take() if client is not None else None
+                    rec.response = client.take() if client is not None and pictures else None
                     bar.set_postfix_str(f"{planner}/{rec.object_name}: {'ok' if rec.success else rec.reason}")
                     bar.update(1)
 
