@@ -29,16 +29,16 @@ import numpy as np
 
 from fuzzygrasp.client.noise import NO_NOISE, KinectNoise
 from fuzzygrasp.simulator.camera import RGBDCamera
-from fuzzygrasp.simulator.executor import HOLD_S, RETHINK, Execution, plan_grasp, run_grasp
+from fuzzygrasp.simulator.executor import HOLD_S, RETHINK, Execution, run_grasp
 from fuzzygrasp.simulator.objects import ObjectFile, load_object_spec, object_lowest_z, place_object
 from fuzzygrasp.simulator.robot import Arm
 from fuzzygrasp.simulator.trial import (
     CLIENT_SIDE_PLANNERS,
     EXECUTION,
-    MAX_GRASPS_TRIED,
     PLANNERS,
     Candidate,
     PlanRequest,
+    first_reachable,
     perturb_calibration,
 )
 from fuzzygrasp.simulator.world import (
@@ -468,21 +468,17 @@ def _execute(
     scene: ClutterScene, cands: list[Candidate], T_est: np.ndarray, cfg: ClutterConfig, rec: StepRecord
 ) -> None:
     """The best grasp IK accepts, executed verbatim against every object on the table."""
-    last = ""
-    for c in cands[:MAX_GRASPS_TRIED]:
-        rec.grasps_tried += 1
-        motion = plan_grasp(scene.arm, c.grasp, T_est, RETHINK)
-        if not motion.ok:
-            last = motion.message
-            continue
-        rec.executed = c
-        ex = run_grasp(scene.world, scene.arm, c.grasp, motion, sorted(scene.active), RETHINK, cfg.hold_s)
-        rec.execution, rec.success, rec.reason, rec.message = ex, ex.success, ex.reason, ex.message
-        if ex.success:
-            rec.removed = scene.name(ex.held[0])
-            scene.park(ex.held[0])
+    pick = first_reachable(scene.arm, cands, T_est)
+    rec.grasps_tried += pick.tried
+    if pick.candidate is None or pick.motion is None:
+        rec.reason, rec.message = "ik", pick.message
         return
-    rec.reason, rec.message = "ik", last
+    c = rec.executed = pick.candidate
+    ex = run_grasp(scene.world, scene.arm, c.grasp, pick.motion, sorted(scene.active), RETHINK, cfg.hold_s)
+    rec.execution, rec.success, rec.reason, rec.message = ex, ex.success, ex.reason, ex.message
+    if ex.success:
+        rec.removed = scene.name(ex.held[0])
+        scene.park(ex.held[0])
 
 
 def run_round(

@@ -201,8 +201,6 @@ def markdown_report(summaries: dict[str, dict], config: dict) -> str:
     )
     lines += [
         "",
-        "Paper (real Baxter): 90.00% overall; Lenz et al.: 86.36%.",
-        "",
         "## Table 1 — planning time (service-reported, p50) and K per object",
         "",
         "| object | plan, fuzzy EM (ms) | plan, standard EM (ms) | fit only, fuzzy (ms) | fit only, standard (ms) "

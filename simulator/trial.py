@@ -21,7 +21,7 @@ See docs/decisions.md, "Simulated grasp trial" and "Verbatim grasp execution".
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -38,6 +38,7 @@ from fuzzygrasp.simulator.executor import (
     TCP_OFFSET,
     CameraGrasp,
     Execution,
+    GraspMotion,
     commanded_tcp,
     plan_grasp,
     run_grasp,
@@ -76,6 +77,28 @@ class Candidate:
     quality: float
     k: int
     source: str  # the planner's name, or "service"
+
+
+@dataclass(frozen=True)
+class Reachable:
+    """The first ranked candidate whose motion IK accepts (``candidate``/``motion`` None when none
+    did), how many candidates were tried, and the last IK refusal's message."""
+
+    candidate: Candidate | None
+    motion: GraspMotion | None
+    tried: int
+    message: str
+
+
+def first_reachable(arm: Arm, cands: Sequence[Candidate], T_base_camera_est: np.ndarray) -> Reachable:
+    """Fall back down the ranked list on IK failure: the best of the first MAX_GRASPS_TRIED that IK accepts."""
+    last = ""
+    for i, c in enumerate(cands[:MAX_GRASPS_TRIED]):
+        motion = plan_grasp(arm, c.grasp, T_base_camera_est, RETHINK)
+        if motion.ok:
+            return Reachable(c, motion, i + 1, "")
+        last = motion.message
+    return Reachable(None, None, min(len(cands), MAX_GRASPS_TRIED), last)
 
 
 @dataclass(frozen=True, eq=False)
@@ -468,22 +491,18 @@ class TrialRunner:
             rec.wall_s = time.perf_counter() - t_start
             return rec
         # 5. fall back down the ranked list on IK failure; 6. execute verbatim
-        last_ik = ""
-        for c in cands[:MAX_GRASPS_TRIED]:
-            rec.grasps_tried += 1
-            motion = plan_grasp(self.arm, c.grasp, T_est, RETHINK)
-            if not motion.ok:
-                last_ik = motion.message
-                continue
+        pick = first_reachable(self.arm, cands, T_est)
+        rec.grasps_tried += pick.tried
+        if pick.candidate is None or pick.motion is None:
+            rec.reason, rec.message = "ik", pick.message
+        else:
+            c, motion = pick.candidate, pick.motion
             rec.candidate = c
             ex = run_grasp(w, self.arm, c.grasp, motion, (body,), RETHINK, config.hold_s)
             rec.execution = ex
             ideal = commanded_tcp(c.grasp, T_true, RETHINK, motion.symmetric_flip)
             rec.calib_shift_m = float(np.linalg.norm(ideal[:3, 3] - motion.tcp_base[:3, 3]))
             rec.success, rec.reason, rec.message = ex.success, ex.reason, ex.message
-            break
-        else:
-            rec.reason, rec.message = "ik", last_ik
         rec.warnings = w.warnings()
         rec.wall_s = time.perf_counter() - t_start
         return rec
@@ -491,6 +510,8 @@ class TrialRunner:
 
 __all__ = [
     "EXECUTION",
+    "Reachable",
+    "first_reachable",
     "TrialConfig",
     "TrialRecord",
     "TrialRunner",
