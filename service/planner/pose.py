@@ -36,6 +36,7 @@ __all__ = [
     "rotation_to_quaternion",
     "quaternion_to_rotation",
     "grasp_pose",
+    "percentiles",
 ]
 
 SURFACE_TOLERANCE_M = 0.01
@@ -169,23 +170,50 @@ def _on_plane(u: float, v: float, intr: CameraIntrinsics, n: np.ndarray, h: floa
 
 def _object_points(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics) -> np.ndarray:
     """3-D points (N x 3) of the object's valid pixels on a grid over the rectangle widened 1.5x along
-    the opening: the band the plates close over."""
+    the opening: the band the plates close over (Eq. 1, as :func:`back_project`)."""
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
     hw, hh = 0.75 * rect.width_px, 0.5 * rect.height_px
     fi = view.grid_index(rect.center_px, c, s, (-hw, hw), (-hh, hh), _EXTENT_NS, _EXTENT_NT)
-    fi = np.unique(fi)
+    fi.sort()  # each pixel once (as np.unique, without its overhead)
+    fi = fi[np.concatenate(([True], fi[1:] != fi[:-1]))]
     d = view.depth_flat[fi]
     sel = view.mask_flat[fi] & (d > 0)
-    iv, iu = np.divmod(fi[sel], view.w)
-    return back_project(iu, iv, d[sel], intr).reshape(-1, 3)
+    fi = fi[sel]
+    d = d[sel].astype(float)
+    iv, iu = np.divmod(fi, view.w)
+    pts = np.empty((fi.size, 3))
+    np.multiply(d, iu - intr.cx, out=pts[:, 0])
+    pts[:, 0] /= intr.fx
+    np.multiply(d, iv - intr.cy, out=pts[:, 1])
+    pts[:, 1] /= intr.fy
+    pts[:, 2] = d
+    return pts
+
+
+def percentiles(x: np.ndarray, qs: tuple[float, ...]) -> list[float]:
+    """``np.percentile(x, qs)`` (its default linear method, the same floats) of a 1-D float64 array without NaN,
+    by one partition instead of numpy's general machinery."""
+    n = x.size
+    spots = []
+    for q in qs:
+        vi = (n - 1) * (q / 100)
+        lo = min(math.floor(vi), n - 1)
+        spots.append((vi, lo, min(lo + 1, n - 1)))
+    p = np.partition(x, sorted({k for _, lo, hi in spots for k in (lo, hi)}))
+    out = []
+    for vi, lo, hi in spots:
+        a, b = float(p[lo]), float(p[hi])
+        g = vi - lo
+        out.append(b - (b - a) * (1 - g) if g >= 0.5 else a + (b - a) * g)
+    return out
 
 
 def _recentre(top: np.ndarray, x: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``top`` moved along ``x`` to the middle of the points' extent along x (2nd-98th percentile)."""
     if len(pts) < _MIN_EXTENT_POINTS:
         return top
-    lo, hi = np.percentile((pts - top) @ x, (2.0, 98.0))
-    return top + x * (0.5 * (float(lo) + float(hi)))
+    lo, hi = percentiles((pts - top) @ x, (2.0, 98.0))
+    return top + x * (0.5 * (lo + hi))
 
 
 def _tips_below_top(support_below_top_m: float, reach_m: float) -> float:
@@ -244,7 +272,7 @@ def grasp_pose(
         z = -up
         hs = pts @ up + d_sup
         h_top = (
-            float(np.percentile(hs, _TOP_PERCENTILE)) if len(hs) else ref_depth_m * float(_ray(u, v, intr) @ up) + d_sup
+            percentiles(hs, (_TOP_PERCENTILE,))[0] if len(hs) else ref_depth_m * float(_ray(u, v, intr) @ up) + d_sup
         )
         top = _on_plane(u, v, intr, up, h_top - d_sup)
         if top is None:
@@ -277,7 +305,8 @@ def grasp_pose(
         x = x - float(x @ z) * z
         nx = float(np.linalg.norm(x))
     x = x / nx
-    R = np.column_stack([x, np.cross(z, x), z])
+    (x0, x1, x2), (z0, z1, z2) = x.tolist(), z.tolist()  # columns x, z cross x (np.cross's arithmetic), z
+    R = np.array([[x0, z1 * x2 - z2 * x1, z0], [x1, z2 * x0 - z0 * x2, z1], [x2, z0 * x1 - z1 * x0, z2]])
     top = _recentre(top, x, pts)
     pos = top + depth_below_top * z
     width_m = min(width_m, gripper.max_opening_m)
