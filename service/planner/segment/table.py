@@ -48,6 +48,32 @@ def _poly_basis(u: np.ndarray, v: np.ndarray, w: int, h: int) -> np.ndarray:
     return np.stack([x**i * y**j for i, j in _poly_terms()], axis=-1)
 
 
+_BASES: BoundedCache = BoundedCache(16)  # keyed by image size and sample grid
+
+
+def _grid_basis(h: int, w: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """:func:`_poly_basis` at every pixel of a sample grid, row-major as :func:`~.plane.sample_grid`'s samples
+    (read-only, cached: the same floats as computing it for the valid samples alone)."""
+    key = _grid_key(h, w, rows, cols)
+    b = _BASES.get(key)
+    if b is None:
+        uu, vv = np.meshgrid(cols.astype(np.float64), rows.astype(np.float64))
+        b = _poly_basis(uu.ravel(), vv.ravel(), w, h)
+        b.setflags(write=False)
+        _BASES[key] = b
+    return b
+
+
+def _median(x: np.ndarray) -> float:
+    """``np.median`` of a 1-D array without NaN, the same value in ``x``'s dtype, by one partition."""
+    n = x.size
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    p = np.partition(x, (k - 1, k))
+    return float((p[k - 1] + p[k]) / 2)
+
+
 def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, seed: int = 0):
     """RANSAC plane + smooth height correction of the support surface.
 
@@ -63,9 +89,11 @@ def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, 
         return None
     s = fit.samples
     h, w = z.shape
-    uo, vo, pts, wgt, tol = s.u_px, s.v_px, s.points_m, s.weights, fit.tol_m
+    pts, wgt, tol = s.points_m, s.weights, fit.tol_m
     plane = np.array(fit.plane)
-    basis = _poly_basis(uo, vo, w, h)
+    basis = _grid_basis(h, w, s.rows_px, s.cols_px)
+    if pts.shape[0] < basis.shape[0]:  # the grid's valid samples only
+        basis = basis[s.valid.ravel()]
     r = pts @ plane[:3] + plane[3]
     inl = np.abs(r) < 2 * tol
     coef = np.zeros(basis.shape[1])
@@ -78,8 +106,11 @@ def fit_support_plane(z: np.ndarray, valid: np.ndarray, intr: CameraIntrinsics, 
         bw = bi * wgt[inl][:, None]
         coef = np.linalg.solve(bw.T @ bi + ridge, bw.T @ r[inl])
         r2 = r - basis @ coef
-        sigma = max(1.4826 * float(np.median(np.abs(r2[inl]))), 0.0003)
-        inl = np.abs(r2) < max(3 * sigma, 0.0015)
+        sigma = max(1.4826 * _median(np.abs(r2[inl])), 0.0003)
+        nxt = np.abs(r2) < max(3 * sigma, 0.0015)
+        if np.array_equal(nxt, inl):  # a fixed point: the remaining rounds would repeat this one exactly
+            break
+        inl = nxt
     return plane, coef, sigma, s
 
 
@@ -301,14 +332,14 @@ def _segment_plane(
     samp = rgb[np.ix_(vs, us)][sel].astype(np.float32) / 255.0
     if len(samp) < 10:
         samp = rgb[np.ix_(vs, us)].reshape(-1, 3).astype(np.float32) / 255.0
-    col = np.median(samp, axis=0)
-    spread = float(np.median(np.linalg.norm(samp - col, axis=1))) * 1.4826
+    col = np.array([_median(samp[:, i]) for i in range(3)], np.float32)  # = np.median(samp, axis=0)
+    spread = _median(np.linalg.norm(samp - col, axis=1)) * 1.4826
     ct = max(0.12, 4 * spread)
     # strong colour cue, robust to shading: much darker than the table, or another hue
     ib = float(col.sum())
     chroma_b = col / max(ib, 1e-6)
     cs = samp / np.maximum(samp.sum(axis=1, keepdims=True), 1e-6)
-    cspread = float(np.median(np.linalg.norm(cs - chroma_b, axis=1))) * 1.4826
+    cspread = _median(np.linalg.norm(cs - chroma_b, axis=1)) * 1.4826
     cht = max(0.05, 5 * cspread)
     hi = max(0.006, 4 * sigma)
     lo = max(0.002, 1.5 * sigma)
@@ -325,7 +356,7 @@ def _segment_plane(
         region, cv2.getStructuringElement(cv2.MORPH_RECT, (ke, ke)), borderType=cv2.BORDER_CONSTANT, borderValue=0
     )
     ring_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (ke, ke))
-    zmed = float(np.median(z[np.ix_(vs, us)][ok]))
+    zmed = _median(z[np.ix_(vs, us)][ok])
     f = 0.5 * (intr.fx + intr.fy)
 
     refused: dict[str, int] = {}
