@@ -9,7 +9,11 @@ request. The reference in the same series is ``bare_echo``: a plain zenoh
 queryable in a process of its own (connected like a planner worker) that reads
 the payload with ``to_bytes`` and replies at once with the response bytes the
 service gave for it; each SDK overhead is also given as a ratio to its round
-trip (:func:`ratios_to_echo`). ``throughput`` / ``throughput_sdk`` (:func:`measure_throughput`):
+trip (:func:`ratios_to_echo`). HTTP's reference is ``http_echo``, a bare
+raw-ASGI app on the service's HTTP stack (uvicorn, httptools, uvloop) that reads
+the same body and replies the same bytes, interleaved with ``http_binary``; the
+SDK's own steps (pixel check, encoding, response decode) are timed alone in the
+SDK's series. ``throughput`` / ``throughput_sdk`` (:func:`measure_throughput`):
 requests/s with 1 and 2 workers under 4 concurrent clients. The machine may be
 shared: re-run for figures to quote.
 """
@@ -37,8 +41,11 @@ from fuzzygrasp.client.schema import (
     Image,
     PlanRequest,
     PlanResponse,
+    check_request,
     decode_response,
     encode_request,
+    encode_request_parts,
+    encode_response,
 )
 from fuzzygrasp.client.synthetic import synthetic_scene
 from fuzzygrasp.client.testing import ServiceProcess, percentile
@@ -148,23 +155,31 @@ def _echo_serve(endpoint: str, replies_dir: str) -> int:
 
 
 class EchoProcess:
-    """The bare echo (:func:`_echo_serve`) in a subprocess; ``replies``: request length -> reply bytes."""
+    """A bare echo in a subprocess: zenoh's (:func:`_echo_serve`, ``endpoint``) or, with ``http=True``,
+    uvicorn's (:func:`_http_echo_serve`, on ``port``); ``replies``: request length -> reply bytes."""
 
-    def __init__(self, endpoint: str, replies: dict[int, bytes], timeout_s: float = 30.0) -> None:
+    def __init__(
+        self, endpoint: str, replies: dict[int, bytes], timeout_s: float = 30.0, *, http: bool = False
+    ) -> None:
         self._dir = tempfile.TemporaryDirectory(prefix="grasp-echo-")
         for n, body in replies.items():
             Path(self._dir.name, f"{n}.bin").write_bytes(body)
-        cmd = [sys.executable, "-m", "fuzzygrasp.service.tools.transport_bench", "--echo-serve", endpoint]
+        self.port = 0
+        cmd = [sys.executable, "-m", "fuzzygrasp.service.tools.transport_bench"]
+        cmd += ["--http-echo-serve"] if http else ["--echo-serve", endpoint]
         self.proc = subprocess.Popen(
             [*cmd, "--echo-replies", self._dir.name], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
         )
         assert self.proc.stdout is not None
         end = time.monotonic() + timeout_s
         while time.monotonic() < end and self.proc.poll() is None:
-            if select.select([self.proc.stdout], [], [], 0.2)[0] and self.proc.stdout.readline().strip() == "ready":
-                return
+            if select.select([self.proc.stdout], [], [], 0.2)[0]:
+                word, _, port = self.proc.stdout.readline().strip().partition(" ")
+                if word == "ready":
+                    self.port = int(port or 0)
+                    return
         self.close()
-        raise RuntimeError(f"the bare zenoh echo did not start within {timeout_s} s")
+        raise RuntimeError(f"the bare {'uvicorn' if http else 'zenoh'} echo did not start within {timeout_s} s")
 
     def close(self) -> None:
         if self.proc.poll() is None:
@@ -178,6 +193,59 @@ class EchoProcess:
         self._dir.cleanup()
 
 
+HTTP_BARE = "http_echo"  # a bare uvicorn echo of the same body (nothing planned: overhead = round trip)
+
+
+def _http_echo_serve(replies_dir: str) -> int:
+    """Serve a bare raw-ASGI echo until stdin closes, on the service's HTTP stack (uvicorn with httptools,
+    uvloop when installed, glibc tuned as in the service, a TCP_NODELAY listener on 127.0.0.1:0): read
+    the whole body, reply with ``<replies_dir>/<body length>.bin``. Prints ``ready <port>``."""
+    import asyncio
+    import socket
+
+    import uvicorn
+
+    from fuzzygrasp.service.runtime.malloc import tune_malloc
+
+    tune_malloc()
+    replies = {int(f.stem): f.read_bytes() for f in Path(replies_dir).glob("*.bin")}
+
+    async def app(scope: Any, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            return
+        n, more = 0, True
+        while more:
+            msg = await receive()
+            if msg["type"] != "http.request":
+                return
+            n += len(msg.get("body", b""))
+            more = msg.get("more_body", False)
+        body = replies.get(n, b"")
+        headers = [(b"content-type", CONTENT_TYPE_BINARY.encode()), (b"content-length", str(len(body)).encode())]
+        await send({"type": "http.response.start", "status": 200, "headers": headers})
+        await send({"type": "http.response.body", "body": body})
+
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM, socket.IPPROTO_TCP)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    sock.bind(("127.0.0.1", 0))
+    sock.listen(64)  # connections wait in the backlog until uvicorn serves them
+    server = uvicorn.Server(uvicorn.Config(app, log_config=None, access_log=False, lifespan="off"))
+
+    def stop_on_eof() -> None:
+        sys.stdin.read()
+        server.should_exit = True
+
+    threading.Thread(target=stop_on_eof, daemon=True).start()
+    print(f"ready {sock.getsockname()[1]}", flush=True)
+    try:
+        import uvloop
+
+        uvloop.run(server.serve(sockets=[sock]))
+    except ImportError:
+        asyncio.run(server.serve(sockets=[sock]))
+    return 0
+
+
 def _wait_echo(session: Any, timeout_s: float = 20.0) -> None:
     """Until a query on ``ECHO_KEY`` is answered (the echo's queryable has reached this session)."""
     end = time.monotonic() + timeout_s
@@ -188,10 +256,16 @@ def _wait_echo(session: Any, timeout_s: float = 20.0) -> None:
     raise RuntimeError(f"the bare zenoh echo did not answer within {timeout_s} s")
 
 
-def ratios_to_echo(series: dict[str, dict[str, Any]]) -> dict[str, float]:
-    """Each path's overhead p50 over the bare echo's round trip p50 in the same series."""
-    echo = series[BARE]["rtt_ms_p50"]
-    return {k: v["overhead_ms_p50"] / echo for k, v in series.items() if k != BARE}
+# The SDK's own steps, timed alone inside its series (nothing planned): the pixel check and the binary
+# encoding ``plan_request`` runs before sending, and the response decode after the reply.
+CLIENT_STEPS = ("client_check", "client_encode", "client_decode")
+NOTHING_PLANNED = frozenset({BARE, HTTP_BARE, *CLIENT_STEPS})
+
+
+def ratios_to_echo(series: dict[str, dict[str, Any]], ref: str = BARE) -> dict[str, float]:
+    """Each path's overhead p50 over the round trip p50 of the bare echo ``ref`` in the same series."""
+    echo = series[ref]["rtt_ms_p50"]
+    return {k: v["overhead_ms_p50"] / echo for k, v in series.items() if k not in NOTHING_PLANNED}
 
 
 def summary(lat: dict[str, Any]) -> list[str]:
@@ -204,12 +278,15 @@ def summary(lat: dict[str, Any]) -> list[str]:
         if BARE not in sdk:
             continue
         paths = ", ".join(f"{k} {sdk[k]['overhead_ms_p50']:.2f} ms ({ratios[k]:.2f}x)" for k in ratios)
+        steps = ", ".join(f"{k[7:]} {sdk[k]['rtt_ms_p50']:.2f}" for k in CLIENT_STEPS if k in sdk)
         hb = d.get("http_binary", {})
         http = hb.get("overhead_ms_p50", float("nan"))
         split = ", ".join(f"{k[5:]} {hb[k + '_ms_p50']:.2f}" for k in HTTP_PARTS if k + "_ms_p50" in hb)
+        floor = d.get(HTTP_BARE, {}).get("rtt_ms_p50", float("nan"))
         out.append(
             f"{p}: SDK zenoh overhead p50 {paths}; bare zenoh query/reply {sdk[BARE]['rtt_ms_p50']:.2f} ms "
-            f"(target <= 1.25x); http_binary overhead {http:.2f} ms (target <= 5 ms{'; ' + split if split else ''})"
+            f"(target <= 1.25x){'; SDK steps ' + steps + ' ms' if steps else ''}; http_binary overhead "
+            f"{http:.2f} ms (target <= 5 ms{'; ' + split if split else ''}; bare uvicorn echo {floor:.2f} ms)"
         )
     return out
 
@@ -217,24 +294,29 @@ def summary(lat: dict[str, Any]) -> list[str]:
 def _alternating(calls: dict[str, Callable[[], Any]], n: int) -> dict[str, dict[str, Any]]:
     """``n`` timed round trips of each call (after 3 warm-ups), interleaved request by request.
 
+    The order rotates by one call each round, so that no call always runs right
+    after the same other one (on a shared 2-core machine the previous call's tail,
+    a worker freeing its arrays say, lands on whichever call comes next).
     The round trip ends when the reply's bytes are in hand (decoding the response
     is not timed), except for a call that returns a decoded :class:`PlanResponse`
     (the SDK), whose decode is inside; ``loadavg_1m`` is the 1-minute load average
-    at the end of the series (the machine may be shared). The :data:`BARE` call
-    plans nothing: its plan and decode count 0, its overhead is its round trip.
+    at the end of the series (the machine may be shared). The calls named in
+    :data:`NOTHING_PLANNED` (the bare echoes, the SDK's own steps) plan nothing:
+    their plan and decode count 0, their overhead is their time.
     A call that also returns the reply's ``Server-Timing`` header (HTTP) gets
     :func:`_http_split` of it too.
     """
     acc: dict[str, tuple[list[float], ...]] = {k: ([], [], [], [], []) for k in calls}
     http: dict[str, dict[str, list[float]]] = {}
+    names = list(calls)
     for i in range(n + 3):
-        for name, call in calls.items():
+        for name in names[i % len(names) :] + names[: i % len(names)]:
             t = time.perf_counter()
-            got = call()
+            got = calls[name]()
             dt = (time.perf_counter() - t) * 1e3
             if i < 3:
                 continue  # warm-up
-            if name == BARE:
+            if name in NOTHING_PLANNED:
                 tm = {"plan": 0.0, "decode": 0.0}
             else:
                 tm = (got if isinstance(got, PlanResponse) else decode_response(got[0], got[1])).timings_ms
@@ -355,11 +437,15 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
         ``overhead_ms_p50/p90``, ``decode_ms_p50`` (the worker's decode and checks),
         ``transport_ms_p50`` (the rest of the overhead, encoding the response
         included) and ``loadavg_1m``; HTTP paths also ``http_body_read_ms_p50``,
-        ``http_to_worker_ms_p50`` and ``http_outside_route_ms_p50`` (:func:`_http_split`). ``ratio_to_bare_echo``: each Zenoh path's
+        ``http_to_worker_ms_p50`` and ``http_outside_route_ms_p50`` (:func:`_http_split`).
+        ``http_echo``: a bare uvicorn echo of the same body (the HTTP reference,
+        in ``http_binary``'s series); ``http_ratio_to_echo``: ``http_binary``'s
+        overhead p50 over its round trip p50. ``ratio_to_bare_echo``: each Zenoh path's
         overhead p50 over ``bare_echo``'s round trip p50. ``sdk_paths``: the whole
         ``GraspClient.plan_request`` by reference, by Zenoh's shared memory and by
-        plain bytes, with its own ``bare_echo`` series; ``sdk_ratio_to_bare_echo``
-        their ratios. The first payload's figures are also at the top level. Plain
+        plain bytes, with its own ``bare_echo`` series and the SDK's own steps
+        (:data:`CLIENT_STEPS`, each timed alone); ``sdk_ratio_to_bare_echo`` the
+        three calls' ratios. The first payload's figures are also at the top level. Plain
         ``zenoh`` already travels over shared memory on loopback (Zenoh's default
         ``transport_optimization``).
     """
@@ -426,8 +512,24 @@ def measure_latency(n: int = 60, background: bool = True, payloads: tuple[str, .
 
                 return call
 
-            for p, b in bodies.items():
-                out["payloads"][p]["http_binary"] = _series(http(b, CONTENT_TYPE_BINARY), n)
+            http_echo = EchoProcess("", replies, http=True)
+            try:
+                with httpx.Client(base_url=f"http://127.0.0.1:{http_echo.port}", timeout=10) as ec:
+
+                    def echo_call(body: bytes) -> Callable[[], tuple[bytes, str]]:
+                        def call() -> tuple[bytes, str]:
+                            r = ec.post("/", content=body, headers={"content-type": CONTENT_TYPE_BINARY})
+                            r.raise_for_status()
+                            return r.content, r.headers["content-type"]
+
+                        return call
+
+                    for p, b in bodies.items():
+                        res = _alternating({HTTP_BARE: echo_call(b), "http_binary": http(b, CONTENT_TYPE_BINARY)}, n)
+                        out["payloads"][p].update(res)
+                        out["payloads"][p]["http_ratio_to_echo"] = ratios_to_echo(res, HTTP_BARE)["http_binary"]
+            finally:
+                http_echo.close()
             first = payloads[0]
             b_json = encode_request(_request(payload=first), False)
             out["bytes_json"] = len(b_json)
@@ -446,10 +548,21 @@ def _plan_call(client: Any, req: Any) -> Callable[[], Any]:
     return lambda: client.plan_request(req)
 
 
+def _client_steps(req: PlanRequest, reply: bytes) -> tuple[Callable[[], Any], ...]:
+    """The SDK's own work in ``plan_request`` as calls of no arguments (:data:`CLIENT_STEPS`): the pixel
+    check, the binary encoding (as parts, as it sends to a worker on this host), the response decode."""
+    return (
+        lambda: check_request(req),
+        lambda: encode_request_parts(req),
+        lambda: decode_response(reply, CONTENT_TYPE_BINARY),
+    )
+
+
 def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int, zs: Any) -> dict[str, Any]:
     """The whole SDK call (a PlanRequest to its decoded response) three ways, alternating request by
     request with the bare echo (``zs``: a plain session) of the same bytes: its defaults (the same-host
-    reference), zenoh's own shared memory, and plain bytes."""
+    reference), zenoh's own shared memory, and plain bytes; and the SDK's own steps alone
+    (:func:`_client_steps`), in the same series."""
     from fuzzygrasp.client import GraspClient
 
     url = f"zenoh://{svc.zenoh_endpoint}"
@@ -463,8 +576,10 @@ def _sdk_paths(svc: ServiceProcess, payloads: tuple[str, ...], n: int, zs: Any) 
         out: dict[str, Any] = {}
         for p in payloads:
             req = _request(payload=p)
+            reply = encode_response(clients["reference"].plan_request(req), True)
             calls: dict[str, Callable[[], Any]] = {BARE: _echo_call(zs, encode_request(req, True))}
             calls.update({k: _plan_call(c, req) for k, c in clients.items()})
+            calls.update(zip(CLIENT_STEPS, _client_steps(req, reply), strict=True))
             out[p] = _alternating(calls, n)
         return out
     finally:
@@ -602,9 +717,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", help="write the results here too")
     ap.add_argument("--echo-serve", metavar="ENDPOINT", help=argparse.SUPPRESS)  # the bare echo's own process
     ap.add_argument("--echo-replies", metavar="DIR", help=argparse.SUPPRESS)
+    ap.add_argument("--http-echo-serve", action="store_true", help=argparse.SUPPRESS)  # the HTTP floor's process
     a = ap.parse_args(argv)
     if a.echo_serve:
         return _echo_serve(a.echo_serve, a.echo_replies or ".")
+    if a.http_echo_serve:
+        return _http_echo_serve(a.echo_replies or ".")
     payloads = ("plain",) if a.no_background else tuple(p.strip() for p in a.payloads.split(",") if p.strip())
     bad = [p for p in payloads if p not in _FRAMES]
     if bad:

@@ -6,7 +6,16 @@ import math
 
 import pytest
 
-from fuzzygrasp.service.tools.transport_bench import BARE, HTTP_PARTS, _http_split, measure_latency, summary
+from fuzzygrasp.service.tools.transport_bench import (
+    BARE,
+    CLIENT_STEPS,
+    HTTP_BARE,
+    HTTP_PARTS,
+    _alternating,
+    _http_split,
+    measure_latency,
+    summary,
+)
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(180)]
 
@@ -30,10 +39,17 @@ def test_latency_bench_reports_every_path_for_both_payloads():
         )
     for name in ("kinect", "background"):
         paths = out["sdk_paths"][name]
-        assert set(paths) == {BARE, "reference", "zenoh_shm", "bytes"}
-        assert all(r["rtt_ms_p50"] > r["plan_ms_p50"] > 0 for k, r in paths.items() if k != BARE)
+        calls = ("reference", "zenoh_shm", "bytes")
+        assert set(paths) == {BARE, *calls, *CLIENT_STEPS}
+        assert all(paths[k]["rtt_ms_p50"] > paths[k]["plan_ms_p50"] > 0 for k in calls)
+        for k in CLIENT_STEPS:  # the SDK's own steps, timed alone: nothing planned, all of it overhead
+            assert paths[k]["plan_ms_p50"] == 0 and paths[k]["overhead_ms_p50"] == paths[k]["rtt_ms_p50"] > 0
         ratios = out["sdk_ratio_to_bare_echo"][name]
-        assert set(ratios) == {"reference", "zenoh_shm", "bytes"} and all(v > 0 for v in ratios.values())
+        assert set(ratios) == set(calls) and all(v > 0 for v in ratios.values())
+        d = out["payloads"][name]
+        floor = d[HTTP_BARE]  # the HTTP reference: a bare uvicorn echo of the same body
+        assert floor["n"] == 1 and floor["plan_ms_p50"] == 0 and floor["rtt_ms_p50"] > 0
+        assert d["http_ratio_to_echo"] == pytest.approx(d["http_binary"]["overhead_ms_p50"] / floor["rtt_ms_p50"])
         hb = d["http_binary"]  # where HTTP's overhead went, from the service's Server-Timing
         assert all(hb[f"{k}_ms_p50"] == hb[f"{k}_ms_p50"] for k in HTTP_PARTS), hb  # present, not NaN
         assert hb["http_body_read_ms_p50"] > 0 and hb["http_outside_route_ms_p50"] > 0
@@ -42,7 +58,21 @@ def test_latency_bench_reports_every_path_for_both_payloads():
     lines = summary(out)  # what grasp-transport-bench prints beside the JSON
     assert len(lines) == 2 and lines[0].startswith("kinect: SDK zenoh overhead p50 reference ")
     assert "bare zenoh query/reply" in lines[1] and "http_binary overhead" in lines[1]
-    assert "body_read " in lines[1] and "outside_route " in lines[1]
+    assert "body_read " in lines[1] and "outside_route " in lines[1] and "bare uvicorn echo " in lines[1]
+    assert "SDK steps client_check " not in lines[1] and "SDK steps check " in lines[1]
+
+
+def test_alternating_rotates_the_order_and_counts_nothing_planned_as_overhead():
+    """Round i starts with call i mod k, so no call always follows the same one; the echoes plan nothing."""
+    seen: list[str] = []
+
+    def call(name: str):
+        return lambda: seen.append(name)
+
+    res = _alternating({BARE: call("a"), HTTP_BARE: call("b"), CLIENT_STEPS[0]: call("c")}, 3)
+    assert seen == list("abcbcacababcbcacab")  # 3 warm-up rounds, then 3 timed
+    for r in res.values():
+        assert r["n"] == 3 and r["plan_ms_p50"] == 0 and r["overhead_ms_p50"] == r["rtt_ms_p50"] > 0
 
 
 def test_http_split_from_server_timing():
