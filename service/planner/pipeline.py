@@ -7,14 +7,14 @@ shaped to the gripper, the rules (the opening within the gripper's, read per
 clearance; plates free of every object; S(R) > ``params.quality_threshold``);
 stop at the first K with a proper rectangle. Each object has its own seeded streams, one for the fit and one for
 the S(R) draws; S(R) is computed only where it can matter; an object is planned
-on the band its fingers reach below its top. Grasps rank viable first, each
-group by S(R). See docs/decisions.md, "Planner pipeline".
+on the band its fingers reach below its top. Grasps rank viable first, then those
+on an object no touching neighbour stands above, each group by S(R) (:mod:`.ranking`).
+See docs/decisions.md, "Planner pipeline".
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 
 import numpy as np
@@ -22,6 +22,7 @@ import numpy as np
 from . import mixture as _mx
 from . import pose as _pose
 from . import quality as _q
+from . import ranking as _ranking
 from . import rectangles as _rect
 from . import segment as _seg
 from .objectview import ObjectView
@@ -122,6 +123,18 @@ def _score_fallback(
         c = dataclasses.replace(c, quality=s, failures=fails)
         ref_depths[id(c)] = d_at
         candidates[j] = c
+
+
+def _exposed(masks, hgt, sup, depth, intrinsics, gripper) -> set[int] | None:
+    """The objects no touching neighbour stands above (``ranking.exposed_objects``); None for one object."""
+    if len(masks) < 2 or (hgt is None and sup is None):
+        return None
+
+    def heights(i, m):
+        return hgt[m] if hgt is not None else sup.heights(depth, np.flatnonzero(m))
+
+    tops = _ranking.object_tops_m(masks, heights)
+    return _ranking.exposed_objects(masks, tops, depth, intrinsics, gripper)
 
 
 def _touches_border(m: np.ndarray) -> bool:
@@ -308,6 +321,7 @@ def plan(
         if chosen is None:
             notes.append(f"object {obj_id}: no proper rectangle for K = 1..{max(em_iters[obj_id], default=0)}")
             _score_fallback(candidates, obj_id, ref_depths, view, intrinsics, gripper, rng_q, params, up)
+    exposed = _exposed(masks, hgt, sup, depth, intrinsics, gripper)
     t0 = time.perf_counter()
     grasps = []
     for c in candidates:
@@ -320,7 +334,7 @@ def plan(
         grasps.append(Grasp(pos, quat, width_m, c.quality, c.object_id, c.proper, c))
     # No proper K: every candidate with depth has an S(R) (_score_fallback) and the non-viable are ranked
     # by it, not by how much they miss (docs/decisions.md, "Planner pipeline").
-    grasps.sort(key=lambda g: (not g.viable, -g.quality if g.quality == g.quality else math.inf))
+    _ranking.rank(grasps, exposed)
     tm["pose"] += time.perf_counter() - t0
     t_end = time.perf_counter()
     timings = {"segment": (t_seg - t_start) * 1e3}

@@ -271,6 +271,10 @@ class PlannerParams:
         the object needs between the contacts S(R) finds, plus the gripper's
         clearance, with the maximum opening; ``"eq21"`` compares the rectangle's
         width (the paper's reading). The rectangle is Eq. 21's in both.
+    split_touching : bool, default True
+        Cut each object of the background or single-frame path into the touching
+        objects it holds (depth jumps, hue edges; ``segment.split``). A given mask is
+        never split.
     """
 
     weight_color: float = 0.6
@@ -292,6 +296,7 @@ class PlannerParams:
     seed: int = 0
     score_all_candidates: bool = False
     width_rule: WidthRule = "contacts"
+    split_touching: bool = True
 
     def __post_init__(self) -> None:
         for name in ("weight_color", "weight_depth"):
@@ -314,6 +319,8 @@ class PlannerParams:
         if self.width_rule not in ("contacts", "eq21"):
             raise PlannerInputError("params.width_rule", f"must be 'contacts' or 'eq21', got {self.width_rule!r}")
         _finite_positive("params.em_tol", self.em_tol)
+        if not isinstance(self.split_touching, bool):
+            raise PlannerInputError("params.split_touching", f"must be True or False, got {self.split_touching!r}")
         if not isinstance(self.score_all_candidates, bool):
             raise PlannerInputError(
                 "params.score_all_candidates", f"must be True or False, got {self.score_all_candidates!r}"

@@ -4,7 +4,8 @@ Three ways in, one result type (:class:`Segmentation`): a given ``mask`` -- its
 8-connected components (:mod:`.components`); a ``background`` frame -- Eq. 3
 background subtraction, with the empty table's plane for heights (:mod:`.background`);
 neither -- the objects standing on the dominant support plane of the single frame
-(:mod:`.table`). Both planes come from one fit (:mod:`.plane`); :mod:`.reachable`
+(:mod:`.table`); the objects of the last two are then cut into the touching objects they hold
+(:mod:`.split`). Both planes come from one fit (:mod:`.plane`); :mod:`.reachable`
 gives what a top-down gripper reaches of an object. See docs/decisions.md, "Segmentation".
 """
 
@@ -16,6 +17,7 @@ from ..types import CameraIntrinsics, PlannerInputError, PlannerParams, RGBDFram
 from .background import SupportModel, background_support, fit_table_plane, segment_background
 from .components import Segmentation, components, segment_mask
 from .reachable import reachable_top, reachable_top_pixels
+from .split import split_touching
 from .table import segment_plane
 
 __all__ = [
@@ -28,6 +30,7 @@ __all__ = [
     "components",
     "reachable_top",
     "reachable_top_pixels",
+    "split_touching",
 ]
 
 
@@ -49,5 +52,7 @@ def segment(
     if mask is not None:
         return segment_mask(frame, mask, params)
     if background is not None:
-        return segment_background(frame, intrinsics, params, background)
-    return segment_plane(frame, intrinsics, params)
+        seg = segment_background(frame, intrinsics, params, background)
+    else:
+        seg = segment_plane(frame, intrinsics, params)
+    return split_touching(seg, frame, intrinsics, params) if params.split_touching else seg

@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from fuzzygrasp.service.planner.segment import reachable_top
-from fuzzygrasp.service.planner.types import CameraIntrinsics, PlannerInputError
+from fuzzygrasp.service.planner.types import CameraIntrinsics, PlannerInputError, PlannerParams
 from tests.service.planner.segment._frames import BOX, INTR, H, W, render
+
+ONE = PlannerParams(split_touching=False)  # the block and the plate are one stepped object here
 
 
 def _stepped_heights():
@@ -53,13 +55,13 @@ def test_upright_object_is_gripped_at_its_top():
     tall = dict(kind="box", center=(280, 240), size=(40, 40), angle=0, height_m=0.10, rgb=(40, 60, 160))
     plate = dict(kind="box", center=(360, 240), size=(120, 40), angle=0, height_m=0.012, rgb=(40, 60, 160))
     fr, truth = render([plate, tall], tilt_deg=0.0, noise_m=0.0005, seed=3)
-    res = plan(fr, INTR, GripperSpec(finger_depth_m=0.04))
+    res = plan(fr, INTR, GripperSpec(finger_depth_m=0.04), ONE)
     assert res.segmentation_method == "plane" and res.n_objects == 1
     u, v = res.best.candidate.rect.center_px
     assert 258 <= u <= 302 and 218 <= v <= 262, (u, v)
     pts = res.objects[0].points_px
     assert pts[:, 0].max() <= 302  # the fit sampled the block's top only
-    res2 = plan(fr, INTR, GripperSpec(finger_depth_m=0.5))
+    res2 = plan(fr, INTR, GripperSpec(finger_depth_m=0.5), ONE)
     assert (res2.objects[0].points_px[:, 0] > 305).mean() > 0.5  # fingers reach everything: the whole object
 
 
@@ -71,12 +73,12 @@ def test_upright_object_is_gripped_at_its_top_with_a_background():
     plate = dict(kind="box", center=(360, 240), size=(120, 40), angle=0, height_m=0.012, rgb=(40, 60, 160))
     fr, truth = render([plate, tall], tilt_deg=0.0, noise_m=0.0005, seed=3)
     bg, _ = render(tilt_deg=0.0, noise_m=0.0005, seed=4)
-    res = plan(fr, INTR, GripperSpec(finger_depth_m=0.04), background=bg)
+    res = plan(fr, INTR, GripperSpec(finger_depth_m=0.04), ONE, background=bg)
     assert res.segmentation_method == "background" and res.n_objects == 1
     u, v = res.best.candidate.rect.center_px
     assert 258 <= u <= 302 and 218 <= v <= 262, (u, v)
     assert res.objects[0].points_px[:, 0].max() <= 302  # the fit sampled the block's top only
-    res2 = plan(fr, INTR, GripperSpec(finger_depth_m=0.5), background=bg)
+    res2 = plan(fr, INTR, GripperSpec(finger_depth_m=0.5), ONE, background=bg)
     assert (res2.objects[0].points_px[:, 0] > 305).mean() > 0.5  # fingers reach everything: the whole object
     # a flat object is its own band: the whole mask is sampled
     fr3, t3 = render([BOX], tilt_deg=0.0, noise_m=0.0005, seed=5)

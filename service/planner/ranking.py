@@ -1,0 +1,83 @@
+"""The order of the grasps across all objects: what a robot clearing a table tries first.
+
+Decision (beyond the paper, which ranks one object's rectangles by S(R)): viable grasps
+first; then grasps on an *exposed* object -- one that no touching neighbour stands above
+(its top within ``TOP_TOLERANCE_M`` of theirs, or nothing touches it) -- before the others:
+the top of a pile or a row comes out first, its plates go down past lower neighbours, and
+taking it does not drag what lies on or against it; then by S(R), the surest first. Objects
+touch when their masks come within one plate's thickness (the plates must fit between
+them). Without heights every object is exposed and the order is the paper's. See
+docs/decisions.md, "Ranking".
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from .types import CameraIntrinsics, Grasp, GripperSpec
+
+__all__ = ["TOP_TOLERANCE_M", "exposed_objects", "object_tops_m", "rank"]
+
+#: Two tops closer than this are level: the single-frame segmentation's height bar.
+TOP_TOLERANCE_M = 0.006
+
+
+def object_tops_m(masks, heights) -> list[float]:
+    """Each object's top above the support (95th percentile of its heights, m; NaN when unknown).
+
+    ``heights(i, mask)`` returns the heights of object ``i``'s pixels (NaN invalid), or None.
+    """
+    tops = []
+    for i, m in enumerate(masks):
+        hv = heights(i, m)
+        hv = None if hv is None else hv[hv == hv]
+        tops.append(float(np.percentile(hv, 95)) if hv is not None and hv.size else math.nan)
+    return tops
+
+
+def exposed_objects(
+    masks, tops_m: list[float], depth_m: np.ndarray, intr: CameraIntrinsics, gripper: GripperSpec
+) -> set[int]:
+    """The object ids (1-based) that no touching neighbour stands above (module doc)."""
+    ids = set(range(1, len(masks) + 1))
+    if len(masks) < 2 or all(t != t for t in tops_m):
+        return ids
+    out = set()
+    for i, m in enumerate(masks, start=1):
+        ti = tops_m[i - 1]
+        if ti != ti:
+            out.add(i)
+            continue
+        z = depth_m[m]
+        z = z[z > 0]
+        r = 1 if not z.size else max(1, int(math.ceil(gripper.plate_width_m * intr.fx / float(np.median(z)))))
+        ys, xs = np.nonzero(m)
+        y0, y1 = max(int(ys.min()) - r, 0), min(int(ys.max()) + r + 1, m.shape[0])
+        x0, x1 = max(int(xs.min()) - r, 0), min(int(xs.max()) + r + 1, m.shape[1])
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        ring = cv2.dilate(m[y0:y1, x0:x1].view(np.uint8), k).astype(bool)
+        above = False
+        for j, n in enumerate(masks, start=1):
+            tj = tops_m[j - 1]
+            if j == i or tj != tj or not tj > ti + TOP_TOLERANCE_M:
+                continue
+            if np.any(ring & n[y0:y1, x0:x1]):
+                above = True
+                break
+        if not above:
+            out.add(i)
+    return out
+
+
+def rank(grasps: list[Grasp], exposed: set[int] | None = None) -> None:
+    """Sort ``grasps`` in place: viable, exposed object, higher S(R) first (module doc); NaN S(R) last."""
+    grasps.sort(
+        key=lambda g: (
+            not g.viable,
+            exposed is not None and g.object_id not in exposed,
+            -g.quality if g.quality == g.quality else math.inf,
+        )
+    )
