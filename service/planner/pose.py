@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .objectview import ObjectView
+from .objectview import ObjectView, unit_grid2
 from .rectangles import fast_median, metric_width
 from .types import CameraIntrinsics, GraspRectangle, GripperSpec
 
@@ -36,6 +36,7 @@ __all__ = [
     "rotation_to_quaternion",
     "quaternion_to_rotation",
     "grasp_pose",
+    "grasp_poses",
     "percentiles",
 ]
 
@@ -311,3 +312,120 @@ def grasp_pose(
     pos = top + depth_below_top * z
     width_m = min(width_m, gripper.max_opening_m)
     return (float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), float(width_m), R
+
+
+def _row_percentiles(srt: np.ndarray, counts: np.ndarray, q: float) -> np.ndarray:
+    """:func:`percentiles` ``q`` of each row's first ``counts`` values (rows sorted ascending, counts >= 1)."""
+    vi = (counts - 1) * (q / 100)
+    lo = np.minimum(np.floor(vi), counts - 1).astype(np.intp)
+    hi = np.minimum(lo + 1, counts - 1)
+    rows = np.arange(srt.shape[0])
+    a, b = srt[rows, lo], srt[rows, hi]
+    g = vi - lo
+    return np.where(g >= 0.5, b - (b - a) * (1 - g), a + (b - a) * g)
+
+
+def grasp_poses(
+    rects: list[GraspRectangle],
+    ref_depths_m: list[float],
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    gripper: GripperSpec,
+    support_plane=None,
+) -> list[tuple[tuple[float, float, float], tuple[float, float, float, float], float, np.ndarray]]:
+    """:func:`grasp_pose` of several rectangles of one object, the support-plane case in array passes.
+
+    The same rules and arithmetic per rectangle; only dot products of 3-vectors are
+    summed elementwise, which may round the last bit differently. Without a support
+    plane (or with one rectangle) it is :func:`grasp_pose` per rectangle.
+    """
+    n = len(rects)
+    if support_plane is None or n < 2:
+        return [grasp_pose(r, d, view, intr, gripper, support_plane) for r, d in zip(rects, ref_depths_m)]
+    up = np.asarray(support_plane[:3], float)
+    nrm = float(np.linalg.norm(up))
+    up, d_sup = up / nrm, float(support_plane[3]) / nrm
+    if up[2] > 0:
+        up, d_sup = -up, -d_sup
+    u0, u1, u2 = up.tolist()
+    fx, fy, cx, cy = intr.fx, intr.fy, intr.cx, intr.cy
+    ang = np.array([r.angle_rad for r in rects])
+    wpx = np.array([r.width_px for r in rects])
+    ctr = np.array([r.center_px for r in rects])
+    ref = np.array(ref_depths_m, float)
+    c, s = np.cos(ang), np.sin(ang)
+    # the grid of _object_points (ObjectView.grid_index's pixels), every rectangle at once
+    ds, dt = 1.5 * wpx, np.array([r.height_px for r in rects])
+    m = np.empty((n, 2, 2))
+    m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1] = ds * c, ds * s, -dt * s, dt * c
+    uv = np.matmul(unit_grid2(_EXTENT_NS, _EXTENT_NT)[None], m)
+    uv += (ctr + 0.5)[:, None, :]
+    np.floor(uv, out=uv)
+    np.maximum(uv, 0.0, out=uv)
+    np.minimum(uv[..., 0], view.w - 1.0, out=uv[..., 0])
+    np.minimum(uv[..., 1], view.h - 1.0, out=uv[..., 1])
+    iu, iv = uv[..., 0].astype(np.intp), uv[..., 1].astype(np.intp)
+    fi = iv * view.w + iu
+    order = np.argsort(fi, axis=1, kind="stable")
+    fi = np.take_along_axis(fi, order, 1)
+    ok = np.ones(fi.shape, bool)
+    ok[:, 1:] = fi[:, 1:] != fi[:, :-1]  # each pixel once
+    d = view.depth_flat[fi].astype(float)
+    ok &= view.mask_flat[fi]
+    ok &= d > 0
+    iv, iu = np.divmod(fi, view.w)
+    px = d * (iu - cx) / fx
+    py = d * (iv - cy) / fy
+    counts = np.count_nonzero(ok, axis=1)
+    hs = np.where(ok, px * u0 + py * u1 + d * u2 + d_sup, np.inf)
+    hs.sort(axis=1)
+    has = counts > 0
+    h_top = np.empty(n)
+    if has.any():
+        h_top[has] = _row_percentiles(hs[has], counts[has], _TOP_PERCENTILE)
+    rx, ry = (ctr[:, 0] - cx) / fx, (ctr[:, 1] - cy) / fy  # the centre rays (rx, ry, 1)
+    den_c = rx * u0 + ry * u1 + u2
+    h_top[~has] = (ref * den_c + d_sup)[~has]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (h_top - d_sup) / den_c
+    hit = (np.abs(den_c) >= 1e-9) & (t > 0)
+    t = np.where(hit, t, ref)  # no meeting point in front of the camera: the ray at the object's depth
+    top = np.stack([rx * t, ry * t, t], axis=1)
+    z = -up
+    z0, z1, z2 = z.tolist()
+    k = top[:, 0] * z0 + top[:, 1] * z1 + top[:, 2] * z2
+    half = 0.5 * wpx
+    ends = []
+    for sgn in (-1.0, 1.0):  # the short sides' rays where they meet the plane of the top
+        eu, ev = ctr[:, 0] + sgn * half * c, ctr[:, 1] + sgn * half * s
+        ex, ey = (eu - cx) / fx, (ev - cy) / fy
+        den = ex * z0 + ey * z1 + z2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            te = k / den
+        ends.append((np.stack([ex * te, ey * te, te], axis=1), (np.abs(den) >= 1e-9) & (te > 0)))
+    (p0, ok0), (p1, ok1) = ends
+    xv = p1 - p0
+    width = np.sqrt(np.einsum("ij,ij->i", xv, xv))
+    out = []
+    for i in range(n):
+        if not (ok0[i] and ok1[i] and width[i] > 1e-9):
+            out.append(grasp_pose(rects[i], ref_depths_m[i], view, intr, gripper, support_plane))
+            continue
+        x = xv[i] - float(xv[i] @ z) * z
+        nx = float(np.linalg.norm(x))
+        if nx < 1e-12:
+            out.append(grasp_pose(rects[i], ref_depths_m[i], view, intr, gripper, support_plane))
+            continue
+        x = x / nx
+        (x0, x1, x2), (zz0, zz1, zz2) = x.tolist(), (z0, z1, z2)
+        R = np.array([[x0, zz1 * x2 - zz2 * x1, zz0], [x1, zz2 * x0 - zz0 * x2, zz1], [x2, zz0 * x1 - zz1 * x0, zz2]])
+        tp = top[i]
+        if counts[i] >= _MIN_EXTENT_POINTS:
+            sel = ok[i]
+            proj = (px[i][sel] - tp[0]) * x0 + (py[i][sel] - tp[1]) * x1 + (d[i][sel] - tp[2]) * x2
+            lo, hi = percentiles(proj, (2.0, 98.0))
+            tp = tp + x * (0.5 * (lo + hi))
+        pos = tp + _tips_below_top(float(h_top[i]), gripper.finger_depth_m) * z
+        w_m = min(float(width[i]), gripper.max_opening_m)
+        out.append(((float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), w_m, R))
+    return out

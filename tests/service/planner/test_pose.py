@@ -184,3 +184,35 @@ def test_percentiles_are_numpys_linear_percentiles_bit_for_bit(values, qs):
     x = np.asarray(values, float)
     ours = ps.percentiles(x.copy(), tuple(qs))
     assert ours == [float(p) for p in np.percentile(x, qs)]
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    st.floats(-math.pi / 2, math.pi / 2),
+    st.floats(-0.06, 0.06),
+    st.lists(
+        st.tuples(
+            st.floats(-40, 40), st.floats(-40, 40), st.floats(-math.pi, math.pi), st.floats(2, 120), st.floats(2, 60)
+        ),
+        min_size=2,
+        max_size=8,
+    ),
+)
+def test_grasp_poses_of_an_object_are_its_grasp_poses_one_by_one(yaw, cx_m, rects):
+    """The batched poses of one object's rectangles equal grasp_pose per rectangle (to rounding), on an oblique
+    box with its support plane, rectangles anywhere near it, across it and off it (too few points, none)."""
+    mask, depth, plane, *_ = _oblique_box_scene(yaw, cx_m, 0.0)
+    vs, us = np.nonzero(mask)
+    cu, cv = float(us.mean()), float(vs.mean())
+    view = ObjectView(mask, depth)
+    rs = [GraspRectangle((cu + du, cv + dv), a, w, h) for du, dv, a, w, h in rects]
+    ds = [float(depth[int(round(r.center_px[1])), int(round(r.center_px[0]))]) for r in rs]
+    grip = GripperSpec(finger_depth_m=0.03)
+    batch = ps.grasp_poses(rs, ds, view, INTR, grip, support_plane=plane)
+    assert len(batch) == len(rs)
+    for r, d, (pos, quat, width, R) in zip(rs, ds, batch):
+        pos1, quat1, width1, R1 = ps.grasp_pose(r, d, view, INTR, grip, support_plane=plane)
+        np.testing.assert_allclose(pos, pos1, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(quat, quat1, rtol=0, atol=1e-12)
+        assert width == pytest.approx(width1, rel=1e-12, abs=1e-15)
+        np.testing.assert_allclose(R, R1, rtol=0, atol=1e-12)
