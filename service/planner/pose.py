@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from ._quantile import percentiles as _percentiles
 from .objectview import ObjectView, unit_grid2
 from .rectangles import fast_median, metric_width
 from .types import CameraIntrinsics, GraspRectangle, GripperSpec
@@ -37,7 +38,6 @@ __all__ = [
     "quaternion_to_rotation",
     "grasp_pose",
     "grasp_poses",
-    "percentiles",
 ]
 
 SURFACE_TOLERANCE_M = 0.01
@@ -191,29 +191,11 @@ def _object_points(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsic
     return pts
 
 
-def percentiles(x: np.ndarray, qs: tuple[float, ...]) -> list[float]:
-    """``np.percentile(x, qs)`` (its default linear method, the same floats) of a 1-D float64 array without NaN,
-    by one partition instead of numpy's general machinery."""
-    n = x.size
-    spots = []
-    for q in qs:
-        vi = (n - 1) * (q / 100)
-        lo = min(math.floor(vi), n - 1)
-        spots.append((vi, lo, min(lo + 1, n - 1)))
-    p = np.partition(x, sorted({k for _, lo, hi in spots for k in (lo, hi)}))
-    out = []
-    for vi, lo, hi in spots:
-        a, b = float(p[lo]), float(p[hi])
-        g = vi - lo
-        out.append(b - (b - a) * (1 - g) if g >= 0.5 else a + (b - a) * g)
-    return out
-
-
 def _recentre(top: np.ndarray, x: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``top`` moved along ``x`` to the middle of the points' extent along x (2nd-98th percentile)."""
     if len(pts) < _MIN_EXTENT_POINTS:
         return top
-    lo, hi = percentiles((pts - top) @ x, (2.0, 98.0))
+    lo, hi = (float(p) for p in _percentiles((pts - top) @ x, (2.0, 98.0)))
     return top + x * (0.5 * (lo + hi))
 
 
@@ -273,7 +255,9 @@ def grasp_pose(
         z = -up
         hs = pts @ up + d_sup
         h_top = (
-            percentiles(hs, (_TOP_PERCENTILE,))[0] if len(hs) else ref_depth_m * float(_ray(u, v, intr) @ up) + d_sup
+            float(_percentiles(hs, (_TOP_PERCENTILE,))[0])
+            if len(hs)
+            else ref_depth_m * float(_ray(u, v, intr) @ up) + d_sup
         )
         top = _on_plane(u, v, intr, up, h_top - d_sup)
         if top is None:
@@ -315,7 +299,7 @@ def grasp_pose(
 
 
 def _row_percentiles(srt: np.ndarray, counts: np.ndarray, q: float) -> np.ndarray:
-    """:func:`percentiles` ``q`` of each row's first ``counts`` values (rows sorted ascending, counts >= 1)."""
+    """:func:`._quantile.percentiles` ``q`` of each row's first ``counts`` values (rows sorted ascending, counts >= 1)."""
     vi = (counts - 1) * (q / 100)
     lo = np.minimum(np.floor(vi), counts - 1).astype(np.intp)
     hi = np.minimum(lo + 1, counts - 1)
@@ -423,7 +407,7 @@ def grasp_poses(
         if counts[i] >= _MIN_EXTENT_POINTS:
             sel = ok[i]
             proj = (px[i][sel] - tp[0]) * x0 + (py[i][sel] - tp[1]) * x1 + (d[i][sel] - tp[2]) * x2
-            lo, hi = percentiles(proj, (2.0, 98.0))
+            lo, hi = (float(p) for p in _percentiles(proj, (2.0, 98.0)))
             tp = tp + x * (0.5 * (lo + hi))
         pos = tp + _tips_below_top(float(h_top[i]), gripper.finger_depth_m) * z
         w_m = min(float(width[i]), gripper.max_opening_m)

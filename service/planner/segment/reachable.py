@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._quantile import percentiles
+
 __all__ = ["reachable_top", "reachable_top_pixels"]
 
 
@@ -35,7 +37,7 @@ def reachable_top(
     ok = np.isfinite(hv)
     if np.count_nonzero(ok) < 10:
         return None
-    floor = np.float32(np.percentile(hv[ok], 95) - finger_depth_m)
+    floor = np.float32(percentiles(hv[ok], (95.0,))[0] - finger_depth_m)
     if not np.any(hv[ok] <= floor):
         return None
     band = mask & ~(height_m <= floor)  # NaN compares False: invalid depth stays

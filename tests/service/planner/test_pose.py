@@ -175,17 +175,6 @@ def test_an_oblique_view_puts_the_grasp_on_the_box_not_on_its_image_centroid(yaw
     assert float(np.linalg.norm(naive[:2] - [cx_m, cy_m])) > 0.003
 
 
-@settings(max_examples=60, deadline=None)
-@given(
-    st.lists(st.floats(-2.0, 2.0, allow_nan=False), min_size=1, max_size=300),
-    st.lists(st.floats(0.0, 100.0), min_size=1, max_size=3),
-)
-def test_percentiles_are_numpys_linear_percentiles_bit_for_bit(values, qs):
-    x = np.asarray(values, float)
-    ours = ps.percentiles(x.copy(), tuple(qs))
-    assert ours == [float(p) for p in np.percentile(x, qs)]
-
-
 @settings(max_examples=20, deadline=None)
 @given(
     st.floats(-math.pi / 2, math.pi / 2),
