@@ -1,7 +1,8 @@
 """Per-object precomputation shared by rectangles, quality and pose (speed only, no method decisions).
 
 :class:`ObjectView` holds one object's mask (also as uint8 for ``cv2.remap``),
-the mask the plates must avoid (the union of all objects), the depth image, the
+the mask the plates must avoid (the union of all objects, or every raised surface),
+what else lies where the gripper closes, the depth image, the
 object's pixel indices and, once built, its outward outline-normal field (one
 separable 7x7 filter over the object's crop). Every look-up clips into the
 image: a point beyond it reads the border pixel, i.e. an object cut by the
@@ -74,9 +75,11 @@ class ObjectView:
         collide_mask: np.ndarray | None = None,
         flat: np.ndarray | None = None,
         box: tuple[int, int, int, int] | None = None,
+        others: np.ndarray | None = None,
     ):
         """``flat``: the mask's sorted row-major pixel indices when the caller has them (else computed);
-        ``box``: (y0, y1, x0, x1), half-open, a box holding every mask pixel: ``flat`` is then found in it."""
+        ``box``: (y0, y1, x0, x1), half-open, a box holding every mask pixel: ``flat`` is then found in it;
+        ``others``: what is not this object but stands where the gripper closes (``obstacles``), or None."""
         self.mask = mask
         self.depth = depth_m
         self.collide = mask if collide_mask is None else collide_mask
@@ -90,6 +93,7 @@ class ObjectView:
         self.mask_flat = mask.reshape(-1)
         self.depth_flat = depth_m.reshape(-1)
         self.collide_flat = self.collide.reshape(-1)
+        self.others_flat = None if others is None else others.reshape(-1)
         self._grad: tuple[int, int, np.ndarray, np.ndarray] | None = None
         self._mask_u8: np.ndarray | None = None
 

@@ -17,9 +17,11 @@ from __future__ import annotations
 import dataclasses
 import time
 
+import cv2
 import numpy as np
 
 from . import mixture as _mx
+from . import obstacles as _obs
 from . import pose as _pose
 from . import quality as _q
 from . import ranking as _ranking
@@ -123,6 +125,24 @@ def _score_fallback(
         c = dataclasses.replace(c, quality=s, failures=fails)
         ref_depths[id(c)] = d_at
         candidates[j] = c
+
+
+def _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper) -> ObjectView:
+    """``view`` with every raised surface as a plate obstacle and what is not the object between the
+    plates as closing on two (``obstacles.surroundings``); ``view`` itself without heights."""
+    if hgt is None and sup is None:
+        return view
+    if box is None:
+        x, y, w, h = cv2.boundingRect(m.view(np.uint8))
+        box = (y, y + h, x, x + w)
+
+    def heights(b):
+        return _obs.heights_in_box(hgt, sup, depth, b)
+
+    s = _obs.surroundings(m, view.collide, heights, depth, box, intrinsics, gripper)
+    if s is None:
+        return view
+    return ObjectView(view.mask, depth, s[0], flat=view.flat, others=s[1])
 
 
 def _exposed(masks, hgt, sup, depth, intrinsics, gripper) -> set[int] | None:
@@ -234,6 +254,7 @@ def plan(
                     top = _seg.reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px, collide_mask)
                     if top is not None:
                         view = ObjectView(top[0], depth, top[1])
+        view = _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper)
         views.append(view)
         pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
         feats = _mx.prepare(pts)

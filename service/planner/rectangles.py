@@ -6,7 +6,9 @@ of Sigma_i's smallest eigenvalue: ``width_px = f * 2 * sqrt(lambda_min)`` (f =
 the paper is silent: the object's depth at a rectangle is the median valid depth
 of its object pixels under it; each plate is a footprint *outside* its short
 side, and collides when more than ``COLLISION_TOLERANCE`` of it lies on any
-object. The width rule has two readings (``params.width_rule``): ``"eq21"``, the
+object (or, with heights, on any surface above its tips: :mod:`.obstacles`); the
+span between the plates holding more than that of another object closes on two and
+breaks the same rule. The width rule has two readings (``params.width_rule``): ``"eq21"``, the
 paper's (the rectangle's width against the maximum opening), and ``"contacts"``
 (beyond the paper): the opening the object needs between the contacts S(R) finds,
 plus ``gripper.clearance_m`` each side (:func:`width_failure`), with the plates
@@ -34,6 +36,7 @@ __all__ = [
     "metric_width",
     "plate_footprints",
     "plate_overlap",
+    "span_overlap",
     "check_geometry",
     "commanded_width_px",
     "width_failure",
@@ -276,7 +279,32 @@ def check_geometry(
                 f"{frac * 100:.0f}% of a plate's footprint lies on the object{where}",
             )
         )
+    if view.others_flat is not None:
+        between = span_overlap(rect, view, rect.width_px if opening is None else opening, length)
+        if between > COLLISION_TOLERANCE:
+            failures.append(
+                RuleFailure(
+                    "collision",
+                    between,
+                    COLLISION_TOLERANCE,
+                    f"{between * 100:.0f}% of the span between the plates lies on another object: it would close on two",
+                )
+            )
     return width_m, frac, failures
+
+
+def span_overlap(rect: GraspRectangle, view: ObjectView, opening_px: float, length_px: float) -> float:
+    """Fraction of the span between the plates (``opening_px`` x ``length_px``, 1-px grid up to 64 x 16)
+    that lies on ``view.others_flat`` (something other than the object); 0 when there is none."""
+    if view.others_flat is None:
+        return 0.0
+    ns = min(max(2, int(math.ceil(opening_px)) + 1), 64)
+    nt = min(max(2, int(math.ceil(length_px)) + 1), 16)
+    c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
+    fi = view.grid_index(
+        rect.center_px, c, s, (-opening_px / 2, opening_px / 2), (-length_px / 2, length_px / 2), ns, nt
+    )
+    return int(np.count_nonzero(view.others_flat[fi])) / (ns * nt)
 
 
 def contact_width_rule(

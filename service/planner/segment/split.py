@@ -24,6 +24,7 @@ import math
 import cv2
 import numpy as np
 
+from ..obstacles import heights_in_box
 from ..types import CameraIntrinsics, PlannerParams, RGBDFrame
 from .components import Segmentation
 
@@ -153,18 +154,6 @@ def _pieces(
     return [mask & (owner == k) for k in range(1, len(keep) + 1)]
 
 
-def _heights(seg: Segmentation, depth_m: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray | None:
-    """Heights above the support over ``box`` (y0, y1, x0, x1), or None when the segmentation has no support."""
-    y0, y1, x0, x1 = box
-    if seg.height_m is not None:
-        return seg.height_m[y0:y1, x0:x1]
-    if seg.support is None:
-        return None
-    w = depth_m.shape[1]
-    flat = (np.arange(y0, y1)[:, None] * w + np.arange(x0, x1)[None, :]).reshape(-1)
-    return seg.support.heights(depth_m, flat).reshape(y1 - y0, x1 - x0)
-
-
 def _box(m: np.ndarray) -> tuple[int, int, int, int]:
     x, y, w, h = cv2.boundingRect(m.view(np.uint8))
     return (y, y + h, x, x + w)
@@ -192,7 +181,7 @@ def split_touching(
             out.append(m)
             continue
         d = frame.depth_m[ya:yb, xa:xb]
-        hgt = _heights(seg, frame.depth_m, (ya, yb, xa, xb))
+        hgt = heights_in_box(seg.height_m, seg.support, frame.depth_m, (ya, yb, xa, xb))
         pieces = _pieces(crop, edge_map(d, f_px, hgt), d, hgt, f_px, params.min_object_px)
         if not pieces:
             out.append(m)
