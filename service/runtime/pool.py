@@ -14,7 +14,9 @@ Decided here:
 * A worker that dies fails only its in-flight job and is restarted; a
   watchdog kills one whose job runs past ``job_timeout_s`` (:class:`JobTimeout`).
 * Each worker's thread pools get ``threads`` threads (default: usable cores
-  // workers), set in the environment it is spawned with.
+  // workers), set in the environment it is spawned with; its BLAS threads
+  spin briefly after a call, then sleep (:data:`BLAS_SPIN`), so a finished
+  plan leaves no thread busy-waiting on a core the reply needs.
 * :meth:`WorkerPool.close` refuses new jobs, lets queued and in-flight ones
   finish within the grace period, stops the workers, unlinks the slots.
 * Workers that serve their own Zenoh key (:meth:`WorkerPool.enable_direct`)
@@ -64,6 +66,7 @@ from fuzzygrasp.service.runtime.protocol import (
 )
 
 __all__ = [
+    "BLAS_SPIN",
     "DEFAULT_HANDLER",
     "WORKER_MAIN",
     "JobTimeout",
@@ -87,6 +90,11 @@ THREAD_ENV_VARS = (
     "VECLIB_MAXIMUM_THREADS",
     "NUMEXPR_NUM_THREADS",
 )
+# OpenBLAS's threads busy-wait 2**N cycles after each threaded call before they sleep (N = 28 by default,
+# ~0.1 s): after a plan such a thread keeps a core that the reply, zenoh's threads and the next request
+# need. 2**18 cycles (~0.1 ms) still bridges back-to-back calls within a plan. An operator's own
+# OPENBLAS_THREAD_TIMEOUT is kept.
+BLAS_SPIN = ("OPENBLAS_THREAD_TIMEOUT", "18")
 _SPAWN_ENV_LOCK = threading.Lock()  # workers are (re)started from several threads; the env is process-wide
 
 
@@ -338,12 +346,14 @@ class WorkerPool:
         self.handler_spec = handler
         self.threads = threads or default_threads(workers)
         self.context = {**(context or {}), "threads": self.threads}
-        # What each worker is spawned with: its pools' sizes, and OpenCV's cap on the pixels of an
-        # image it decodes (a second guard behind the header checks of service.imageheader).
+        # What each worker is spawned with: its pools' sizes, how long its BLAS threads spin (BLAS_SPIN),
+        # and OpenCV's cap on the pixels of an image it decodes (a second guard behind the header checks
+        # of service.imageheader).
         from fuzzygrasp.service.request.limits import MAX_DECODED_BYTES
 
         self.spawn_env = {
             **{k: str(self.threads) for k in THREAD_ENV_VARS},
+            BLAS_SPIN[0]: os.environ.get(BLAS_SPIN[0], BLAS_SPIN[1]),
             "OPENCV_IO_MAX_IMAGE_PIXELS": str(MAX_DECODED_BYTES),
         }
         self.slot_bytes = slot_bytes

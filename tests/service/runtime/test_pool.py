@@ -10,7 +10,7 @@ import pytest
 
 from fuzzygrasp.client.schema import CONTENT_TYPE_BINARY, Image, PlanRequest, decode_response, encode_request
 from fuzzygrasp.client.synthetic import synthetic_scene
-from fuzzygrasp.service.runtime.pool import PoolUnavailable, WorkerPool
+from fuzzygrasp.service.runtime.pool import BLAS_SPIN, PoolUnavailable, WorkerPool
 from tests.service.e2e_helpers import RUNAWAY_BUDGET, RUNAWAY_PARAMS, golden_bytes
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
@@ -238,6 +238,30 @@ def test_a_worker_runs_its_thread_pools_at_the_size_it_was_given(threads):
         assert p.submit(golden_bytes("bin"), CONTENT_TYPE_BINARY).result(30).ok
     finally:
         p.close(5)
+
+
+def test_a_worker_is_spawned_with_short_blas_spinning_and_an_operators_value_wins(monkeypatch):
+    """OpenBLAS reads OPENBLAS_THREAD_TIMEOUT when it loads: the worker's own environment must carry it."""
+
+    def environ(pid: int) -> dict[str, str]:
+        with open(f"/proc/{pid}/environ", "rb") as f:
+            items = (kv.partition(b"=") for kv in f.read().split(b"\0") if kv)
+        return {k.decode(): v.decode() for k, _, v in items}
+
+    for given, want in ((None, BLAS_SPIN[1]), ("9", "9")):
+        if given is None:
+            monkeypatch.delenv(BLAS_SPIN[0], raising=False)
+        else:
+            monkeypatch.setenv(BLAS_SPIN[0], given)
+        p = WorkerPool(1, context={"log_level": "warning"})
+        p.start()
+        try:
+            env = environ(p.worker_pids()[0])
+            assert env[BLAS_SPIN[0]] == want and env["OPENBLAS_NUM_THREADS"] == str(p.threads)
+            assert os.environ.get(BLAS_SPIN[0]) == given  # the I/O process's own environment is left alone
+            assert p.submit(golden_bytes("bin"), CONTENT_TYPE_BINARY).result(30).ok
+        finally:
+            p.close(5)
 
 
 def test_default_threads_share_the_cores_out():
