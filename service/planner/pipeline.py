@@ -5,10 +5,17 @@ standard EM per ``params.em_variant``), one rectangle per component (Eq. 21-22)
 shaped to the gripper, the rules (the opening within the gripper's, read per
 ``params.width_rule``: by default the object's span between S(R)'s contacts plus
 clearance; plates free of every object; S(R) > ``params.quality_threshold``);
-stop at the first K with a proper rectangle. Each object has its own seeded streams, one for the fit and one for
+stop at the first K with a proper rectangle. Beyond the paper: when no K gives one and
+something else stands within the gripper's reach of the object (in clutter a neighbour
+often blocks the one closing direction Eq. 21 picks; a lone object keeps the paper's), each fit's
+rectangles are tried again turned about their centres (``rectangles.TURNS_RAD``), K
+by K, with their own S(R) stream; they join the candidates only when one is proper,
+so an object without one plans exactly as before. Only in the ``"contacts"`` reading,
+whose width rule measures the object along the turned closing line (Eq. 21's width
+does not). Each object has its own seeded streams, one for the fit and one for
 the S(R) draws; S(R) is computed only where it can matter; an object is planned
-on the band its fingers reach below its top. Grasps rank viable first, then those
-on an object no touching neighbour stands above, each group by S(R) (:mod:`.ranking`).
+on the band its fingers reach below its top. Grasps rank viable first, then across
+objects as a clearing robot needs them (:mod:`.ranking`), then by S(R).
 See docs/decisions.md, "Planner pipeline".
 """
 
@@ -127,6 +134,74 @@ def _score_fallback(
         candidates[j] = c
 
 
+def _judge(
+    rects_in: list, comps: list[int], k: int, obj_id: int, view, intrinsics, gripper, params, rng_q, up, tm
+) -> list[tuple[Candidate, float | None]]:
+    """The rules of Sect. 4.3 and S(R) for rectangles of one fit of one object: (candidate, its depth) each.
+
+    S(R) only where it can matter (``params.score_all_candidates``), in one batched call,
+    so the draws are those of the rectangles in order.
+    """
+    by_contacts = params.width_rule == "contacts"
+    t0 = time.perf_counter()
+    rects, d_ats, widths, fails_k = [], [], [], []
+    for rect in rects_in:
+        d_at = _rect.object_depth_at(rect, view)
+        if d_at is not None:
+            rect = _rect.fit_gripper(rect, d_at, view, intrinsics, gripper, widen=not by_contacts)
+        width_m, _, fails = _rect.check_geometry(rect, d_at, view, intrinsics, gripper, not by_contacts)
+        rects.append(rect)
+        d_ats.append(d_at)
+        widths.append(width_m)
+        fails_k.append(fails)
+    t1 = time.perf_counter()
+    tm["rectangles"] += t1 - t0
+    n = len(rects)
+    need = [i for i in range(n) if d_ats[i] is not None and (not fails_k[i] or params.score_all_candidates)]
+    scores = {}
+    if need:
+        args = ([rects[i] for i in need], view, intrinsics, rng_q, params.n_pairs, [d_ats[i] for i in need], up)
+        if by_contacts:  # rule 1 from the contacts S(R) finds (rectangles.contact_width_rule)
+            s_list, spans = _q.quality_batch(*args, spans=True)
+            for i, span in zip(need, spans):
+                d_at = d_ats[i]
+                assert d_at is not None  # need: only rectangles with depth
+                rect, extra = _rect.contact_width_rule(rects[i], span, d_at, view, intrinsics, gripper)
+                if rect is not rects[i]:  # widened to the need
+                    rects[i], widths[i] = rect, _rect.metric_width(rect, d_at, intrinsics)
+                fails_k[i].extend(extra)
+        else:
+            s_list = _q.quality_batch(*args)
+        scores = dict(zip(need, s_list))
+    out = []
+    for i in range(n):
+        fails = fails_k[i]
+        s = 0.0 if d_ats[i] is None else scores.get(i, float("nan"))
+        if not s > params.quality_threshold and not (s != s):
+            fails.append(
+                RuleFailure(
+                    "quality",
+                    s,
+                    params.quality_threshold,
+                    f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}",
+                )
+            )
+        out.append((Candidate(rects[i], s, k, comps[i], obj_id, widths[i], tuple(fails)), d_ats[i]))
+    tm["quality"] += time.perf_counter() - t1
+    return out
+
+
+def _keep(judged, candidates: list, ref_depths: dict) -> bool:
+    """Append judged candidates (and their depths) to the plan's; whether any is proper."""
+    any_proper = False
+    for c, d_at in judged:
+        if d_at is not None:
+            ref_depths[id(c)] = d_at
+        candidates.append(c)
+        any_proper |= c.proper
+    return any_proper
+
+
 def _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper) -> ObjectView:
     """``view`` with every raised surface as a plate obstacle and what is not the object between the
     plates as closing on two (``obstacles.surroundings``); ``view`` itself without heights."""
@@ -145,16 +220,15 @@ def _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper) -> Ob
     return ObjectView(view.mask, depth, s[0], flat=view.flat, others=s[1])
 
 
-def _exposed(masks, hgt, sup, depth, intrinsics, gripper) -> set[int] | None:
-    """The objects no touching neighbour stands above (``ranking.exposed_objects``); None for one object."""
+def _order(masks, hgt, sup, depth, intrinsics, gripper) -> _ranking.ObjectOrder | None:
+    """Which objects are exposed and which low (``ranking.object_order``); None for one object or no heights."""
     if len(masks) < 2 or (hgt is None and sup is None):
         return None
 
     def heights(i, m):
         return hgt[m] if hgt is not None else sup.heights(depth, np.flatnonzero(m))
 
-    tops = _ranking.object_tops_m(masks, heights)
-    return _ranking.exposed_objects(masks, tops, depth, intrinsics, gripper)
+    return _ranking.object_order(masks, heights, depth, intrinsics, gripper)
 
 
 def _touches_border(m: np.ndarray) -> bool:
@@ -227,7 +301,6 @@ def plan(
     ref_depths: dict[int, float] = {}
     notes: list[str] = []
     views: list[ObjectView] = []
-    by_contacts = params.width_rule == "contacts"
     for obj_id, m in enumerate(masks, start=1):
         t0 = time.perf_counter()
         rng = np.random.default_rng([params.seed, obj_id])
@@ -283,66 +356,33 @@ def plan(
             fits.append(
                 FitTrace(k, mix.weights, mix.means_px, mix.covariances_px2, mix.variant, mix.iterations, mix.converged)
             )
-            t0 = time.perf_counter()
-            rects, d_ats, widths, fails_k = [], [], [], []
-            for i in range(k):
-                rect = _rect.rectangle_from_gaussian(mix.means_px[i], mix.covariances_px2[i], params)
-                d_at = _rect.object_depth_at(rect, view)
-                if d_at is not None:
-                    rect = _rect.fit_gripper(rect, d_at, view, intrinsics, gripper, widen=not by_contacts)
-                width_m, _, fails = _rect.check_geometry(rect, d_at, view, intrinsics, gripper, not by_contacts)
-                rects.append(rect)
-                d_ats.append(d_at)
-                widths.append(width_m)
-                fails_k.append(fails)
-            t1 = time.perf_counter()
-            tm["rectangles"] += t1 - t0
-            # S(R) only where it can matter (params.score_all_candidates); one batched call per K, same draws
-            need = [i for i in range(k) if d_ats[i] is not None and (not fails_k[i] or params.score_all_candidates)]
-            scores = {}
-            if need:
-                args = ([rects[i] for i in need], view, intrinsics, rng_q, params.n_pairs, [d_ats[i] for i in need], up)
-                if by_contacts:  # rule 1 from the contacts S(R) finds (rectangles.contact_width_rule)
-                    s_list, spans = _q.quality_batch(*args, spans=True)
-                    for i, span in zip(need, spans):
-                        d_at = d_ats[i]
-                        assert d_at is not None  # need: only rectangles with depth
-                        rect, extra = _rect.contact_width_rule(rects[i], span, d_at, view, intrinsics, gripper)
-                        if rect is not rects[i]:  # widened to the need
-                            rects[i], widths[i] = rect, _rect.metric_width(rect, d_at, intrinsics)
-                        fails_k[i].extend(extra)
-                else:
-                    s_list = _q.quality_batch(*args)
-                scores = dict(zip(need, s_list))
-            any_proper = False
-            for i in range(k):
-                fails = fails_k[i]
-                s = 0.0 if d_ats[i] is None else scores.get(i, float("nan"))
-                if not s > params.quality_threshold and not (s != s):
-                    fails.append(
-                        RuleFailure(
-                            "quality",
-                            s,
-                            params.quality_threshold,
-                            f"S(R) = {s:.2f} is not above {params.quality_threshold:.2f}",
-                        )
-                    )
-                c = Candidate(rects[i], s, k, i, obj_id, widths[i], tuple(fails))
-                d_at = d_ats[i]
-                if d_at is not None:
-                    ref_depths[id(c)] = d_at
-                candidates.append(c)
-                any_proper |= c.proper
-            tm["quality"] += time.perf_counter() - t1
+            rects = [_rect.rectangle_from_gaussian(mix.means_px[i], mix.covariances_px2[i], params) for i in range(k)]
+            judged = _judge(rects, list(range(k)), k, obj_id, view, intrinsics, gripper, params, rng_q, up, tm)
+            any_proper = _keep(judged, candidates, ref_depths)
             if any_proper:
                 chosen = k
                 k_chosen[obj_id] = k
                 break
+        crowded = view.others_flat is not None and bool(view.others_flat.any())
+        if chosen is None and crowded and params.turned_rectangles and params.width_rule == "contacts":  # module doc
+            rng_t = np.random.default_rng([params.seed, obj_id, 2])
+            for fit in fits:
+                rects, comps = [], []
+                for i in range(fit.k):
+                    for turn in _rect.TURNS_RAD:
+                        rects.append(_rect.turned_rectangle(fit.means_px[i], fit.covariances_px2[i], turn, params))
+                        comps.append(i)
+                judged = _judge(rects, comps, fit.k, obj_id, view, intrinsics, gripper, params, rng_t, up, tm)
+                if any(c.proper for c, _ in judged):
+                    _keep(judged, candidates, ref_depths)
+                    chosen = fit.k
+                    k_chosen[obj_id] = fit.k
+                    break
         traces.append(ObjectTrace(obj_id, pts, tuple(fits), chosen, border))
         if chosen is None:
             notes.append(f"object {obj_id}: no proper rectangle for K = 1..{max(em_iters[obj_id], default=0)}")
             _score_fallback(candidates, obj_id, ref_depths, view, intrinsics, gripper, rng_q, params, up)
-    exposed = _exposed(masks, hgt, sup, depth, intrinsics, gripper)
+    order = _order(masks, hgt, sup, depth, intrinsics, gripper)
     t0 = time.perf_counter()
     grasps = []
     placed: dict[int, list[tuple[Candidate, float]]] = {}  # per object, in candidate order
@@ -361,7 +401,7 @@ def plan(
             grasps.append(Grasp(pos, quat, width_m, c.quality, c.object_id, c.proper, c))
     # No proper K: every candidate with depth has an S(R) (_score_fallback) and the non-viable are ranked
     # by it, not by how much they miss (docs/decisions.md, "Planner pipeline").
-    _ranking.rank(grasps, exposed)
+    _ranking.rank(grasps, order)
     tm["pose"] += time.perf_counter() - t0
     t_end = time.perf_counter()
     timings = {"segment": (t_seg - t_start) * 1e3}

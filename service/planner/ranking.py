@@ -1,28 +1,41 @@
 """The order of the grasps across all objects: what a robot clearing a table tries first.
 
 Decision (beyond the paper, which ranks one object's rectangles by S(R)): viable grasps
-first; then grasps on an *exposed* object -- one that no touching neighbour stands above
-(its top within ``TOP_TOLERANCE_M`` of theirs, or nothing touches it) -- before the others:
-the top of a pile or a row comes out first, its plates go down past lower neighbours, and
-taking it does not drag what lies on or against it; then by S(R), the surest first. Objects
-touch when their masks come within one plate's thickness (the plates must fit between
-them). Without heights every object is exposed and the order is the paper's. See
-docs/decisions.md, "Ranking".
+first; then grasps on objects whose top stands at least ``LOW_TOP_M`` above the support
+before lower ones (the pads hold a thin, flat object by a strip: it is the likeliest miss,
+and two misses in a row end a clearing round); then grasps on an *exposed* object -- one no
+touching neighbour stands above (its top within ``TOP_TOLERANCE_M`` of theirs, or nothing
+touches it) -- before the others: the top of a pile or a row comes out first, its plates go
+down past lower neighbours, and taking it does not drag what lies on or against it; then by
+S(R), the surest first. Objects touch when their masks come within one plate's thickness
+(the plates must fit between them). Without heights, or with one object, the order is the
+paper's. See docs/decisions.md, "Ranking".
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from .types import CameraIntrinsics, Grasp, GripperSpec
 
-__all__ = ["TOP_TOLERANCE_M", "exposed_objects", "object_tops_m", "rank"]
+__all__ = ["LOW_TOP_M", "TOP_TOLERANCE_M", "ObjectOrder", "exposed_objects", "object_order", "object_tops_m", "rank"]
 
 #: Two tops closer than this are level: the single-frame segmentation's height bar.
 TOP_TOLERANCE_M = 0.006
+#: An object lower than this is thin and flat for the pads (the library's plates, spoons, rulers).
+LOW_TOP_M = 0.015
+
+
+@dataclass(frozen=True)
+class ObjectOrder:
+    """Per object id (1-based): whether it is exposed, and whether it is low (module doc)."""
+
+    exposed: frozenset[int]
+    low: frozenset[int]
 
 
 def object_tops_m(masks, heights) -> list[float]:
@@ -72,12 +85,23 @@ def exposed_objects(
     return out
 
 
-def rank(grasps: list[Grasp], exposed: set[int] | None = None) -> None:
-    """Sort ``grasps`` in place: viable, exposed object, higher S(R) first (module doc); NaN S(R) last."""
+def object_order(masks, heights, depth_m: np.ndarray, intr: CameraIntrinsics, gripper: GripperSpec) -> ObjectOrder:
+    """:class:`ObjectOrder` of the objects: their tops (:func:`object_tops_m`), exposed and low ones."""
+    tops = object_tops_m(masks, heights)
+    low = frozenset(i for i, t in enumerate(tops, start=1) if t == t and t < LOW_TOP_M)
+    return ObjectOrder(frozenset(exposed_objects(masks, tops, depth_m, intr, gripper)), low)
+
+
+def rank(grasps: list[Grasp], order: ObjectOrder | None = None) -> None:
+    """Sort ``grasps`` in place: viable, not low, exposed, higher S(R) first (module doc); NaN S(R) last."""
+    if order is None:
+        grasps.sort(key=lambda g: (not g.viable, -g.quality if g.quality == g.quality else math.inf))
+        return
     grasps.sort(
         key=lambda g: (
             not g.viable,
-            exposed is not None and g.object_id not in exposed,
+            g.object_id in order.low,
+            g.object_id not in order.exposed,
             -g.quality if g.quality == g.quality else math.inf,
         )
     )

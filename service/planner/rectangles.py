@@ -28,6 +28,8 @@ from .types import CameraIntrinsics, GraspRectangle, GripperSpec, PlannerParams,
 __all__ = [
     "COLLISION_TOLERANCE",
     "rectangle_from_gaussian",
+    "TURNS_RAD",
+    "turned_rectangle",
     "eig2",
     "rect_grid",
     "ObjectView",
@@ -63,6 +65,22 @@ def rectangle_from_gaussian(mean_px, cov_px2: np.ndarray, params: PlannerParams)
     return GraspRectangle(
         (float(mean_px[0]), float(mean_px[1])), major + math.pi / 2, width, width * params.height_ratio
     )
+
+
+#: The turns tried when no K gives a proper rectangle (pipeline): the major axis and both diagonals.
+TURNS_RAD = (math.pi / 2, math.pi / 4, -math.pi / 4)
+
+
+def turned_rectangle(mean_px, cov_px2: np.ndarray, turn_rad: float, params: PlannerParams) -> GraspRectangle:
+    """Eq. 21-22's rectangle of one component with its opening turned by ``turn_rad`` from the minor axis:
+    the width is Eq. 21's along the turned direction d, ``f * 2 * sqrt(d' Sigma d)``."""
+    _, _, major = eig2(cov_px2)
+    ang = major + math.pi / 2 + turn_rad
+    d = np.array([math.cos(ang), math.sin(ang)])
+    var = float(d @ np.asarray(cov_px2, float) @ d)
+    width = params.width_factor * 2.0 * math.sqrt(max(var, 1e-6))
+    ang = (ang + math.pi / 2) % math.pi - math.pi / 2
+    return GraspRectangle((float(mean_px[0]), float(mean_px[1])), ang, width, width * params.height_ratio)
 
 
 def rect_grid(center, opening_dir, plate_dir, s_range, t_range, ns: int, nt: int) -> tuple[np.ndarray, np.ndarray]:

@@ -273,8 +273,12 @@ class PlannerParams:
         width (the paper's reading). The rectangle is Eq. 21's in both.
     split_touching : bool, default True
         Cut each object of the background or single-frame path into the touching
-        objects it holds (depth jumps, hue edges; ``segment.split``). A given mask is
-        never split.
+        objects it holds (height jumps; ``segment.split``). A given mask is never split.
+    turned_rectangles : bool, default True
+        When no K gives a proper rectangle and something else stands within the
+        gripper's reach of the object, try each fit's rectangles again turned
+        by ``rectangles.TURNS_RAD`` (beyond the paper; ``width_rule="contacts"`` only;
+        see ``pipeline``).
     """
 
     weight_color: float = 0.6
@@ -297,6 +301,7 @@ class PlannerParams:
     score_all_candidates: bool = False
     width_rule: WidthRule = "contacts"
     split_touching: bool = True
+    turned_rectangles: bool = True
 
     def __post_init__(self) -> None:
         for name in ("weight_color", "weight_depth"):
@@ -319,8 +324,9 @@ class PlannerParams:
         if self.width_rule not in ("contacts", "eq21"):
             raise PlannerInputError("params.width_rule", f"must be 'contacts' or 'eq21', got {self.width_rule!r}")
         _finite_positive("params.em_tol", self.em_tol)
-        if not isinstance(self.split_touching, bool):
-            raise PlannerInputError("params.split_touching", f"must be True or False, got {self.split_touching!r}")
+        for name in ("split_touching", "turned_rectangles"):
+            if not isinstance(getattr(self, name), bool):
+                raise PlannerInputError(f"params.{name}", f"must be True or False, got {getattr(self, name)!r}")
         if not isinstance(self.score_all_candidates, bool):
             raise PlannerInputError(
                 "params.score_all_candidates", f"must be True or False, got {self.score_all_candidates!r}"

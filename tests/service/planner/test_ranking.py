@@ -38,10 +38,16 @@ def test_viable_then_exposed_then_quality():
         _grasp(1, float("nan"), viable=False),
         _grasp(3, 0.90),
     ]
-    ranking.rank(gs, exposed={3})
+    ranking.rank(gs, ranking.ObjectOrder(exposed=frozenset({3}), low=frozenset()))
     assert [(g.object_id, g.quality) for g in gs[:4]] == [(3, 0.90), (3, 0.75), (2, 0.95), (2, 0.80)]
     assert not gs[4].viable and gs[4].quality == 0.99
     assert math.isnan(gs[5].quality)
+
+
+def test_a_low_object_comes_after_the_others_exposed_or_not():
+    gs = [_grasp(1, 0.99), _grasp(2, 0.70), _grasp(3, 0.80), _grasp(1, 0.5, viable=False)]
+    ranking.rank(gs, ranking.ObjectOrder(exposed=frozenset({1, 3}), low=frozenset({1})))
+    assert [(g.object_id, g.quality) for g in gs] == [(3, 0.80), (2, 0.70), (1, 0.99), (1, 0.5)]
 
 
 def test_without_heights_the_order_is_the_papers():
@@ -58,13 +64,14 @@ def test_without_heights_the_order_is_the_papers():
         max_size=12,
     ),
     st.sets(st.integers(1, 4)),
+    st.sets(st.integers(1, 4)),
 )
-def test_rank_is_a_sorted_permutation(items, exposed):
+def test_rank_is_a_sorted_permutation(items, exposed, low):
     gs = [_grasp(o, q, v) for o, q, v in items]
     before = sorted(id(g) for g in gs)
-    ranking.rank(gs, exposed)
+    ranking.rank(gs, ranking.ObjectOrder(frozenset(exposed), frozenset(low)))
     assert sorted(id(g) for g in gs) == before
-    keys = [(not g.viable, g.object_id not in exposed, -g.quality) for g in gs]
+    keys = [(not g.viable, g.object_id in low, g.object_id not in exposed, -g.quality) for g in gs]
     assert keys == sorted(keys)
 
 
@@ -85,6 +92,14 @@ def test_exposed_objects_are_those_no_touching_neighbour_stands_above():
     assert ranking.exposed_objects(list(m), level, depth, INTR, GripperSpec()) == {1, 2, 3}
     unknown = [math.nan] * 3
     assert ranking.exposed_objects(list(m), unknown, depth, INTR, GripperSpec()) == {1, 2, 3}
+
+
+def test_object_order_marks_low_objects():
+    m = _masks()
+    h = np.zeros((60, 80), np.float32)
+    h[m[0]], h[m[1]], h[m[2]] = 0.02, 0.06, 0.005
+    o = ranking.object_order(list(m), lambda i, mk: h[mk], np.ones((60, 80), np.float32), INTR, GripperSpec())
+    assert o.low == {3} and o.exposed == {2, 3}
 
 
 def test_object_tops_are_the_95th_percentile():

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from fuzzygrasp.service.planner import GraspRectangle, GripperSpec, PlannerParams
 from fuzzygrasp.service.planner import rectangles as rc
@@ -153,3 +155,25 @@ def test_contacts_reading_puts_the_plates_at_the_commanded_opening():
     assert frac > 0.05 and [f.rule for f in fails] == ["collision"] and "maximum opening" in fails[0].message
     _, frac, fails = rc.check_geometry(wide, 0.82, view, INTR, g)  # the paper's reading: plates at its sides
     assert frac == 0.0 and [f.rule for f in fails] == ["width"]
+
+
+def test_turned_rectangle_is_eq_21_along_the_turned_direction():
+    p = PlannerParams()
+    cov = np.diag([100.0, 25.0])  # major axis along u
+    r = rc.turned_rectangle((100.0, 50.0), cov, math.pi / 2, p)
+    assert r.width_px == pytest.approx(2.5 * 2 * 10.0) and r.height_px == pytest.approx(r.width_px / 2)
+    assert abs(math.cos(r.angle_rad)) == pytest.approx(1.0)  # opening along u, the major axis
+    assert r.center_px == (100.0, 50.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(a=st.floats(-3, 3), b=st.floats(-3, 3), c=st.floats(-3, 3), turn=st.sampled_from(rc.TURNS_RAD))
+def test_turned_rectangle_width_is_five_sigma_along_its_opening(a, b, c, turn):
+    m = np.array([[a, b], [0.0, c]])
+    cov = m @ m.T + np.eye(2)
+    r = rc.turned_rectangle((0.0, 0.0), cov, turn, PlannerParams())
+    d = np.asarray(r.opening_dir)
+    assert (r.width_px / 5.0) ** 2 == pytest.approx(float(d @ cov @ d), rel=1e-6)
+    _, _, major = rc.eig2(cov)
+    minor = np.array([math.cos(major + math.pi / 2), math.sin(major + math.pi / 2)])
+    assert abs(float(d @ minor)) == pytest.approx(abs(math.cos(turn)), abs=1e-6)

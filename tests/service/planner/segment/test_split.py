@@ -69,13 +69,7 @@ def test_no_grasp_spans_both_boxes(with_background):
     viable = [g for g in r.grasps if g.viable]
     assert viable
     for g in viable:
-        rect = g.candidate.rect
-        o = np.array(rect.opening_dir)
-        s = np.linspace(-rect.width_px / 2, rect.width_px / 2, 41)
-        u = np.clip(np.rint(rect.center_px[0] + s * o[0]).astype(int), 0, 639)
-        v = np.clip(np.rint(rect.center_px[1] + s * o[1]).astype(int), 0, 479)
-        on = {i for i, t in enumerate(sc.object_masks) if np.count_nonzero(t[v, u]) > 2}
-        assert len(on) == 1, (on, rect)
+        assert len(_objects_on_closing_line(sc, g.candidate.rect)) == 1, g.candidate.rect
 
 
 @pytest.mark.parametrize("kind", ["bar", "T", "ring"])
@@ -145,3 +139,26 @@ def test_the_jump_bar_grows_with_depth_and_exceeds_the_noise():
     assert np.all(np.diff(bar) >= 0) and np.all(np.diff(bar[z > 0.4]) > 0)
     assert np.all(bar >= sp.NOISE_SIGMAS * math.sqrt(2.0) * sp.axial_sigma_m(z) - 1e-12)
     assert np.all(bar >= z / F_PX / math.cos(sp.MAX_SLOPE_RAD) - 1e-12)
+
+
+@pytest.mark.parametrize("with_background", [True, False])
+def test_two_boxes_side_by_side_are_grasped_along_their_length(with_background):
+    """Each plate across the short side lands on the other box: only the turned rectangle is free (pipeline)."""
+    sc = _touching(length_m=0.05)
+    bg = sc.background if with_background else None
+    plain = plan(sc.frame, sc.intrinsics, params=PlannerParams(turned_rectangles=False), background=bg)
+    assert plain.n_objects == 2 and not plain.viable
+    r = plan(sc.frame, sc.intrinsics, background=bg)
+    viable = [g for g in r.grasps if g.viable]
+    assert {g.object_id for g in viable} == {1, 2}
+    for g in viable:
+        assert abs(math.cos(g.candidate.rect.angle_rad)) > math.cos(math.radians(15))  # along u, the boxes' length
+        assert len(_objects_on_closing_line(sc, g.candidate.rect)) == 1
+
+
+def _objects_on_closing_line(sc, rect):
+    o = np.array(rect.opening_dir)
+    s = np.linspace(-rect.width_px / 2, rect.width_px / 2, 41)
+    u = np.clip(np.rint(rect.center_px[0] + s * o[0]).astype(int), 0, 639)
+    v = np.clip(np.rint(rect.center_px[1] + s * o[1]).astype(int), 0, 479)
+    return {i for i, t in enumerate(sc.object_masks) if np.count_nonzero(t[v, u]) > 2}
