@@ -79,10 +79,13 @@ def build_request(
     params: Mapping[str, ParamValue] | None = None,
     deadline_s: float | None = None,
     request_id: str | None = None,
+    check_pixels: bool = True,
 ) -> PlanRequest:
     """Validate numpy inputs and build a :class:`PlanRequest` (shares their memory); raises InvalidRequest.
 
     An :class:`Image` is taken as it is for any image (a frame stream converts its background once).
+    ``check_pixels=False`` skips the pixel-level depth checks (:func:`check_request`), which read
+    every depth pixel; :class:`GraspClient` leaves them to the service, which always runs them.
     """
     if not isinstance(intrinsics, Intrinsics):
         raise InvalidRequest("intrinsics", f"must be a client.Intrinsics, got {type(intrinsics).__name__}")
@@ -116,7 +119,8 @@ def build_request(
             params=dict(params or {}),
             deadline_ms=None if deadline_s is None else float(deadline_s) * 1000.0,
         )
-        check_request(req)
+        if check_pixels:
+            check_request(req)
     except SchemaError as e:
         field = {"depth": "depth_m", "background_depth": "background_depth_m"}.get(e.field, e.field)
         raise InvalidRequest(field, e.message) from None
@@ -244,23 +248,17 @@ class _Base:
             params=params,
             deadline_s=deadline_s if deadline_s is not None else self.timeout_s,
             request_id=request_id,
+            check_pixels=False,  # the service reads every pixel anyway (docs/decisions.md, "SDK")
         )
-        return self._prepare(req, None, check=False)
+        return self._prepare(req, None)
 
-    def _prepare(
-        self, req: PlanRequest, deadline_s: float | None, check: bool = True
-    ) -> tuple[bytes | list, float, PlanRequest]:
+    def _prepare(self, req: PlanRequest, deadline_s: float | None) -> tuple[bytes | list, float, PlanRequest]:
         if not isinstance(req, PlanRequest):
             raise InvalidRequest("request", f"must be a PlanRequest, got {type(req).__name__}")
         if deadline_s is None:
             deadline_s = req.deadline_ms / 1000.0 if req.deadline_ms is not None else self.timeout_s
         if isinstance(deadline_s, bool) or not isinstance(deadline_s, (int, float)) or not 0 < deadline_s < 3600:
             raise InvalidRequest("deadline_s", f"must be seconds in (0, 3600), got {deadline_s!r}")
-        if check:  # build_request already checked what plan() sends
-            try:
-                check_request(req)
-            except SchemaError as e:
-                raise InvalidRequest(e.field, e.message) from None
         if req.deadline_ms is None or abs(req.deadline_ms - deadline_s * 1000.0) > 1e-6:
             req = _with_deadline(req, float(deadline_s) * 1000.0)
         deadline = time.monotonic() + float(deadline_s)

@@ -41,7 +41,6 @@ from fuzzygrasp.client.schema import (
     Image,
     PlanRequest,
     PlanResponse,
-    check_request,
     decode_response,
     encode_request,
     encode_request_parts,
@@ -256,9 +255,10 @@ def _wait_echo(session: Any, timeout_s: float = 20.0) -> None:
     raise RuntimeError(f"the bare zenoh echo did not answer within {timeout_s} s")
 
 
-# The SDK's own steps, timed alone inside its series (nothing planned): the pixel check and the binary
-# encoding ``plan_request`` runs before sending, and the response decode after the reply.
-CLIENT_STEPS = ("client_check", "client_encode", "client_decode")
+# The SDK's own steps, timed alone inside its series (nothing planned): the binary encoding
+# ``plan_request`` runs before sending and the response decode after the reply (the pixel-level
+# depth checks are the service's: docs/decisions.md, "SDK").
+CLIENT_STEPS = ("client_encode", "client_decode")
 NOTHING_PLANNED = frozenset({BARE, HTTP_BARE, *CLIENT_STEPS})
 
 
@@ -549,10 +549,9 @@ def _plan_call(client: Any, req: Any) -> Callable[[], Any]:
 
 
 def _client_steps(req: PlanRequest, reply: bytes) -> tuple[Callable[[], Any], ...]:
-    """The SDK's own work in ``plan_request`` as calls of no arguments (:data:`CLIENT_STEPS`): the pixel
-    check, the binary encoding (as parts, as it sends to a worker on this host), the response decode."""
+    """The SDK's own work in ``plan_request`` as calls of no arguments (:data:`CLIENT_STEPS`): the binary
+    encoding (as parts, as it sends to a worker on this host) and the response decode."""
     return (
-        lambda: check_request(req),
         lambda: encode_request_parts(req),
         lambda: decode_response(reply, CONTENT_TYPE_BINARY),
     )

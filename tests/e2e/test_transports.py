@@ -14,6 +14,7 @@ import httpx
 import numpy as np
 import pytest
 
+from fuzzygrasp.client import GraspClient, PlanningError
 from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
     CONTENT_TYPE_JSON,
@@ -182,6 +183,28 @@ def test_bad_input_zenoh(zs, case):
     if field is not None:
         assert rep.error.field is not None and rep.error.field.startswith(field), rep.error
     _good_zenoh(zs)
+
+
+@pytest.mark.parametrize("transport", ["zenoh", "http"])
+@pytest.mark.parametrize(
+    "depth_m,msg",
+    [
+        (np.zeros((48, 64), np.float32), "no valid pixel"),
+        (np.full((48, 64), np.nan, np.float32), "no valid pixel"),
+        (-np.ones((48, 64), np.float32), "negative"),
+    ],
+    ids=["zeros", "nan", "negative"],
+)
+def test_sdk_pixel_errors_come_from_the_service(svc, transport, depth_m, msg):
+    """GraspClient leaves the pixel-level depth checks to the service: a typed error naming the field."""
+    s = synthetic_scene(64, 48, fx=200.0, fy=200.0)
+    url = f"zenoh://{svc.zenoh_endpoint}" if transport == "zenoh" else svc.http_url
+    with GraspClient(url, timeout_s=10) as gc:
+        with pytest.raises(PlanningError) as e:
+            gc.plan(s.rgb, depth_m, s.intrinsics)
+        assert e.value.code == "invalid_field" and e.value.field == "depth", e.value
+        assert msg in e.value.error.message
+        assert gc.plan(s.rgb, s.depth_m, s.intrinsics).request_id  # the next good frame is planned
 
 
 def test_oversized_bodies(svc, http, zs):

@@ -59,7 +59,7 @@ def test_latency_bench_reports_every_path_for_both_payloads():
     assert len(lines) == 2 and lines[0].startswith("kinect: SDK zenoh overhead p50 reference ")
     assert "bare zenoh query/reply" in lines[1] and "http_binary overhead" in lines[1]
     assert "body_read " in lines[1] and "outside_route " in lines[1] and "bare uvicorn echo " in lines[1]
-    assert "SDK steps client_check " not in lines[1] and "SDK steps check " in lines[1]
+    assert "SDK steps client_encode " not in lines[1] and "SDK steps encode " in lines[1]
 
 
 def test_alternating_rotates_the_order_and_counts_nothing_planned_as_overhead():
