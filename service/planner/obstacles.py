@@ -19,6 +19,7 @@ import math
 import cv2
 import numpy as np
 
+from ._quantile import percentiles
 from .types import CameraIntrinsics, GripperSpec
 
 __all__ = ["OBSTACLE_MIN_M", "OWN_MARGIN_PX", "heights_in_box", "surroundings"]
@@ -39,9 +40,7 @@ def heights_in_box(height_m, support, depth_m: np.ndarray, box: tuple[int, int, 
         return height_m[y0:y1, x0:x1]
     if support is None:
         return None
-    w = depth_m.shape[1]
-    flat = (np.arange(y0, y1)[:, None] * w + np.arange(x0, x1)[None, :]).reshape(-1)
-    return support.heights(depth_m, flat).reshape(y1 - y0, x1 - x0)
+    return support.heights_box(depth_m, box)
 
 
 def surroundings(
@@ -59,7 +58,8 @@ def surroundings(
     (the object's reachable band and the neighbours above its floor); ``heights(box)`` the
     heights above the support over ``box`` (y0, y1, x0, x1), or None; ``box``: the object's
     bounding box. Returns ``(collide, others)`` (H x W bool): ``collide`` plus every raised
-    surface, and what of that is not the object; None without heights or depth.
+    surface, and what of that is not the object; None without heights or depth, or when the
+    object is alone (``collide is mask``) and nothing around it is raised.
     """
     y0, y1, x0, x1 = box
     z = depth_m[y0:y1, x0:x1][mask[y0:y1, x0:x1]]
@@ -78,9 +78,11 @@ def surroundings(
     own_h = own_h[own_h == own_h]
     if not own_h.size:
         return None
-    floor = float(np.percentile(own_h, 95)) - gripper.finger_depth_m
+    floor = float(percentiles(own_h, (95,))[0]) - gripper.finger_depth_m
     own = cv2.dilate(np.ascontiguousarray(mc, np.uint8), _CROSS, iterations=OWN_MARGIN_PX).view(bool)
     raised = (hc > np.float32(max(floor, OBSTACLE_MIN_M))) & ~own  # NaN compares False
+    if collide is mask and not raised.any():
+        return None  # alone, nothing raised around it: the masks' rule is the whole rule
     coll = collide.copy()
     coll[ya:yb, xa:xb] |= raised
     others = coll & ~mask

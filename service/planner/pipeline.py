@@ -202,11 +202,13 @@ def _keep(judged, candidates: list, ref_depths: dict) -> bool:
     return any_proper
 
 
-def _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper) -> ObjectView:
+def _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper, all_kept) -> ObjectView:
     """``view`` with every raised surface as a plate obstacle and what is not the object between the
-    plates as closing on two (``obstacles.surroundings``); ``view`` itself without heights."""
-    if hgt is None and sup is None:
-        return view
+    plates as closing on two (``obstacles.surroundings``); ``view`` itself without heights, and for a
+    lone object of the background path when no object was dropped for ``max_objects`` (``all_kept``):
+    Eq. 3 already made everything raised an object, or a crumb under ``min_object_px``."""
+    if hgt is None and (sup is None or (view.collide is m and all_kept)):
+        return view  # background mode, alone: Eq. 3 made every raised surface an object (or a crumb)
     if box is None:
         x, y, w, h = cv2.boundingRect(m.view(np.uint8))
         box = (y, y + h, x, x + w)
@@ -327,7 +329,7 @@ def plan(
                     top = _seg.reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px, collide_mask)
                     if top is not None:
                         view = ObjectView(top[0], depth, top[1])
-        view = _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper)
+        view = _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper, len(masks) < params.max_objects)
         views.append(view)
         pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
         feats = _mx.prepare(pts)

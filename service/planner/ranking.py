@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ._quantile import percentiles
 from .types import CameraIntrinsics, Grasp, GripperSpec
 
 __all__ = ["LOW_TOP_M", "TOP_TOLERANCE_M", "ObjectOrder", "exposed_objects", "object_order", "object_tops_m", "rank"]
@@ -47,7 +48,7 @@ def object_tops_m(masks, heights) -> list[float]:
     for i, m in enumerate(masks):
         hv = heights(i, m)
         hv = None if hv is None else hv[hv == hv]
-        tops.append(float(np.percentile(hv, 95)) if hv is not None and hv.size else math.nan)
+        tops.append(float(percentiles(hv, (95,))[0]) if hv is not None and hv.size else math.nan)
     return tops
 
 

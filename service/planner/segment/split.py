@@ -24,6 +24,7 @@ import math
 import cv2
 import numpy as np
 
+from .._quantile import percentiles
 from ..obstacles import heights_in_box
 from ..types import CameraIntrinsics, PlannerParams, RGBDFrame
 from .components import Segmentation
@@ -93,12 +94,13 @@ def edge_map(depth_m: np.ndarray, f_px: float, height_m: np.ndarray | None = Non
     v: np.ndarray = cv2.medianBlur(v0, 5) if big else v0
     d: np.ndarray = cv2.medianBlur(d0, 5) if big else d0
     edge = ~valid
+    bar = jump_threshold_m(d, f_px).astype(np.float32)  # of the nearer pixel of a pair: the smaller bar
     for axis in (0, 1):
         a = v[:-1] if axis == 0 else v[:, :-1]
         b = v[1:] if axis == 0 else v[:, 1:]
-        z = np.minimum(d[:-1], d[1:]) if axis == 0 else np.minimum(d[:, :-1], d[:, 1:])
+        lim = np.minimum(bar[:-1], bar[1:]) if axis == 0 else np.minimum(bar[:, :-1], bar[:, 1:])
         ok = (valid[:-1] & valid[1:]) if axis == 0 else (valid[:, :-1] & valid[:, 1:])
-        jump = (np.abs(a - b) > jump_threshold_m(z, f_px)) & ok
+        jump = (np.abs(a - b) > lim) & ok
         if axis == 0:
             edge[:-1] |= jump
             edge[1:] |= jump
@@ -132,7 +134,7 @@ def _pieces(
         if height_m is not None:
             hv = height_m[y : y + h, x : x + w][sel]
             hv = hv[hv == hv]
-            if hv.size and float(np.percentile(hv, 95)) < MIN_PIECE_TOP_M:
+            if hv.size and float(percentiles(hv, (95,))[0]) < MIN_PIECE_TOP_M:
                 continue
         keep.append(i)
         zmed.append(float(np.median(z)))

@@ -54,7 +54,9 @@ def test_a_neighbour_below_the_finger_tips_is_passed_over():
     m, d, h = _bar()
     h[:] = np.where(m, 0.08, 0.0)  # an 8 cm bar: the tips stop 4 cm below its top
     h[255:262, 300:340] = 0.03  # a 3 cm neighbour under a plate, below the tips
-    coll, _ = ob.surroundings(m, m, lambda b: h[b[0] : b[1], b[2] : b[3]], d, (230, 250, 250, 390), INTR, GripperSpec())
+    heights = lambda b: h[b[0] : b[1], b[2] : b[3]]  # noqa: E731
+    assert ob.surroundings(m, m, heights, d, (230, 250, 250, 390), INTR, GripperSpec()) is None  # nothing in the way
+    coll, _ = ob.surroundings(m, m.copy(), heights, d, (230, 250, 250, 390), INTR, GripperSpec())
     assert not coll[258, 320]
     h[255:262, 300:340] = 0.05  # above the tips
     coll, _ = ob.surroundings(m, m, lambda b: h[b[0] : b[1], b[2] : b[3]], d, (230, 250, 250, 390), INTR, GripperSpec())
