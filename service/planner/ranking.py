@@ -27,8 +27,9 @@ __all__ = ["LOW_TOP_M", "TOP_TOLERANCE_M", "ObjectOrder", "exposed_objects", "ob
 
 #: Two tops closer than this are level: the single-frame segmentation's height bar.
 TOP_TOLERANCE_M = 0.006
-#: An object lower than this is thin and flat for the pads (the library's plates, spoons, rulers).
-LOW_TOP_M = 0.015
+#: An object lower than this is thin and flat for the pads (the library's plates, spanners, spoons):
+#: the height below which ``segment.split`` gives a piece no side to hold (``MIN_PIECE_TOP_M``).
+LOW_TOP_M = 0.01
 
 
 @dataclass(frozen=True)
