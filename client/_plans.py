@@ -14,6 +14,7 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
+from fuzzygrasp.client._fast import Slow, fast_decoder
 from fuzzygrasp.client._fields import (
     Bytes,
     ImageField,
@@ -290,13 +291,21 @@ def _image_from_json(path: str, d: Any) -> Image:
     return _make(path, _plan(Image), d)
 
 
+def _decode_message(cls: type, d: Any, image_in: ImageIn) -> Any:
+    """The compiled decoder (:mod:`._fast`) for input it accepts as it is; the reference for the rest."""
+    try:
+        return fast_decoder(cls)(d, image_in)
+    except (Slow, SchemaError):
+        return _decode(cls, d, "", image_in)
+
+
 def _request_from(d: Any, image_in: ImageIn) -> PlanRequest:
-    return _decode(PlanRequest, d, "", image_in)
+    return _decode_message(PlanRequest, d, image_in)
 
 
 def _response_from(d: Any) -> PlanResponse:
-    return _decode(PlanResponse, d, "", _image_from_json)  # only diagnostics.labels, base64 in both encodings
+    return _decode_message(PlanResponse, d, _image_from_json)  # only diagnostics.labels, base64 in both encodings
 
 
 def _error_from(d: Any) -> ErrorInfo:
-    return _decode(ErrorInfo, d, "", _no_images)
+    return _decode_message(ErrorInfo, d, _no_images)
