@@ -49,7 +49,10 @@ from fuzzygrasp.client._plans import (
     _response_from,
 )
 from fuzzygrasp.client._types import (
+    _RAW_DTYPES,
+    MAX_SIDE_PX,
     PARAM_NAME_RE,
+    RAW_ENCODINGS,
     ErrorInfo,
     Image,
     PlanRequest,
@@ -73,6 +76,8 @@ _KIND_NAMES = {KIND_REQUEST: "request", KIND_RESPONSE: "response", KIND_ERROR: "
 _PREFIX = struct.Struct("<4sHBBI")
 _ALIGN = 64
 MAX_HEADER_BYTES = 1 << 20
+_RAW_BYTES_PER_PX = {enc: ch * _RAW_DTYPES[enc].itemsize for enc, (ch, _dt) in RAW_ENCODINGS.items()}
+_new = object.__new__
 
 
 def _reject_constant(name: str) -> Any:
@@ -217,6 +222,37 @@ def _image_from_section(section: memoryview) -> ImageIn:
     return image_in
 
 
+def _fast_image_from_section(section: memoryview, image_in: ImageIn) -> ImageIn:
+    """``image_in`` for the compiled decoder: a raw image whose header is valid as it is becomes its
+    Image here (the checks of ``image_in`` and ``Image.__post_init__``, inline); anything else goes to
+    ``image_in`` on a copy of the dict."""
+    n = len(section)
+
+    def fast_image_in(path: str, d: Any) -> Image:
+        if len(d) == 5:
+            enc, w, h = d.get("encoding"), d.get("width"), d.get("height")
+            off, ln = d.get("offset"), d.get("length")
+            px = _RAW_BYTES_PER_PX.get(enc) if type(enc) is str else None
+            if (
+                px is not None
+                and type(w) is int
+                and type(h) is int
+                and type(off) is int
+                and type(ln) is int
+                and 1 <= w <= MAX_SIDE_PX
+                and 1 <= h <= MAX_SIDE_PX
+                and 0 <= off
+                and ln == w * h * px
+                and off + ln <= n
+            ):
+                img: Any = _new(Image)
+                img.__dict__.update({"encoding": enc, "width": w, "height": h, "data": section[off : off + ln]})
+                return img
+        return image_in(path, dict(d))
+
+    return fast_image_in
+
+
 # ================================================================= public API
 def _guarded(fn: Callable[..., Any], data: Any, content_type: str | None, what: str) -> Any:
     """Make sure only SchemaError escapes a decoder, whatever the bytes."""
@@ -277,7 +313,8 @@ def _decode_request(data: Any, content_type: str | None = None) -> PlanRequest:
     buf = _as_buffer(data)
     if _is_binary(buf, content_type):
         header, section = _unframe(buf, KIND_REQUEST)
-        return _request_from(header, _image_from_section(section))
+        image_in = _image_from_section(section)
+        return _request_from(header, image_in, _fast_image_from_section(section, image_in))
     return _request_from(_loads(buf), _image_from_json)
 
 

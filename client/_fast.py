@@ -8,7 +8,9 @@ which decides every error and every normalisation. So a valid message gets the s
 bad one the same error as before, by construction; the tests compare the two on random input.
 
 A class whose ``__post_init__`` is exactly ``check_all`` (the field checks this decoder has just
-made) is built without it; the others (the request, images) get their ``__post_init__``.
+made) is built without it, and so is the request, whose extra rules are mirrored here
+(:func:`_request_mirror`); the others (images) get their ``__post_init__``. ``image_in`` must
+only read its dict (the reference may still need it).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from fuzzygrasp.client._fields import (
     Vec,
     wire_of,
 )
+from fuzzygrasp.client._types import PlanRequest
 from fuzzygrasp.client.errors import SchemaError
 
 _INF = math.inf
@@ -118,7 +121,7 @@ class _Compiler:
         if isinstance(spec, ImageField):
             lines = [
                 f"if type({v}) is not dict: raise Slow",
-                f"{v} = image_in('', dict({v}))",
+                f"{v} = image_in('', {v})",
                 f"if {v}.encoding not in {ref(frozenset(spec.encodings))}: raise Slow",
             ]
             return lines
@@ -163,7 +166,8 @@ class _Compiler:
         wt = wire_of(cls)
         ref = self.ref
         fields = dataclasses.fields(cls)
-        full = _post_init_is_check_all(cls)
+        mirror = _MIRRORS.get(cls)
+        full = mirror is not None or _post_init_is_check_all(cls)
         req, allowed = frozenset(wt.required), frozenset(wt.required) | frozenset(wt.optional)
         body = [
             f"if type(d) is not dict or not ({ref(req)} <= d.keys() <= {ref(allowed)}): raise Slow",
@@ -193,7 +197,9 @@ class _Compiler:
                 body += [f"    {s}" for s in conv] or ["    pass"]
             items.append(f"{f.name!r}: {v}")
         if full:
-            body += [f"{ref(c)}(v{[f.name for f in fields].index(n)})" for n, c in wt.limits]
+            local = {f.name: f"v{i}" for i, f in enumerate(fields)}
+            body += mirror(local) if mirror is not None else []
+            body += [f"{ref(c)}({local[n]})" for n, c in wt.limits]
             body += ["o = _new(_cls)", f"o.__dict__.update({{{', '.join(items)}}})", "return o"]
         else:
             body += [f"return {ref(_construct)}(_cls, {{{', '.join(items)}}})"]
@@ -210,6 +216,21 @@ class _Compiler:
         if isinstance(spec, (Nested, Seq)):
             return self.field(spec, lambda x: x, v)
         return []
+
+
+def _request_mirror(v: dict[str, str]) -> list[str]:
+    """What ``PlanRequest.__post_init__`` checks beyond the fields' own checks: each image of the
+    intrinsics' size, and both background images or neither (tests pin its source to this)."""
+    w, h = f"{v['intrinsics']}.width", f"{v['intrinsics']}.height"
+    lines = [f"if ({v['background_rgb']} is None) != ({v['background_depth']} is None): raise Slow"]
+    for name in ("rgb", "depth", "background_rgb", "background_depth", "mask"):
+        img = v[name]
+        lines.append(f"if {img} is not None and ({img}.width != {w} or {img}.height != {h}): raise Slow")
+    return lines
+
+
+# classes whose __post_init__ is check_all plus the rules of a mirror (statements on the fields' locals)
+_MIRRORS: dict[type, Callable[[dict[str, str]], list[str]]] = {PlanRequest: _request_mirror}
 
 
 def _construct(cls: type, kw: dict[str, Any]) -> Any:

@@ -291,16 +291,18 @@ def _image_from_json(path: str, d: Any) -> Image:
     return _make(path, _plan(Image), d)
 
 
-def _decode_message(cls: type, d: Any, image_in: ImageIn) -> Any:
-    """The compiled decoder (:mod:`._fast`) for input it accepts as it is; the reference for the rest."""
+def _decode_message(cls: type, d: Any, image_in: ImageIn, fast_image_in: ImageIn | None = None) -> Any:
+    """The compiled decoder (:mod:`._fast`) for input it accepts as it is; the reference for the rest.
+
+    ``fast_image_in``: an ``image_in`` that leaves its dict as it is (default: ``image_in`` on a copy)."""
     try:
-        return fast_decoder(cls)(d, image_in)
+        return fast_decoder(cls)(d, fast_image_in or (lambda path, v: image_in(path, dict(v))))
     except (Slow, SchemaError):
         return _decode(cls, d, "", image_in)
 
 
-def _request_from(d: Any, image_in: ImageIn) -> PlanRequest:
-    return _decode_message(PlanRequest, d, image_in)
+def _request_from(d: Any, image_in: ImageIn, fast_image_in: ImageIn | None = None) -> PlanRequest:
+    return _decode_message(PlanRequest, d, image_in, fast_image_in)
 
 
 def _response_from(d: Any) -> PlanResponse:

@@ -9,14 +9,16 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import hashlib
 import inspect
 import math
 
+import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fuzzygrasp.client import _fast, _plans
-from fuzzygrasp.client._codec import _image_from_section, _loads, _unframe
+from fuzzygrasp.client._codec import _fast_image_from_section, _image_from_section, _loads, _unframe
 from fuzzygrasp.client.errors import SchemaError
 from fuzzygrasp.client.schema import (
     CandidateInfo,
@@ -25,6 +27,7 @@ from fuzzygrasp.client.schema import (
     GaussianInfo,
     GraspInfo,
     Image,
+    Intrinsics,
     PlanRequest,
     PlanResponse,
     RectPx,
@@ -116,10 +119,11 @@ def _reference(cls, d, image_in):
     return _plans._decode(cls, d, "", image_in)
 
 
-def _compare(cls, tree, image_in_factory):
+def _compare(cls, tree, image_ins):
+    """``image_ins()``: a fresh (reference image_in, read-only image_in for the compiled path or None)."""
     before = copy.deepcopy(tree)
-    fast = _outcome(_plans._decode_message, cls, copy.deepcopy(tree), image_in_factory())
-    ref = _outcome(_reference, cls, copy.deepcopy(tree), image_in_factory())
+    fast = _outcome(lambda c, d, ii: _plans._decode_message(c, d, *ii), cls, copy.deepcopy(tree), image_ins())
+    ref = _outcome(lambda c, d, ii: _reference(c, d, ii[0]), cls, copy.deepcopy(tree), image_ins())
     assert fast[0] == ref[0], (fast, ref)
     if fast[0] == "ok":
         assert _same(fast[1], ref[1]), (fast[1], ref[1])
@@ -127,8 +131,9 @@ def _compare(cls, tree, image_in_factory):
         assert fast[1] == ref[1]
     # the compiled decoder alone: it returns the same object or asks for the reference, and reads only
     probe = copy.deepcopy(tree)
+    image_in, fast_image_in = image_ins()
     try:
-        out = _fast.fast_decoder(cls)(probe, image_in_factory())
+        out = _fast.fast_decoder(cls)(probe, fast_image_in or (lambda p, v: image_in(p, dict(v))))
     except (_fast.Slow, SchemaError):
         pass
     else:
@@ -140,19 +145,19 @@ def _compare(cls, tree, image_in_factory):
 @given(plan_responses, st.data())
 def test_response_fast_path_matches_reference(resp, data):
     tree = _loads(encode_response(resp, binary=False))
-    _compare(PlanResponse, copy.deepcopy(tree), lambda: _plans._image_from_json)
+    _compare(PlanResponse, copy.deepcopy(tree), lambda: (_plans._image_from_json, None))
     for _ in range(data.draw(st.integers(1, 3))):
         _mutate(tree, data)
-    _compare(PlanResponse, tree, lambda: _plans._image_from_json)
+    _compare(PlanResponse, tree, lambda: (_plans._image_from_json, None))
 
 
 @SETTINGS
 @given(error_infos, st.data())
 def test_error_fast_path_matches_reference(err, data):
     tree = _loads(encode_error(err))
-    _compare(ErrorInfo, copy.deepcopy(tree), lambda: _plans._no_images)
+    _compare(ErrorInfo, copy.deepcopy(tree), lambda: (_plans._no_images, None))
     _mutate(tree, data)
-    _compare(ErrorInfo, tree, lambda: _plans._no_images)
+    _compare(ErrorInfo, tree, lambda: (_plans._no_images, None))
 
 
 @SETTINGS
@@ -160,9 +165,13 @@ def test_error_fast_path_matches_reference(err, data):
 def test_request_fast_path_matches_reference(req, binary, data):
     if binary:
         header, section = _unframe(encode_request(req, binary=True), 1)
-        tree, factory = header, lambda: _image_from_section(section)
+        tree = header
+
+        def factory():
+            image_in = _image_from_section(section)
+            return image_in, _fast_image_from_section(section, image_in)
     else:
-        tree, factory = _loads(encode_request(req, binary=False)), lambda: _plans._image_from_json
+        tree, factory = _loads(encode_request(req, binary=False)), lambda: (_plans._image_from_json, None)
     _compare(PlanRequest, copy.deepcopy(tree), factory)
     for _ in range(data.draw(st.integers(1, 3))):
         _mutate(tree, data)
@@ -215,3 +224,21 @@ def test_post_init_skipped_only_where_it_is_check_all():
         body = inspect.getsource(cls.__post_init__).strip().splitlines()[1:]
         one_line = [line.strip() for line in body] == [f"{cls.__name__}.__wire__.check_all(self)"]
         assert _fast._post_init_is_check_all(cls) == one_line == (cls in CHECK_ALL_ONLY), cls
+
+
+def test_request_mirror_pinned_to_post_init():
+    """The compiled request decoder mirrors ``PlanRequest.__post_init__`` (sizes, background pairs):
+    a change there must be made in ``_fast._request_mirror`` too; then update this digest."""
+    src = inspect.getsource(PlanRequest.__post_init__) + inspect.getsource(PlanRequest._check_image)
+    assert hashlib.sha256(src.encode()).hexdigest()[:16] == "7031f1fb770e446f"
+    assert _fast._MIRRORS == {PlanRequest: _fast._request_mirror}
+
+
+def test_valid_request_takes_the_compiled_path():
+    """A binary request as the encoder writes it is decoded by the compiled path, images included."""
+    rgb = Image.from_array(np.zeros((6, 8, 3), np.uint8))
+    depth = Image.from_array(np.full((6, 8), 0.5, np.float32))
+    req = PlanRequest("r1", rgb, depth, Intrinsics(20.0, 20.0, 4.0, 3.0, 8, 6), rgb, depth, deadline_ms=500.0)
+    header, section = _unframe(encode_request(req, binary=True), 1)
+    out = _fast.fast_decoder(PlanRequest)(header, _fast_image_from_section(section, _image_from_section(section)))
+    assert out == req and isinstance(out.depth.data, memoryview)
