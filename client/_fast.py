@@ -73,7 +73,7 @@ def _int_map(v: Any, lo: int, hi: int) -> dict[int, int]:
         raise Slow
     out: dict[int, int] = {}
     for k, x in v.items():
-        if not (k.isascii() and k.isdigit() and len(k) <= 10):
+        if not (type(k) is str and k.isascii() and k.isdigit() and len(k) <= 10):
             raise Slow
         i = int(k)
         if i > MAX_KEY or type(x) is not int or not lo <= x <= hi:
@@ -87,7 +87,7 @@ def _int_map2(v: Any, lo: int, hi: int) -> dict[int, dict[int, int]]:
         raise Slow
     out: dict[int, dict[int, int]] = {}
     for k, x in v.items():
-        if not (k.isascii() and k.isdigit() and len(k) <= 10):
+        if not (type(k) is str and k.isascii() and k.isdigit() and len(k) <= 10):
             raise Slow
         i = int(k)
         if i > MAX_KEY:
@@ -101,7 +101,7 @@ def _str_map_ge(v: Any, key_chars: int, ge: float) -> dict[str, float]:
     if type(v) is not dict:
         raise Slow
     for k, x in v.items():
-        if len(k) > key_chars or type(x) is not float or not ge <= x < _INF:
+        if type(k) is not str or len(k) > key_chars or type(x) is not float or not ge <= x < _INF:
             raise Slow
     return dict(v)
 

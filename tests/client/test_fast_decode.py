@@ -23,9 +23,11 @@ from fuzzygrasp.client.errors import SchemaError
 from fuzzygrasp.client.schema import (
     CandidateInfo,
     DiagnosticsInfo,
+    DiagnosticsOptions,
     ErrorInfo,
     GaussianInfo,
     GraspInfo,
+    GripperSpec,
     Image,
     Intrinsics,
     PlanRequest,
@@ -214,13 +216,14 @@ CHECK_ALL_ONLY = (
     GaussianInfo,
     DiagnosticsInfo,
     ErrorInfo,
+    DiagnosticsOptions,
 )
 
 
 def test_post_init_skipped_only_where_it_is_check_all():
     """The compiled decoder builds a class without ``__post_init__`` only when that is exactly ``check_all``
     (read here from the source, independently of the bytecode test the decoder uses)."""
-    for cls in (*CHECK_ALL_ONLY, PlanRequest, Image):
+    for cls in (*CHECK_ALL_ONLY, PlanRequest, Image, Intrinsics, GripperSpec):
         body = inspect.getsource(cls.__post_init__).strip().splitlines()[1:]
         one_line = [line.strip() for line in body] == [f"{cls.__name__}.__wire__.check_all(self)"]
         assert _fast._post_init_is_check_all(cls) == one_line == (cls in CHECK_ALL_ONLY), cls
