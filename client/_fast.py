@@ -48,10 +48,6 @@ class Slow(Exception):
     """The input needs the reference decoder (an error, or a value it normalises)."""
 
 
-def _slow() -> None:
-    raise Slow
-
-
 def _post_init_is_check_all(cls: type) -> bool:
     """True when ``cls.__post_init__`` is the one-line ``Cls.__wire__.check_all(self)``."""
     f = cls.__dict__.get("__post_init__")
@@ -154,9 +150,13 @@ class _Compiler:
                 return [f"{v} = {ref(_int_map2)}({v}, {val.value.lo!r}, {val.value.hi!r})"]
         if isinstance(spec, StrMap):
             val = spec.value
-            if isinstance(val, Num) and val.ge is not None and val.gt is None and not val.nullable:
-                if not val.nonfinite_null:
-                    return [f"{v} = {ref(_str_map_ge)}({v}, {spec.key_chars!r}, {val.ge!r})"]
+            if (
+                isinstance(val, Num)
+                and val.ge is not None
+                and val.gt is None
+                and not (val.nullable or val.nonfinite_null)
+            ):
+                return [f"{v} = {ref(_str_map_ge)}({v}, {spec.key_chars!r}, {val.ge!r})"]
         fast = spec.fast(v, ref)
         if fast is not None:
             return [f"if not ({fast}): raise Slow"]
