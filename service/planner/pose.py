@@ -11,7 +11,9 @@ within that reach, :data:`SUPPORT_PRESS_M` into the support: a flat object is gr
 only from the support up and no hand-eye calibration is good to a few millimetres,
 so the pose leaves the last millimetres to the controller's force-guarded descent,
 which stops on the support. The tips are under the point where the centre pixel's
-ray meets the top, re-centred across the closing line on the object's 3-D extent;
+ray meets the top, re-centred across the closing line on the object's 3-D extent and,
+with a support, along the plates on its top's extent (the mask's centroid, pulled toward
+the camera by the visible side faces, would close the plates on a standing cylinder's rim);
 the opening is the rectangle's width on the top, capped at the gripper's maximum.
 See docs/decisions.md, "Grasp pose".
 """
@@ -47,6 +49,9 @@ SUPPORT_PRESS_M = 0.01
 _TOP_PERCENTILE = 90.0
 #: The grid of object pixels whose 3-D extent across the closing line centres the grasp.
 _EXTENT_NS, _EXTENT_NT = 31, 7
+#: The grid whose 3-D extent along the plates centres the grasp there: between the plates, and along them
+#: over the larger of the plates' length and 3x the opening.
+_ALONG_NS, _ALONG_NT = 7, 81
 _MIN_EXTENT_POINTS = 10
 
 
@@ -191,6 +196,63 @@ def _object_points(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsic
     return pts
 
 
+def _along_shifts(
+    rects: list[GraspRectangle],
+    tops: np.ndarray,
+    ys: np.ndarray,
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    up: np.ndarray | None,
+    d_sup: float,
+    h_tops: np.ndarray,
+) -> np.ndarray:
+    """How far to move each top point ``tops[i]`` along ``ys[i]`` (the plates' direction) to the middle of
+    the object's top there (2nd-98th percentile; 0 with too few points).
+
+    The top: the object's 3-D points between the plates, along them over ``max(1.5 width, height / 2)``
+    either side, within :data:`SURFACE_TOLERANCE_M` of the top's height above the support. The visible
+    side faces would pull the middle toward the camera. An object that fills the window does not move
+    the grasp; one that ends in it (a standing cylinder, a box's end) centres it. Without a support the
+    top cannot be told from the sides: no move.
+    """
+    n = len(rects)
+    if up is None:
+        return np.zeros(n)
+    ang = np.array([r.angle_rad for r in rects])
+    wpx = np.array([r.width_px for r in rects])
+    hpx = np.array([r.height_px for r in rects])
+    ctr = np.array([r.center_px for r in rects])
+    c, s = np.cos(ang), np.sin(ang)
+    ds, dt = wpx, np.maximum(3.0 * wpx, hpx)
+    m = np.empty((n, 2, 2))
+    m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1] = ds * c, ds * s, -dt * s, dt * c
+    uv = np.matmul(unit_grid2(_ALONG_NS, _ALONG_NT)[None], m)
+    uv += (ctr + 0.5)[:, None, :]
+    np.floor(uv, out=uv)
+    np.maximum(uv, 0.0, out=uv)
+    np.minimum(uv[..., 0], view.w - 1.0, out=uv[..., 0])
+    np.minimum(uv[..., 1], view.h - 1.0, out=uv[..., 1])
+    iu, iv = uv[..., 0].astype(np.intp), uv[..., 1].astype(np.intp)
+    fi = iv * view.w + iu
+    d = view.depth_flat[fi].astype(float)
+    ok = view.mask_flat[fi] & (d > 0)
+    px = d * (iu - intr.cx) / intr.fx
+    py = d * (iv - intr.cy) / intr.fy
+    u0, u1, u2 = up.tolist()
+    ok &= px * u0 + py * u1 + d * u2 + d_sup >= (h_tops - SURFACE_TOLERANCE_M)[:, None]
+    proj = (px - tops[:, 0:1]) * ys[:, 0:1] + (py - tops[:, 1:2]) * ys[:, 1:2] + (d - tops[:, 2:3]) * ys[:, 2:3]
+    proj = np.where(ok, proj, np.inf)
+    proj.sort(axis=1)
+    counts = np.count_nonzero(ok, axis=1)
+    out = np.zeros(n)
+    enough = counts >= _MIN_EXTENT_POINTS
+    if enough.any():
+        lo = _row_percentiles(proj[enough], counts[enough], 2.0)
+        hi = _row_percentiles(proj[enough], counts[enough], 98.0)
+        out[enough] = 0.5 * (lo + hi)
+    return out
+
+
 def _recentre(top: np.ndarray, x: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``top`` moved along ``x`` to the middle of the points' extent along x (2nd-98th percentile)."""
     if len(pts) < _MIN_EXTENT_POINTS:
@@ -242,7 +304,7 @@ def grasp_pose(
     rotation : ndarray of shape (3, 3)
         The same orientation as a matrix (columns: gripper x, y, z).
     """
-    up = None
+    up, d_sup, h_top = None, 0.0, 0.0  # no support: no heights
     if support_plane is not None:
         up = np.asarray(support_plane[:3], float)
         nrm = float(np.linalg.norm(up))
@@ -293,6 +355,8 @@ def grasp_pose(
     (x0, x1, x2), (z0, z1, z2) = x.tolist(), z.tolist()  # columns x, z cross x (np.cross's arithmetic), z
     R = np.array([[x0, z1 * x2 - z2 * x1, z0], [x1, z2 * x0 - z0 * x2, z1], [x2, z0 * x1 - z1 * x0, z2]])
     top = _recentre(top, x, pts)
+    y = R[:, 1]
+    top = top + y * float(_along_shifts([rect], top[None], y[None], view, intr, up, d_sup, np.array([h_top]))[0])
     pos = top + depth_below_top * z
     width_m = min(width_m, gripper.max_opening_m)
     return (float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), float(width_m), R
@@ -390,15 +454,16 @@ def grasp_poses(
     (p0, ok0), (p1, ok1) = ends
     xv = p1 - p0
     width = np.sqrt(np.einsum("ij,ij->i", xv, xv))
-    out = []
+    out: list = [None] * n
+    posed: list[tuple[int, np.ndarray, np.ndarray]] = []  # (i, rotation, top re-centred across)
     for i in range(n):
         if not (ok0[i] and ok1[i] and width[i] > 1e-9):
-            out.append(grasp_pose(rects[i], ref_depths_m[i], view, intr, gripper, support_plane))
+            out[i] = grasp_pose(rects[i], ref_depths_m[i], view, intr, gripper, support_plane)
             continue
         x = xv[i] - float(xv[i] @ z) * z
         nx = float(np.linalg.norm(x))
         if nx < 1e-12:
-            out.append(grasp_pose(rects[i], ref_depths_m[i], view, intr, gripper, support_plane))
+            out[i] = grasp_pose(rects[i], ref_depths_m[i], view, intr, gripper, support_plane)
             continue
         x = x / nx
         (x0, x1, x2), (zz0, zz1, zz2) = x.tolist(), (z0, z1, z2)
@@ -409,7 +474,15 @@ def grasp_poses(
             proj = (px[i][sel] - tp[0]) * x0 + (py[i][sel] - tp[1]) * x1 + (d[i][sel] - tp[2]) * x2
             lo, hi = (float(p) for p in _percentiles(proj, (2.0, 98.0)))
             tp = tp + x * (0.5 * (lo + hi))
-        pos = tp + _tips_below_top(float(h_top[i]), gripper.finger_depth_m) * z
-        w_m = min(float(width[i]), gripper.max_opening_m)
-        out.append(((float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), w_m, R))
+        posed.append((i, R, tp))
+    if posed:
+        idx = [i for i, _, _ in posed]
+        tops = np.array([tp for _, _, tp in posed])
+        ys = np.array([R[:, 1] for _, R, _ in posed])
+        along = _along_shifts([rects[i] for i in idx], tops, ys, view, intr, up, d_sup, h_top[idx])
+        for (i, R, tp), a in zip(posed, along.tolist()):
+            tp = tp + R[:, 1] * a
+            pos = tp + _tips_below_top(float(h_top[i]), gripper.finger_depth_m) * z
+            w_m = min(float(width[i]), gripper.max_opening_m)
+            out[i] = ((float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), w_m, R)
     return out

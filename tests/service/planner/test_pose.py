@@ -98,10 +98,10 @@ def test_grasp_is_no_deeper_than_the_fingers_reach_below_the_top():
     for fd in (0.03, 0.06):
         pos, _, _, R = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=fd), support_plane=plane)
         assert pos[2] == pytest.approx(0.75 + fd, abs=1e-9)
-        # centred across the closing line (x) on the object's extent, pixels 300..339 (centre 319.5)
-        # straight below (along the approach) the top point on the centre row
+        # centred on the object's extent across the closing line (x) and along the plates (y): pixels
+        # 300..339 and rows 220..259 (centres 319.5, 239.5), straight below (along the approach) that top point
         uv = ps.project(np.asarray(pos) - fd * R[:, 2], INTR)
-        assert abs(uv[0] - 319.5) < 0.6 and uv[1] == pytest.approx(240.0, abs=1e-9)
+        assert abs(uv[0] - 319.5) < 0.6 and abs(uv[1] - 239.5) < 0.6
     # fingers longer than the object is tall: SUPPORT_PRESS_M into the support
     pos, _, _, _ = ps.grasp_pose(rect, 0.75, view, INTR, GripperSpec(finger_depth_m=0.3), support_plane=plane)
     assert pos[2] == pytest.approx(1.0 + ps.SUPPORT_PRESS_M, abs=1e-9)
@@ -205,3 +205,59 @@ def test_grasp_poses_of_an_object_are_its_grasp_poses_one_by_one(yaw, cx_m, rect
         np.testing.assert_allclose(quat, quat1, rtol=0, atol=1e-12)
         assert width == pytest.approx(width1, rel=1e-12, abs=1e-15)
         np.testing.assert_allclose(R, R1, rtol=0, atol=1e-12)
+
+
+def _oblique_cylinder_scene(cx_m: float, cy_m: float, radius_m: float, height_m: float):
+    """A standing cylinder on a table seen as in :func:`_oblique_box_scene`: depth by ray casting, its mask,
+    the table plane (camera frame), the camera's rotation (table <- camera) and position (table frame)."""
+    o = np.array([0.0, -0.55, 0.75])
+    zc = -o / np.linalg.norm(o)
+    xc = np.array([1.0, 0.0, 0.0])
+    R = np.column_stack([xc, np.cross(zc, xc), zc])
+    v, u = np.mgrid[0:480, 0:640].astype(float)
+    rays = np.stack([(u - INTR.cx) / INTR.fx, (v - INTR.cy) / INTR.fy, np.ones_like(u)], -1) @ R.T
+    t_table = -o[2] / rays[..., 2]
+    t_top = (height_m - o[2]) / rays[..., 2]  # the top disc
+    p_top = o[:2] + t_top[..., None] * rays[..., :2]
+    on_top = np.sum((p_top - [cx_m, cy_m]) ** 2, -1) <= radius_m**2
+    a = rays[..., 0] ** 2 + rays[..., 1] ** 2  # the side: |o_xy + t d_xy - c|^2 = r^2, nearer root
+    b = 2 * ((o[0] - cx_m) * rays[..., 0] + (o[1] - cy_m) * rays[..., 1])
+    c = (o[0] - cx_m) ** 2 + (o[1] - cy_m) ** 2 - radius_m**2
+    disc = b * b - 4 * a * c
+    t_side = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2 * a)
+    z_side = o[2] + t_side * rays[..., 2]
+    on_side = (disc >= 0) & (z_side >= 0) & (z_side <= height_m)
+    t = np.where(on_top, t_top, np.where(on_side, t_side, t_table))
+    depth = (t * (rays @ zc)).astype(np.float32)
+    n_cam = R.T @ np.array([0.0, 0.0, 1.0])
+    plane = (*n_cam, -float(n_cam @ (R.T @ (-o))))
+    return on_top | on_side, depth, plane, R, o
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(-0.08, 0.08), st.floats(-0.06, 0.06), st.floats(0.012, 0.03), st.floats(0.05, 0.12))
+def test_an_oblique_view_puts_the_grasp_on_a_standing_cylinders_axis(cx_m, cy_m, radius_m, height_m):
+    """Eq. 21's rectangle of a standing cylinder seen obliquely is centred on the mask, whose side face pulls
+    it toward the camera along the plates; closing there the plates meet a chord near the rim. The grasp must
+    close through the axis: within 3 mm of it across the closing line and along the plates."""
+    mask, depth, plane, R, o = _oblique_cylinder_scene(cx_m, cy_m, radius_m, height_m)
+    vs, us = np.nonzero(mask)
+    centre = (float(us.mean()), float(vs.mean()))
+    evals, evecs = np.linalg.eigh(np.cov(np.stack([us, vs]).astype(float)))
+    rect = GraspRectangle(
+        centre, math.atan2(evecs[1, 0], evecs[0, 0]), 5 * math.sqrt(evals[0]), 2.5 * math.sqrt(evals[0])
+    )
+    view = ObjectView(mask, depth)
+    d = rc.object_depth_at(rect, view)
+    for batch in (False, True):
+        if batch:  # the pipeline's path: the object's rectangles posed together
+            pos = ps.grasp_poses([rect, rect], [d, d], view, INTR, GripperSpec(), support_plane=plane)[0][0]
+        else:
+            pos = ps.grasp_pose(rect, d, view, INTR, GripperSpec(), support_plane=plane)[0]
+        p_t = R @ np.asarray(pos) + o
+        off_mm = 1000 * float(np.linalg.norm(p_t[:2] - [cx_m, cy_m]))
+        assert off_mm <= 3.0, f"{off_mm:.1f} mm off the axis (radius {radius_m * 1000:.0f} mm)"
+    # the naive point, the centroid's ray on the top plane, is biased along the plates: a bias to remove
+    top_cam = ps._on_plane(*centre, INTR, np.asarray(plane[:3]), height_m - plane[3])
+    naive = R @ top_cam + o
+    assert float(np.linalg.norm(naive[:2] - [cx_m, cy_m])) > 0.004

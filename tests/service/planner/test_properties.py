@@ -63,20 +63,15 @@ def test_the_7d_pose_lies_under_the_rectangle_along_the_approach(kind, yaw, seed
         rect = g.candidate.rect
         R = ps.quaternion_to_rotation(g.quaternion_xyzw)
         pos, z = np.asarray(g.position_m), R[:, 2]
-        # back along the approach, within the fingers' reach, the grasp meets the plane through the
-        # camera and the rectangle's closing line, inside the rectangle's width
-        c = np.asarray(rect.center_px)
-        ends = [ps.back_project(*(c + s * np.asarray(rect.opening_dir)), 1.0, sc.intrinsics) for s in (-1.0, 1.0)]
-        n = np.cross(ends[0], ends[1])
-        n /= np.linalg.norm(n)
-        if abs(float(z @ n)) < 1e-6:  # the approach lies in that plane: so must the grasp
-            assert abs(float(pos @ n)) < 1e-6
-            t = 0.0
-        else:
-            t = float(pos @ n) / float(z @ n)
-        assert -1e-6 <= t <= GripperSpec().finger_depth_m + ps.SUPPORT_PRESS_M + 1e-6
-        uv = ps.project(pos - t * z, sc.intrinsics)
-        assert abs(float((uv - c) @ rect.opening_dir)) <= rect.width_px / 2
+        # back along the approach, within the fingers' reach, the grasp is over the rectangle's opening:
+        # inside its width across the closing line, and along the plates inside the window its top is
+        # centred on (pose._top_along_points: max(1.5 width, height / 2) either side)
+        c, o = np.asarray(rect.center_px), np.asarray(rect.opening_dir)
+        ts = np.linspace(0.0, GripperSpec().finger_depth_m + ps.SUPPORT_PRESS_M, 201)
+        rel = ps.project(pos[None] - ts[:, None] * z[None], sc.intrinsics) - c
+        across, along = np.abs(rel @ o), np.abs(rel @ np.array([-o[1], o[0]]))
+        half_along = max(1.5 * rect.width_px, rect.height_px / 2)
+        assert bool(np.any((across <= rect.width_px / 2) & (along <= half_along + 0.5)))
         # gripper x projects along the rectangle's opening; z approaches away from the camera
         x2 = R[:2, 0] / np.linalg.norm(R[:2, 0])
         assert abs(float(x2 @ rect.opening_dir)) > 0.99
