@@ -196,6 +196,21 @@ def _object_points(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsic
     return pts
 
 
+def _grids(ctr, c, s, ds, dt, ns: int, nt: int, view: ObjectView) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel columns and rows (each (n, ns * nt)) of n rectangles' ``ns x nt`` grids, ``ds`` px along the
+    opening (c, s) by ``dt`` px along the plates around ``ctr``: ObjectView.grid_index's pixels, at once."""
+    n = len(ctr)
+    m = np.empty((n, 2, 2))
+    m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1] = ds * c, ds * s, -dt * s, dt * c
+    uv = np.matmul(unit_grid2(ns, nt)[None], m)
+    uv += (ctr + 0.5)[:, None, :]
+    np.floor(uv, out=uv)
+    np.maximum(uv, 0.0, out=uv)
+    np.minimum(uv[..., 0], view.w - 1.0, out=uv[..., 0])
+    np.minimum(uv[..., 1], view.h - 1.0, out=uv[..., 1])
+    return uv[..., 0].astype(np.intp), uv[..., 1].astype(np.intp)
+
+
 def _along_shifts(
     rects: list[GraspRectangle],
     tops: np.ndarray,
@@ -224,15 +239,7 @@ def _along_shifts(
     ctr = np.array([r.center_px for r in rects])
     c, s = np.cos(ang), np.sin(ang)
     ds, dt = wpx, np.maximum(3.0 * wpx, hpx)
-    m = np.empty((n, 2, 2))
-    m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1] = ds * c, ds * s, -dt * s, dt * c
-    uv = np.matmul(unit_grid2(_ALONG_NS, _ALONG_NT)[None], m)
-    uv += (ctr + 0.5)[:, None, :]
-    np.floor(uv, out=uv)
-    np.maximum(uv, 0.0, out=uv)
-    np.minimum(uv[..., 0], view.w - 1.0, out=uv[..., 0])
-    np.minimum(uv[..., 1], view.h - 1.0, out=uv[..., 1])
-    iu, iv = uv[..., 0].astype(np.intp), uv[..., 1].astype(np.intp)
+    iu, iv = _grids(ctr, c, s, ds, dt, _ALONG_NS, _ALONG_NT, view)
     fi = iv * view.w + iu
     d = view.depth_flat[fi].astype(float)
     ok = view.mask_flat[fi] & (d > 0)
@@ -404,15 +411,7 @@ def grasp_poses(
     c, s = np.cos(ang), np.sin(ang)
     # the grid of _object_points (ObjectView.grid_index's pixels), every rectangle at once
     ds, dt = 1.5 * wpx, np.array([r.height_px for r in rects])
-    m = np.empty((n, 2, 2))
-    m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1] = ds * c, ds * s, -dt * s, dt * c
-    uv = np.matmul(unit_grid2(_EXTENT_NS, _EXTENT_NT)[None], m)
-    uv += (ctr + 0.5)[:, None, :]
-    np.floor(uv, out=uv)
-    np.maximum(uv, 0.0, out=uv)
-    np.minimum(uv[..., 0], view.w - 1.0, out=uv[..., 0])
-    np.minimum(uv[..., 1], view.h - 1.0, out=uv[..., 1])
-    iu, iv = uv[..., 0].astype(np.intp), uv[..., 1].astype(np.intp)
+    iu, iv = _grids(ctr, c, s, ds, dt, _EXTENT_NS, _EXTENT_NT, view)
     fi = iv * view.w + iu
     order = np.argsort(fi, axis=1, kind="stable")
     fi = np.take_along_axis(fi, order, 1)
