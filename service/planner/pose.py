@@ -359,14 +359,19 @@ def grasp_pose(
         x = x - float(x @ z) * z
         nx = float(np.linalg.norm(x))
     x = x / nx
-    (x0, x1, x2), (z0, z1, z2) = x.tolist(), z.tolist()  # columns x, z cross x (np.cross's arithmetic), z
-    R = np.array([[x0, z1 * x2 - z2 * x1, z0], [x1, z2 * x0 - z0 * x2, z1], [x2, z0 * x1 - z1 * x0, z2]])
+    R = _frame(x.tolist(), z.tolist())
     top = _recentre(top, x, pts)
     y = R[:, 1]
     top = top + y * float(_along_shifts([rect], top[None], y[None], view, intr, up, d_sup, np.array([h_top]))[0])
     pos = top + depth_below_top * z
     width_m = min(width_m, gripper.max_opening_m)
     return (float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), float(width_m), R
+
+
+def _frame(x: tuple[float, float, float], z: tuple[float, float, float]) -> np.ndarray:
+    """The rotation with columns x, z cross x (in np.cross's arithmetic) and z, for unit orthogonal x and z."""
+    (x0, x1, x2), (z0, z1, z2) = x, z
+    return np.array([[x0, z1 * x2 - z2 * x1, z0], [x1, z2 * x0 - z0 * x2, z1], [x2, z0 * x1 - z1 * x0, z2]])
 
 
 def _row_percentiles(srt: np.ndarray, counts: np.ndarray, q: float) -> np.ndarray:
@@ -465,8 +470,8 @@ def grasp_poses(
             out[i] = grasp_pose(rects[i], ref_depths_m[i], view, intr, gripper, support_plane)
             continue
         x = x / nx
-        (x0, x1, x2), (zz0, zz1, zz2) = x.tolist(), (z0, z1, z2)
-        R = np.array([[x0, zz1 * x2 - zz2 * x1, zz0], [x1, zz2 * x0 - zz0 * x2, zz1], [x2, zz0 * x1 - zz1 * x0, zz2]])
+        x0, x1, x2 = x.tolist()
+        R = _frame((x0, x1, x2), (z0, z1, z2))
         tp = top[i]
         if counts[i] >= _MIN_EXTENT_POINTS:
             sel = ok[i]

@@ -96,14 +96,12 @@ def object_order(masks, heights, depth_m: np.ndarray, intr: CameraIntrinsics, gr
 
 def rank(grasps: list[Grasp], order: ObjectOrder | None = None) -> None:
     """Sort ``grasps`` in place: viable, not low, exposed, higher S(R) first (module doc); NaN S(R) last."""
-    if order is None:
-        grasps.sort(key=lambda g: (not g.viable, -g.quality if g.quality == g.quality else math.inf))
-        return
+    low, exposed = (order.low, order.exposed) if order is not None else (frozenset(), None)
     grasps.sort(
         key=lambda g: (
             not g.viable,
-            g.object_id in order.low,
-            g.object_id not in order.exposed,
+            g.object_id in low,
+            exposed is not None and g.object_id not in exposed,
             -g.quality if g.quality == g.quality else math.inf,
         )
     )

@@ -139,18 +139,14 @@ class SupportModel:
     def heights(self, depth_m: np.ndarray, flat: np.ndarray | None = None) -> np.ndarray:
         """Heights above the table (m, float32), NaN where depth is invalid: of the whole frame (H x W),
         or of the pixels ``flat`` (row-major indices)."""
-        d = np.float32(self.plane[3])
         if flat is None:
-            h = depth_m * (self.ray_u[None, :] + self.ray_v[:, None])
-            h += d
-            h[~(depth_m > 0)] = np.nan
-            return h
+            return self.heights_box(depth_m, (0, depth_m.shape[0], 0, depth_m.shape[1]))
         v, u = np.divmod(flat, depth_m.shape[1])
         z = depth_m.reshape(-1)[flat]
         h = self.ray_u[u]
         h += self.ray_v[v]
         h *= z
-        h += d
+        h += np.float32(self.plane[3])
         h[~(z > 0)] = np.nan
         return h
 
