@@ -15,7 +15,6 @@ import json
 import logging
 import mmap
 import os
-import queue
 import stat
 import threading
 import time
@@ -57,6 +56,9 @@ if TYPE_CHECKING:
 __all__ = ["ShmRefError", "ShmRefReader", "WorkerZenoh", "worker_config"]
 
 log = logging.getLogger("service.zenoh")
+
+RECEIVERS = 2  # threads reading the worker's query channel: one may plan while another refuses
+QUERY_QUEUE = 64  # queries zenoh may queue for them before its thread waits (each is answered at once)
 
 
 def _port_zero(ep: str) -> str | None:
@@ -123,8 +125,9 @@ class ShmRefReader:
       (the SDK then sends the bytes); no message names the file or repeats
       a byte of it.
     * Mappings are cached (``cache`` segments, the SDK reuses a few), keyed by
-      name and checked against the open file's device, inode and size on every
-      request, so a re-created segment is re-mapped. Pages stay mapped between
+      name and checked against the name's device, inode and size on every
+      request (an ``lstat``: no link followed, no open), so a re-created
+      segment is re-mapped. Pages stay mapped between
       requests: a fresh mapping costs a page fault per 4 KiB on first read.
     * Mapped read-only (``PROT_READ``) with ``os.open``/``mmap``:
       ``multiprocessing.shared_memory`` would register the client's segment
@@ -162,6 +165,31 @@ class ShmRefReader:
                 raise ShmRefError("the segment is a symbolic link; only plain segments are read") from None
             raise ShmRefError("the segment cannot be opened") from None
 
+    def _mapped(self, name: str, end: int) -> Any:
+        """The cached mapping of ``name`` if the name still is that file and passes every check, else None.
+
+        One ``lstat`` (no link followed) instead of open, fstat and close: the
+        mapping is of the inode it was made from, so an unchanged (device,
+        inode, size) of a single-linked regular file of ours is the same file.
+        Anything else goes the long way (:meth:`view`), which says what is wrong.
+        """
+        hit = self._maps.get(name)
+        if hit is None or self._dir_fd is None:
+            return None
+        try:
+            st = os.stat(name, dir_fd=self._dir_fd, follow_symlinks=False)
+        except OSError:
+            return None
+        if (
+            (st.st_dev, st.st_ino, st.st_size) != hit[1]
+            or not stat.S_ISREG(st.st_mode)
+            or st.st_uid != os.geteuid()
+            or st.st_nlink != 1
+            or end > st.st_size
+        ):
+            return None
+        return hit[0]
+
     def view(self, ref_bytes: bytes, max_bytes: int) -> tuple[memoryview, str]:
         try:
             ref = json.loads(ref_bytes)
@@ -176,6 +204,9 @@ class ShmRefReader:
             raise ShmRefError(f"content_type must be {CONTENT_TYPE_BINARY} or {CONTENT_TYPE_JSON}")
         if n > max_bytes:
             raise ShmRefError(f"length {n} is over the limit of {max_bytes} bytes")
+        mm = self._mapped(name, off + n)
+        if mm is not None:
+            return memoryview(mm)[off : off + n], ct
         fd = self._open(name)
         try:
             st = os.fstat(fd)
@@ -219,13 +250,17 @@ class WorkerZenoh:
       and the SDK's fall-back use them.
     * One job at a time per worker, shared with the pool (``gate``): a query
       that finds the worker busy (with another client's query or a pool job)
-      is answered at once, on zenoh's thread, with ``reply_err``
+      is answered at once, by a receiving thread, with ``reply_err``
       ``unavailable`` and ``field="worker"``; the SDK then sends it to the
       replica key, which queues it centrally. A slow request therefore never
       holds up another one behind it on this worker.
-    * Planning runs on this object's executor thread, never on zenoh's.
+    * Queries arrive through a zenoh channel read by :data:`RECEIVERS`
+      threads of this object, never a callback on zenoh's own thread: the
+      thread zenoh wakes takes the worker and plans, while another one is
+      free to refuse a query at once. No thread hand-off on a request's
+      path, and zenoh's threads never take the GIL for a query.
     * ``send`` reports to the pool (metrics, its idle list, the watchdog):
-      :class:`DirectBusy` as the executor takes a query, :class:`DirectDone`
+      :class:`DirectBusy` as a receiving thread takes a query, :class:`DirectDone`
       right after its reply, each at once. The gate opens before the reply.
     * A query still planning after ``timeout_s`` is answered
       ``deadline_exceeded`` and the process exits (code 70): the pool
@@ -251,7 +286,6 @@ class WorkerZenoh:
         self.session: zenoh.Session | None = None
         self._queryable: Any = None
         self._token: Any = None
-        self._jobs: queue.SimpleQueue[tuple[Any, float, int] | None] = queue.SimpleQueue()
         self.shm_refs = ShmRefReader() if settings.zenoh_shm_ref else None
         self._seq = 0  # numbers the direct queries, so the pool can match a late DirectDone to its DirectBusy
         self.closing = False
@@ -260,9 +294,13 @@ class WorkerZenoh:
 
     def start(self) -> None:
         self.session = zenoh.open(worker_config(self.settings))
-        threading.Thread(target=self._run, name=f"grasp-direct-{self.index}", daemon=True).start()
         threading.Thread(target=self._watch, name=f"grasp-direct-watch-{self.index}", daemon=True).start()
-        self._queryable = self.session.declare_queryable(self.key, _direct(self._on_query), complete=True)
+        self._queryable = self.session.declare_queryable(
+            self.key, zenoh.handlers.FifoChannel(QUERY_QUEUE), complete=True
+        )
+        for i in range(RECEIVERS):
+            name = f"grasp-direct-{self.index}-{i}"
+            threading.Thread(target=self._receive, args=(self._queryable.handler,), name=name, daemon=True).start()
         self._token = self.session.liveliness().declare_token(worker_alive_key(self.settings.replica_id, self.index))
 
     def withdraw(self) -> None:
@@ -274,65 +312,69 @@ class WorkerZenoh:
     def close(self) -> None:
         self.withdraw()
         self._stop.set()
-        self._jobs.put(None)
-        dispose(self._queryable, "undeclare")
+        dispose(self._queryable, "undeclare")  # closes the channel: the receiving threads return
         self._queryable = None
         dispose(self.session, "close")
         self.session = None
 
     # ------------------------------------------------------------ queries
-    def _on_query(self, query: Any) -> None:
-        """On zenoh's thread: take the query if this worker is idle, else refuse it at once."""
-        try:
-            if self.closing:
-                return reply_err(query, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
-            t0 = time.perf_counter()
-            with self.gate.lock:
-                busy = self.gate.busy
-                if not busy:
-                    self.gate.busy = True
-                    self._seq += 1
-                    seq = self._seq
-            if busy:
-                return reply_err(
-                    query,
-                    ErrorInfo(
-                        "unavailable",
-                        f"planner worker {self.index} is busy; send the request to "
-                        f"{replica_key(self.settings.replica_id)} (queued) or to another worker",
-                        "worker",
-                    ),
-                )
-            self._jobs.put((query, t0, seq))  # the executor reports it (see _run)
-        except Exception:  # never raise into zenoh
-            log.exception("direct zenoh query handling failed")
-
-    def _run(self) -> None:
+    def _receive(self, channel: Any) -> None:
+        """One receiving thread: take each query it is woken for, until the channel closes."""
         while True:
-            item = self._jobs.get()
-            if item is None:
-                return
-            query, t0, seq = item
-            self._current = (query, t0)
-            self.send(DirectBusy(t0, seq))  # from this thread, not zenoh's: its pipe write would delay this one
             try:
-                ok, body, ct, code, timings, rid = self._plan(query)
+                query = channel.recv()  # GIL released while waiting; raises once the queryable is undeclared
             except Exception:
-                log.exception("direct zenoh query failed")
-                info = ErrorInfo("internal", "internal error; the service logged it")
-                ok, body, ct, code, timings, rid = False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
-            self._current = None
-            dt = time.perf_counter() - t0
-            # Idle again *before* the reply goes out: the client may send its next
-            # request the moment it has this answer, and must not find us "busy".
-            # The I/O process hears of it after the reply (off the critical path);
-            # ``seq`` tells it which query a late DirectDone belongs to.
-            with self.gate.lock:
-                self.gate.busy = False
-            answer(query, self.key, ok, body, ct, rid)
-            self.send(DirectDone(seq, code, dt, timings, rid))
-            if self.release is not None:
-                self.release()
+                return
+            try:
+                self._on_query(query)
+            except Exception:  # never let a query end the thread
+                log.exception("direct zenoh query handling failed")
+
+    def _on_query(self, query: Any) -> None:
+        """Plan ``query`` on this thread if the worker is idle, else refuse it at once."""
+        if self.closing:
+            return reply_err(query, ErrorInfo("unavailable", "replica is shutting down; retry on another replica"))
+        t0 = time.perf_counter()
+        with self.gate.lock:
+            busy = self.gate.busy
+            if not busy:
+                self.gate.busy = True
+                self._seq += 1
+                seq = self._seq
+        if busy:
+            return reply_err(
+                query,
+                ErrorInfo(
+                    "unavailable",
+                    f"planner worker {self.index} is busy; send the request to "
+                    f"{replica_key(self.settings.replica_id)} (queued) or to another worker",
+                    "worker",
+                ),
+            )
+        self._run(query, t0, seq)
+
+    def _run(self, query: Any, t0: float, seq: int) -> None:
+        """Plan one query this thread took (the gate is ours), reply, report, release."""
+        self._current = (query, t0)
+        self.send(DirectBusy(t0, seq))
+        try:
+            ok, body, ct, code, timings, rid = self._plan(query)
+        except Exception:
+            log.exception("direct zenoh query failed")
+            info = ErrorInfo("internal", "internal error; the service logged it")
+            ok, body, ct, code, timings, rid = False, encode_error(info), CONTENT_TYPE_JSON, info.code, None, ""
+        self._current = None
+        dt = time.perf_counter() - t0
+        # Idle again *before* the reply goes out: the client may send its next
+        # request the moment it has this answer, and must not find us "busy".
+        # The I/O process hears of it after the reply (off the critical path);
+        # ``seq`` tells it which query a late DirectDone belongs to.
+        with self.gate.lock:
+            self.gate.busy = False
+        answer(query, self.key, ok, body, ct, rid)
+        self.send(DirectDone(seq, code, dt, timings, rid))
+        if self.release is not None:
+            self.release()
 
     def _plan(self, query: Any) -> tuple[bool, bytes, str, str, dict[str, float] | None, str]:
         """(ok, body, content type, code, timings_ms, request_id) for one query; never replies itself."""
@@ -382,15 +424,3 @@ class WorkerZenoh:
                     time.sleep(0.3)  # zenoh sends from its own threads: let the reply leave before we exit
                 finally:
                     os._exit(self.EXIT_TIMEOUT)
-
-
-def _direct(fn: Callable[[zenoh.Query], None]) -> Any:
-    """Run ``fn`` on zenoh's own thread (no hand-off to a Python thread); fall back where unsupported.
-
-    ``indirect=False`` is marked unstable in eclipse-zenoh 1.x; without it a
-    plain function gets a Python thread fed through a channel.
-    """
-    try:
-        return zenoh.handlers.Callback(fn, None, indirect=False)
-    except (TypeError, AttributeError):  # pragma: no cover - older/newer eclipse-zenoh
-        return fn
