@@ -150,11 +150,12 @@ class SupportModel:
         h[~(z > 0)] = np.nan
         return h
 
-    def heights_box(self, depth_m: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
-        """:meth:`heights` of the pixels of ``box`` (y0, y1, x0, x1), half-open, as a (y1 - y0) x (x1 - x0) array."""
+    def heights_box(self, depth_m: np.ndarray, box: tuple[int, int, int, int], step: int = 1) -> np.ndarray:
+        """:meth:`heights` of the pixels of ``box`` (y0, y1, x0, x1), half-open, as a (y1 - y0) x (x1 - x0) array;
+        with ``step`` > 1 of every step-th row and column from (y0, x0) only (the same values there)."""
         y0, y1, x0, x1 = box
-        z = depth_m[y0:y1, x0:x1]
-        h = self.ray_u[None, x0:x1] + self.ray_v[y0:y1, None]
+        z = depth_m[y0:y1:step, x0:x1:step]
+        h = self.ray_u[None, x0:x1:step] + self.ray_v[y0:y1:step, None]
         h *= z
         h += np.float32(self.plane[3])
         h[~(z > 0)] = np.nan

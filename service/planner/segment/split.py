@@ -14,6 +14,9 @@ taken along an outline, or a part too low for the pads, does not), and it lies w
 piece, so no pixel is lost; an object with fewer than two stays as it was. Without a
 support (no plane found) depth jumps stand in for height jumps. Colour edges are not a cut
 (real textures are full of them). A given mask is the caller's decision and is never split.
+Where segmentation decided on a grid (the background path's 2x2 blocks), an object is first
+screened on that grid with looser limits, and cut at full size only when the grid shows two
+parts (the cut itself is the same; a lone object costs a quarter of the pixels).
 See docs/decisions.md, "Segmentation".
 """
 
@@ -156,9 +159,26 @@ def _pieces(
     return [mask & (owner == k) for k in range(1, len(keep) + 1)]
 
 
+def _may_split(mask: np.ndarray, edge: np.ndarray, min_px: float) -> bool:
+    """Whether ``mask`` cut by ``edge`` leaves two 4-connected parts of at least ``min_px`` pixels."""
+    inner = (mask & ~edge).view(np.uint8)
+    if np.count_nonzero(inner) < 2 * min_px:
+        return False
+    n, _, stats, _ = cv2.connectedComponentsWithStats(inner, connectivity=4, ltype=cv2.CV_32S)
+    return int(np.count_nonzero(stats[1:n, cv2.CC_STAT_AREA] >= min_px)) >= 2
+
+
 def _box(m: np.ndarray) -> tuple[int, int, int, int]:
     x, y, w, h = cv2.boundingRect(m.view(np.uint8))
     return (y, y + h, x, x + w)
+
+
+def _grid_heights(seg: Segmentation, depth_m: np.ndarray, box: tuple[int, int, int, int], step: int):
+    """Heights above the support over ``box``, of every ``step``-th row and column from its corner."""
+    y0, y1, x0, x1 = box
+    if seg.height_m is not None:
+        return seg.height_m[y0:y1:step, x0:x1:step]
+    return None if seg.support is None else seg.support.heights_box(depth_m, box, step)
 
 
 def split_touching(
@@ -166,11 +186,16 @@ def split_touching(
 ) -> Segmentation:
     """``seg`` with each object cut into the touching objects it holds (module doc); ``seg`` itself when none is.
 
-    The objects are ranked largest first again and at most ``params.max_objects`` kept;
+    On a segmentation decided on a grid (``seg.grid_step`` > 1: masks made of step x step
+    blocks) an object is first screened on that grid, with the full-size jump bar and half
+    the full-size area limit and none of the other tests (each only refuses pieces): only an
+    object the grid shows in two such parts is cut, at full size as without the grid. The
+    objects are ranked largest first again and at most ``params.max_objects`` kept;
     ``support_plane``, ``height_m`` and ``support`` pass through.
     """
     if not seg.object_masks or seg.method == "mask":
         return seg
+    step = max(1, int(seg.grid_step))
     f_px = 0.5 * (intrinsics.fx + intrinsics.fy)
     h, w = frame.height, frame.width
     boxes = seg.object_boxes or tuple(_box(m) for m in seg.object_masks)
@@ -182,6 +207,14 @@ def split_touching(
         if np.count_nonzero(crop) < 2 * params.min_object_px:
             out.append(m)
             continue
+        if step > 1:
+            ga, gb = ya - ya % step, xa - xa % step  # the grid's pixels: each block's top-left one
+            box_g = (ga, yb, gb, xb)
+            d_g = frame.depth_m[ga:yb:step, gb:xb:step]
+            edge_g = edge_map(d_g, f_px, _grid_heights(seg, frame.depth_m, box_g, step))
+            if not _may_split(m[ga:yb:step, gb:xb:step], edge_g, 0.5 * params.min_object_px / (step * step)):
+                out.append(m)
+                continue
         d = frame.depth_m[ya:yb, xa:xb]
         hgt = heights_in_box(seg.height_m, seg.support, frame.depth_m, (ya, yb, xa, xb))
         pieces = _pieces(crop, edge_map(d, f_px, hgt), d, hgt, f_px, params.min_object_px)
@@ -210,4 +243,5 @@ def split_touching(
         seg.height_m,
         seg.support,
         tuple(_box(m) for m in masks),
+        step,
     )

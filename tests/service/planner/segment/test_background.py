@@ -151,6 +151,8 @@ def test_background_mode_fits_the_table_once_and_gives_heights():
         flat = (np.arange(y0, y1)[:, None] * 640 + np.arange(x0, x1)[None, :]).reshape(-1)
         want = seg.support.heights(d2, flat).reshape(y1 - y0, x1 - x0)
         np.testing.assert_array_equal(seg.support.heights_box(d2, (y0, y1, x0, x1)), want)
+        for step in (2, 3):  # every step-th row and column: the same floats there
+            np.testing.assert_array_equal(seg.support.heights_box(d2, (y0, y1, x0, x1), step), want[::step, ::step])
     flat_bg = RGBDFrame(bg.rgb, np.zeros_like(bg.depth_m))  # no depth in the background: no plane, as before
     seg0 = segment(fr, INTR, PlannerParams(), background=flat_bg)
     assert seg0.support_plane is None and seg0.support is None and seg0.n_objects == 2

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -81,6 +82,33 @@ def test_single_objects_stay_whole(kind, with_background):
     b = segment(sc.frame, sc.intrinsics, PlannerParams(), background=bg)
     assert a.n_objects == b.n_objects == 1
     assert b is a or np.array_equal(a.object_masks[0], b.object_masks[0])
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.6])
+@pytest.mark.parametrize("heights_m", [(0.03, 0.06), (0.04, 0.09)])
+def test_the_grid_screen_cuts_what_full_size_cuts(yaw, heights_m):
+    """The background path screens on its 2x2 grid, then cuts at full size: the same pieces as without the screen."""
+    sc = _touching(heights_m=heights_m, yaw=yaw)
+    whole = segment(sc.frame, sc.intrinsics, PlannerParams(split_touching=False), background=sc.background)
+    assert whole.grid_step == 2 and whole.n_objects == 1
+    screened = sp.split_touching(whole, sc.frame, sc.intrinsics, PlannerParams())
+    direct = sp.split_touching(dataclasses.replace(whole, grid_step=1), sc.frame, sc.intrinsics, PlannerParams())
+    assert screened.n_objects == direct.n_objects == 2
+    assert all(np.array_equal(a, b) for a, b in zip(screened.object_masks, direct.object_masks))
+    assert screened.grid_step == 2 and segment(sc.frame, sc.intrinsics, PlannerParams()).grid_step == 1
+
+
+def test_the_screen_counts_parts_of_the_area_limit():
+    mask = np.zeros((20, 30), bool)
+    mask[2:18, 2:28] = True  # 16 x 26 = 416 px
+    edge = np.zeros_like(mask)
+    assert not sp._may_split(mask, edge, 100)  # one part
+    edge[:, 14] = True  # a cut across: 16 x 12 and 16 x 13
+    assert sp._may_split(mask, edge, 100)
+    assert not sp._may_split(mask, edge, 200)  # both parts under the limit
+    edge[:, 14] = False
+    edge[:, 5] = True  # 16 x 3 = 48 px on one side: one part is too small
+    assert not sp._may_split(mask, edge, 100) and sp._may_split(mask, edge, 40)
 
 
 def test_a_given_mask_is_never_split():
