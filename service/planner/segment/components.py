@@ -42,7 +42,6 @@ class Segmentation:
     height_m: np.ndarray | None = field(default=None, repr=False)
     support: SupportModel | None = field(default=None, repr=False)
     object_boxes: tuple[tuple[int, int, int, int], ...] | None = field(default=None, repr=False)
-    grid_step: int = field(default=1, repr=False)
 
     # ``height_m`` (additive to the contract): H x W float32 height of every pixel above the
     # fitted support surface, metres, NaN where depth is invalid; only for ``method == "plane"``.
@@ -51,8 +50,6 @@ class Segmentation:
     # (:class:`SupportModel`): heights on demand, only where the pipeline needs them.
     # ``object_boxes`` (additive, speed only): per object, its mask's bounding box (y0, y1, x0, x1),
     # half-open, full-size pixels, when segmentation knows it (background mode); None otherwise.
-    # ``grid_step`` (additive): the masks were decided on a grid of one pixel per step x step block
-    # (its top-left), so each is a union of such blocks (background mode on frames over 320x240); 1 otherwise.
 
     @property
     def n_objects(self) -> int:
@@ -213,7 +210,7 @@ def _objects_on_grid(
                 g = np.pad(g, ((0, h - g.shape[0]), (0, w - g.shape[1])), mode="edge")
         return np.ascontiguousarray(g, np.int32)
 
-    seg = _GridSegmentation(None, tuple(masks), "background", plane, "", None, support, tuple(boxes), step)
+    seg = _GridSegmentation(None, tuple(masks), "background", plane, "", None, support, tuple(boxes))
     seg.__dict__["_labels_fn"] = labels
     return seg
 

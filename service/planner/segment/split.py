@@ -14,9 +14,9 @@ taken along an outline, or a part too low for the pads, does not), and it lies w
 piece, so no pixel is lost; an object with fewer than two stays as it was. Without a
 support (no plane found) depth jumps stand in for height jumps. Colour edges are not a cut
 (real textures are full of them). A given mask is the caller's decision and is never split.
-Where segmentation decided on a grid (the background path's 2x2 blocks), an object is first
-screened on that grid with looser limits, and cut at full size only when the grid shows two
-parts (the cut itself is the same; a lone object costs a quarter of the pixels).
+An object is first screened on a 2x2 grid with looser limits and cut at full size only when
+the grid shows two parts (the cut itself is the full-size one; a lone object costs a quarter
+of the pixels).
 See docs/decisions.md, "Segmentation".
 """
 
@@ -38,6 +38,7 @@ __all__ = [
     "MIN_PIECE_RADIUS_M",
     "MIN_PIECE_TOP_M",
     "NOISE_SIGMAS",
+    "SCREEN_STEP",
     "axial_sigma_m",
     "edge_map",
     "jump_threshold_m",
@@ -59,6 +60,9 @@ MAX_OBJECT_M = 0.3
 #: ... and its top (95th percentile of its heights) stands this high above the support: less
 #: gives the pads no side to hold apart from a neighbour (the library's 4-5 mm plates slip).
 MIN_PIECE_TOP_M = 0.01
+#: Objects are screened on a grid of one pixel per SCREEN_STEP x SCREEN_STEP block (frames over 320x240).
+SCREEN_STEP = 2
+_SCREEN_MEDIAN_PX = 3  # on the grid: 6 full-size px, the nearest to the full size's 5
 _PAD = 2
 
 
@@ -78,13 +82,13 @@ def jump_threshold_m(z_m: np.ndarray, f_px: float) -> np.ndarray:
     return np.maximum(slope, noise)
 
 
-def edge_map(depth_m: np.ndarray, f_px: float, height_m: np.ndarray | None = None) -> np.ndarray:
+def edge_map(depth_m: np.ndarray, f_px: float, height_m: np.ndarray | None = None, median_px: int = 5) -> np.ndarray:
     """Bool image: the pixels on a jump no single surface gives (module doc), or of unknown depth.
 
     ``depth_m``: H x W z-depth of one crop (0 / NaN invalid); ``height_m``: the crop's heights
     above the support (NaN invalid), whose jumps are the cut; None: depth's are. The values are
-    5 x 5 median-filtered first (a median keeps a step and removes a flying pixel). Both pixels
-    of a jumping pair are marked, so a cut is closed under 4-connectivity.
+    ``median_px`` x ``median_px`` median-filtered first (a median keeps a step and removes a
+    flying pixel). Both pixels of a jumping pair are marked, so a cut is closed under 4-connectivity.
     """
     d0 = np.where(depth_m > 0, depth_m, 0.0).astype(np.float32)  # NaN compares False
     valid = d0 > 0
@@ -93,9 +97,9 @@ def edge_map(depth_m: np.ndarray, f_px: float, height_m: np.ndarray | None = Non
         v0 = np.where(valid, height_m, 0.0).astype(np.float32)
     else:
         v0 = d0
-    big = min(d0.shape) >= 5
-    v: np.ndarray = cv2.medianBlur(v0, 5) if big else v0
-    d: np.ndarray = cv2.medianBlur(d0, 5) if big else d0
+    big = min(d0.shape) >= median_px
+    v: np.ndarray = cv2.medianBlur(v0, median_px) if big else v0
+    d: np.ndarray = cv2.medianBlur(d0, median_px) if big else d0
     edge = ~valid
     bar = jump_threshold_m(d, f_px).astype(np.float32)  # of the nearer pixel of a pair: the smaller bar
     for axis in (0, 1):
@@ -182,22 +186,27 @@ def _grid_heights(seg: Segmentation, depth_m: np.ndarray, box: tuple[int, int, i
 
 
 def split_touching(
-    seg: Segmentation, frame: RGBDFrame, intrinsics: CameraIntrinsics, params: PlannerParams
+    seg: Segmentation,
+    frame: RGBDFrame,
+    intrinsics: CameraIntrinsics,
+    params: PlannerParams,
+    screen_step: int | None = None,
 ) -> Segmentation:
     """``seg`` with each object cut into the touching objects it holds (module doc); ``seg`` itself when none is.
 
-    On a segmentation decided on a grid (``seg.grid_step`` > 1: masks made of step x step
-    blocks) an object is first screened on that grid, with the full-size jump bar and half
+    On frames larger than 320x240 an object is first screened on a 2x2 grid (the top-left
+    pixel of every block: the background path's own grid) with the full-size jump bar, half
     the full-size area limit and none of the other tests (each only refuses pieces): only an
-    object the grid shows in two such parts is cut, at full size as without the grid. The
-    objects are ranked largest first again and at most ``params.max_objects`` kept;
-    ``support_plane``, ``height_m`` and ``support`` pass through.
+    object the grid shows in two such parts is cut, at full size (``screen_step``: another
+    grid, 1 for none; the cut is the same whenever the screen passes it). The objects are ranked
+    largest first again and at most ``params.max_objects`` kept; ``support_plane``,
+    ``height_m`` and ``support`` pass through.
     """
     if not seg.object_masks or seg.method == "mask":
         return seg
-    step = max(1, int(seg.grid_step))
     f_px = 0.5 * (intrinsics.fx + intrinsics.fy)
     h, w = frame.height, frame.width
+    step = screen_step if screen_step is not None else (SCREEN_STEP if w > 320 and h > 240 else 1)
     boxes = seg.object_boxes or tuple(_box(m) for m in seg.object_masks)
     out: list[np.ndarray] = []
     changed = False
@@ -209,9 +218,8 @@ def split_touching(
             continue
         if step > 1:
             ga, gb = ya - ya % step, xa - xa % step  # the grid's pixels: each block's top-left one
-            box_g = (ga, yb, gb, xb)
             d_g = frame.depth_m[ga:yb:step, gb:xb:step]
-            edge_g = edge_map(d_g, f_px, _grid_heights(seg, frame.depth_m, box_g, step))
+            edge_g = edge_map(d_g, f_px, _grid_heights(seg, frame.depth_m, (ga, yb, gb, xb), step), _SCREEN_MEDIAN_PX)
             if not _may_split(m[ga:yb:step, gb:xb:step], edge_g, 0.5 * params.min_object_px / (step * step)):
                 out.append(m)
                 continue
@@ -243,5 +251,4 @@ def split_touching(
         seg.height_m,
         seg.support,
         tuple(_box(m) for m in masks),
-        step,
     )

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -84,18 +83,19 @@ def test_single_objects_stay_whole(kind, with_background):
     assert b is a or np.array_equal(a.object_masks[0], b.object_masks[0])
 
 
+@pytest.mark.parametrize("with_background", [True, False])
 @pytest.mark.parametrize("yaw", [0.0, 0.6])
 @pytest.mark.parametrize("heights_m", [(0.03, 0.06), (0.04, 0.09)])
-def test_the_grid_screen_cuts_what_full_size_cuts(yaw, heights_m):
-    """The background path screens on its 2x2 grid, then cuts at full size: the same pieces as without the screen."""
+def test_the_grid_screen_cuts_what_full_size_cuts(with_background, yaw, heights_m):
+    """Objects are screened on a 2x2 grid, then cut at full size: the same pieces as without the screen."""
     sc = _touching(heights_m=heights_m, yaw=yaw)
-    whole = segment(sc.frame, sc.intrinsics, PlannerParams(split_touching=False), background=sc.background)
-    assert whole.grid_step == 2 and whole.n_objects == 1
+    bg = sc.background if with_background else None
+    whole = segment(sc.frame, sc.intrinsics, PlannerParams(split_touching=False), background=bg)
+    assert whole.n_objects == 1
     screened = sp.split_touching(whole, sc.frame, sc.intrinsics, PlannerParams())
-    direct = sp.split_touching(dataclasses.replace(whole, grid_step=1), sc.frame, sc.intrinsics, PlannerParams())
+    direct = sp.split_touching(whole, sc.frame, sc.intrinsics, PlannerParams(), screen_step=1)
     assert screened.n_objects == direct.n_objects == 2
     assert all(np.array_equal(a, b) for a, b in zip(screened.object_masks, direct.object_masks))
-    assert screened.grid_step == 2 and segment(sc.frame, sc.intrinsics, PlannerParams()).grid_step == 1
 
 
 def test_the_screen_counts_parts_of_the_area_limit():
