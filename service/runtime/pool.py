@@ -8,6 +8,8 @@ Decided here:
 * Each worker owns a shared-memory slot: a request's bytes are copied into
   an idle worker's slot and the pipe carries only a :class:`~.protocol.Job`;
   a request bigger than the slot travels inline over the pipe (slower, not lost).
+  A body already read into an upload slot (:mod:`.uploads`, every worker maps
+  them all) is handed over by the slot's index, with no copy.
 * One job per worker at a time, fed from one FIFO queue: a slow request
   never waits on a busy worker while another idles. Past ``max_queue``
   queued requests, :class:`PoolUnavailable` instead of work past its deadline.
@@ -33,12 +35,14 @@ import itertools
 import logging
 import multiprocessing as mp
 import os
+import socket
 import threading
 import time
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass
+from multiprocessing import reduction
 from multiprocessing.connection import Connection
 from multiprocessing.shared_memory import SharedMemory
 from typing import Any
@@ -59,11 +63,13 @@ from fuzzygrasp.service.runtime.protocol import (
     ServeDirect,
     Stop,
     ToWorker,
+    Uploads,
     WorkerReply,
     decode,
     encode,
     resolve,
 )
+from fuzzygrasp.service.runtime.uploads import Upload, UploadSlots
 
 __all__ = [
     "BLAS_SPIN",
@@ -128,7 +134,7 @@ class PoolUnavailable(Exception):
 
 
 ByteBuf = bytes | bytearray | memoryview
-Payload = ByteBuf | list[bytes]
+Payload = ByteBuf | list[bytes] | Upload
 
 
 def _flat(p: ByteBuf) -> ByteBuf:
@@ -141,7 +147,7 @@ def _flat(p: ByteBuf) -> ByteBuf:
 @dataclass
 class _Job:
     job_id: int
-    payload: ByteBuf | list[ByteBuf]
+    payload: ByteBuf | list[ByteBuf] | Upload
     nbytes: int
     content_type: str
     want_binary: bool | None
@@ -170,6 +176,7 @@ class _Worker:
         self.direct_done_seq = 0  # the latest one it reported answered (DirectDone may overtake DirectBusy)
         self.direct_key = ""
         self.send_lock = threading.Lock()  # jobs, ServeDirect and Closing are sent from different threads
+        self.has_uploads = False  # this worker process has mapped the pool's upload slots
         self.pools: dict[str, Any] = {}  # the thread-pool sizes the worker reported when ready
 
     def start(self) -> None:
@@ -237,6 +244,7 @@ class _Worker:
                     self.pid = msg.pid
                     self.pools = msg.pools
                     self.direct_since, self.direct_key, self.direct_seq, self.direct_done_seq = None, "", 0, 0
+                    self.has_uploads = self._send_uploads()
                     if self.pool._direct is not None:
                         self.send(self.pool._direct)
                     self.ready.set()
@@ -264,10 +272,32 @@ class _Worker:
         except (OSError, BrokenPipeError, ValueError):
             pass
 
+    def _send_uploads(self) -> bool:
+        """Hand the pool's upload slots to this (new) worker process: an :class:`Uploads`, then the descriptors."""
+        slots = self.pool.uploads
+        if slots is None or not slots.fds or self.conn is None:
+            return False
+        try:
+            with self.send_lock, socket.fromfd(self.conn.fileno(), socket.AF_UNIX, socket.SOCK_STREAM) as sock:
+                self.conn.send(encode(Uploads(len(slots.fds))))
+                reduction.sendfds(sock, slots.fds)
+        except (OSError, ValueError) as exc:
+            log_event(log, logging.WARNING, "upload slots not handed to a worker", worker=self.index, error=repr(exc))
+            return False
+        return True
+
     def send_job(self, job: _Job) -> None:
         n = job.nbytes
         job.dispatched = time.perf_counter()
         queued_ms = (job.dispatched - job.submitted) * 1e3
+        if isinstance(job.payload, Upload) and self.has_uploads:
+            wire = encode(Job(job.job_id, n, None, job.content_type, job.want_binary, queued_ms, job.payload.index))
+            with self.send_lock:
+                assert self.conn is not None
+                self.conn.send(wire)
+            return
+        if isinstance(job.payload, Upload):  # a worker without the upload slots: copy, as for any body
+            job.payload = [job.payload.view()]
         if n <= self.pool.slot_bytes:
             buf = self.shm.buf
             assert buf is not None  # None only after close(); the slot is open while its worker lives
@@ -341,6 +371,7 @@ class WorkerPool:
         job_timeout_s: float = 30.0,
         start_method: str = "spawn",
         threads: int = 0,
+        upload_slots: int | None = None,
     ) -> None:
         self.n = workers
         self.handler_spec = handler
@@ -357,6 +388,8 @@ class WorkerPool:
             "OPENCV_IO_MAX_IMAGE_PIXELS": str(MAX_DECODED_BYTES),
         }
         self.slot_bytes = slot_bytes
+        self.upload_count = 2 * workers if upload_slots is None else upload_slots
+        self.uploads: UploadSlots | None = None  # made by start()
         self.max_queue = max_queue
         self._ctx = mp.get_context(start_method)
         self._lock = threading.Lock()
@@ -381,6 +414,10 @@ class WorkerPool:
     def start(self, timeout: float = 120.0) -> None:
         """Start the workers and wait until each has imported and warmed the planner."""
         tune_malloc()  # this (I/O) process too: multi-MB request buffers every request
+        if self.upload_count > 0:
+            self.uploads = UploadSlots(self.upload_count, self.slot_bytes)
+            if self.uploads.disabled:
+                log_event(log, logging.WARNING, "no upload slots; bodies are copied", error=self.uploads.disabled)
         for w in self._workers:
             w.start()
         self._watchdog.start()
@@ -468,6 +505,8 @@ class WorkerPool:
                 job.future.set_exception(PoolUnavailable("service shut down while planning this request"))
         for w in self._workers:
             w.release()
+        if self.uploads is not None:
+            self.uploads.close()
 
     def _watch(self) -> None:
         """Kill a worker whose job runs past ``job_timeout_s`` (a request can ask for minutes of EM)."""
@@ -513,16 +552,27 @@ class WorkerPool:
                     w.proc.kill()
 
     # --------------------------------------------------------------- submit
+    def take_upload(self, nbytes: int) -> Upload | None:
+        """An upload slot for a body of ``nbytes`` (write it, then :meth:`submit` it), or None: copy instead."""
+        if self.uploads is None or self._closing:
+            return None
+        return self.uploads.take(nbytes)
+
     def submit(self, payload: Payload, content_type: str, want_binary: bool | None = None) -> Future:
         """Queue one encoded request; the future yields a :class:`WorkerReply`.
 
-        ``payload``: one bytes-like, or a list of them whose concatenation is
+        ``payload``: one bytes-like, a list of them whose concatenation is
         the request (written into the worker's slot one after the other, so
-        the caller never joins them).
+        the caller never joins them), or an :class:`Upload` (handed over by
+        index; the pool owns it from here and frees it when the future is done,
+        or at once if this raises).
         """
         fut: Future = Future()
-        parts: ByteBuf | list[ByteBuf]
-        if isinstance(payload, (list, tuple)):
+        parts: ByteBuf | list[ByteBuf] | Upload
+        if isinstance(payload, Upload):
+            parts, n = payload, payload.nbytes
+            fut.add_done_callback(payload.done_with)
+        elif isinstance(payload, (list, tuple)):
             parts = [_flat(p) for p in payload]
             n = sum(len(p) for p in parts)
         else:
@@ -530,12 +580,17 @@ class WorkerPool:
             n = len(parts)
         job = _Job(next(self._ids), parts, n, content_type, want_binary, time.perf_counter(), fut)
         with self._lock:
+            refusal = None
             if self._closing:
-                raise PoolUnavailable("service is shutting down; retry on another replica")
-            if len(self._pending) >= self.max_queue:
-                raise PoolUnavailable(
+                refusal = PoolUnavailable("service is shutting down; retry on another replica")
+            elif len(self._pending) >= self.max_queue:
+                refusal = PoolUnavailable(
                     f"service is overloaded ({len(self._pending)} requests queued); retry later or on another replica"
                 )
+            if refusal is not None:
+                if isinstance(payload, Upload):
+                    payload.release()
+                raise refusal
             worker = self._idle.popleft() if self._idle else None
             if worker is None:
                 self._pending.append(job)

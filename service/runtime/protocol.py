@@ -33,6 +33,7 @@ __all__ = [
     "ServeDirect",
     "Stop",
     "ToWorker",
+    "Uploads",
     "WorkerReply",
     "decode",
     "encode",
@@ -76,7 +77,8 @@ class WorkerReply(Message):
 # ------------------------------------------------------------ pool -> worker
 @dataclass(frozen=True, slots=True)
 class Job(Message):
-    """Plan one request: the first ``nbytes`` of the worker's slot, or ``inline`` when it did not fit."""
+    """Plan one request: the first ``nbytes`` of the worker's slot, of upload slot ``upload`` (>= 0),
+    or ``inline`` when it did not fit."""
 
     job_id: int
     nbytes: int
@@ -84,6 +86,14 @@ class Job(Message):
     content_type: str
     want_binary: bool | None
     queued_ms: float
+    upload: int = -1
+
+
+@dataclass(frozen=True, slots=True)
+class Uploads(Message):
+    """The descriptors of ``count`` upload slots follow on the pipe (``SCM_RIGHTS``), in index order."""
+
+    count: int
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,7 +114,7 @@ class Stop(Message):
     """Leave the main loop and exit."""
 
 
-ToWorker = Job | ServeDirect | Closing | Stop
+ToWorker = Job | Uploads | ServeDirect | Closing | Stop
 
 
 # ------------------------------------------------------------ worker -> pool
@@ -192,6 +202,7 @@ _KINDS: tuple[type[Message], ...] = (
     DirectTimeout,
     DirectReady,
     DirectFailed,
+    Uploads,
 )
 _NUMBER = {kind: i for i, kind in enumerate(_KINDS)}
 

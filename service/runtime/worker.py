@@ -10,6 +10,8 @@ Decided here:
   (:func:`gc.freeze`): a collection walks only what requests allocate.
 * One job at a time, whether from the pipe or from the worker's own Zenoh
   key (:class:`_Gate`): a pool job that finds the worker taken is bounced.
+* The pool's upload slots (:mod:`.uploads`) come as descriptors on the pipe
+  and are mapped read-only; a job names the slot its request is in.
 * The worker is idle again in the same breath as its reply, and the
   request's memory is released only after the reply is sent.
 """
@@ -18,10 +20,13 @@ from __future__ import annotations
 
 import gc
 import importlib
+import mmap
 import os
 import signal
+import socket
 import threading
 from collections.abc import Callable
+from multiprocessing import reduction
 from multiprocessing.connection import Connection
 from multiprocessing.shared_memory import SharedMemory
 from typing import Any
@@ -38,6 +43,7 @@ from fuzzygrasp.service.runtime.protocol import (
     Ready,
     ServeDirect,
     Stop,
+    Uploads,
     WorkerReply,
     decode,
     encode,
@@ -103,6 +109,7 @@ def main(index: int, shm_name: str, conn: Connection, handler_spec: str, context
 
     gate = _Gate()
     direct: Any = None
+    uploads: list[mmap.mmap] | None = []
     send(Ready(index, os.getpid(), pools))
     while True:
         try:
@@ -111,7 +118,9 @@ def main(index: int, shm_name: str, conn: Connection, handler_spec: str, context
             break
         match msg:
             case Job():
-                _run_job(msg, shm, gate, send, handler, release, context)
+                _run_job(msg, shm, uploads, gate, send, handler, release, context)
+            case Uploads():
+                uploads = _map_uploads(conn, msg.count)
             case Stop():
                 break
             case ServeDirect():  # open this worker's own Zenoh session (the I/O process's is up by now)
@@ -136,9 +145,34 @@ def main(index: int, shm_name: str, conn: Connection, handler_spec: str, context
         pass
 
 
+def _map_uploads(conn: Connection, count: int) -> list[mmap.mmap] | None:
+    """Receive the ``count`` upload-slot descriptors that follow :class:`Uploads` and map them read-only.
+
+    None when they cannot be mapped: a job in an upload slot is then answered ``internal``.
+    """
+    with socket.fromfd(conn.fileno(), socket.AF_UNIX, socket.SOCK_STREAM) as sock:
+        fds = reduction.recvfds(sock, count)
+    try:
+        return [mmap.mmap(fd, 0, prot=mmap.PROT_READ) for fd in fds]
+    except (OSError, ValueError):
+        return None
+    finally:
+        for fd in fds:
+            os.close(fd)
+
+
+def _no_upload(job: Job) -> WorkerReply:
+    """The reply to a job whose upload slot this worker could not map (it never plans unread bytes)."""
+    from fuzzygrasp.client.schema import CONTENT_TYPE_JSON, ErrorInfo, encode_error
+
+    info = ErrorInfo("internal", "a planner worker could not read this request; retry")
+    return WorkerReply(False, encode_error(info), CONTENT_TYPE_JSON, info.code, message=info.message)
+
+
 def _run_job(
     job: Job,
     shm: SharedMemory,
+    uploads: list[mmap.mmap] | None,
     gate: _Gate,
     send: Callable[[Message], None],
     handler: Callable[..., WorkerReply],
@@ -152,7 +186,15 @@ def _run_job(
     if bounce:
         send(Bounce(job.job_id))
         return
-    if job.inline is None:
+    if job.upload >= 0 and (uploads is None or job.upload >= len(uploads)):
+        with gate.lock:
+            gate.busy = False
+            send(Done(job.job_id, _no_upload(job)))
+        return
+    if job.upload >= 0:
+        assert uploads is not None
+        view = memoryview(uploads[job.upload])[: job.nbytes]
+    elif job.inline is None:
         assert shm.buf is not None  # main() closes the segment only after its loop
         view = shm.buf[: job.nbytes]
     else:

@@ -4,8 +4,10 @@
 Every route, ``POST /v1/plan`` included, goes through FastAPI's routing and its exception
 handlers: an error is always the JSON ErrorInfo ``{code, message, field}`` with the status of
 :data:`fuzzygrasp.service.request.convert.HTTP_STATUS`, never a traceback or a dropped
-connection. The plan body is read raw, capped while it streams, and handed to a planner worker
-as the chunks received; the reply uses the request's encoding unless ``Accept`` names the other.
+connection. The plan body is read raw and capped while it streams; with a Content-Length it is
+read straight into one of the pool's upload slots (shared memory a worker reads in place; a slow
+upload holds a slot, never a worker), else, or when no slot is free, handed to a planner worker as
+the chunks received. The reply uses the request's encoding unless ``Accept`` names the other.
 ``/docs`` is served from local files (no CDN). Rationale: ``docs/decisions.md`` (HTTP).
 """
 
@@ -39,6 +41,7 @@ from fuzzygrasp.service.runtime.metrics import CONTENT_TYPE_LATEST, Metrics
 from fuzzygrasp.service.runtime.pool import JobTimeout, PoolUnavailable, WorkerPool
 from fuzzygrasp.service.runtime.protocol import WorkerReply
 from fuzzygrasp.service.runtime.settings import Settings
+from fuzzygrasp.service.runtime.uploads import Upload
 from fuzzygrasp.service.transports.openapi import error_schema, plan_openapi
 from fuzzygrasp.service.transports.viewer import mount_viewer
 
@@ -94,11 +97,13 @@ class _BodyTooLarge(Exception):
     pass
 
 
-async def _read_chunks(receive: Receive, cap: int) -> tuple[list[bytes], int] | None:
-    """The body as the server's chunks and their total size; None when the client went away.
+async def _read_chunks(receive: Receive, cap: int, upload: Upload | None = None) -> tuple[list[bytes], int] | None:
+    """The body and its total size; None when the client went away.
 
-    Raises :class:`_BodyTooLarge` as soon as the total passes ``cap``. No copy:
-    the worker pool writes the chunks into shared memory itself.
+    The chunks are written into ``upload`` as they arrive while they fit (it
+    then holds the body, and the list is empty), else kept as the server's
+    chunks for the pool to copy. Raises :class:`_BodyTooLarge` as soon as the
+    total passes ``cap``.
     """
     chunks: list[bytes] = []
     n = 0
@@ -111,7 +116,10 @@ async def _read_chunks(receive: Receive, cap: int) -> tuple[list[bytes], int] | 
             n += len(chunk)
             if n > cap:
                 raise _BodyTooLarge()
-            chunks.append(chunk)
+            if upload is None or chunks or not upload.write(chunk):  # else it is in the slot
+                if upload is not None and not chunks and upload.nbytes:
+                    chunks.append(bytes(upload.view()))  # past what the slot holds: chunks from here on
+                chunks.append(chunk)
         if not msg.get("more_body", False):
             return chunks, n
 
@@ -167,9 +175,20 @@ class _PlanHandler:
                 return self._refused(t0, ErrorInfo("bad_request", "Content-Length is not a number", "content_length"))
             if int(cl) > cap:
                 return self._refused(t0, ErrorInfo("too_large", f"body is {int(cl)} bytes; the limit is {cap}", "body"))
+        upload = state.pool.take_upload(int(cl)) if cl is not None and int(cl) > 0 else None
+        try:
+            return await self._read_and_plan(t0, receive, cap, ct, header(b"accept"), upload)
+        finally:
+            if upload is not None:
+                upload.release()  # a no-op once submitted: the pool frees it when the request is done
+
+    async def _read_and_plan(
+        self, t0: float, receive: Receive, cap: int, ct: str | None, accept: str | None, upload: Upload | None
+    ) -> _Reply | None:
+        state, s = self.state, self.state.settings
         t_read = time.perf_counter()
         try:
-            got = await _read_chunks(receive, cap)
+            got = await _read_chunks(receive, cap, upload)
         except _BodyTooLarge:
             return self._refused(t0, ErrorInfo("too_large", f"body exceeds the limit of {cap} bytes", "body"))
         read_ms = (time.perf_counter() - t_read) * 1e3
@@ -180,11 +199,13 @@ class _PlanHandler:
         if not n:
             return self._refused(t0, ErrorInfo("bad_request", "empty body; send an encoded PlanRequest", "body"))
         payload: Any = chunks[0] if len(chunks) == 1 else chunks
+        if upload is not None and not chunks:
+            payload = upload
         state.in_flight += 1
         state.metrics.in_flight.inc()
         try:
             try:
-                fut = state.pool.submit(payload, ct or "", _want_binary(header(b"accept")))
+                fut = state.pool.submit(payload, ct or "", _want_binary(accept))
             except PoolUnavailable as exc:
                 return self._refused(t0, ErrorInfo("unavailable", exc.reason))
             try:

@@ -84,6 +84,8 @@ def test_every_pipe_message_kind_survives_a_real_pipe_with_its_fields():
     samples = [
         pr.Job(7, 1 << 20, None, CONTENT_TYPE_BINARY, None, 0.25),
         pr.Job(8, 3, b"abc", "", True, 0.0),
+        pr.Job(9, 4096, None, CONTENT_TYPE_BINARY, False, 0.5, 1),
+        pr.Uploads(3),
         pr.ServeDirect(Settings(), 30.0),
         pr.Closing(),
         pr.Stop(),
