@@ -29,7 +29,7 @@ from fuzzygrasp.service.runtime.log import log_event, setup_logging
 from fuzzygrasp.service.runtime.metrics import Metrics
 from fuzzygrasp.service.runtime.pool import DEFAULT_HANDLER, WorkerPool
 from fuzzygrasp.service.runtime.settings import Settings
-from fuzzygrasp.service.transports.http import HttpState, create_app
+from fuzzygrasp.service.transports.http import HttpState, create_app, sink_protocol
 
 __all__ = ["Service"]
 
@@ -169,6 +169,7 @@ class Service:
             self._http_state = state
             config = uvicorn.Config(
                 create_app(state),
+                http=sink_protocol() or "auto",  # the plan route reads a body straight into an upload slot
                 log_config=None,
                 access_log=False,
                 lifespan="off",

@@ -45,7 +45,7 @@ from fuzzygrasp.service.runtime.uploads import Upload
 from fuzzygrasp.service.transports.openapi import error_schema, plan_openapi
 from fuzzygrasp.service.transports.viewer import mount_viewer
 
-__all__ = ["create_app", "HttpState"]
+__all__ = ["BODY_SINK", "create_app", "HttpState", "sink_protocol"]
 
 log = logging.getLogger("service.http")
 
@@ -97,31 +97,86 @@ class _BodyTooLarge(Exception):
     pass
 
 
-async def _read_chunks(receive: Receive, cap: int, upload: Upload | None = None) -> tuple[list[bytes], int] | None:
+BODY_SINK = "grasp.body_sink"  # scope extension {"install": f}: f(write) sends the rest of the body to write(chunk)
+
+
+def sink_protocol() -> type | None:
+    """uvicorn's httptools protocol whose request body can go straight into a sink (None without httptools).
+
+    Each request's scope gets the :data:`BODY_SINK` extension, ``{"install": f}``;
+    after ``f(write)`` a body chunk the parser hands over goes to ``write`` (which
+    says whether it took it) instead of uvicorn's buffer, with no pause of reading
+    and no wake of the route per chunk; the route wakes when the body is complete.
+    A chunk ``write`` refuses, and every chunk while uvicorn's buffer still holds
+    bytes the route has not read, take uvicorn's own path, so the order is kept.
+    """
+    try:
+        from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
+    except ImportError:  # pragma: no cover - httptools is a service dependency
+        return None
+
+    class SinkProtocol(HttpToolsProtocol):
+        def on_headers_complete(self) -> None:
+            super().on_headers_complete()
+            cycle = self.cycle
+            if cycle is not None and cycle.scope is self.scope:
+                install: dict[object, object] = {"install": lambda write: setattr(cycle, "grasp_sink", write)}
+                self.scope.setdefault("extensions", {})[BODY_SINK] = install  # ASGI: an extension is a dict
+
+        def on_body(self, body: bytes) -> None:
+            cycle = self.cycle
+            write = getattr(cycle, "grasp_sink", None)
+            if (
+                write is not None
+                and not cycle.body
+                and not cycle.response_complete
+                and not self.parser.should_upgrade()
+                and write(body)
+            ):
+                return
+            super().on_body(body)
+
+    return SinkProtocol
+
+
+async def _read_chunks(
+    receive: Receive, cap: int, upload: Upload | None = None, sink: Callable[[Any], None] | None = None
+) -> tuple[list[bytes], int] | None:
     """The body and its total size; None when the client went away.
 
     The chunks are written into ``upload`` as they arrive while they fit (it
-    then holds the body, and the list is empty), else kept as the server's
-    chunks for the pool to copy. Raises :class:`_BodyTooLarge` as soon as the
-    total passes ``cap``.
+    then holds the body, and the list is empty), by the server itself when it
+    offers a ``sink`` (:data:`BODY_SINK`), else kept as the server's chunks for
+    the pool to copy. Raises :class:`_BodyTooLarge` as soon as the total passes
+    ``cap``.
     """
     chunks: list[bytes] = []
     n = 0
-    while True:
-        msg = await receive()
-        if msg["type"] != "http.request":  # http.disconnect
-            return None
-        chunk = msg.get("body", b"")
-        if chunk:
-            n += len(chunk)
-            if n > cap:
-                raise _BodyTooLarge()
-            if upload is None or chunks or not upload.write(chunk):  # else it is in the slot
-                if upload is not None and not chunks and upload.nbytes:
-                    chunks.append(bytes(upload.view()))  # past what the slot holds: chunks from here on
-                chunks.append(chunk)
-        if not msg.get("more_body", False):
-            return chunks, n
+    if upload is not None and sink is not None:
+        sink(upload.write)
+    try:
+        while True:
+            msg = await receive()
+            if msg["type"] != "http.request":  # http.disconnect
+                return None
+            chunk = msg.get("body", b"")
+            if chunk:
+                if upload is None or chunks or not upload.write(chunk):  # else it is in the slot
+                    if upload is not None and not chunks:
+                        if sink is not None:
+                            sink(None)  # from here on the server keeps the chunks
+                        if upload.nbytes:
+                            chunks.append(bytes(upload.view()))  # past what the slot holds
+                    chunks.append(chunk)
+                n = sum(len(c) for c in chunks) if chunks or upload is None else upload.nbytes
+                if n > cap:
+                    raise _BodyTooLarge()
+            if not msg.get("more_body", False):
+                n = upload.nbytes if upload is not None and not chunks else n
+                return chunks, n
+    finally:
+        if upload is not None and sink is not None:
+            sink(None)
 
 
 _Reply = tuple[int, bytes, str, list[tuple[bytes, bytes]]]
@@ -176,19 +231,27 @@ class _PlanHandler:
             if int(cl) > cap:
                 return self._refused(t0, ErrorInfo("too_large", f"body is {int(cl)} bytes; the limit is {cap}", "body"))
         upload = state.pool.take_upload(int(cl)) if cl is not None and int(cl) > 0 else None
+        sink = (scope.get("extensions") or {}).get(BODY_SINK, {}).get("install")
         try:
-            return await self._read_and_plan(t0, receive, cap, ct, header(b"accept"), upload)
+            return await self._read_and_plan(t0, receive, cap, ct, header(b"accept"), upload, sink)
         finally:
             if upload is not None:
                 upload.release()  # a no-op once submitted: the pool frees it when the request is done
 
     async def _read_and_plan(
-        self, t0: float, receive: Receive, cap: int, ct: str | None, accept: str | None, upload: Upload | None
+        self,
+        t0: float,
+        receive: Receive,
+        cap: int,
+        ct: str | None,
+        accept: str | None,
+        upload: Upload | None,
+        sink: Callable[[Any], None] | None,
     ) -> _Reply | None:
         state, s = self.state, self.state.settings
         t_read = time.perf_counter()
         try:
-            got = await _read_chunks(receive, cap, upload)
+            got = await _read_chunks(receive, cap, upload, sink)
         except _BodyTooLarge:
             return self._refused(t0, ErrorInfo("too_large", f"body exceeds the limit of {cap} bytes", "body"))
         read_ms = (time.perf_counter() - t_read) * 1e3

@@ -133,3 +133,87 @@ def test_the_route_gives_its_upload_slot_back_however_the_body_ends(handler, end
     while pool.uploads.free_count() != 1 and time.monotonic() < end:  # a submitted one: freed by its future
         time.sleep(0.01)
     assert pool.uploads.free_count() == 1
+
+
+def test_the_sink_protocol_takes_the_body_in_order_as_it_arrives():
+    """A real uvicorn with :func:`sink_protocol`: a body sent in pieces with pauses lands in the upload slot
+    whole and in order, most of it written by the server itself (not through the route's receive)."""
+    import asyncio
+    import hashlib
+    import threading
+
+    import uvicorn
+
+    from fuzzygrasp.service.runtime.uploads import UploadSlots
+    from fuzzygrasp.service.transports.http import BODY_SINK, _read_chunks, sink_protocol
+
+    slots = UploadSlots(1, 1 << 20)
+    by_sink = [0]
+
+    async def app(scope, receive, send):
+        if scope["type"] != "http":
+            return
+        install = scope["extensions"][BODY_SINK]["install"]
+        cl = int(dict(scope["headers"])[b"content-length"])
+        up = slots.take(cl)
+        assert up is not None
+
+        def counting_install(write):  # the route's writer, counting what the server hands it
+            def counted(chunk: bytes) -> bool:
+                by_sink[0] += len(chunk)
+                return write(chunk)
+
+            install(None if write is None else counted)
+
+        first = [True]
+
+        async def late_receive():  # the route reads late: more body arrives while uvicorn still holds some
+            if first[0]:
+                first[0] = False
+                await asyncio.sleep(0.1)
+            return await receive()
+
+        got = await _read_chunks(late_receive, 1 << 20, up, counting_install)
+        assert got is not None
+        chunks, n = got
+        digest = hashlib.sha256(bytes(up.view()) if not chunks else b"".join(chunks)).hexdigest().encode()
+        up.release()
+        await send(
+            {
+                "type": "http.response.start",
+                "status": 200,
+                "headers": [(b"x-n", str(n).encode()), (b"content-length", b"64")],
+            }
+        )
+        await send({"type": "http.response.body", "body": digest})
+
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    sock.listen(8)
+    port = sock.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(app, http=sink_protocol(), log_config=None, lifespan="off"))
+    th = threading.Thread(target=lambda: asyncio.run(server.serve(sockets=[sock])), daemon=True)
+    th.start()
+    try:
+        end = time.monotonic() + 10
+        while not server.started and time.monotonic() < end:
+            time.sleep(0.01)
+        body = bytes(range(256)) * 1200  # 300 KB
+        c = socket.create_connection(("127.0.0.1", port), timeout=10)
+        head = f"POST / HTTP/1.1\r\nHost: x\r\nContent-Length: {len(body)}\r\nConnection: close\r\n\r\n"
+        c.sendall(head.encode() + body[:1000])
+        for i in range(1000, len(body), 45_000):
+            c.sendall(body[i : i + 45_000])
+            time.sleep(0.02)
+        data = b""
+        while chunk := c.recv(65536):
+            data += chunk
+        c.close()
+        head, _, digest = data.partition(b"\r\n\r\n")
+        assert head.startswith(b"HTTP/1.1 200") and b"x-n: " + str(len(body)).encode() in head
+        assert digest == hashlib.sha256(body).hexdigest().encode()
+        assert by_sink[0] >= len(body) // 3  # the server wrote much of it into the slot itself
+    finally:
+        server.should_exit = True
+        th.join(10)
+        slots.close()
