@@ -25,7 +25,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.types import Receive, Scope
+from starlette.types import Receive, Scope, Send
 
 from fuzzygrasp.client.schema import (
     CONTENT_TYPE_BINARY,
@@ -314,6 +314,42 @@ class _PlanHandler:
             state.metrics.in_flight.dec()
 
 
+class _PlanFront:
+    """``POST /v1/plan`` answered in front of FastAPI's router (pure ASGI middleware); the rest goes on.
+
+    Inside FastAPI's error middleware, so an unhandled error or a header a server
+    would refuse still becomes the 500 error body; it skips only the route lookup
+    and FastAPI's request handling (~0.35 ms per request), the time uvicorn holds
+    the body back before the route can take it into an upload slot. The route
+    stays declared on the app for the OpenAPI document.
+    """
+
+    def __init__(self, app: Any, handler: _PlanHandler) -> None:
+        self.app = app
+        self.handler = handler
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope["method"] != "POST" or _route_path(scope) != PLAN_PATH:
+            return await self.app(scope, receive, send)
+        r = await self.handler.run(scope, receive)
+        if r is None:  # the client went away mid-body: nobody reads this
+            status, body, headers = 400, b"", [(b"content-length", b"0")]
+        else:
+            status, body, ctype, extra = r
+            if not all(_header_ok(v) for _, v in extra):  # -> the 500 handler, never a refused response start
+                raise ValueError("a response header value holds a control character")
+            headers = [(b"content-length", str(len(body)).encode()), (b"content-type", ctype.encode("latin-1"))]
+            headers += extra
+        await send({"type": "http.response.start", "status": status, "headers": headers})
+        await send({"type": "http.response.body", "body": body})
+
+
+def _route_path(scope: Scope) -> str:
+    """The request's path below the app's ``root_path`` (what the router matches)."""
+    path, root = scope.get("path", ""), scope.get("root_path", "")
+    return path[len(root) :] if root and path.startswith(root) else path
+
+
 _BAD_HEADER_VALUE = re.compile(rb"[\x00-\x08\x0a-\x1f\x7f]")
 
 
@@ -409,6 +445,7 @@ def create_app(state: HttpState) -> FastAPI:
         return _err(ErrorInfo("internal", "internal error; the service logged the details"), 500)
 
     handler = _PlanHandler(state, lambda h: authorized_header(h))
+    app.add_middleware(_PlanFront, handler=handler)
 
     @app.post(
         PLAN_PATH,
