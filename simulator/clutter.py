@@ -4,7 +4,7 @@ A round puts ``per_round`` objects on the table: **packed** (upright at random (
 :data:`PACKED_REGION`, touching allowed, no overlap: a pose whose geoms penetrate a placed one is
 redrawn) or **pile** (dropped one by one at random orientations into a box of
 :data:`PILE_BOX_INNER_M` that is then removed). Objects off the table when it settles are out
-of the round. Each step: capture, plan through the planner registry of
+of the round (objects beyond the arm's reach, ``REACH_*``, stay and are only recorded). Each step: capture, plan through the planner registry of
 :mod:`fuzzygrasp.simulator.trial` (the service only through the SDK), execute the best grasp
 that IK accepts verbatim (:mod:`fuzzygrasp.simulator.executor`), take the grasped object out,
 re-capture. A grasp succeeds when after the lift and hold exactly one object is between the
@@ -29,6 +29,7 @@ import numpy as np
 
 from fuzzygrasp.client.noise import NO_NOISE, KinectNoise
 from fuzzygrasp.simulator.camera import RGBDCamera
+from fuzzygrasp.simulator.clutter_attribution import ObjectLabels, rectangle_objects
 from fuzzygrasp.simulator.executor import HOLD_S, RETHINK, Execution, run_grasp
 from fuzzygrasp.simulator.objects import ObjectFile, load_object_spec, object_lowest_z, place_object
 from fuzzygrasp.simulator.robot import Arm
@@ -42,6 +43,7 @@ from fuzzygrasp.simulator.trial import (
     perturb_calibration,
 )
 from fuzzygrasp.simulator.world import (
+    FINGERTIP_BELOW_EEF_M,
     LEFT_HOME,
     PLACEMENT_REGION,
     TABLE_EXTENT,
@@ -70,6 +72,14 @@ SETTLE_SPEED = 0.02
 SETTLE_MIN_S = 0.3
 SETTLE_MAX_S = 3.0
 MAX_CONSECUTIVE_FAILURES = 2
+#: An object is out of reach when the arm cannot reach its centre top-down (finger tips at the
+#: centre, at least REACH_TIP_HEIGHT_M above the table, closing along any of REACH_YAWS); recorded
+#: per round and per step, never acted on. IK seeds from REACH_SEED; an object is checked again
+#: once it has moved REACH_RECHECK_M.
+REACH_TIP_HEIGHT_M = 0.02
+REACH_YAWS = (0.0, np.pi / 2)
+REACH_SEED = 7
+REACH_RECHECK_M = 0.01
 #: After a grasp: lift the hand this far, then go home (joint space).
 RETREAT_M = 0.10
 SLOT_PREFIX = "c"
@@ -136,6 +146,10 @@ class StepRecord:
     plan_ms: float | None = None
     roundtrip_ms: float | None = None
     grasps_tried: int = 0
+    ik_refusals: list[str] = field(default_factory=list)  # why IK refused each candidate it skipped
+    target: str | None = None  # the object the executed (else the best) grasp is on (ground truth, record only)
+    target_in_reach: bool | None = None  # whether the arm reaches that object's centre top-down (REACH_*)
+    rect_objects: dict[str, float] = field(default_factory=dict)  # objects under that rectangle, their shares
     roi_px: tuple[int, int, int, int] | None = None  # (u0, v0, u1, v1) around the objects on the table
     rgb: np.ndarray | None = field(default=None, repr=False)
 
@@ -155,6 +169,11 @@ class StepRecord:
             "plan_ms": self.plan_ms,
             "roundtrip_ms": self.roundtrip_ms,
             "grasps_tried": self.grasps_tried,
+            "ik_refusals": list(self.ik_refusals),
+            "target": self.target,
+            "target_in_reach": self.target_in_reach,
+            "rect_objects": dict(self.rect_objects),
+            "candidates": [_candidate_json(c) for c in self.candidates],
         }
         if self.execution is not None:
             e.update(self.execution.to_json())
@@ -172,7 +191,9 @@ class RoundRecord:
     steps: list[StepRecord] = field(default_factory=list)
     end: str = ""  # "cleared", "no_grasp", "failures" or "max_attempts"
     fell_off: int = 0
+    out_of_reach: tuple[str, ...] = ()  # on the table at the start, beyond the arm's reach (see REACH_*)
     wall_s: float = 0.0
+    T_base_camera_est: np.ndarray | None = field(default=None, repr=False)  # the calibration the robot used
 
     @property
     def attempts(self) -> int:
@@ -192,9 +213,24 @@ class RoundRecord:
             "attempts": self.attempts,
             "end": self.end,
             "fell_off": self.fell_off,
+            "out_of_reach": list(self.out_of_reach),
             "wall_s": round(self.wall_s, 2),
+            "T_base_camera_est": None if self.T_base_camera_est is None else self.T_base_camera_est.tolist(),
             "steps": [s.to_json() for s in self.steps],
         }
+
+
+def _candidate_json(c: Candidate) -> dict:
+    return {
+        "position_m": [float(v) for v in c.grasp.position_m],
+        "quaternion_xyzw": [float(v) for v in c.grasp.quaternion_xyzw],
+        "width_m": float(c.grasp.width_m),
+        "center_px": [round(float(v), 2) for v in c.center_px],
+        "angle_rad": round(float(c.angle_rad), 5),
+        "width_px": round(float(c.width_px), 2),
+        "height_px": round(float(c.height_px), 2),
+        "quality": round(float(c.quality), 5),
+    }
 
 
 def choose_objects(objects: Sequence[ObjectFile], n: int, rng: np.random.Generator) -> list[ObjectFile]:
@@ -240,8 +276,10 @@ class ClutterScene:
         self._geoms = {b: np.flatnonzero(m.geom_bodyid == self._bid[b]) for b in bodies}
         self._collide = {b: (m.geom_contype[g].copy(), m.geom_conaffinity[g].copy()) for b, g in self._geoms.items()}
         self.camera = RGBDCamera(self.world)
+        self.labels = ObjectLabels(self.world, self.names, self.camera.width, self.camera.height)
         self.arm = Arm(self.world)
         self.active: set[str] = set()
+        self._reach: dict[str, tuple[np.ndarray, bool]] = {}  # body -> (where it was checked, reachable)
 
     @staticmethod
     def _add_box(spec: mujoco.MjSpec) -> None:
@@ -259,6 +297,7 @@ class ClutterScene:
 
     def close(self) -> None:
         self.camera.close()
+        self.labels.close()
 
     def name(self, body: str) -> str:
         return self.names[body]
@@ -301,6 +340,22 @@ class ClutterScene:
             self.park(b)
         return len(gone)
 
+    def in_reach(self, body: str) -> bool:
+        """The arm reaches the body's centre top-down (see REACH_*); remembered until it moves."""
+        p = self.world.data.xpos[self._bid[body]].copy()
+        known = self._reach.get(body)
+        if known is not None and float(np.linalg.norm(known[0] - p)) < REACH_RECHECK_M:
+            return known[1]
+        grip = np.array([p[0], p[1], max(float(p[2]), TABLE_TOP_Z + REACH_TIP_HEIGHT_M) + FINGERTIP_BELOW_EEF_M])
+        ok = any(
+            self.arm.solve_topdown(
+                grip, np.array([np.cos(a), np.sin(a), 0.0]), rng=np.random.default_rng(REACH_SEED)
+            ).ok
+            for a in REACH_YAWS
+        )
+        self._reach[body] = (p, ok)
+        return ok
+
     def roi_px(self, margin_m: float = 0.02) -> tuple[int, int, int, int] | None:
         """The pixel box (u0, v0, u1, v1) around the active objects' bounding spheres, true camera."""
         m, d = self.world.model, self.world.data
@@ -341,6 +396,7 @@ class ClutterScene:
         for b in self.bodies:
             self.park(b)
         self._box_at(_PARKED_Z - 20.0)
+        self._reach.clear()
 
     def _box_at(self, z: float) -> None:
         if self.scene == "pile":
@@ -470,6 +526,7 @@ def _execute(
     """The best grasp IK accepts, executed verbatim against every object on the table."""
     pick = first_reachable(scene.arm, cands, T_est)
     rec.grasps_tried += pick.tried
+    rec.ik_refusals = list(pick.refusals)
     if pick.candidate is None or pick.motion is None:
         rec.reason, rec.message = "ik", pick.message
         return
@@ -479,6 +536,18 @@ def _execute(
     if ex.success:
         rec.removed = scene.name(ex.held[0])
         scene.park(ex.held[0])
+
+
+def _attribute(rec: StepRecord, labels: np.ndarray, scene: ClutterScene, reach: dict[str, bool]) -> None:
+    """The step's target object, whether it was in reach (``reach``: each active object's, at the
+    frame's time) and the objects under its grasp's rectangle (the executed grasp, else the best
+    one), from the true scene's labels at the frame's time."""
+    c = rec.executed or (rec.candidates[0] if rec.candidates else None)
+    if c is not None:
+        rec.target, rec.rect_objects = rectangle_objects(
+            labels, scene.labels.names, c.center_px, c.angle_rad, c.width_px, c.height_px
+        )
+        rec.target_in_reach = reach.get(rec.target) if rec.target is not None else None
 
 
 def run_round(
@@ -498,7 +567,8 @@ def run_round(
     T_est = perturb_calibration(scene.camera.T_base_camera(), cfg.calib_t_m, cfg.calib_rot_deg, rng_scene)
     on = tuple(scene.name(b) for b in sorted(scene.active))
     left_out = tuple(scene.name(b) for b in scene.bodies if b not in scene.active)
-    rnd = RoundRecord(r, on, placed, left_out)
+    far = tuple(scene.name(b) for b in sorted(scene.active) if not scene.in_reach(b))
+    rnd = RoundRecord(r, on, placed, left_out, T_base_camera_est=T_est, out_of_reach=far)
     failures = 0
     while True:
         if not scene.active:
@@ -508,12 +578,15 @@ def run_round(
             rnd.end = "max_attempts"
             break
         rgb, depth = scene.camera.render(rng, noise)
+        labels = scene.labels.labels()
+        reach = {scene.name(b): scene.in_reach(b) for b in scene.active}
         on_table = tuple(scene.name(b) for b in sorted(scene.active))
         rec = StepRecord(r, len(rnd.steps), on_table, roi_px=scene.roi_px(), rgb=rgb)
         req = _request(cfg, rgb, depth, (bg_rgb, bg_depth), scene, rng, client, T_est)
         cands = _plan(cfg, req, rec)
         if cands is not None:
             _execute(scene, cands, T_est, cfg, rec)
+            _attribute(rec, labels, scene, reach)
             scene.retreat()
             rnd.fell_off += scene.cull()
         rnd.steps.append(rec)
@@ -545,6 +618,21 @@ def summarize(rounds: Sequence[RoundRecord], cfg: ClutterConfig, config: dict) -
     ends: dict[str, int] = {}
     for rnd in rounds:
         ends[rnd.end] = ends.get(rnd.end, 0) + 1
+    by_object: dict[str, dict[str, int]] = {}  # attempts by the object the grasp was on
+    for s in steps:
+        if s.attempt:
+            row = by_object.setdefault(s.target or "unknown", {})
+            key = "success" if s.success else s.reason or "unknown"
+            row[key] = row.get(key, 0) + 1
+    left: dict[str, dict[str, int]] = {}  # objects still on the table when a round ended, by how it ended
+    for rnd in rounds:
+        if rnd.end != "cleared" and rnd.steps:
+            last = rnd.steps[-1]
+            gone = {last.removed} if last.removed else set()
+            row = left.setdefault(rnd.end, {})
+            for name in last.on_table:
+                if name not in gone:
+                    row[name] = row.get(name, 0) + 1
     ms = [s.plan_ms for s in steps if s.plan_ms is not None]
     rt = [s.roundtrip_ms for s in steps if s.roundtrip_ms is not None]
     return {
@@ -561,7 +649,10 @@ def summarize(rounds: Sequence[RoundRecord], cfg: ClutterConfig, config: dict) -
         "plan_ms_p50": round(float(np.median(ms)), 3) if ms else None,
         "roundtrip_ms_p50": round(float(np.median(rt)), 3) if rt else None,
         "round_ends": dict(sorted(ends.items())),
+        "attempts_by_object": {k: dict(sorted(v.items())) for k, v in sorted(by_object.items())},
+        "left_on_table": {k: dict(sorted(v.items())) for k, v in sorted(left.items())},
         "fell_off": sum(rnd.fell_off for rnd in rounds),
+        "out_of_reach": sum(len(rnd.out_of_reach) for rnd in rounds),
         "wall_s": round(sum(rnd.wall_s for rnd in rounds), 1),
         "config": {**config, "planner": cfg.planner},
         "round_log": [rnd.to_json() for rnd in rounds],

@@ -5,7 +5,9 @@ plates, z = approach; origin = midway between the finger tips' ends). The contro
 through the hand-eye calibration it believes (``T_base_camera_est``) and the gripper's fixed TCP
 offset (grasp frame -> grip site, :data:`TCP_OFFSET`): ``T_base_tcp = T_est @ T_camera_grasp @
 TCP_OFFSET``; the gripper is symmetric, so the twin turned 180 deg about the approach is the
-same grasp and is used when IK prefers it (recorded as ``symmetric_flip``). It opens to
+same grasp and is used when IK prefers it (recorded as ``symmetric_flip``); a path that IK
+cannot find from the pre-grasp is planned again from other arm configurations at the grasp
+(:func:`plan_grasp`), never from another grasp. It opens to
 ``width_m`` + :data:`OPENING_MARGIN_M`, goes to a pre-grasp :data:`PREGRASP_DIST_M` back along the
 approach, descends along it (the last 2 cm slowly, force-guarded: a finger tip meeting the
 table stops the descent and the arm backs off until the tips are free), closes force-limited,
@@ -86,6 +88,10 @@ PUSH_LIMIT_M = 0.02
 PUSH_TILT_DEG = 20.0
 #: Success: lifted at least this far and touching both fingers after the hold.
 SUCCESS_LIFT_M = 0.10
+
+#: Re-planning from the grasp pose: random IK seeds there, and their generator's fixed seed.
+GOAL_SEEDS = 8
+GOAL_SEED = 20261217
 
 _FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])  # 180 deg about the grasp's approach axis
 
@@ -233,12 +239,14 @@ class Execution:
         }
 
 
-def _path(arm: Arm, points: list[np.ndarray], R: np.ndarray, q: np.ndarray) -> tuple[list[np.ndarray], str]:
+def _path(
+    arm: Arm, points: list[np.ndarray], R: np.ndarray, q: np.ndarray, rng: np.random.Generator | None = None
+) -> tuple[list[np.ndarray], str]:
     """IK along ``points`` from joints ``q``, each solution seeded by the previous; ("", ...) on success,
     else why: a point without a solution, or a jump of more than MAX_JOINT_STEP_RAD between two."""
     out: list[np.ndarray] = []
     for p in points:
-        r = arm.solve(p, R, q_seed=q, n_random=2)
+        r = arm.solve(p, R, q_seed=q, n_random=2, rng=rng)
         if not r.ok:
             return out, r.message
         jump = float(np.max(np.abs(r.q - q)))
@@ -249,16 +257,24 @@ def _path(arm: Arm, points: list[np.ndarray], R: np.ndarray, q: np.ndarray) -> t
     return out, ""
 
 
-def _motion(arm: Arm, T: np.ndarray, flip: bool, r_pre: IKResult) -> GraspMotion:
+def _waypoints(T: np.ndarray) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    """The pre-grasp, the descent's waypoints (fast then slow, ending at the grasp) and the lift's."""
     R, goal = T[:3, :3], T[:3, 3]
-    if not r_pre.ok:
-        return GraspMotion(T, flip, False, r_pre.message)
     a = R[:, 2]
     pre, near = goal - PREGRASP_DIST_M * a, goal - SLOW_APPROACH_M * a
     fast = [pre + (near - pre) * s for s in np.linspace(1 / DESCENT_STEPS, 1.0, DESCENT_STEPS)]
     slow = [near + (goal - near) * s for s in np.linspace(1 / DESCENT_STEPS, 1.0, DESCENT_STEPS)]
     lift = [goal + np.array([0.0, 0.0, LIFT_HEIGHT_M * s]) for s in (0.33, 0.66, 1.0)]
-    q_down, why = _path(arm, fast + slow, R, r_pre.q)
+    return pre, fast + slow, lift
+
+
+def _motion(arm: Arm, T: np.ndarray, flip: bool, r_pre: IKResult) -> GraspMotion:
+    """The path planned down from the pre-grasp solution ``r_pre``, then the lift."""
+    R = T[:3, :3]
+    if not r_pre.ok:
+        return GraspMotion(T, flip, False, r_pre.message)
+    _, down, lift = _waypoints(T)
+    q_down, why = _path(arm, down, R, r_pre.q)
     if why:
         return GraspMotion(T, flip, False, why)
     q_lift, why = _path(arm, lift, R, q_down[-1])
@@ -268,11 +284,40 @@ def _motion(arm: Arm, T: np.ndarray, flip: bool, r_pre: IKResult) -> GraspMotion
     return GraspMotion(T, flip, True, "ok", r_pre.q, tuple(q_down[:n]), tuple(q_down[n:]), tuple(q_lift))
 
 
+def _motion_from_grasp(
+    arm: Arm, T: np.ndarray, flip: bool, q_grasp: np.ndarray, rng: np.random.Generator
+) -> GraspMotion:
+    """The same waypoints planned outward from a solution at the grasp itself: up the approach to
+    the pre-grasp (then run in reverse as the descent), and the lift."""
+    R = T[:3, :3]
+    pre, down, lift = _waypoints(T)
+    q_up, why = _path(arm, down[-2::-1] + [pre], R, q_grasp, rng)
+    if why:
+        return GraspMotion(T, flip, False, why)
+    q_lift, why = _path(arm, lift, R, q_grasp, rng)
+    if why:
+        return GraspMotion(T, flip, False, why)
+    q_down = q_up[-2::-1] + [q_grasp]
+    n = DESCENT_STEPS
+    return GraspMotion(T, flip, True, "ok", q_up[-1], tuple(q_down[:n]), tuple(q_down[n:]), tuple(q_lift))
+
+
 def plan_grasp(
-    arm: Arm, grasp: CameraGrasp, T_base_camera_est: np.ndarray, gripper: GripperConstants = RETHINK
+    arm: Arm,
+    grasp: CameraGrasp,
+    T_base_camera_est: np.ndarray,
+    gripper: GripperConstants = RETHINK,
+    replan: bool = True,
 ) -> GraspMotion:
     """The joint path of the grasp or of its 180 deg twin, planned before moving: the twin whose
-    pre-grasp is nearer the arm's current joints first, the other when the first has no path."""
+    pre-grasp is nearer the arm's current joints first, the other when the first has no path.
+
+    When neither has a path from its pre-grasp solution (and ``replan``), the controller plans
+    again from other arm configurations: every distinct IK solution at the grasp pose itself
+    (from the current pose, the ready pose and GOAL_SEEDS random seeds of a generator of its own,
+    so the arm's stream is untouched), each twin in turn, the path traced from there up to the
+    pre-grasp and run in reverse. The TCP poses, the waypoints and the opening are the same; only
+    the joint configuration differs."""
     q_ref = arm.q
     tries = []
     for flip in (False, True):
@@ -288,6 +333,14 @@ def plan_grasp(
             return mo
         first = first or mo
     assert first is not None
+    if not replan:
+        return first
+    rng = np.random.default_rng(GOAL_SEED)
+    for _, flip, T, _ in tries:
+        for sol in arm.solutions(T[:3, 3], T[:3, :3], rng, n_random=GOAL_SEEDS, q_seed=q_ref):
+            mo = _motion_from_grasp(arm, T, flip, sol.q, rng)
+            if mo.ok:
+                return mo
     return first
 
 
@@ -306,6 +359,7 @@ class _Monitor:
         )
         self.active = True
         self.guard_table = False
+        self.phase = ""
         self.arm_hit: str | None = None
 
     def __call__(self) -> bool:
@@ -319,7 +373,7 @@ class _Monitor:
                 if not self.robot_body[rb] or (ob not in self.obj_ids and ob != self.table_id):
                     continue
                 if not self.finger_body[rb]:
-                    self.arm_hit = self.arm_hit or f"{m.body(rb).name} hit {m.body(ob).name}"
+                    self.arm_hit = self.arm_hit or f"{m.body(rb).name} hit {m.body(ob).name} {self.phase}".rstrip()
                 elif ob == self.table_id and self.guard_table:
                     return True
         return False
@@ -429,7 +483,9 @@ def run_grasp(
     mon = _Monitor(world, objects)
     arm.set_gripper((opening - MIN_OPENING_M) / (MAX_OPENING_M - MIN_OPENING_M))
     assert motion.q_pre is not None  # an ok motion has its path
+    mon.phase = "on the way to the pre-grasp"
     arm.move_joints(motion.q_pre, 1.5, mon)
+    mon.phase = "during the descent"
     reached, short, backoff = _descend(arm, motion, mon)
     p, R = arm.eef_pose()
     kw = {"tcp_reached_base": reached, "guard_stop_m": short, "backoff_m": backoff}

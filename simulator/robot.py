@@ -40,6 +40,21 @@ from fuzzygrasp.simulator.world import (
 __all__ = ["IK_POS_TOL_M", "IK_ROT_TOL_RAD", "LEFT_READY", "Arm", "IKError", "IKResult", "rotation_topdown"]
 
 
+def _checked_target(p_target: np.ndarray, R_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    p = np.asarray(p_target, float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ValueError("p_target: must be a finite 3-vector (m, base frame)")
+    R = np.asarray(R_target, float)
+    if (
+        R.shape != (3, 3)
+        or not np.all(np.isfinite(R))
+        or not np.allclose(R.T @ R, np.eye(3), atol=1e-6)
+        or np.linalg.det(R) < 0
+    ):
+        raise ValueError("R_target: must be a 3x3 rotation matrix (base frame)")
+    return p, R
+
+
 class Arm:
     """Left arm + gripper of a :class:`World`: IK, servo motions and gripper commands."""
 
@@ -143,17 +158,7 @@ class Arm:
         """IK for the grip site; tries seeds until one converges (nearest to q_seed wins).
 
         The ``n_random`` random seeds are drawn from ``rng``, else from the arm's own generator."""
-        p_target = np.asarray(p_target, float)
-        if p_target.shape != (3,) or not np.all(np.isfinite(p_target)):
-            raise ValueError("p_target: must be a finite 3-vector (m, base frame)")
-        R_target = np.asarray(R_target, float)
-        if (
-            R_target.shape != (3, 3)
-            or not np.all(np.isfinite(R_target))
-            or not np.allclose(R_target.T @ R_target, np.eye(3), atol=1e-6)
-            or np.linalg.det(R_target) < 0
-        ):
-            raise ValueError("R_target: must be a 3x3 rotation matrix (base frame)")
+        p_target, R_target = _checked_target(p_target, R_target)
         q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
         seeds = [q_ref, np.array(LEFT_READY)]
         gen = self._rng if rng is None else rng
@@ -180,6 +185,29 @@ class Arm:
             f"unreachable: target {np.round(p_target, 3).tolist()} m — best of {len(seeds)} seeds left "
             f"{best_fail.pos_err_m * 1000:.1f} mm / {np.rad2deg(best_fail.rot_err_rad):.1f} deg ({best_fail.message})",
         )
+
+    def solutions(
+        self,
+        p_target: np.ndarray,
+        R_target: np.ndarray,
+        rng: np.random.Generator,
+        n_random: int = 8,
+        q_seed: np.ndarray | None = None,
+        iters: int = 150,
+        min_apart_rad: float = 0.1,
+    ) -> list[IKResult]:
+        """Every distinct accepted solution (joints more than ``min_apart_rad`` apart) from the seeds
+        ``q_seed`` (default: the current pose), ``LEFT_READY`` and ``n_random`` random poses of
+        ``rng``, nearest to ``q_seed`` first: the start configurations a controller can plan from."""
+        p_target, R_target = _checked_target(p_target, R_target)
+        q_ref = self.q if q_seed is None else np.asarray(q_seed, float)
+        seeds = [q_ref, np.array(LEFT_READY)] + [rng.uniform(self.lo * 0.8, self.hi * 0.8) for _ in range(n_random)]
+        found: list[IKResult] = []
+        for s in seeds:
+            r = self._solve_from(s, p_target, R_target, iters)
+            if r.ok and all(float(np.max(np.abs(r.q - f.q))) > min_apart_rad for f in found):
+                found.append(r)
+        return sorted(found, key=lambda r: float(np.linalg.norm(r.q - q_ref)))
 
     def solve_topdown(
         self,

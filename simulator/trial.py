@@ -82,23 +82,24 @@ class Candidate:
 @dataclass(frozen=True)
 class Reachable:
     """The first ranked candidate whose motion IK accepts (``candidate``/``motion`` None when none
-    did), how many candidates were tried, and the last IK refusal's message."""
+    did), how many candidates were tried, the last IK refusal's message and every refusal's."""
 
     candidate: Candidate | None
     motion: GraspMotion | None
     tried: int
     message: str
+    refusals: tuple[str, ...] = ()
 
 
 def first_reachable(arm: Arm, cands: Sequence[Candidate], T_base_camera_est: np.ndarray) -> Reachable:
     """Fall back down the ranked list on IK failure: the best of the first MAX_GRASPS_TRIED that IK accepts."""
-    last = ""
+    refusals: list[str] = []
     for i, c in enumerate(cands[:MAX_GRASPS_TRIED]):
         motion = plan_grasp(arm, c.grasp, T_base_camera_est, RETHINK)
         if motion.ok:
-            return Reachable(c, motion, i + 1, "")
-        last = motion.message
-    return Reachable(None, None, min(len(cands), MAX_GRASPS_TRIED), last)
+            return Reachable(c, motion, i + 1, "", tuple(refusals))
+        refusals.append(motion.message)
+    return Reachable(None, None, min(len(cands), MAX_GRASPS_TRIED), refusals[-1] if refusals else "", tuple(refusals))
 
 
 @dataclass(frozen=True, eq=False)

@@ -40,10 +40,6 @@ class Upload:
         self._buf = buf
         self.nbytes = 0
 
-    @property
-    def capacity(self) -> int:
-        return len(self._buf)
-
     def write(self, chunk: bytes) -> bool:
         """Append ``chunk``; False (nothing written) when it does not fit."""
         end = self.nbytes + len(chunk)

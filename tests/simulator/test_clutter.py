@@ -153,13 +153,13 @@ def test_summary_counts_attempts_and_excludes_the_ending_no_grasp():
     cfg = ClutterConfig(scene="pile", per_round=3, rounds=2)
     r0 = RoundRecord(0, ("a", "b", "c"), 3)
     r0.steps = [
-        StepRecord(0, 0, ("a", "b", "c"), success=True, removed="a", plan_ms=10.0),
-        StepRecord(0, 1, ("b", "c"), reason="slip", plan_ms=20.0),
+        StepRecord(0, 0, ("a", "b", "c"), success=True, removed="a", plan_ms=10.0, target="a"),
+        StepRecord(0, 1, ("b", "c"), reason="slip", plan_ms=20.0, target="b"),
         StepRecord(0, 2, ("b", "c"), reason="no_grasp", plan_ms=30.0),
     ]
     r0.end = "no_grasp"
-    r1 = RoundRecord(1, ("d", "e"), 2, ("f",))
-    r1.steps = [StepRecord(1, 0, ("d", "e"), reason="ik"), StepRecord(1, 1, ("d", "e"), reason="ik")]
+    r1 = RoundRecord(1, ("d", "e"), 2, ("f",), out_of_reach=["f"])
+    r1.steps = [StepRecord(1, 0, ("d", "e"), reason="ik", target="d"), StepRecord(1, 1, ("d", "e"), reason="ik")]
     r1.end = "failures"
     s = summarize([r0, r1], cfg, {"objects": "x"})
     assert (s["attempts"], s["successes"], s["placed"], s["cleared"]) == (4, 1, 5, 1)
@@ -168,6 +168,25 @@ def test_summary_counts_attempts_and_excludes_the_ending_no_grasp():
     assert s["round_ends"] == {"failures": 1, "no_grasp": 1}
     assert s["plan_ms_p50"] == 20.0
     assert s["config"]["planner"] == "fuzzy" and s["round_log"][1]["left_out"] == ["f"]
+    # per object: attempts by the object the grasp was on; what each round left, by how it ended
+    assert s["attempts_by_object"] == {"a": {"success": 1}, "b": {"slip": 1}, "d": {"ik": 1}, "unknown": {"ik": 1}}
+    assert s["left_on_table"] == {"failures": {"d": 1, "e": 1}, "no_grasp": {"b": 1, "c": 1}}
+    assert s["out_of_reach"] == 1 and s["round_log"][1]["out_of_reach"] == ["f"]
+
+
+def test_objects_beyond_the_arms_reach_are_told_apart(packed):
+    from fuzzygrasp.simulator.objects import place_object
+
+    packed.generate(np.random.default_rng([0, 0, 0]))
+    assert all(packed.in_reach(b) for b in packed.active), "packed objects stand in the placement region"
+    m, d = packed.world.model, packed.world.data
+    far, near = sorted(packed.active)[:2]
+    place_object(m, d, far, 0.97, 0.2, 0.0, TABLE_TOP_Z)  # on the table, beyond the arm's reach
+    packed.arm.wait(0.2)
+    assert packed.on_table(far) and not packed.in_reach(far) and packed.in_reach(near)
+    place_object(m, d, far, 0.68, 0.2, 0.0, TABLE_TOP_Z)  # moved back: checked again
+    packed.arm.wait(0.2)
+    assert packed.in_reach(far)
 
 
 # --------------------------------------------------------------------------- against the real service

@@ -158,6 +158,45 @@ def test_a_grasp_into_the_table_is_stopped_by_the_force_guard(box_world):
     assert np.degrees(pose_error(ex.tcp_reached_base, ex.tcp_commanded_base)[1]) <= 1.0
 
 
+def _assert_path_reaches_the_waypoints(arm, motion):
+    """Every planned configuration reaches its TCP waypoint (IK tolerance), joints step < the limit."""
+    from fuzzygrasp.simulator.executor import MAX_JOINT_STEP_RAD, _waypoints
+    from fuzzygrasp.simulator.ik import IK_POS_TOL_M, IK_ROT_TOL_RAD, rotation_angle_rad
+
+    T = motion.tcp_base
+    pre, down, lift = _waypoints(T)
+    qs = [motion.q_pre, *motion.q_fast, *motion.q_slow]
+    for q, p in zip(qs, [pre, *down], strict=True):
+        p_q, R_q = arm.fk(q)
+        assert np.linalg.norm(p_q - p) <= IK_POS_TOL_M and rotation_angle_rad(R_q, T[:3, :3]) <= IK_ROT_TOL_RAD
+    for q, p in zip(motion.q_lift, lift, strict=True):
+        assert np.linalg.norm(arm.fk(q)[0] - p) <= IK_POS_TOL_M
+    steps = np.abs(np.diff(np.array(qs + list(motion.q_lift[:1])), axis=0)).max(axis=1)
+    assert steps.max() <= MAX_JOINT_STEP_RAD
+    assert all(arm.self_collision(q) is None for q in qs)
+
+
+@pytest.mark.slow
+def test_a_path_ik_cannot_find_from_the_pre_grasp_is_replanned_from_the_grasp_verbatim():
+    """Near the edge of reach (x = 0.82 m, tips 4 cm above the table) the descent from the pre-grasp's
+    IK solution has no solution for the arm's seed 0; planned from configurations at the grasp itself
+    the same TCP waypoints are reached, and the commanded TCP is still T_est . pose . TCP offset."""
+    w = W.make_world()
+    G = np.eye(4)
+    G[:3, :3] = rotation_topdown(np.array([np.cos(np.pi / 3), np.sin(np.pi / 3), 0.0]))
+    G[:3, 3] = [0.82, 0.18, W.TABLE_TOP_Z + 0.04]
+    g = CameraGrasp(tuple(G[:3, 3]), _quat_xyzw(G[:3, :3]), 0.03)
+    mujoco.mj_resetData(w.model, w.data)
+    w.reset_home()
+    first = plan_grasp(Arm(w, seed=0), g, np.eye(4), replan=False)
+    assert not first.ok and "unreachable" in first.message
+    arm = Arm(w, seed=0)
+    motion = plan_grasp(arm, g, np.eye(4))
+    assert motion.ok, motion.message
+    np.testing.assert_allclose(motion.tcp_base, _expected_tcp(g, np.eye(4), motion.symmetric_flip), atol=1e-12)
+    _assert_path_reaches_the_waypoints(arm, motion)
+
+
 @pytest.mark.slow
 def test_a_trial_records_the_returned_commanded_and_reached_pose(box_xml):
     """A client-side (random-baseline) trial: the record holds the grasp as returned, the calibration the

@@ -180,6 +180,24 @@ def test_unreachable_fails_explicitly(arm, target):
     assert ei.value.result.ok is False
 
 
+def test_solutions_are_distinct_accepted_configurations_nearest_first(arm):
+    arm.world.reset_home()
+    p_t = np.array([0.7, 0.2, W.TABLE_TOP_Z + 0.05])
+    R_t = rotation_topdown(np.array([0.6, 0.8, 0.0]))
+    sols = arm.solutions(p_t, R_t, np.random.default_rng(4), n_random=6)
+    assert len(sols) >= 2
+    for r in sols:
+        assert_solution(arm, r, p_t, R_t)
+    for i, a in enumerate(sols):
+        for b in sols[i + 1 :]:
+            assert np.max(np.abs(a.q - b.q)) > 0.1
+    dist = [float(np.linalg.norm(r.q - arm.q)) for r in sols]
+    assert dist == sorted(dist)
+    assert arm.solutions(np.array([1.5, 0.2, 0.0]), R_t, np.random.default_rng(4), n_random=2) == []
+    with pytest.raises(ValueError, match="p_target"):
+        arm.solutions(np.array([np.nan, 0, 0]), R_t, np.random.default_rng(4))
+
+
 def test_bad_targets_are_typed_errors(arm):
     with pytest.raises(ValueError, match="p_target"):
         arm.solve(np.array([np.nan, 0, 0]), np.eye(3))
