@@ -297,16 +297,21 @@ class Image:
 
 
 _CLEARANCE = "must be in 0 .. max_opening_m / 2 (metres), got {}"
+_METRES = Limit(hi=2.0, message="{} m is not a gripper; pass metres")
 
 
 @wire_type("gripper")
 @dataclass(frozen=True)
 class GripperSpec:
     """A parallel gripper, metres: largest opening, plate width (along the closing line) and length,
-    how far the fingers reach below the object's top (``finger_depth_m``), and the free space wanted
-    between each plate and the object (``clearance_m``, 0 = off).
+    how far the fingers reach below the object's top (``finger_depth_m``), the free space wanted
+    between each plate and the object (``clearance_m``, 0 = off), and the palm: how far the fingers
+    reach below it (``finger_length_m``) and its footprint seen along the approach, ``palm_width_m``
+    along the closing line by ``palm_length_m`` across it, centred on the grasp (0 = no palm check),
+    and the smallest gap the plates close to (``min_opening_m``, 0 = unknown: no check).
 
-    Defaults: the Baxter electric gripper with wide fingers, as in the paper.
+    Defaults: the Baxter electric gripper with wide fingers, as in the paper; the palm is the
+    Rethink gripper's base as the simulator's model has it.
     """
 
     __wire__: ClassVar[WireType]
@@ -318,11 +323,19 @@ class GripperSpec:
     plate_length_m: float = _field(metadata=wire(Num(gt=0)), default=0.02)
     finger_depth_m: float = _field(metadata=wire(Num(gt=0)), default=0.04)
     clearance_m: float = _field(metadata=wire(Num(limit=Limit(lo=0.0, message=_CLEARANCE))), default=0.0)
+    finger_length_m: float = _field(metadata=wire(Num(gt=0, limit=_METRES)), default=0.0539)
+    palm_width_m: float = _field(metadata=wire(Num(ge=0, limit=_METRES)), default=0.1)
+    palm_length_m: float = _field(metadata=wire(Num(ge=0, limit=_METRES)), default=0.066)
+    min_opening_m: float = _field(metadata=wire(Num(ge=0, limit=_METRES)), default=0.0)
 
     def __post_init__(self) -> None:
         GripperSpec.__wire__.check_all(self)
         if self.clearance_m > 0.5 * self.max_opening_m:
             raise SchemaError("gripper.clearance_m", _CLEARANCE.format(self.clearance_m))
+        if self.min_opening_m >= self.max_opening_m:
+            raise SchemaError(
+                "gripper.min_opening_m", f"must be below max_opening_m (metres), got {self.min_opening_m}"
+            )
 
 
 @wire_type("diagnostics")

@@ -50,6 +50,7 @@ from fuzzygrasp.simulator.world import (
     FINGER_FOOTPRINT_M,
     LEFT_HOME,
     MAX_OPENING_M,
+    MIN_OPENING_M,
     PLACEMENT_REGION,
     PLATE_LENGTH_M,
     TABLE_TOP_Z,
@@ -223,11 +224,17 @@ def object_mask(depth: np.ndarray, bg_depth: np.ndarray, min_height_m: float = 0
 def gripper_spec_kwargs() -> dict[str, float]:
     """The gripper as this robot executes a grasp: each plate's footprint beyond the rectangle's short
     side is half the opening margin plus the finger's footprint (docs/decisions.md, "Simulated grasp
-    trial")."""
+    trial"); the palm is the gripper base, and the fingers close to MIN_OPENING_M at the least."""
     return {
         "max_opening_m": round(MAX_OPENING_M, 4),
         "plate_width_m": round(OPENING_MARGIN_M / 2 + FINGER_FOOTPRINT_M, 4),
         "plate_length_m": PLATE_LENGTH_M,
+        # the gripper base's collision cylinder (r 29 mm, 100 mm along the closing line, 4 mm off the
+        # grip site across it; either twin about the approach may run): tests/simulator/test_palm_spec.py
+        "finger_length_m": 0.0539,
+        "palm_width_m": 0.1,
+        "palm_length_m": 0.066,
+        "min_opening_m": round(MIN_OPENING_M, 4),
     }
 
 

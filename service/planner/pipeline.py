@@ -12,7 +12,10 @@ rectangles are tried again turned about their centres (``rectangles.TURNS_RAD``)
 by K, with their own S(R) stream; they join the candidates only when one is proper,
 so an object without one plans exactly as before. Only in the ``"contacts"`` reading,
 whose width rule measures the object along the turned closing line (Eq. 21's width
-does not). Each object has its own seeded streams, one for the fit and one for
+does not). Beyond the paper too, a rectangle the image rules pass is posed and refused when
+the palm would come down on something or when the part its plates can hold is thinner than the
+gripper's closed gap (:func:`_pose_rules`); such a refusal also lets the turned rectangles be
+tried. Each object has its own seeded streams, one for the fit and one for
 the S(R) draws; S(R) is computed only where it can matter; an object is planned
 on the band its fingers reach below its top. Grasps rank viable first, then across
 objects as a clearing robot needs them (:mod:`.ranking`), then by S(R).
@@ -202,13 +205,17 @@ def _keep(judged, candidates: list, ref_depths: dict) -> bool:
     return any_proper
 
 
-def _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper, all_kept) -> ObjectView:
+def _with_surroundings(
+    view, m, box, hgt, sup, depth, intrinsics, gripper, all_kept, plane
+) -> tuple[ObjectView, _obs.PalmObstacles | None]:
     """``view`` with every raised surface as a plate obstacle and what is not the object between the
-    plates as closing on two (``obstacles.surroundings``); ``view`` itself without heights, and for a
-    lone object of the background path when no object was dropped for ``max_objects`` (``all_kept``):
-    Eq. 3 already made everything raised an object, or a crumb under ``min_object_px``."""
+    plates as closing on two (``obstacles.surroundings``), and what the palm could come down on
+    (``obstacles.palm_obstacles``); ``view`` itself and no palm obstacles without heights, when
+    nothing around the object is raised, and for a lone object of the background path when no object
+    was dropped for ``max_objects`` (``all_kept``): Eq. 3 already made everything raised an object,
+    or a crumb under ``min_object_px``."""
     if hgt is None and (sup is None or (view.collide is m and all_kept)):
-        return view  # background mode, alone: Eq. 3 made every raised surface an object (or a crumb)
+        return view, None  # background mode, alone: Eq. 3 made every raised surface an object (or a crumb)
     if box is None:
         x, y, w, h = cv2.boundingRect(m.view(np.uint8))
         box = (y, y + h, x, x + w)
@@ -218,8 +225,52 @@ def _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper, all_k
 
     s = _obs.surroundings(m, view.collide, heights, depth, box, intrinsics, gripper)
     if s is None:
-        return view
-    return ObjectView(view.mask, depth, s[0], flat=view.flat, others=s[1])
+        return view, None
+    palm = _obs.palm_obstacles(m, heights, depth, box, intrinsics, gripper, plane)
+    return ObjectView(view.mask, depth, s[0], flat=view.flat, others=s[1]), palm
+
+
+def _pose_rules(judged: list, view: ObjectView, intrinsics, gripper, plane, palm) -> tuple[list, bool]:
+    """``judged`` with the rules that need a proper candidate's grasp pose (beyond the paper): a
+    ``collision`` failure when the palm would come down on something (``obstacles.palm_failures``), a
+    ``width`` failure when the part the plates can hold (``pose.held_extents``: at least
+    ``obstacles.OBSTACLE_MIN_M`` above the support) is thinner than ``gripper.min_opening_m``; and
+    whether a rule refused one."""
+    todo = [i for i, (c, d_at) in enumerate(judged) if c.proper and d_at is not None]
+    thin_rule = gripper.min_opening_m > 0 and plane is not None
+    if not todo or (palm is None and not thin_rule):
+        return judged, False
+    rects = [judged[i][0].rect for i in todo]
+    poses = _pose.grasp_poses(rects, [judged[i][1] for i in todo], view, intrinsics, gripper, plane)
+    rots = [p[3] for p in poses]
+    extra: list[list[RuleFailure]] = [[] for _ in todo]
+    if palm is not None:
+        for e, f in zip(extra, _obs.palm_failures(np.array([p[0] for p in poses]), np.array(rots), palm, gripper)):
+            if f is not None:
+                e.append(f)
+    if thin_rule:
+        held = _pose.held_extents(rects, poses, view, intrinsics, plane, gripper.plate_length_m, _obs.OBSTACLE_MIN_M)
+        for e, x in zip(extra, held.tolist()):
+            if x < gripper.min_opening_m:  # NaN compares False: too few points, no verdict
+                what = (
+                    f"the part the plates can hold is {x * 1000:.1f} mm across"
+                    if x > 0
+                    else f"nothing between the plates stands {_obs.OBSTACLE_MIN_M * 1000:.0f} mm above the support"
+                )
+                e.append(
+                    RuleFailure(
+                        "width",
+                        x,
+                        gripper.min_opening_m,
+                        f"{what}; they close to {gripper.min_opening_m * 1000:.1f} mm",
+                    )
+                )
+    out = list(judged)
+    for i, e in zip(todo, extra):
+        if e:
+            c, d_at = judged[i]
+            out[i] = (dataclasses.replace(c, failures=c.failures + tuple(e)), d_at)
+    return out, any(extra)
 
 
 def _order(masks, hgt, sup, depth, intrinsics, gripper) -> _ranking.ObjectOrder | None:
@@ -329,7 +380,9 @@ def plan(
                     top = _seg.reachable_top(m, sup_h, gripper.finger_depth_m, params.min_object_px, collide_mask)
                     if top is not None:
                         view = ObjectView(top[0], depth, top[1])
-        view = _with_surroundings(view, m, box, hgt, sup, depth, intrinsics, gripper, len(masks) < params.max_objects)
+        view, palm = _with_surroundings(
+            view, m, box, hgt, sup, depth, intrinsics, gripper, len(masks) < params.max_objects, plane
+        )
         views.append(view)
         pts = _mx.sample_points_flat(view.flat, m.shape[1], params.n_points, rng)
         feats = _mx.prepare(pts)
@@ -344,6 +397,7 @@ def plan(
         fits: list[FitTrace] = []
         em_iters[obj_id] = {}
         chosen = None
+        posed_out = False  # a pose rule refused a rectangle the image rules passed
         for k in range(1, params.k_max + 1):
             if pts.shape[0] < 3 * k:
                 notes.append(f"object {obj_id}: too few points ({pts.shape[0]}) for K={k}")
@@ -360,12 +414,14 @@ def plan(
             )
             rects = [_rect.rectangle_from_gaussian(mix.means_px[i], mix.covariances_px2[i], params) for i in range(k)]
             judged = _judge(rects, list(range(k)), k, obj_id, view, intrinsics, gripper, params, rng_q, up, tm)
+            judged, refused = _pose_rules(judged, view, intrinsics, gripper, plane, palm)
+            posed_out |= refused
             any_proper = _keep(judged, candidates, ref_depths)
             if any_proper:
                 chosen = k
                 k_chosen[obj_id] = k
                 break
-        crowded = view.others_flat is not None and bool(view.others_flat.any())
+        crowded = posed_out or (view.others_flat is not None and bool(view.others_flat.any()))
         if chosen is None and crowded and params.turned_rectangles and params.width_rule == "contacts":  # module doc
             rng_t = np.random.default_rng([params.seed, obj_id, 2])
             for fit in fits:
@@ -375,6 +431,7 @@ def plan(
                         rects.append(_rect.turned_rectangle(fit.means_px[i], fit.covariances_px2[i], turn, params))
                         comps.append(i)
                 judged = _judge(rects, comps, fit.k, obj_id, view, intrinsics, gripper, params, rng_t, up, tm)
+                judged, _ = _pose_rules(judged, view, intrinsics, gripper, plane, palm)
                 if any(c.proper for c, _ in judged):
                     _keep(judged, candidates, ref_depths)
                     chosen = fit.k

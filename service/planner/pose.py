@@ -15,7 +15,9 @@ ray meets the top, re-centred across the closing line on the object's 3-D extent
 with a support, along the plates on its top's extent (the mask's centroid, pulled toward
 the camera by the visible side faces, would close the plates on a standing cylinder's rim);
 the opening is the rectangle's width on the top, capped at the gripper's maximum.
-See docs/decisions.md, "Grasp pose".
+:func:`held_extents` gives the width of the part a pose's plates can hold, in 3-D (the
+pipeline refuses what is thinner than the gripper's closed gap). See docs/decisions.md,
+"Grasp pose".
 """
 
 from __future__ import annotations
@@ -40,6 +42,8 @@ __all__ = [
     "quaternion_to_rotation",
     "grasp_pose",
     "grasp_poses",
+    "held_extents",
+    "HELD_END_ON_RAD",
 ]
 
 SURFACE_TOLERANCE_M = 0.01
@@ -53,6 +57,10 @@ _EXTENT_NS, _EXTENT_NT = 31, 7
 #: over the larger of the plates' length and 3x the opening.
 _ALONG_NS, _ALONG_NT = 7, 81
 _MIN_EXTENT_POINTS = 10
+#: Fewer pixels than this in the plates' band above the held height: nothing there to hold.
+_MIN_HELD_POINTS = 3
+#: The plates take a held part by its ends when the closing line runs this close to its major axis.
+HELD_END_ON_RAD = math.radians(30.0)
 
 
 def back_project(u, v, d, intr: CameraIntrinsics) -> np.ndarray:
@@ -174,12 +182,18 @@ def _on_plane(u: float, v: float, intr: CameraIntrinsics, n: np.ndarray, h: floa
     return r * (h / den)
 
 
-def _object_points(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics) -> np.ndarray:
+def _object_points(rect: GraspRectangle, view: ObjectView, intr: CameraIntrinsics, dense: bool = False) -> np.ndarray:
     """3-D points (N x 3) of the object's valid pixels on a grid over the rectangle widened 1.5x along
-    the opening: the band the plates close over (Eq. 1, as :func:`back_project`)."""
+    the opening: the band the plates close over (Eq. 1, as :func:`back_project`); ``dense``: over twice
+    the rectangle's length (the grasp may have moved along the plates), on a grid of about one pixel's
+    step (at most 128 x 64) instead of 31 x 7."""
     c, s = math.cos(rect.angle_rad), math.sin(rect.angle_rad)
     hw, hh = 0.75 * rect.width_px, 0.5 * rect.height_px
-    fi = view.grid_index(rect.center_px, c, s, (-hw, hw), (-hh, hh), _EXTENT_NS, _EXTENT_NT)
+    ns, nt = _EXTENT_NS, _EXTENT_NT
+    if dense:
+        hh = rect.height_px
+        ns, nt = min(int(math.ceil(2 * hw)) + 1, 128), min(int(math.ceil(2 * hh)) + 1, 64)
+    fi = view.grid_index(rect.center_px, c, s, (-hw, hw), (-hh, hh), ns, nt)
     fi.sort()  # each pixel once (as np.unique, without its overhead)
     fi = fi[np.concatenate(([True], fi[1:] != fi[:-1]))]
     d = view.depth_flat[fi]
@@ -489,4 +503,47 @@ def grasp_poses(
             pos = tp + _tips_below_top(float(h_top[i]), gripper.finger_depth_m) * z
             w_m = min(float(width[i]), gripper.max_opening_m)
             out[i] = ((float(pos[0]), float(pos[1]), float(pos[2])), rotation_to_quaternion(R), w_m, R)
+    return out
+
+
+def held_extents(
+    rects: list[GraspRectangle],
+    poses: list[tuple],
+    view: ObjectView,
+    intr: CameraIntrinsics,
+    support_plane,
+    length_m: float,
+    min_height_m: float,
+) -> np.ndarray:
+    """For each rectangle and its grasp pose (``grasp_poses``' tuples: position, quaternion, width,
+    rotation), the width of the part the plates can hold: the object's 3-D points between the plates,
+    within ``length_m / 2`` of the grasp along them and at least ``min_height_m`` above the support,
+    seen along the approach. Squeezed, a part turns until its faces lie on the plates, so its width is
+    its narrowest extent (the minor axis of its points, 2nd-98th percentile), unless the closing line
+    runs within :data:`HELD_END_ON_RAD` of its major axis (the plates take it by its ends: the extent
+    along the closing line). In 3-D, not in the image: the side faces an oblique view adds to a thin
+    part's outline lie where the part is. 0 when fewer than :data:`_MIN_HELD_POINTS` points are there
+    (noise lifts a stray pixel of a flat part); NaN without a support plane."""
+    out = np.full(len(rects), np.nan)
+    if support_plane is None:
+        return out
+    up = np.asarray(support_plane[:3], float)
+    nrm = float(np.linalg.norm(up))
+    up, d_sup = up / nrm, float(support_plane[3]) / nrm
+    if up[2] > 0:
+        up, d_sup = -up, -d_sup
+    for i, (rect, pose) in enumerate(zip(rects, poses)):
+        pts = _object_points(rect, view, intr, dense=True)
+        R = np.asarray(pose[3])
+        st = (pts - np.asarray(pose[0])) @ R[:, :2]  # along the closing line, along the plates
+        st = st[(pts @ up + d_sup >= min_height_m) & (np.abs(st[:, 1]) <= 0.5 * length_m)]
+        if len(st) < _MIN_HELD_POINTS:
+            out[i] = 0.0  # nothing there to hold but a stray pixel or two
+            continue
+        c = st - st.mean(axis=0)
+        sxx, sxy, syy = float(c[:, 0] @ c[:, 0]), float(c[:, 0] @ c[:, 1]), float(c[:, 1] @ c[:, 1])
+        major = 0.5 * math.atan2(2.0 * sxy, sxx - syy)  # from the closing line
+        axis = major if abs(major) <= HELD_END_ON_RAD else major + 0.5 * math.pi
+        lo, hi = (float(p) for p in _percentiles(c @ np.array([math.cos(axis), math.sin(axis)]), (2.0, 98.0)))
+        out[i] = hi - lo
     return out

@@ -192,11 +192,25 @@ class GripperSpec:
         wide (``PlannerParams.width_rule``: ``"contacts"`` measures the extent
         between S(R)'s contacts; ``"eq21"`` widens the rectangle to it, and 0 keeps
         Eq. 21's width and rule).
+    finger_length_m : float, default 0.0539
+        How far the finger tips reach below the palm along the approach. The palm
+        comes down to this height above the tips (at least ``finger_depth_m``:
+        fingers that reach deeper below a top are that long).
+    palm_width_m : float, default 0.1
+        The palm's extent along the closing line, centred on the grasp, seen along
+        the approach (0: no palm check).
+    palm_length_m : float, default 0.066
+        The palm's extent across the closing line, centred on the grasp (0: no
+        palm check).
+    min_opening_m : float, default 0.0
+        The smallest gap the plates close to: a grasp whose held part is
+        thinner than this is not held (0: unknown, no check).
 
     Notes
     -----
-    The defaults are a Baxter's Rethink electric gripper with its wide fingers.
-    See docs/decisions.md, "Planner types".
+    The defaults are a Baxter's Rethink electric gripper with its wide fingers; the
+    palm is that gripper's base in the simulator's model (robosuite's
+    ``rethink_gripper.xml``). See docs/decisions.md, "Planner types".
     """
 
     max_opening_m: float = 0.085
@@ -204,6 +218,10 @@ class GripperSpec:
     plate_length_m: float = 0.02
     finger_depth_m: float = 0.04
     clearance_m: float = 0.0
+    finger_length_m: float = 0.0539
+    palm_width_m: float = 0.1
+    palm_length_m: float = 0.066
+    min_opening_m: float = 0.0
 
     def __post_init__(self) -> None:
         _finite_positive("gripper.max_opening_m", self.max_opening_m)
@@ -211,12 +229,34 @@ class GripperSpec:
         _finite_positive("gripper.plate_length_m", self.plate_length_m)
         _finite_positive("gripper.finger_depth_m", self.finger_depth_m)
         _finite("gripper.clearance_m", self.clearance_m)
+        _finite_positive("gripper.finger_length_m", self.finger_length_m)
+        for name in ("palm_width_m", "palm_length_m"):
+            v = getattr(self, name)
+            _finite(f"gripper.{name}", v)
+            if not 0.0 <= v <= 2.0:
+                raise PlannerInputError(f"gripper.{name}", f"must be in 0 .. 2 (metres; 0 = no palm), got {v}")
         if not 0.0 <= self.clearance_m <= 0.5 * self.max_opening_m:
             raise PlannerInputError(
                 "gripper.clearance_m", f"must be in 0 .. max_opening_m / 2 (metres), got {self.clearance_m}"
             )
         if self.max_opening_m > 2.0:
             raise PlannerInputError("gripper.max_opening_m", f"{self.max_opening_m} m is not a gripper; pass metres")
+        _finite("gripper.min_opening_m", self.min_opening_m)
+        if not 0.0 <= self.min_opening_m < self.max_opening_m:
+            raise PlannerInputError(
+                "gripper.min_opening_m",
+                f"must be in 0 .. max_opening_m (metres, 0 = unknown), got {self.min_opening_m}",
+            )
+
+    @property
+    def palm_reach_m(self) -> float:
+        """How far the palm stays above the finger tips along the approach (class doc)."""
+        return max(self.finger_length_m, self.finger_depth_m)
+
+    @property
+    def has_palm(self) -> bool:
+        """Whether a palm footprint is given (both sizes > 0)."""
+        return self.palm_width_m > 0 and self.palm_length_m > 0
 
 
 EMVariant = Literal["fuzzy", "standard"]

@@ -286,6 +286,10 @@ def _gripper(g: WireGripper | None) -> GripperSpec:
         plate_length_m=g.plate_length_m,
         finger_depth_m=g.finger_depth_m,
         clearance_m=g.clearance_m,
+        finger_length_m=g.finger_length_m,
+        palm_width_m=g.palm_width_m,
+        palm_length_m=g.palm_length_m,
+        min_opening_m=g.min_opening_m,
     )
 
 

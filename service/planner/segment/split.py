@@ -62,7 +62,7 @@ MAX_OBJECT_M = 0.3
 MIN_PIECE_TOP_M = 0.01
 #: Objects are screened on a grid of one pixel per SCREEN_STEP x SCREEN_STEP block (frames over 320x240).
 SCREEN_STEP = 2
-_SCREEN_MEDIAN_PX = 3  # on the grid: 6 full-size px, the nearest to the full size's 5
+_SCREEN_MEDIAN_PX = 1  # none on the grid: there a 3x3 median erases 2-px features the full size's 5x5 keeps
 _PAD = 2
 
 
@@ -88,7 +88,8 @@ def edge_map(depth_m: np.ndarray, f_px: float, height_m: np.ndarray | None = Non
     ``depth_m``: H x W z-depth of one crop (0 / NaN invalid); ``height_m``: the crop's heights
     above the support (NaN invalid), whose jumps are the cut; None: depth's are. The values are
     ``median_px`` x ``median_px`` median-filtered first (a median keeps a step and removes a
-    flying pixel). Both pixels of a jumping pair are marked, so a cut is closed under 4-connectivity.
+    flying pixel; 1: not filtered). Both pixels of a jumping pair are marked, so a cut is closed
+    under 4-connectivity.
     """
     d0 = np.where(depth_m > 0, depth_m, 0.0).astype(np.float32)  # NaN compares False
     valid = d0 > 0
@@ -97,7 +98,7 @@ def edge_map(depth_m: np.ndarray, f_px: float, height_m: np.ndarray | None = Non
         v0 = np.where(valid, height_m, 0.0).astype(np.float32)
     else:
         v0 = d0
-    big = min(d0.shape) >= median_px
+    big = median_px > 1 and min(d0.shape) >= median_px
     v: np.ndarray = cv2.medianBlur(v0, median_px) if big else v0
     d: np.ndarray = cv2.medianBlur(d0, median_px) if big else d0
     edge = ~valid
@@ -195,12 +196,12 @@ def split_touching(
     """``seg`` with each object cut into the touching objects it holds (module doc); ``seg`` itself when none is.
 
     On frames larger than 320x240 an object is first screened on a 2x2 grid (the top-left
-    pixel of every block: the background path's own grid) with the full-size jump bar, half
-    the full-size area limit and none of the other tests (each only refuses pieces): only an
-    object the grid shows in two such parts is cut, at full size (``screen_step``: another
-    grid, 1 for none; the cut is the same whenever the screen passes it). The objects are ranked
-    largest first again and at most ``params.max_objects`` kept; ``support_plane``,
-    ``height_m`` and ``support`` pass through.
+    pixel of every block: the background path's own grid) with the full-size jump bar, no
+    median, half the full-size area limit and none of the other tests (each only refuses
+    pieces): only an object the grid shows in two such parts is cut, at full size
+    (``screen_step``: another grid, 1 for none; the cut is the same whenever the screen passes
+    it). The objects are ranked largest first again and at most ``params.max_objects`` kept;
+    ``support_plane``, ``height_m`` and ``support`` pass through.
     """
     if not seg.object_masks or seg.method == "mask":
         return seg

@@ -98,6 +98,17 @@ def test_the_grid_screen_cuts_what_full_size_cuts(with_background, yaw, heights_
     assert all(np.array_equal(a, b) for a, b in zip(screened.object_masks, direct.object_masks))
 
 
+def test_an_unfiltered_edge_map_keeps_a_one_pixel_ridge():
+    """The screen's grid is not median-filtered: one grid pixel stands for two, so a ridge a median erases
+    there is one the full size's 5x5 median keeps."""
+    depth = np.full((30, 30), 0.8, np.float32)
+    bar = float(sp.jump_threshold_m(np.float32(0.8), F_PX))
+    depth[15] -= 2.0 * bar  # a one-pixel ridge across
+    raw = sp.edge_map(depth, F_PX, median_px=1)
+    assert raw[14:17].all() and not raw[:13].any() and not raw[18:].any()
+    assert not sp.edge_map(depth, F_PX).any()  # the default 5x5 median erases it
+
+
 def test_the_screen_counts_parts_of_the_area_limit():
     mask = np.zeros((20, 30), bool)
     mask[2:18, 2:28] = True  # 16 x 26 = 416 px
