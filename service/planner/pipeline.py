@@ -252,17 +252,13 @@ def _pose_rules(judged: list, view: ObjectView, intrinsics, gripper, plane, palm
         held = _pose.held_extents(rects, poses, view, intrinsics, plane, gripper.plate_length_m, _obs.OBSTACLE_MIN_M)
         for e, x in zip(extra, held.tolist()):
             if x < gripper.min_opening_m:  # NaN compares False: too few points, no verdict
-                what = (
-                    f"the part the plates can hold is {x * 1000:.1f} mm across"
-                    if x > 0
-                    else f"nothing between the plates stands {_obs.OBSTACLE_MIN_M * 1000:.0f} mm above the support"
-                )
                 e.append(
                     RuleFailure(
                         "width",
                         x,
                         gripper.min_opening_m,
-                        f"{what}; they close to {gripper.min_opening_m * 1000:.1f} mm",
+                        f"the part the plates can hold is {x * 1000:.1f} mm across; they close to"
+                        f" {gripper.min_opening_m * 1000:.1f} mm",
                     )
                 )
     out = list(judged)

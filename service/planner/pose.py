@@ -57,7 +57,7 @@ _EXTENT_NS, _EXTENT_NT = 31, 7
 #: over the larger of the plates' length and 3x the opening.
 _ALONG_NS, _ALONG_NT = 7, 81
 _MIN_EXTENT_POINTS = 10
-#: Fewer pixels than this in the plates' band above the held height: nothing there to hold.
+#: Fewer pixels than this in the plates' band above the held height: no width to judge.
 _MIN_HELD_POINTS = 3
 #: The plates take a held part by its ends when the closing line runs this close to its major axis.
 HELD_END_ON_RAD = math.radians(30.0)
@@ -522,8 +522,8 @@ def held_extents(
     its narrowest extent (the minor axis of its points, 2nd-98th percentile), unless the closing line
     runs within :data:`HELD_END_ON_RAD` of its major axis (the plates take it by its ends: the extent
     along the closing line). In 3-D, not in the image: the side faces an oblique view adds to a thin
-    part's outline lie where the part is. 0 when fewer than :data:`_MIN_HELD_POINTS` points are there
-    (noise lifts a stray pixel of a flat part); NaN without a support plane."""
+    part's outline lie where the part is. NaN without a support plane or with fewer than
+    :data:`_MIN_HELD_POINTS` points there (no verdict)."""
     out = np.full(len(rects), np.nan)
     if support_plane is None:
         return out
@@ -538,7 +538,6 @@ def held_extents(
         st = (pts - np.asarray(pose[0])) @ R[:, :2]  # along the closing line, along the plates
         st = st[(pts @ up + d_sup >= min_height_m) & (np.abs(st[:, 1]) <= 0.5 * length_m)]
         if len(st) < _MIN_HELD_POINTS:
-            out[i] = 0.0  # nothing there to hold but a stray pixel or two
             continue
         c = st - st.mean(axis=0)
         sxx, sxy, syy = float(c[:, 0] @ c[:, 0]), float(c[:, 0] @ c[:, 1]), float(c[:, 1] @ c[:, 1])

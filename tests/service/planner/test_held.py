@@ -14,13 +14,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fuzzygrasp.client.synthetic import ObjectSpec
 from fuzzygrasp.service.planner import CameraIntrinsics, GripperSpec, PlannerInputError, RGBDFrame
 from fuzzygrasp.service.planner.objectview import ObjectView
 from fuzzygrasp.service.planner.pipeline import plan
 from fuzzygrasp.service.planner.pose import grasp_poses, held_extents
 from fuzzygrasp.service.planner.types import GraspRectangle
-from tests.service.planner._scenes import make_scene
 
 K = CameraIntrinsics(1000.0, 1000.0, 319.5, 239.5, 640, 480)
 Z_TABLE_M = 0.5
@@ -117,16 +115,3 @@ def test_bad_min_opening_is_refused_by_field(value):
     with pytest.raises(PlannerInputError) as ei:
         GripperSpec(**SIM_GRIPPER, min_opening_m=value)
     assert ei.value.field == "gripper.min_opening_m"
-
-
-def test_a_plate_lower_than_the_pads_hold_is_not_viable():
-    """A 5 mm steel plate (seen with a background frame; a single frame's split does not call it an
-    object): nothing between the plates stands 10 mm above the support, the height below which the
-    split calls nothing an object and the pads have nothing to hold."""
-    sc = make_scene([ObjectSpec("box", (320.0, 240.0), 0.3, (0.10, 0.05, 0.005))], seed=1)
-    bg = sc.background
-    free = plan(sc.frame, sc.intrinsics, gripper=GripperSpec(**SIM_GRIPPER), background=bg)
-    assert any(g.viable for g in free.grasps)
-    r = plan(sc.frame, sc.intrinsics, gripper=GripperSpec(**SIM_GRIPPER, min_opening_m=0.0061), background=bg)
-    assert r.grasps and not any(g.viable for g in r.grasps)
-    assert any("nothing between the plates" in f.message for g in r.grasps for f in g.candidate.failures)
