@@ -13,7 +13,7 @@ from fuzzygrasp.client.synthetic import ObjectSpec
 from fuzzygrasp.service.planner.pipeline import plan
 from fuzzygrasp.service.planner.segment import segment
 from fuzzygrasp.service.planner.segment import split as sp
-from fuzzygrasp.service.planner.types import PlannerInputError, PlannerParams
+from fuzzygrasp.service.planner.types import GripperSpec, PlannerInputError, PlannerParams
 from tests.service.planner._scenes import make_scene, scene
 
 F_PX = 570.0
@@ -182,17 +182,25 @@ def test_the_jump_bar_grows_with_depth_and_exceeds_the_noise():
 
 @pytest.mark.parametrize("with_background", [True, False])
 def test_two_boxes_side_by_side_are_grasped_along_their_length(with_background):
-    """Each plate across the short side lands on the other box: only the turned rectangle is free (pipeline)."""
+    """Each plate across the short side lands on the other box: only the turned rectangle is free (pipeline).
+
+    With fingers long enough for the palm to pass over the 6 cm box (a palm 10 cm above the tips), both boxes
+    get a grasp; with the default gripper's palm (53.9 mm above the tips, 66 mm across) the 3 cm box's grasp is
+    refused, its palm coming down on the taller neighbour, and only the taller box is grasped."""
     sc = _touching(length_m=0.05)
     bg = sc.background if with_background else None
     plain = plan(sc.frame, sc.intrinsics, params=PlannerParams(turned_rectangles=False), background=bg)
     assert plain.n_objects == 2 and not plain.viable
-    r = plan(sc.frame, sc.intrinsics, background=bg)
+    r = plan(sc.frame, sc.intrinsics, GripperSpec(finger_length_m=0.10), background=bg)
     viable = [g for g in r.grasps if g.viable]
     assert {g.object_id for g in viable} == {1, 2}
     for g in viable:
         assert abs(math.cos(g.candidate.rect.angle_rad)) > math.cos(math.radians(15))  # along u, the boxes' length
         assert len(_objects_on_closing_line(sc, g.candidate.rect)) == 1
+    low = min(viable, key=lambda g: -g.position_m[2]).object_id  # the farther top: the 3 cm box
+    palm = plan(sc.frame, sc.intrinsics, background=bg)
+    assert {g.object_id for g in palm.grasps if g.viable} == {1, 2} - {low}
+    assert f"object {low}: no proper rectangle" in palm.message
 
 
 def _objects_on_closing_line(sc, rect):
