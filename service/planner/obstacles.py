@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from ._plane import up_and_offset
 from ._quantile import percentiles
 from .types import CameraIntrinsics, GripperSpec, RuleFailure
 
@@ -146,11 +147,7 @@ def palm_obstacles(
     a palm, a support plane or heights, or when nothing does. Arguments as :func:`surroundings`."""
     if not gripper.has_palm or support_plane is None:
         return None
-    up = np.asarray(support_plane[:3], float)
-    nrm = float(np.linalg.norm(up))
-    up, d_sup = up / nrm, float(support_plane[3]) / nrm
-    if up[2] > 0:  # toward the camera: heights above the support are up . X + d_sup
-        up, d_sup = -up, -d_sup
+    up, d_sup = up_and_offset(support_plane)
     # the tips end on the object's top, the palm about them: its footprint's half diagonal, plus the
     # opening's half (the pose re-centres the tips within the span the plates close over)
     reach_m = (

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ._plane import up_and_offset
 from ._quantile import percentiles as _percentiles
 from .objectview import ObjectView, unit_grid2
 from .rectangles import fast_median, metric_width
@@ -327,11 +328,7 @@ def grasp_pose(
     """
     up, d_sup, h_top = None, 0.0, 0.0  # no support: no heights
     if support_plane is not None:
-        up = np.asarray(support_plane[:3], float)
-        nrm = float(np.linalg.norm(up))
-        up, d_sup = up / nrm, float(support_plane[3]) / nrm
-        if up[2] > 0:  # toward the camera: heights above the support are up . X + d_sup
-            up, d_sup = -up, -d_sup
+        up, d_sup = up_and_offset(support_plane)
     u, v = rect.center_px
     pts = _object_points(rect, view, intr)
     if up is not None:
@@ -416,11 +413,7 @@ def grasp_poses(
     n = len(rects)
     if support_plane is None or n < 2:
         return [grasp_pose(r, d, view, intr, gripper, support_plane) for r, d in zip(rects, ref_depths_m)]
-    up = np.asarray(support_plane[:3], float)
-    nrm = float(np.linalg.norm(up))
-    up, d_sup = up / nrm, float(support_plane[3]) / nrm
-    if up[2] > 0:
-        up, d_sup = -up, -d_sup
+    up, d_sup = up_and_offset(support_plane)
     u0, u1, u2 = up.tolist()
     fx, fy, cx, cy = intr.fx, intr.fy, intr.cx, intr.cy
     ang = np.array([r.angle_rad for r in rects])
@@ -527,11 +520,7 @@ def held_extents(
     out = np.full(len(rects), np.nan)
     if support_plane is None:
         return out
-    up = np.asarray(support_plane[:3], float)
-    nrm = float(np.linalg.norm(up))
-    up, d_sup = up / nrm, float(support_plane[3]) / nrm
-    if up[2] > 0:
-        up, d_sup = -up, -d_sup
+    up, d_sup = up_and_offset(support_plane)
     for i, (rect, pose) in enumerate(zip(rects, poses)):
         pts = _object_points(rect, view, intr, dense=True)
         R = np.asarray(pose[3])
